@@ -7,9 +7,12 @@ through the simulator's parameter service); each step runs ``--window`` wall sec
 
 - achieved factor: simulated / wall time between the bench's first and last RigState of the step;
 - lost probe blocks: gaps in ProbeBlock.sequence seen by the analysis node (its diagnostics);
-- latency per probe block: from the wall time its RigState reaches the bench (published right
-  after the block) to the wall time the first curve whose stamp covers the block reaches the
-  bench (so it includes the analysis node's ``curve_period`` throttle), p50 / p99.
+- analysis latency per probe block: from the wall time its RigState reaches the bench
+  (published right after the block) to the wall time the first curve update
+  (AmplitudeFrequencyCurveUpdate, the changed cells) whose stamp covers the block reaches the
+  bench, p50 / p99; and the same to the first full curve (AmplitudeFrequencyCurve, published
+  every ``curve_period``, so p50 is about half of it), p99. A block that completes no revolution
+  is covered by the update of the block that does (at w1 a revolution is 2.6 blocks).
 
 A step is sustained when no block is lost and the achieved factor is within 5 % of the request.
 Per step it also prints each node process's CPU use (user + system time over wall time, % of one
@@ -43,6 +46,20 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")   # utime, stime
 
 
+def latencies(window, arrivals):
+    """ms from each (sim time, wall time) RigState of ``window`` to the first of ``arrivals``
+    (stamp, wall time) whose stamp covers it (NaN where none does)."""
+    import numpy as np
+
+    got = np.array(arrivals) if arrivals else np.zeros((0, 2))
+    out = []
+    for s, w in window:
+        later = got[got[:, 0] >= s - 1e-9]
+        if later.size:
+            out.append(1e3 * (later[0, 1] - w))
+    return np.array(out) if out else np.array([np.nan])
+
+
 def main() -> int:
     import numpy as np
     import rclpy
@@ -50,11 +67,12 @@ def main() -> int:
     from diagnostic_msgs.msg import DiagnosticArray
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
-    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
 
-    from ersfd_msgs.msg import AmplitudeFrequencyCurve, RigState, SpeedSetpoint
+    from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, RigState, SpeedSetpoint
     from ersfd_rig.launcher import NodeSet, rig_nodes
-    from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS, seconds, time_msg
+    from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS, create_draining_subscription, seconds, time_msg
+    from ersfd_rig.nodes.analysis import UPDATE_QOS
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--window", type=float, default=4.0, help="wall seconds per step (default 4)")
@@ -76,14 +94,18 @@ def main() -> int:
                       ramp_controller=extra["ramp_controller"], analysis={"theory_points": 0, **extra["analysis"]},
                       recorder={"output": str(out / "recording"), **extra["recorder"]})
     lock = threading.Lock()
-    states, curves, diag = [], [], {}
+    states, curves, updates, diag = [], [], [], {}
 
     rclpy.init()
     node = rclpy.create_node("bench_nodes")
-    node.create_subscription(RigState, "rig_state",
-                             lambda m: states.append((seconds(m.sim_time), time.monotonic())), STATE_QOS)
+    # the bench shares the 2 cores with the node set: its own subscriptions drain like the nodes'
+    create_draining_subscription(node, RigState, "rig_state",
+                                 lambda m: states.append((seconds(m.sim_time), time.monotonic())), STATE_QOS)
     node.create_subscription(AmplitudeFrequencyCurve, "amplitude_frequency_curve",
                              lambda m: curves.append((seconds(m.header.stamp), time.monotonic())), LATCHED_QOS)
+    create_draining_subscription(node, AmplitudeFrequencyCurveUpdate, "amplitude_frequency_curve_updates",
+                                 lambda m: updates.append((seconds(m.header.stamp), time.monotonic())),
+                                 UPDATE_QOS)
 
     def on_diag(msg):
         for s in msg.status:
@@ -94,7 +116,7 @@ def main() -> int:
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, STATE_QOS)
     setpoint = node.create_publisher(SpeedSetpoint, "speed_setpoint", LATCHED_QOS)
     params = node.create_client(SetParameters, "simulator/set_parameters")
-    executor = MultiThreadedExecutor(num_threads=2)
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
 
@@ -118,7 +140,8 @@ def main() -> int:
     print(f"node set: simulator + ramp_controller + analysis + recorder, 10 kHz x 6 channels, "
           f"20 ms blocks, rotor at w1; {opts.window:g} s per step; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}")
     names = [spec.name for spec in specs]
-    print(f"{'requested':>9} {'achieved':>9} {'blocks':>7} {'lost':>5} {'lat p50 ms':>10} {'lat p99 ms':>10} "
+    print(f"{'':37} {'update latency ms':>17} {'curve ms':>8}")
+    print(f"{'requested':>9} {'achieved':>9} {'blocks':>7} {'lost':>5} {'p50':>8} {'p99':>8} {'p99':>8} "
           f"{'sustained':>9}  CPU % of a core: " + " ".join(f"{n[:10]:>10}" for n in names) + "      bench")
     best = 0.0
     with NodeSet(specs, out / "logs") as nodes:
@@ -148,18 +171,14 @@ def main() -> int:
                 d = dict(diag)
             window = [(s, w) for s, w in states if t0 <= w <= t1]
             achieved = (window[-1][0] - window[0][0]) / (window[-1][1] - window[0][1]) if len(window) > 1 else 0.0
-            cs = np.array([c for c in curves if c[1] >= t0])
-            lat = []
-            for s, w in window:
-                later = cs[cs[:, 0] >= s - 1e-9] if cs.size else cs
-                if later.size:
-                    lat.append(1e3 * (later[0, 1] - w))
-            lat = np.array(lat) if lat else np.array([np.nan])
+            lat = latencies(window, [u for u in updates if u[1] >= t0])
+            curve_lat = latencies(window, [c for c in curves if c[1] >= t0])
             lost = d.get("blocks_lost", -1)
             ok = lost == 0 and achieved >= 0.95 * factor
             best = max(best, factor) if ok else best
             print(f"{factor:9g} {achieved:9.1f} {d.get('blocks_received', 0):7d} {lost:5d} "
-                  f"{np.percentile(lat, 50):10.1f} {np.percentile(lat, 99):10.1f} {'yes' if ok else 'no':>9}  "
+                  f"{np.percentile(lat, 50):8.1f} {np.percentile(lat, 99):8.1f} {np.percentile(curve_lat, 99):8.1f} "
+                  f"{'yes' if ok else 'no':>9}  "
                   f"                 " + " ".join(f"{c:10.0f}" for c in cpu), flush=True)
             nodes.check()
         executor.shutdown(timeout_sec=2.0)

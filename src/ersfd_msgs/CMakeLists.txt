@@ -16,6 +16,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/CriticalSpeed.msg"
   "msg/TheoryCurve.msg"
   "msg/AmplitudeFrequencyCurve.msg"
+  "msg/AmplitudeFrequencyCurveUpdate.msg"
   "action/RunUp.action"
   DEPENDENCIES std_msgs builtin_interfaces action_msgs
 )

@@ -9,9 +9,10 @@ from rclpy.action import ActionClient
 from action_msgs.msg import GoalStatus
 
 from ersfd_msgs.action import RunUp
-from ersfd_msgs.msg import RigState
+from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, RigState
 from ersfd_rig.launcher import NodeSet, rig_nodes
-from ersfd_rig.nodes._common import STATE_QOS
+from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
+from ersfd_rig.nodes.analysis import UPDATE_QOS
 from ros_harness import wait_until
 
 NODE_NAMES = ("simulator", "ramp_controller", "analysis")
@@ -94,6 +95,45 @@ def test_cancelled_run_up_holds_speed_and_returns_a_partial_result(ros, rig):
     assert max(result.curve.speeds) <= held + 0.5   # ends at the hold (speed grid cells of 0.1 rad/s)
     time.sleep(1.0)                                  # 5 s of simulated time at real-time factor >= 5
     assert states.messages[-1].speed == pytest.approx(held, abs=1e-9)
+
+
+def stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def test_curve_updates_rebuild_the_published_curve(ros, rig):
+    """Merging the changed cells of the AmplitudeFrequencyCurveUpdates of a run-up up to a full
+    curve's stamp, as a client would, gives exactly that AmplitudeFrequencyCurve, cell by cell."""
+    node, _, client = rig
+    updates = ros.collect("amplitude_frequency_curve_updates", AmplitudeFrequencyCurveUpdate, qos=UPDATE_QOS,
+                          node=node)
+    curves = ros.collect("amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS, node=node)
+    goal = RunUp.Goal(start_speed=60.0, end_speed=70.0, ramp_rate=2.0)
+    handle = ros.wait_future(client.send_goal_async(goal), 10.0, "goal response")
+    assert handle.accepted
+    wrapped = ros.wait_future(handle.get_result_async(), 60.0, "run-up result")
+    assert wrapped.result.success, wrapped.result.message
+    time.sleep(0.5)            # the rig holds 70 rad/s: curves and updates go on (that cell grows)
+    curve = curves.messages[-1]
+    wait_until(lambda: stamp_ns(updates.messages[-1]) >= stamp_ns(curve), 10.0, "updates past the last curve")
+    i = max(k for k, u in enumerate(updates.messages) if u.sequence == 0)    # this run's first update
+    run = [u for u in updates.messages[i:] if stamp_ns(u) <= stamp_ns(curve)]
+    assert [u.sequence for u in run] == list(range(len(run)))               # none missed
+    assert len(run) > 10                                                    # live, not one at the end
+    held = {}
+    for u in run:
+        assert list(u.cells) == sorted(u.cells) and len(u.speeds) == len(u.cells) == len(u.revolution_counts)
+        assert u.speed_resolution == 0.1
+        for j, cell in enumerate(u.cells):
+            held[cell] = (u.speeds[j], u.revolution_counts[j],
+                          [(c.amplitude_1x[j], c.phase_1x[j], c.amplitude_2x[j], c.phase_2x[j]) for c in u.channels])
+    cells = sorted(held)
+    assert [held[c][0] for c in cells] == list(curve.speeds)
+    assert 60.0 <= curve.speeds[0] and curve.speeds[-1] <= 70.1 and len(cells) > 50
+    for k, ch in enumerate(curve.channels):
+        assert [held[c][2][k] for c in cells] == list(zip(ch.amplitude_1x, ch.phase_1x, ch.amplitude_2x,
+                                                          ch.phase_2x))
+    assert sum(held[c][1] for c in cells) == run[-1].revolutions
 
 
 def test_nodes_shut_down_cleanly_on_sigint(node_set):

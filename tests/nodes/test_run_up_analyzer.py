@@ -98,3 +98,41 @@ def test_bad_block_is_rejected_with_its_name():
         an.feed(0.0, -1.0, np.zeros((2, 10)), np.zeros(10), np.zeros(10))
     with pytest.raises(ValueError, match="displacements: must be finite"):
         an.feed(0.0, FS, np.full((2, 10), np.nan), np.zeros(10), np.zeros(10))
+
+
+def test_updates_carry_exactly_the_changed_cells():
+    """Replacing cells with each take_update() as they come rebuilds curve() exactly; the
+    sequence counts from 0 per curve, and reset starts a new one."""
+    def signal(phi, omega):
+        return np.vstack([40e-6 * np.cos(phi - 0.3), 20e-6 * np.cos(2 * phi)])
+
+    an = RunUpAnalyzer(["a", "b"], speed_resolution=0.5)
+    assert an.take_update() is None                     # nothing fed, nothing changed
+    held, sequences, sizes = {}, [], []
+    for b in blocks(4.0, 90.0, 100.0, signal, 2):
+        an.feed(**b)
+        update = an.take_update()
+        if update is None:
+            continue
+        sequences.append(update.sequence)
+        sizes.append(update.cells.size)
+        assert update.t_end == pytest.approx(b["t0"] + (BLOCK - 1) / FS, abs=1e-12)
+        for j, cell in enumerate(update.cells.tolist()):
+            assert np.floor(update.speeds[j] / 0.5) == cell
+            held[cell] = (update.speeds[j], update.counts[j], [c.amplitude_1x[j] for c in update.channels],
+                          [c.phase_2x[j] for c in update.channels])
+    assert an.take_update() is None                     # taken: nothing changed since
+    assert sequences == list(range(len(sequences))) and len(sequences) > 50
+    assert max(sizes) <= 2                              # one block of a ramp touches one or two cells
+    speeds, channels = an.curve()
+    cells = sorted(held)
+    np.testing.assert_array_equal([held[c][0] for c in cells], speeds)
+    assert sum(held[c][1] for c in cells) == an.revolutions
+    for k, ch in enumerate(channels):
+        np.testing.assert_array_equal([held[c][2][k] for c in cells], ch.amplitude_1x)
+        np.testing.assert_array_equal([held[c][3][k] for c in cells], ch.phase_2x)
+    an.reset()
+    assert an.take_update() is None
+    for b in blocks(0.5, 90.0, 91.0, signal, 2):
+        an.feed(**b)
+    assert an.take_update().sequence == 0               # a new curve's first update

@@ -1,7 +1,7 @@
 # Amplitude-frequency (Bode) curve of a run: measured order-tracked data, detected critical
 # speeds and the model's steady-state theory curves.
 
-std_msgs/Header header              # stamp: time the curve was computed
+std_msgs/Header header              # stamp: simulated time of the newest probe sample included
 
 string source                       # 1, where the data came from, e.g. "run_up", "recording:<path>"
 float64[] speeds                    # rad/s, speed grid of the measured data (ascending in a run-up)

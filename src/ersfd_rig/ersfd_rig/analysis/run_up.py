@@ -16,6 +16,8 @@ Per block (all channels on one time base, sample k at ``t0 + k / sample_rate``):
 3. On request (:meth:`RunUpAnalyzer.result`) the critical speeds of every channel's 1X curve
    are found with API 684 half-power amplification factors and separation margins against the
    operating speed range (:func:`~ersfd_rig.analysis.curve_features.find_critical_speeds`).
+4. :meth:`RunUpAnalyzer.take_update` gives only the grid cells changed since it was last called:
+   the analysis node publishes those at once, and the whole curve (step 3) less often.
 
 A gap in the block ``sequence`` counts the missing blocks as lost and restarts the tracker, so
 no revolution is integrated across missing samples.
@@ -118,6 +120,26 @@ class RunUpResult:
         }
 
 
+@dataclass(frozen=True)
+class CurveUpdate:
+    """The grid cells of the curve that changed since the previous update (:meth:`RunUpAnalyzer.take_update`).
+
+    ``sequence`` counts the updates of this curve from 0 (0: a new curve, drop what you hold);
+    ``cells`` are grid indices (cell i covers [i, i + 1) * speed_resolution rad/s), ascending;
+    ``speeds`` rad/s and ``channels`` as :meth:`RunUpAnalyzer.curve` gives them for those cells;
+    ``counts`` revolutions per cell; ``revolutions`` in the whole curve; ``t_end`` s, newest sample.
+    """
+
+    sequence: int
+    speed_resolution: float
+    cells: np.ndarray
+    speeds: np.ndarray
+    counts: np.ndarray
+    channels: tuple[ChannelCurve, ...]
+    revolutions: int
+    t_end: float | None
+
+
 class RunUpAnalyzer:
     """Streaming run-up analysis of proximity-probe blocks (module docstring).
 
@@ -145,6 +167,8 @@ class RunUpAnalyzer:
         """Forget everything fed so far (a new run starts)."""
         self._tracker = self._new_tracker()
         self._cells: dict[int, list] = {}   # cell -> [count, sum omega, sum vectors (n_ch, n_orders)]
+        self._changed: set[int] = set()     # cells changed since the last take_update()
+        self._updates = 0                   # updates taken since reset
         self.first_sequence: int | None = None   # sequence of the first block fed since reset
         self.last_sequence: int | None = None
         self._last_vectors: np.ndarray | None = None
@@ -193,6 +217,7 @@ class RunUpAnalyzer:
 
     def _accumulate(self, omega: np.ndarray, vectors: np.ndarray) -> None:
         cells = np.floor(omega / self.speed_resolution).astype(np.int64)
+        self._changed.update(cells.tolist())
         for cell, w, v in zip(cells.tolist(), omega, vectors):
             acc = self._cells.get(cell)
             if acc is None:
@@ -210,18 +235,36 @@ class RunUpAnalyzer:
 
     def curve(self) -> tuple[np.ndarray, tuple[ChannelCurve, ...]]:
         """(speeds rad/s ascending, per-channel curves) accumulated so far."""
-        keys = sorted(self._cells)
+        speeds, _, channels = self._points(sorted(self._cells))
+        return speeds, channels
+
+    def take_update(self) -> CurveUpdate | None:
+        """The cells changed since the last call (or since reset), or None if none did."""
+        if not self._changed:
+            return None
+        keys = sorted(self._changed)
+        self._changed.clear()
+        speeds, counts, channels = self._points(keys)
+        update = CurveUpdate(sequence=self._updates, speed_resolution=self.speed_resolution,
+                             cells=np.array(keys, dtype=np.int64), speeds=speeds, counts=counts,
+                             channels=channels, revolutions=self.revolutions, t_end=self.t_end)
+        self._updates += 1
+        return update
+
+    def _points(self, keys: list[int]) -> tuple[np.ndarray, np.ndarray, tuple[ChannelCurve, ...]]:
+        """(mean speeds rad/s, revolution counts, per-channel curves) of grid cells ``keys``."""
         if not keys:
             empty = np.zeros(0)
-            return empty, tuple(ChannelCurve(n, empty, empty, empty, empty) for n in self.channel_names)
-        counts = np.array([self._cells[k][0] for k in keys], dtype=float)
+            return (empty, np.zeros(0, dtype=np.int64),
+                    tuple(ChannelCurve(n, empty, empty, empty, empty) for n in self.channel_names))
+        counts = np.array([self._cells[k][0] for k in keys], dtype=np.int64)
         speeds = np.array([self._cells[k][1] for k in keys]) / counts
         vectors = np.stack([self._cells[k][2] for k in keys]) / counts[:, None, None]  # (n, C, K)
         channels = tuple(
             ChannelCurve(name, np.abs(vectors[:, c, 0]), _lag_rad(vectors[:, c, 0]),
                          np.abs(vectors[:, c, 1]), _lag_rad(vectors[:, c, 1]))
             for c, name in enumerate(self.channel_names))
-        return speeds, channels
+        return speeds, counts, channels
 
     def result(self) -> RunUpResult:
         """The curve so far with its critical speeds, peaks and block counts."""

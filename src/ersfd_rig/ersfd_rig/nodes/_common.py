@@ -7,6 +7,7 @@ from __future__ import annotations
 import array
 import math
 import sys
+import time
 
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
@@ -25,6 +26,63 @@ STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=Re
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 """The latest value is kept for late joiners (the curve, the speed set-point)."""
+
+
+COALESCE = 0.004
+"""s (wall): how long a draining subscription that found its queue empty waits once for more."""
+DRAIN_LIMIT = 64
+"""Most messages one wake-up of a draining subscription takes (so timers and other topics still run)."""
+
+
+def create_draining_subscription(node, msg_type, topic: str, callback, qos, *, raw: bool = False,
+                                 with_info: bool = False, on_batch=None, coalesce: float = COALESCE,
+                                 limit: int = DRAIN_LIMIT):
+    """A subscription that, once woken, takes every message already queued (up to ``limit``).
+
+    rclpy's executors rebuild the whole wait set in Python for every message they take, one
+    message per subscription per wait: at the rig's rates (1,000 probe blocks per wall second at
+    20x real time, plus forces, state and clock) that rebuild, not the callback, was most of a
+    node's CPU. This takes the queue the way ``rclpy.wait_for_message`` takes a message, so one
+    rebuild serves a burst; and a wake-up that finds nothing behind its first message waits
+    ``coalesce`` s once (sleeping, no CPU) to let a burst build up: latency up to ``coalesce``
+    for one rebuild per ~``coalesce`` x rate messages instead of one per message.
+
+    ``callback(msg)`` (``callback(msg, info)`` with ``with_info``) runs once per message, in
+    order; ``on_batch()``, if given, after the messages of one wake-up.
+    """
+    holder = []
+
+    def take(left: int) -> int:
+        sub = holder[0]
+        while left > 0:
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is None:
+                break
+            callback(*taken) if with_info else callback(taken[0])
+            left -= 1
+        return left
+
+    def take_queued() -> None:
+        left = take(limit - 1)
+        if left == limit - 1 and coalesce > 0:
+            time.sleep(coalesce)
+            take(left)
+        if on_batch is not None:
+            on_batch()
+
+    # rclpy picks message-only or message-and-info delivery from the callback's signature
+    if with_info:
+        def on_message(msg, info):
+            callback(msg, info)
+            take_queued()
+    else:
+        def on_message(msg):
+            callback(msg)
+            take_queued()
+
+    holder.append(node.create_subscription(msg_type, topic, on_message, qos, raw=raw))
+    return holder[0]
 
 
 # --- parameters ------------------------------------------------------------------------------

@@ -14,10 +14,15 @@ Publishes
     depth 1): the measured curve with its critical speeds (API 684 half-power AF; separation
     margin against the rig's ``operation.speed_range``) and the harmonic-balance steady-state
     theory curve of every probe station (``physics.steady_state``, computed once at start).
-    Published every ``curve_period`` (wall s) when new revolutions arrived, but never more often
-    than every 5 times the time one curve takes to compute (a long curve must not starve the
-    probe subscription).
+    Published every ``curve_period`` (wall s, default 0.2) when new revolutions arrived, but never
+    more often than every 5 times the time one curve takes to compute (a long curve must not
+    starve the probe subscription).
     ``header.stamp`` is the simulated time of the newest sample the curve includes.
+    ``amplitude_frequency_curve_updates`` (ersfd_msgs/AmplitudeFrequencyCurveUpdate, reliable,
+    depth 100): the grid cells the newest revolutions changed, right after the probe blocks that
+    completed them are taken (at most every ``update_period`` wall s, default 0.01, and just
+    before every full curve), as map_updates is to /map: the fast path for a client that follows
+    the curve live. Merging the updates up to a full curve's stamp gives that curve exactly.
     ``/diagnostics`` (diagnostic_msgs/DiagnosticArray), with every curve: status ``analysis`` with
     the run's block counts (``blocks_received``, ``blocks_lost``, ``samples_received``,
     ``first_sequence``, ``last_sequence``, ``revolutions``) since the curve started.
@@ -40,16 +45,19 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from ersfd_msgs.msg import (AmplitudeFrequencyCurve, BearingForces, CriticalSpeed, ProbeBlock, ProbeCurve, RigState,
+from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, CriticalSpeed, ProbeBlock, ProbeCurve, RigState,
                             SpeedSetpoint, TheoryCurve)
-from ersfd_rig.analysis.run_up import RunUpResult
-from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS, declare, declare_rig, float_array, run, time_msg
+from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
+from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, create_draining_subscription, declare,
+                                     declare_rig, float_array, run, time_msg)
 from ersfd_rig.views.samples import ForceSample, ProbeBlockData, SetpointSample
 from ersfd_rig.views.session import RunUpSession
 
 SOURCE = "run_up"
-COST_FACTOR = 5.0  # a curve update waits at least this many times its own compute time
+COST_FACTOR = 5.0  # a full curve waits at least this many times its own compute time
+UPDATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def theory_curves(rotor, curve) -> list[TheoryCurve]:
@@ -87,16 +95,33 @@ def critical_speed_message(c) -> CriticalSpeed:
                          separation_margin=-1.0 if c.separation is None else c.separation.margin_percent / 100.0)
 
 
+def probe_curves(channels) -> list[ProbeCurve]:
+    """analysis.run_up.ChannelCurve -> ersfd_msgs/ProbeCurve, one per channel."""
+    return [ProbeCurve(channel_name=c.name, amplitude_1x=float_array(c.amplitude_1x),
+                       phase_1x=float_array(c.phase_1x), amplitude_2x=float_array(c.amplitude_2x),
+                       phase_2x=float_array(c.phase_2x)) for c in channels]
+
+
 def curve_message(result: RunUpResult, theory: list[TheoryCurve], source: str = SOURCE) -> AmplitudeFrequencyCurve:
     """The AmplitudeFrequencyCurve message of an analysis result (stamp: its last sample)."""
     msg = AmplitudeFrequencyCurve(source=source, speeds=float_array(result.speeds), theory=theory)
     if result.t_end is not None:
         msg.header.stamp = time_msg(round(result.t_end * 1e9))
-    msg.channels = [ProbeCurve(channel_name=c.name, amplitude_1x=float_array(c.amplitude_1x),
-                               phase_1x=float_array(c.phase_1x), amplitude_2x=float_array(c.amplitude_2x),
-                               phase_2x=float_array(c.phase_2x)) for c in result.channels]
+    msg.channels = probe_curves(result.channels)
     msg.critical_speeds = [critical_speed_message(c) for c in result.critical_speeds]
     msg.operating_speed = result.operating_range[0] if result.operating_range else 0.0
+    return msg
+
+
+def update_message(update: CurveUpdate, source: str = SOURCE) -> AmplitudeFrequencyCurveUpdate:
+    """The AmplitudeFrequencyCurveUpdate message of an analyzer's changed cells (stamp: its last sample)."""
+    msg = AmplitudeFrequencyCurveUpdate(
+        source=source, sequence=update.sequence, speed_resolution=update.speed_resolution,
+        cells=update.cells.tolist(), speeds=float_array(update.speeds),
+        revolution_counts=update.counts.tolist(), revolutions=update.revolutions,
+        channels=probe_curves(update.channels))
+    if update.t_end is not None:
+        msg.header.stamp = time_msg(round(update.t_end * 1e9))
     return msg
 
 
@@ -116,8 +141,10 @@ class Analysis(Node):
                              1e-4, 100.0, read_only=True)
         prominence = declare(self, "min_prominence", 0.1, "critical-speed peak prominence, fraction of the "
                              "largest amplitude", 1e-3, 0.999, read_only=True)
-        self.curve_period = declare(self, "curve_period", 0.05, "wall time between curve updates, s",
+        self.curve_period = declare(self, "curve_period", 0.2, "wall time between full curves, s",
                                     1e-3, 10.0)
+        self.update_period = declare(self, "update_period", 0.01, "least wall time between curve updates "
+                                     "(changed cells), s; 0: after every batch of probe blocks", 0.0, 10.0)
         lo = declare(self, "theory_speed_min", 0.5 * w1, "lowest speed of the theory curve, rad/s",
                      0.0, 1e5, read_only=True)
         hi = declare(self, "theory_speed_max", 1.5 * w1, "highest speed of the theory curve, rad/s",
@@ -162,16 +189,21 @@ class Analysis(Node):
         self.analyzer = self.session.analyzer
 
         self.curve_pub = self.create_publisher(AmplitudeFrequencyCurve, "amplitude_frequency_curve", LATCHED_QOS)
-        self.create_subscription(ProbeBlock, "probes", self._on_probes, PROBE_QOS)
+        self.update_pub = self.create_publisher(AmplitudeFrequencyCurveUpdate, "amplitude_frequency_curve_updates",
+                                                UPDATE_QOS)
+        create_draining_subscription(self, ProbeBlock, "probes", self._on_probes, PROBE_QOS,
+                                     on_batch=self._publish_update)
         self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, LATCHED_QOS)
-        self.create_subscription(BearingForces, "bearing_forces", self._on_forces, PROBE_QOS)
+        create_draining_subscription(self, BearingForces, "bearing_forces", self._on_forces, PROBE_QOS)
         self.create_subscription(RigState, "rig_state", self._on_state, STATE_QOS)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATE_QOS)
         self._dirty = True
         self._next_publish = 0.0
         self._bad_blocks = 0
         self._last_status = None
+        self._next_update = 0.0
         self._timer = self.create_timer(self.curve_period, self._publish_if_new)
+        self._update_timer = self.create_timer(max(self.update_period, 1e-3), self._publish_update)
         self._publish_if_new()
 
     def _on_set_parameters(self, params) -> SetParametersResult:
@@ -179,6 +211,9 @@ class Analysis(Node):
             if p.name == "curve_period":
                 self._timer.timer_period_ns = int(p.value * 1e9)
                 self.curve_period = float(p.value)
+            elif p.name == "update_period":
+                self._update_timer.timer_period_ns = int(max(p.value, 1e-3) * 1e9)
+                self.update_period = float(p.value)
         return SetParametersResult(successful=True)
 
     def _on_probes(self, msg: ProbeBlock) -> None:
@@ -216,11 +251,23 @@ class Analysis(Node):
         if self.views is not None:
             self.views.close()
 
+    def _publish_update(self, force: bool = False) -> None:
+        """Publish the cells changed since the last update, if any and ``update_period`` passed."""
+        now = time.monotonic()
+        if not force and now < self._next_update:
+            return
+        update = self.analyzer.take_update()
+        if update is None:
+            return
+        self.update_pub.publish(update_message(update))
+        self._next_update = now + self.update_period
+
     def _publish_if_new(self, force: bool = False) -> None:
         now = time.monotonic()
         if not self._dirty or (not force and now < self._next_publish):
             return
         self._dirty = False
+        self._publish_update(force=True)   # the updates are never behind the full curve
         result = self.analyzer.result()
         self.diagnostics_pub.publish(self._diagnostics(result))
         self.curve_pub.publish(curve_message(result, self.theory))

@@ -39,6 +39,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from ersfd_rig.nodes._common import create_draining_subscription
 from ersfd_rig.recording.definitions import DefinitionSource
 from ersfd_rig.recording.metadata import TopicMetadata
 from ersfd_rig.recording.qos import subscription_profile
@@ -127,9 +128,9 @@ class Recorder(Node):
         offers = tuple(from_rclpy(e.qos_profile) for e in endpoints)
         topic = TopicMetadata(name, type_name, "cdr", offers, _type_hash(endpoints))
         self.writer.create_topic(topic, self._definitions.definition(type_name))
-        self._subscriptions_by_topic[name] = self.create_subscription(
-            cls, name, partial(self._on_message, name),
-            to_rclpy(subscription_profile(offers, self._depth)), raw=True)
+        self._subscriptions_by_topic[name] = create_draining_subscription(
+            self, cls, name, partial(self._on_message, name),
+            to_rclpy(subscription_profile(offers, self._depth)), raw=True, with_info=True)
         self.get_logger().info(f"subscribed to {name} ({type_name})")
 
     def _on_message(self, topic: str, data: bytes, info: dict) -> None:
