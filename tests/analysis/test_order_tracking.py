@@ -240,3 +240,86 @@ def test_streaming_throughput_10khz_6_channels_over_100x_real_time():
         tracker.update(t[i:i + block], phi[i:i + block], omega[i:i + block], x[:, i:i + block])
     elapsed = time.perf_counter() - start
     assert duration / elapsed > 100.0, f"only {duration / elapsed:.0f}x real time"
+
+
+# --- the numba kernels against the numpy reference --------------------------------------------
+
+def varying_speed_record(duration=1.5, fs=FS):
+    """A run-up from 20 to 1000 rad/s with a 4 Hz speed wobble: from 500 samples per revolution down
+    to 63, so blocks of 200 samples complete none, one or several revolutions. Six channels: 1X and
+    2X with noise, and one channel that is exactly zero."""
+    t = 3.0 + np.arange(int(duration * fs)) / fs
+    tau = t - t[0]
+    omega = 20.0 + 980.0 * (tau / duration) ** 2 + 15.0 * np.sin(2 * np.pi * 4.0 * tau)
+    phi = 0.77 + np.concatenate(([0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) / fs)))
+    rng = np.random.default_rng(11)
+    x = np.vstack([a * np.cos(phi - p) + 0.3 * a * np.cos(2 * phi - 2 * p) + 1e-7 * rng.standard_normal(t.size)
+                   for a, p in [(8e-5, 0.3), (5e-5, 1.9), (2e-5, 4.0), (1e-4, 5.5), (3e-6, 2.2)]])
+    return t, phi, omega, np.vstack([x, np.zeros(t.size)])
+
+
+def fed_in_blocks(tracker, record, lengths):
+    t, phi, omega, x = record
+    parts, i = [], 0
+    for n in lengths:
+        parts.append(tracker.update(t[i:i + n], phi[i:i + n], omega[i:i + n], x[:, i:i + n]))
+        i += n
+    return parts
+
+
+@pytest.mark.parametrize("lengths", ["1", "7", "200", "10000", "mixed"])
+def test_kernels_equal_the_numpy_reference_block_by_block(lengths):
+    """Revolutions, samples exactly; t_mid, omega_mean, vectors to 1e-12 of the largest value of each
+    (the kernel does numpy's operations in numpy's order: on this platform they agree bit for bit)."""
+    from ersfd_rig.analysis.order_tracking import _NumpyOrderTracker
+
+    record = varying_speed_record()
+    size = record[0].size
+    if lengths == "mixed":
+        rng = np.random.default_rng(5)
+        blocks = [int(n) for n in rng.choice([0, 1, 2, 7, 200, 1333, 10000], size=400)]
+    else:
+        blocks = [int(lengths)] * (size // int(lengths) + 1)
+    ends = np.minimum(np.cumsum(blocks), size)
+    blocks = np.diff(ends, prepend=0)
+    fast = fed_in_blocks(OrderTracker(6, orders=(1, 2, 3)), record, blocks)
+    ref = fed_in_blocks(_NumpyOrderTracker(6, orders=(1, 2, 3)), record, blocks)
+    per_block = [len(p) for p in ref]
+    assert [len(p) for p in fast] == per_block
+    if lengths in ("200", "mixed"):
+        assert 0 in per_block and max(per_block) >= 2     # blocks that close none and several
+    a, b = OrderTrackResult.concatenate(fast), OrderTrackResult.concatenate(ref)
+    assert len(b) > 75
+    assert np.array_equal(a.revolution, b.revolution) and np.array_equal(a.samples, b.samples)
+    for name in ("t_mid", "omega_mean", "vectors"):
+        got, want = getattr(a, name), getattr(b, name)
+        assert got.dtype == want.dtype and got.shape == want.shape
+        assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want)), name
+
+
+def test_kernels_raise_what_the_reference_raises():
+    from ersfd_rig.analysis.order_tracking import _NumpyOrderTracker
+
+    t = np.arange(0.0, 0.05, 1.0 / FS)
+    phi = 300.0 * t     # 0.03 rad per sample, then a jump past two keyphasor events
+    phi[300:] += 4.0 * np.pi
+    x = probe_signals(phi)
+    messages = []
+    for cls in (OrderTracker, _NumpyOrderTracker):
+        tracker = cls(2)
+        tracker.update(t[:200], phi[:200], t[:200] * 0 + 300.0, x[:, :200])
+        with pytest.raises(ValueError, match="^phi: advances past two keyphasor events") as err:
+            tracker.update(t[200:], phi[200:], t[200:] * 0 + 300.0, x[:, 200:])
+        messages.append(str(err.value))
+    assert messages[0] == messages[1]
+
+
+def test_lists_and_strided_arrays_give_what_contiguous_arrays_give():
+    t, phi, omega = ramp(50.0, 90.0, 0.5)
+    x = probe_signals(phi)
+    wide = np.repeat(x, 2, axis=0)[::2]    # the same values, every other row of a wider array
+    assert np.array_equal(wide, x) and not wide.flags.c_contiguous
+    ref = track_orders(t, phi, omega, x)
+    for args in [(t.tolist(), phi.tolist(), omega.tolist(), x.tolist()), (t, phi, omega, wide)]:
+        res = track_orders(*args)
+        assert np.array_equal(res.vectors, ref.vectors) and np.array_equal(res.t_mid, ref.t_mid)

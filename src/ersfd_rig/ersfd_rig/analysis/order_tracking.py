@@ -19,6 +19,9 @@ time after the keyphasor, i.e. on a polar plot it is measured against rotation. 
 amplitude is |C_k|, the peak-to-peak amplitude 2 |C_k| (what machinery monitors display).
 
 Forward/backward components of a probe pair and probe-to-machine rotation: ``orbit.py``.
+
+A block's checks, demodulation and integrals run in numba kernels (``_order_tracking_kernels``),
+which repeat the numpy reference (``_NumpyOrderTracker``) operation by operation.
 """
 
 from __future__ import annotations
@@ -28,10 +31,12 @@ from typing import Sequence
 
 import numpy as np
 
+from . import _order_tracking_kernels as _kernels
 from ._validate import finite_array, monotonic, positive, same_length
 from .curve_features import BodeCurve
 
 TWO_PI = 2.0 * np.pi
+_NO_SAMPLE = np.zeros(0)  # the kernel's previous sample when there is none
 
 
 @dataclass(frozen=True)
@@ -210,7 +215,7 @@ class OrderTracker:
                 f"channel_names: {len(channel_names)} names for {self.n_channels} channels"
             )
         self.channel_names = tuple(str(n) for n in channel_names)
-        self._k = np.asarray(self.orders, dtype=float)[:, None]
+        self._k = np.asarray(self.orders, dtype=float)
         self._last = None  # (t, phi, omega, x(n_channels,)) of the last sample seen
         self._next_m = 0  # index of the next boundary to find: 2 pi next_m > last phi
         self._open = None  # index m of the open revolution, or None before the first boundary
@@ -228,6 +233,42 @@ class OrderTracker:
             omega: (n,) shaft speed, rad/s.
             channels: (n_channels, n) displacements, m.
         """
+        t, phi, omega, x = self._checked(t, phi, omega, channels)
+        if t.size == 0:
+            return OrderTrackResult.empty(self.orders, self.channel_names)
+        last = self._last
+        if last is None:
+            self._start(phi[0], t[0])
+        else:
+            lt, lphi, _, _ = last
+            if not t[0] > lt:
+                raise ValueError(f"t: block starts at {t[0]!r} s, not after the last sample {lt!r} s")
+            if phi[0] < lphi:
+                raise ValueError(
+                    f"phi: block starts at {phi[0]!r} rad, behind the last sample {lphi!r} rad"
+                )
+        self._last = (t[-1], phi[-1], omega[-1], x[:, -1].copy())
+        if last is None and t.size < 2:
+            return OrderTrackResult.empty(self.orders, self.channel_names)
+        return self._step(t, phi, omega, x, last)
+
+    def _checked(self, t, phi, omega, channels):
+        """The block as float64 arrays (t, phi, omega, x); raises as :meth:`_checked_fully`.
+
+        A block that is already C-contiguous float64 arrays of matching shapes has its values
+        checked by a kernel; anything else, or a block that fails, goes through the full checks.
+        """
+        block = (t, phi, omega, channels)
+        if all(type(a) is np.ndarray and a.dtype == np.float64 and a.flags.c_contiguous for a in block):
+            n = t.size
+            if (t.ndim == phi.ndim == omega.ndim == 1 and phi.size == omega.size == n
+                    and channels.shape == (self.n_channels, n)
+                    and _kernels.block_is_valid(t, phi, omega, channels)):
+                return block
+        return self._checked_fully(t, phi, omega, channels)
+
+    def _checked_fully(self, t, phi, omega, channels):
+        """Every check of the block's arguments, raising ValueError naming the argument."""
         t = finite_array("t", t, ndim=1)
         phi = finite_array("phi", phi, ndim=1)
         omega = finite_array("omega", omega, ndim=1)
@@ -239,27 +280,34 @@ class OrderTracker:
         same_length("t", t.size, phi=phi, omega=omega, channels=x)
         monotonic("t", t, strict=True)
         monotonic("phi", phi, strict=False)
-        if t.size == 0:
-            return OrderTrackResult.empty(self.orders, self.channel_names)
-        if self._last is None:
-            self._start(phi[0], t[0])
-            off = 0
-        else:
-            lt, lphi, lw, lx = self._last
-            if not t[0] > lt:
-                raise ValueError(f"t: block starts at {t[0]!r} s, not after the last sample {lt!r} s")
-            if phi[0] < lphi:
-                raise ValueError(
-                    f"phi: block starts at {phi[0]!r} rad, behind the last sample {lphi!r} rad"
-                )
+        return t, phi, omega, x
+
+    def _step(self, t, phi, omega, x, last) -> OrderTrackResult:
+        """The revolutions a checked block completes (``last``: the sample before it, or None)."""
+        joined = last is not None
+        lt, lphi, lw, lx = last if joined else (0.0, 0.0, 0.0, _NO_SAMPLE)
+        (ok, revolution, t_mid, omega_mean, vectors, samples, acc_x, acc_w, acc_n, closed,
+         t_closed) = _kernels.track_block(
+            np.ascontiguousarray(t), np.ascontiguousarray(phi), np.ascontiguousarray(omega),
+            np.ascontiguousarray(x), lt, lphi, lw, lx, joined, self._k, self._next_m, self._open is not None,
+            self._t_open, self._acc_x, self._acc_w, self._acc_n)
+        if not ok:
+            return self._numpy_step(t, phi, omega, x, last)   # raises the error with its message
+        self._acc_x, self._acc_w, self._acc_n = acc_x, acc_w, acc_n
+        if closed >= self._next_m:
+            self._open, self._t_open, self._next_m = closed, t_closed, closed + 1
+        return OrderTrackResult(self.orders, self.channel_names, revolution, t_mid, omega_mean, vectors, samples)
+
+    def _numpy_step(self, t, phi, omega, x, last) -> OrderTrackResult:
+        """:meth:`_step` in numpy: the reference the kernel follows operation by operation."""
+        off = 0
+        if last is not None:
+            lt, lphi, lw, lx = last
             t = np.concatenate(([lt], t))
             phi = np.concatenate(([lphi], phi))
             omega = np.concatenate(([lw], omega))
             x = np.concatenate((lx[:, None], x), axis=1)
             off = 1
-        self._last = (t[-1], phi[-1], omega[-1], x[:, -1].copy())
-        if t.size < 2:
-            return OrderTrackResult.empty(self.orders, self.channel_names)
         return self._process(t, phi, omega, x, off)
 
     def _start(self, phi0: float, t0: float) -> None:
@@ -299,9 +347,10 @@ class OrderTracker:
         f = (b - phi[seg]) / dphi[seg]
         t_b = t[seg] + f * dt[seg]
 
-        demod = np.exp(-1j * self._k * phi[None, :])  # (K, N)
+        k = self._k[:, None]
+        demod = np.exp(-1j * k * phi[None, :])  # (K, N)
         x_b = x[:, seg] + f * (x[:, seg + 1] - x[:, seg])  # (C, M)
-        demod_b = np.exp(-1j * self._k * b[None, :])  # (K, M)
+        demod_b = np.exp(-1j * k * b[None, :])  # (K, M)
         int_x = _revolution_integrals(
             x[:, None, :] * demod[None], x_b[:, None, :] * demod_b[None], dphi, seg, f, self._acc_x
         )  # (C, K, M+1)
@@ -328,6 +377,14 @@ class OrderTracker:
         if ms.size:
             self._open, self._t_open, self._next_m = int(ms[-1]), float(t_b[-1]), int(ms[-1]) + 1
         return result
+
+
+class _NumpyOrderTracker(OrderTracker):
+    """An :class:`OrderTracker` computed in numpy alone: the reference its kernels follow (tests and
+    ``bench/bench_analysis.py`` compare against it). Same state, checks and error messages."""
+
+    _checked = OrderTracker._checked_fully
+    _step = OrderTracker._numpy_step
 
 
 def track_orders(
