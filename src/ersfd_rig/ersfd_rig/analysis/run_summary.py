@@ -1,0 +1,184 @@
+"""The figures of one run-up: what ``ersfd-rig run-up`` and ``ersfd-rig analyze`` both report.
+
+:func:`summarize` turns a measured :class:`~ersfd_rig.analysis.run_up.RunUpResult` into a
+:class:`RunSummary`. The two commands normalise their inputs to a RunUpResult first: ``analyze``
+runs the offline analysis of a recording, ``run-up`` rebuilds the live analysis node's result
+from the curve in its message (:func:`result_of_curve`). The figures therefore come from one
+rule; each command then only names them as its JSON always has.
+
+Figures (speeds rad/s unless named rpm, amplitudes m 0-peak unless named pk-pk):
+- Omega_1 = omega / w1: the paper's dimensionless speed, w1 the first forward synchronous
+  critical speed without oil film (eq. 24).
+- 1X pk-pk amplitude in um = 2e6 x the 0-peak amplitude (m) of the order-tracked 1X vector.
+- Critical speeds with their API 684 amplification factor and separation margin, as
+  :func:`~ersfd_rig.analysis.curve_features.find_critical_speeds` found them on the curve.
+- Peak per channel: :class:`~ersfd_rig.analysis.run_up.ChannelPeak` (the highest critical
+  speed peak, else the largest point), against the theory's peak of that channel:
+  error = 100 (measured - theory) / theory, %, for its speed and its amplitude.
+- Block counts: published = received + lost (lost: the gaps in the block sequence).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ._validate import positive
+from .curve_features import CriticalSpeed, rad_s_to_rpm
+from .run_up import ChannelCurve, ChannelPeak, RunUpAnalyzer, RunUpResult
+
+PP_UM_PER_M = 2e6    # um pk-pk per m 0-peak
+BOTH = "both"        # direction of the whole curve (the analysis node's), as opposed to "run_up"/"run_down"
+
+
+def margin_range(speed_range) -> tuple[float, float] | None:
+    """The operating range (N_min, N_max), rad/s, of the separation margins; None when the rig
+    sets none (``operation.speed_range`` with N_min = 0)."""
+    lo, hi = (float(v) for v in speed_range)
+    return (lo, hi) if lo > 0 else None
+
+
+class _GivenCurve(RunUpAnalyzer):
+    """A RunUpAnalyzer holding a curve it did not accumulate: its ``result()`` applies the
+    analyzer's own rules (critical speeds, channel peaks) to that curve."""
+
+    def __init__(self, speeds: np.ndarray, channels: tuple[ChannelCurve, ...], operating_range, **options):
+        super().__init__([c.name for c in channels], operating_range, **options)
+        self._given = (speeds, channels)
+
+    def curve(self) -> tuple[np.ndarray, tuple[ChannelCurve, ...]]:
+        return self._given
+
+
+def result_of_curve(speeds, channels: Sequence[ChannelCurve], operating_range: tuple[float, float] | None = None,
+                    *, revolutions: int = 0, blocks_received: int = 0, blocks_lost: int = 0,
+                    samples_received: int = 0, t_end: float | None = None, **analyzer_options) -> RunUpResult:
+    """The RunUpResult of a curve accumulated elsewhere (the live analysis node's, from its message).
+
+    ``speeds`` (n,) rad/s ascending and ``channels`` as :meth:`RunUpAnalyzer.curve` gives them;
+    critical speeds (against ``operating_range``, rad/s) and channel peaks are found by
+    :meth:`RunUpAnalyzer.result`, so they equal the node's when ``analyzer_options``
+    (``min_prominence``) are the node's. The counts are copied as given.
+    """
+    speeds = np.asarray(speeds, dtype=float)
+    channels = tuple(channels)
+    for ch in channels:
+        if ch.amplitude_1x.shape != speeds.shape:
+            raise ValueError(f"channels: {ch.name} has {ch.amplitude_1x.size} points, speeds has {speeds.size}")
+    analyzer = _GivenCurve(speeds, channels, operating_range, **analyzer_options)
+    analyzer.revolutions, analyzer.blocks_received, analyzer.blocks_lost = revolutions, blocks_received, blocks_lost
+    analyzer.samples_received, analyzer.t_end = samples_received, t_end
+    return analyzer.result()
+
+
+def _error_percent(measured: float, theory: float) -> float | None:
+    """100 (measured - theory) / theory, %; None when the theory value is not > 0."""
+    return 100.0 * (measured - theory) / theory if theory > 0 else None
+
+
+@dataclass(frozen=True)
+class TheoryPeak:
+    """Largest steady-state theory response of one channel: ``speed`` rad/s, ``amplitude`` m 0-peak."""
+
+    speed: float
+    amplitude: float
+
+
+@dataclass(frozen=True)
+class CriticalFigures:
+    """One critical speed of the curve of ``direction`` (``BOTH``, ``"run_up"`` or ``"run_down"``)."""
+
+    direction: str
+    critical: CriticalSpeed   # speed rad/s, peak m 0-peak, half-power speeds, AF, separation margin
+    omega_1: float            # Omega_1 = speed / w1
+    peak_pp_um: float         # um pk-pk
+
+
+@dataclass(frozen=True)
+class PeakFigures:
+    """The largest 1X response of one channel, measured and (if known) in theory."""
+
+    peak: ChannelPeak
+    speed_rpm: float
+    omega_1: float                          # speed / w1
+    amplitude_pp_um: float                  # um pk-pk
+    theory: TheoryPeak | None
+    theory_omega_1: float | None            # theory.speed / w1
+    theory_pp_um: float | None              # um pk-pk
+    speed_error_percent: float | None       # 100 (measured - theory) / theory speed
+    amplitude_error_percent: float | None   # 100 (measured - theory) / theory amplitude (None: theory 0)
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """The figures of a run-up (see the module docstring)."""
+
+    w1: float                                   # rad/s
+    w1_rpm: float
+    operating_range: tuple[float, float] | None  # rad/s, of the separation margins
+    speed_range: tuple[float, float] | None     # rad/s, lowest and highest measured curve point
+    directions: tuple[str, ...]                 # ramp directions with a curve of their own, sorted
+    critical_speeds: tuple[CriticalFigures, ...]  # the whole curve's (BOTH) first, then each direction's
+    peaks: tuple[PeakFigures, ...]              # one per channel, in the result's order
+    revolutions: int
+    blocks_received: int
+    blocks_lost: int
+    samples_received: int                       # per channel
+
+    def critical_speeds_of(self, direction: str = BOTH) -> tuple[CriticalFigures, ...]:
+        return tuple(c for c in self.critical_speeds if c.direction == direction)
+
+    @property
+    def blocks_published(self) -> int:
+        return self.blocks_received + self.blocks_lost
+
+    @property
+    def samples_per_block(self) -> int:
+        return self.samples_received // self.blocks_received if self.blocks_received else 0
+
+    @property
+    def samples_lost(self) -> int:
+        """Per channel, counting a lost block as the mean received one."""
+        return self.blocks_lost * self.samples_per_block
+
+
+def _critical(direction: str, c: CriticalSpeed, w1: float) -> CriticalFigures:
+    return CriticalFigures(direction=direction, critical=c, omega_1=c.speed / w1,
+                           peak_pp_um=PP_UM_PER_M * c.peak_amplitude)
+
+
+def _peak(p: ChannelPeak, theory: TheoryPeak | None, w1: float) -> PeakFigures:
+    return PeakFigures(
+        peak=p, speed_rpm=float(rad_s_to_rpm(p.speed)), omega_1=p.speed / w1,
+        amplitude_pp_um=PP_UM_PER_M * p.amplitude, theory=theory,
+        theory_omega_1=None if theory is None else theory.speed / w1,
+        theory_pp_um=None if theory is None else PP_UM_PER_M * theory.amplitude,
+        speed_error_percent=None if theory is None else _error_percent(p.speed, theory.speed),
+        amplitude_error_percent=None if theory is None else _error_percent(p.amplitude, theory.amplitude))
+
+
+def summarize(result: RunUpResult, w1: float, theory: Mapping[str, TheoryPeak] | None = None,
+              directions: Mapping[str, RunUpResult] | None = None) -> RunSummary:
+    """The figures of a run-up.
+
+    Args:
+        result: the measured curve of the whole run (the analysis node's result).
+        w1: first forward synchronous critical speed without film, rad/s (> 0, eq. 24).
+        theory: channel name -> its theory peak (channels not in it get no comparison).
+        directions: ramp direction -> the result of that direction's revolutions alone.
+    """
+    w1 = positive("w1", w1, "rad/s")
+    theory = theory or {}
+    directions = dict(sorted((directions or {}).items()))
+    if BOTH in directions:
+        raise ValueError(f"directions: {BOTH!r} names the whole curve; got directions {list(directions)}")
+    criticals = [_critical(d, c, w1) for d, res in [(BOTH, result), *directions.items()] for c in res.critical_speeds]
+    speeds = np.asarray(result.speeds, dtype=float)
+    return RunSummary(
+        w1=w1, w1_rpm=float(rad_s_to_rpm(w1)), operating_range=result.operating_range,
+        speed_range=(float(speeds.min()), float(speeds.max())) if speeds.size else None,
+        directions=tuple(directions), critical_speeds=tuple(criticals),
+        peaks=tuple(_peak(p, theory.get(p.name), w1) for p in result.peaks),
+        revolutions=result.revolutions, blocks_received=result.blocks_received,
+        blocks_lost=result.blocks_lost, samples_received=result.samples_received)
