@@ -2,15 +2,25 @@
 
 - Tests import the working tree: src/ersfd_rig goes first on sys.path.
 - Every test session gets its own ROS 2 domain on loopback only, chosen before anything
-  imports rclpy, so two runs on one machine never hear each other. CI may fix the domain by
+  imports rclpy, so two runs on one machine never hear each other: the session holds a lock
+  file on the domain it picked (another session skips it even before either has a DDS
+  participant up) and the domain's discovery port must be free. CI may fix the domain by
   setting ROS_DOMAIN_ID itself.
+- Every test module starts with no child process of the session alive: a node process that
+  outlived the test that started it would talk on the domain to the next one (fails loudly).
+- A failed test's report says which source, message or built-interface files changed since the
+  session started: node processes started after such a change run other code than the test's
+  own process imported.
 - The `ros` fixture (see tests/ros/ros_harness.py) starts an rclpy context and waits on real
   messages with timeouts.
 """
+import fcntl
 import os
 import random
 import socket
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 import pytest
@@ -23,6 +33,21 @@ sys.path.insert(1, str(REPO / 'tests' / 'ros'))
 # port 7400 + 250 d + 10. Domains above 101 would collide with Linux ephemeral ports.
 _RTPS_PORT_BASE, _RTPS_DOMAIN_GAIN, _RTPS_UNICAST_OFFSET = 7400, 250, 10
 DOMAIN_ID_RANGE = range(1, 102)
+DOMAIN_LOCKS = Path(tempfile.gettempdir()) / 'ersfd_rig_test_domains'
+_held_locks = []   # open lock files: each lock lasts as long as this process
+
+
+def claim_domain(domain_id):
+    """Take this process's exclusive lock on the domain's lock file; False if another process holds it."""
+    DOMAIN_LOCKS.mkdir(exist_ok=True)
+    fd = os.open(DOMAIN_LOCKS / f'{domain_id}.lock', os.O_CREAT | os.O_RDWR, 0o666)   # not inherited
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        return False
+    _held_locks.append(fd)
+    return True
 
 
 def _domain_looks_free(domain_id):
@@ -37,13 +62,14 @@ def _domain_looks_free(domain_id):
 
 
 def pick_domain_id(rng=random.SystemRandom()):
-    """A random ROS domain id in 1..101 whose discovery port is not taken on this machine."""
+    """A random ROS domain id in 1..101, claimed (claim_domain) and with its discovery port free."""
     candidates = list(DOMAIN_ID_RANGE)
     rng.shuffle(candidates)
     for domain_id in candidates:
-        if _domain_looks_free(domain_id):
+        if _domain_looks_free(domain_id) and claim_domain(domain_id):
             return domain_id
-    return candidates[0]
+    raise RuntimeError(f'no free ROS domain in {DOMAIN_ID_RANGE.start}..{DOMAIN_ID_RANGE.stop - 1} '
+                       f'(locks in {DOMAIN_LOCKS}); set ROS_DOMAIN_ID to choose one')
 
 
 if 'ROS_DOMAIN_ID' not in os.environ:
@@ -54,6 +80,78 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 def pytest_report_header(config):
     return (f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
             f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}")
+
+
+CHILD_EXIT_GRACE = 10.0   # s a child process still shutting down when a module starts may take to exit
+
+
+def _live_children(pid):
+    """(pid, command line) of the live (not zombie) descendants of process ``pid``, from /proc."""
+    found, todo = [], [pid]
+    while todo:
+        parent = todo.pop()
+        try:
+            tasks = os.listdir(f'/proc/{parent}/task')
+        except OSError:
+            continue
+        for tid in tasks:
+            try:
+                children = Path(f'/proc/{parent}/task/{tid}/children').read_text().split()
+            except OSError:
+                continue
+            for child in map(int, children):
+                todo.append(child)
+                try:
+                    state = Path(f'/proc/{child}/stat').read_text().rsplit(')', 1)[1].split()[0]
+                    cmdline = Path(f'/proc/{child}/cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
+                except OSError:
+                    continue   # gone meanwhile
+                if state != 'Z':
+                    found.append((child, cmdline.strip()))
+    return found
+
+
+@pytest.fixture(autouse=True, scope='module')
+def no_child_process_left():
+    """Fail a module that starts while a child process of the session (a node) still runs
+    CHILD_EXIT_GRACE s after the previous module ended."""
+    deadline = time.monotonic() + CHILD_EXIT_GRACE
+    while (left := _live_children(os.getpid())) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    if left:
+        pytest.fail(f'{len(left)} child process(es) of the test session still running at the start of this '
+                    f'module, on ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}: '
+                    + '; '.join(f'{pid}: {cmd[:200]}' for pid, cmd in left), pytrace=False)
+    yield
+
+
+WATCHED = ((REPO / 'src' / 'ersfd_rig' / 'ersfd_rig', '*.py'), (REPO / 'src' / 'ersfd_msgs', '*.msg'),
+           (REPO / 'src' / 'ersfd_msgs', '*.action'), (REPO / 'ros2_ws' / 'install' / 'ersfd_msgs', '*.so'))
+_session_start = time.time()
+
+
+def changed_since_session_start():
+    """Watched files (rig code, interface definitions, built interface libraries) modified or added
+    since this session started, as paths relative to the repository."""
+    changed = []
+    for root, pattern in WATCHED:
+        for path in root.rglob(pattern):
+            try:
+                if path.stat().st_mtime > _session_start:
+                    changed.append(str(path.relative_to(REPO)))
+            except OSError:
+                pass
+    return sorted(changed)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item, call):
+    report = yield
+    if report.failed:
+        changed = changed_since_session_start()
+        if changed:
+            report.sections.append(('files changed since the test session started', '\n'.join(changed)))
+    return report
 
 
 @pytest.fixture
