@@ -16,7 +16,9 @@ through the simulator's parameter service); each step runs ``--window`` wall sec
 
 A step is sustained when no block is lost and the achieved factor is within 5 % of the request.
 Per step it also prints each node process's CPU use (user + system time over wall time, % of one
-core, from /proc), so the node that runs out of CPU first is named.
+core, from /proc), so the node that runs out of CPU first is named, and the CPU everything else
+on the machine used meanwhile ("other"): on a shared machine a step with a busy "other" column
+measured the neighbours, not the rig.
 
     .venv/bin/python bench/bench_nodes.py [--window 4] [--factors 10 20 30 40 60 80] [--param NODE.NAME=VALUE]
 """
@@ -44,6 +46,13 @@ def cpu_seconds(pid: int) -> float:
     except OSError:
         return 0.0
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")   # utime, stime
+
+
+def machine_cpu_seconds() -> float:
+    """CPU time [s] all processes of the machine used so far (Linux /proc/stat, user to steal)."""
+    fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]
+    busy = sum(int(v) for i, v in enumerate(fields[:8]) if i not in (3, 4))   # less idle, iowait
+    return busy / os.sysconf("SC_CLK_TCK")
 
 
 def latencies(window, arrivals):
@@ -142,7 +151,7 @@ def main() -> int:
     names = [spec.name for spec in specs]
     print(f"{'':37} {'update latency ms':>17} {'curve ms':>8}")
     print(f"{'requested':>9} {'achieved':>9} {'blocks':>7} {'lost':>5} {'p50':>8} {'p99':>8} {'p99':>8} "
-          f"{'sustained':>9}  CPU % of a core: " + " ".join(f"{n[:10]:>10}" for n in names) + "      bench")
+          f"{'sustained':>9}  CPU % of a core: " + " ".join(f"{n[:10]:>10}" for n in names) + "      bench      other")
     best = 0.0
     with NodeSet(specs, out / "logs") as nodes:
         spinner.start()
@@ -162,10 +171,11 @@ def main() -> int:
             time.sleep(0.5)
             begin_curve()
             pids = [nodes.process(n).popen.pid for n in names] + [os.getpid()]
-            cpu0, t0 = [cpu_seconds(pid) for pid in pids], time.monotonic()
+            cpu0, all0, t0 = [cpu_seconds(pid) for pid in pids], machine_cpu_seconds(), time.monotonic()
             time.sleep(opts.window)
-            cpu1, t1 = [cpu_seconds(pid) for pid in pids], time.monotonic()
+            cpu1, all1, t1 = [cpu_seconds(pid) for pid in pids], machine_cpu_seconds(), time.monotonic()
             cpu = [100.0 * (b - a) / (t1 - t0) for a, b in zip(cpu0, cpu1)]
+            cpu.append(max(0.0, 100.0 * (all1 - all0) / (t1 - t0) - sum(cpu)))   # everything else
             time.sleep(0.3)   # let the last curve of the window arrive
             with lock:
                 d = dict(diag)

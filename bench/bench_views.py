@@ -69,7 +69,7 @@ def child(recording: str, rrd: str | None, repeat: int, decode_only: bool) -> No
                     ProbeBlockData.from_message(msg)
                     blocks += 1
                 elif hasattr(msg, "support_force_x"):
-                    ForceSample.from_message(msg)
+                    ForceSample.from_message(msg)     # a block's samples
             times.append(time.perf_counter() - t0)
             continue
         t0 = time.perf_counter()

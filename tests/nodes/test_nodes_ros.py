@@ -114,6 +114,7 @@ def test_curve_updates_rebuild_the_published_curve(ros, rig):
     wrapped = ros.wait_future(handle.get_result_async(), 60.0, "run-up result")
     assert wrapped.result.success, wrapped.result.message
     time.sleep(0.5)            # the rig holds 70 rad/s: curves and updates go on (that cell grows)
+    wait_until(lambda: curves.messages and updates.messages, 10.0, "a full curve and an update")
     curve = curves.messages[-1]
     wait_until(lambda: stamp_ns(updates.messages[-1]) >= stamp_ns(curve), 10.0, "updates past the last curve")
     i = max(k for k, u in enumerate(updates.messages) if u.sequence == 0)    # this run's first update

@@ -10,18 +10,18 @@ from rosidl_parser.definition import (AbstractNestedType, AbstractString, Abstra
                                       BasicType, BoundedSequence, NamespacedType)
 
 from ersfd_msgs.action import RunUp
-from ersfd_msgs.msg import (AmplitudeFrequencyCurve, BearingForces, CriticalSpeed, ProbeBlock,
-                            ProbeCurve, RigState, SpeedSetpoint, TheoryCurve)
+from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, CriticalSpeed,
+                            ProbeBlock, ProbeCurve, RigState, SpeedSetpoint, TheoryCurve)
 
-MESSAGES = [ProbeBlock, BearingForces, RigState, SpeedSetpoint, ProbeCurve, CriticalSpeed,
-            TheoryCurve, AmplitudeFrequencyCurve, RunUp.Goal, RunUp.Feedback, RunUp.Result]
+MESSAGES = [ProbeBlock, BearingForces, RigState, SpeedSetpoint, ProbeCurve, CriticalSpeed, TheoryCurve,
+            AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, RunUp.Goal, RunUp.Feedback, RunUp.Result]
 
 # The contract later work codes against: these fields must exist (more may be added).
 REQUIRED_FIELDS = {
     ProbeBlock: ['header', 'sequence', 'sample_rate', 'samples_per_channel', 'station_names',
                  'channel_names', 'axial_positions', 'orientations', 'sensitivities',
                  'gap_voltages', 'displacements', 'shaft_angles', 'shaft_speeds'],
-    BearingForces: ['header', 'support_force_x', 'support_force_y', 'damper_force_radial',
+    BearingForces: ['header', 'sample_rate', 'samples', 'support_force_x', 'support_force_y', 'damper_force_radial',
                     'damper_force_tangential', 'damper_force_x', 'damper_force_y',
                     'eccentricity_ratio', 'seepage_velocity', 'contact_state', 'rub',
                     'contact_event_count'],
@@ -29,6 +29,8 @@ REQUIRED_FIELDS = {
                'damper_type', 'contact_state', 'status', 'message'],
     SpeedSetpoint: ['header', 'speed', 'acceleration'],
     AmplitudeFrequencyCurve: ['header', 'speeds', 'channels', 'critical_speeds', 'theory'],
+    AmplitudeFrequencyCurveUpdate: ['header', 'sequence', 'speed_resolution', 'cells', 'speeds',
+                                    'revolution_counts', 'channels', 'revolutions'],
     ProbeCurve: ['channel_name', 'amplitude_1x', 'phase_1x', 'amplitude_2x', 'phase_2x'],
     CriticalSpeed: ['speed', 'peak_amplitude', 'amplification_factor', 'separation_margin'],
     TheoryCurve: ['speeds', 'amplitudes', 'stable'],
@@ -121,11 +123,22 @@ def test_enum_constants_are_distinct(msg_type):
     assert len(set(values)) == len(values)
 
 
-def test_bearing_force_supports_are_fixed_three():
-    slots = dict(zip(BearingForces.get_fields_and_field_types(), BearingForces.SLOT_TYPES))
-    for name in ('support_force_x', 'support_force_y'):
-        assert isinstance(slots[name], Array) and slots[name].size == 3, name
-        assert slots[name].value_type.typename == 'double', name
+def test_bearing_forces_block_layout_round_trips():
+    """A block of 4 force samples: per-sample arrays of 4, the support forces 3 per sample,
+    sample-major ([3 k + i] = support i + 1 at sample k), through CDR unchanged."""
+    n = 4
+    fx = [100.0 * k + i for k in range(n) for i in range(3)]
+    msg = BearingForces(sample_rate=50.0, samples=n, support_force_x=fx, support_force_y=[-v for v in fx],
+                        damper_force_radial=[1.5, 2.5, 3.5, 4.5], eccentricity=[1e-5] * n,
+                        contact_state=[BearingForces.SUSPENSION, BearingForces.INNER_BOSSES,
+                                       BearingForces.OUTER_BOSSES, BearingForces.BOTH_BOSSES],
+                        rub=[False, True, True, False], contact_event_count=[0, 1, 1, 1])
+    back = deserialize_message(serialize_message(msg), BearingForces)
+    assert back.samples == n and back.sample_rate == 50.0
+    assert list(back.support_force_x) == fx and list(back.support_force_x)[3 * 2 + 1] == 201.0
+    assert list(back.support_force_y) == [-v for v in fx]
+    assert list(back.contact_state) == [0, 1, 2, 3] and list(back.rub) == [False, True, True, False]
+    assert list(back.contact_event_count) == [0, 1, 1, 1]
 
 
 def test_probe_block_channel_major_layout_round_trips():

@@ -27,7 +27,7 @@ W_LOW, W_HIGH = 70.0, 175.0       # rad/s
 RAMP_TIME = 14.0                  # s each way
 SAMPLE_RATE = 1000.0              # Hz
 BLOCK = 100                       # samples per block
-FORCE_EVERY = 10                  # one BearingForces per 10 samples (100 Hz)
+FORCE_EVERY = 10                  # a force sample per 10 probe samples (100 Hz), a block per probe block
 RUB_EPS = 0.30                    # synthetic contact threshold on e/c
 STATIONS = (("damper", 45.0, 135.0), ("disk", 45.0, 135.0))
 PROBE_TOPIC, FORCE_TOPIC = "/rig/probes", "/rig/bearing_forces"
@@ -100,23 +100,31 @@ def write_recording(path: Path, t0: float = 100.0) -> dict:
         msg.keyphasor_angle = 0.0
         ns = int(round((t0 + t[start]) * 1e9))
         writer.write(PROBE_TOPIC, serialize_message(msg), ns, ns)
-        for k in range(sl.start, sl.stop, FORCE_EVERY):
-            eps = forces["e"][k] / clearance
-            rub = eps > RUB_EPS
+        ks = list(range(sl.start, sl.stop, FORCE_EVERY))      # one BearingForces block per probe block
+        rubs, counts = [], []
+        for k in ks:
+            rub = forces["e"][k] / clearance > RUB_EPS
             if rub and not rubbing:
                 events += 1
             rubbing = rub
-            f = BearingForces()
-            f.header.stamp = _stamp(t0 + t[k])
-            f.damper_force_radial = float(forces["fr"][k])
-            f.damper_force_tangential = float(forces["ft"][k])
-            f.eccentricity = float(forces["e"][k])
-            f.eccentricity_ratio = float(eps)
-            f.whirl_rate = float(omega[k])
-            f.rub = bool(rub)
-            f.rub_force = 1000.0 if rub else 0.0
-            f.contact_event_count = events
-            fns = int(round((t0 + t[k]) * 1e9))
-            writer.write(FORCE_TOPIC, serialize_message(f), fns, fns)
+            rubs.append(bool(rub))
+            counts.append(events)
+        f = BearingForces(sample_rate=SAMPLE_RATE / FORCE_EVERY, samples=len(ks))
+        f.header.stamp = _stamp(t0 + t[ks[0]])
+        f.support_force_x = [0.0] * (3 * len(ks))
+        f.support_force_y = [0.0] * (3 * len(ks))
+        f.damper_force_radial = [float(forces["fr"][k]) for k in ks]
+        f.damper_force_tangential = [float(forces["ft"][k]) for k in ks]
+        f.damper_force_x = [0.0] * len(ks)
+        f.damper_force_y = [0.0] * len(ks)
+        f.eccentricity = [float(forces["e"][k]) for k in ks]
+        f.eccentricity_ratio = [float(forces["e"][k] / clearance) for k in ks]
+        f.whirl_rate = [float(omega[k]) for k in ks]
+        f.contact_state = [0] * len(ks)
+        f.rub = rubs
+        f.rub_force = [1000.0 if r else 0.0 for r in rubs]
+        f.contact_event_count = counts
+        fns = int(round((t0 + t[ks[0]]) * 1e9))
+        writer.write(FORCE_TOPIC, serialize_message(f), fns, fns)
     writer.close()
     return {"path": path, "channels": names, "events": events, "params": params}

@@ -1,4 +1,10 @@
-# Forces at the rotor's supports and in the damper, one sample.
+# Forces at the rotor's supports and in the damper: a block of samples on one time base.
+#
+# Sample k of every array was taken at t_k = header.stamp + k / sample_rate (s, simulated time).
+# Every per-sample array has `samples` entries, except support_force_x/y with 3 per sample:
+#   support_force_x[3 * k + i] is the x force of support i + 1 at sample k.
+# A block holds the samples of one `force_period` of the simulator (default 0.1 s): one message
+# per period rather than per sample, since every message costs each subscriber a callback.
 #
 # Sign conventions (see docs/model.md):
 # - support_force_* and damper_force_x/y are the forces the support/film exerts ON THE SHAFT,
@@ -17,22 +23,25 @@ uint8 INNER_BOSSES = 1              # inner bosses touch, outer film squeezes
 uint8 OUTER_BOSSES = 2              # outer bosses touch, inner film squeezes
 uint8 BOTH_BOSSES = 3               # both boss rows touch, only the inner film squeezes
 
-std_msgs/Header header              # stamp: simulated time of the sample
+std_msgs/Header header              # stamp: simulated time of sample 0
 
-float64[3] support_force_x          # N, x force of supports 1, 2, 3 on the shaft
-float64[3] support_force_y          # N, y force of supports 1, 2, 3 on the shaft
+float64 sample_rate                 # Hz, force samples per simulated second
+uint32 samples                      # 1, number of samples in this block
 
-float64 damper_force_radial         # N, F_r, positive restoring
-float64 damper_force_tangential     # N, F_t, positive opposes forward whirl
-float64 damper_force_x              # N, film force on the journal along x (paper eq. 12)
-float64 damper_force_y              # N, film force on the journal along y (paper eq. 12)
+float64[] support_force_x           # N, x force of supports 1, 2, 3 on the shaft, [3 k + i]
+float64[] support_force_y           # N, y force of supports 1, 2, 3 on the shaft, [3 k + i]
 
-float64 eccentricity                # m, journal eccentricity e at the damper station
-float64 eccentricity_ratio          # 1, e / c
-float64 whirl_rate                  # rad/s, journal precession rate phidot (negative = backward)
-float64 seepage_velocity            # m/s, v_d, positive = outflow
+float64[] damper_force_radial       # N, F_r, positive restoring
+float64[] damper_force_tangential   # N, F_t, positive opposes forward whirl
+float64[] damper_force_x            # N, film force on the journal along x (paper eq. 12)
+float64[] damper_force_y            # N, film force on the journal along y (paper eq. 12)
 
-uint8 contact_state                 # 1, one of SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES
-bool rub                            # 1, true while the journal touches the damper housing (e >= c)
-float64 rub_force                   # N, radial contact force while rub is true, else 0
-uint64 contact_event_count          # 1, cumulative number of rub events since the run started
+float64[] eccentricity              # m, journal eccentricity e at the damper station
+float64[] eccentricity_ratio        # 1, e / c
+float64[] whirl_rate                # rad/s, journal precession rate phidot (negative = backward)
+float64 seepage_velocity            # m/s, v_d, positive = outflow (a rig constant)
+
+uint8[] contact_state               # 1, one of SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES
+bool[] rub                          # 1, true while the journal touches the damper housing (e >= c)
+float64[] rub_force                 # N, radial contact force while rub is true, else 0
+uint64[] contact_event_count        # 1, cumulative number of rub events since the run started

@@ -262,7 +262,8 @@ def analyze_recording(path, params=None, *, rrd: Path | None | bool = True, theo
                     else:
                         session.feed_setpoint(setpoint)
                 elif session is not None:
-                    session.feed_forces(ForceSample.from_message(msg))
+                    for sample in ForceSample.from_message(msg):
+                        session.feed_forces(sample)
         if session is None:
             raise RecordingError(f"{source}: topic {probe_topic} has no readable messages")
         speeds = session.result().speeds

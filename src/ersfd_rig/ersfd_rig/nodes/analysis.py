@@ -233,7 +233,8 @@ class Analysis(Node):
             self._publish_if_new(force=True)
 
     def _on_forces(self, msg: BearingForces) -> None:
-        self.session.feed_forces(ForceSample.from_message(msg))
+        for sample in ForceSample.from_message(msg):
+            self.session.feed_forces(sample)
 
     def _reject(self, why: str) -> None:
         self._bad_blocks += 1

@@ -13,10 +13,13 @@ Publishes, per block of ``block_duration`` simulated seconds:
     message costs every subscriber a Python callback: measured, a bare rclpy node on sim time fed
     /clock at 1 kHz uses 31 % of a core (43 % for the ramp controller), 10 % at 200 Hz; so the
     sim time that the nodes see advances in steps of ``clock_period``.
-    ``bearing_forces`` (ersfd_msgs/BearingForces): one sample every ``1 / force_rate`` simulated
-    seconds (default 50 Hz: one per 20 ms block, 1000 messages per wall second at 20x real
-    time, which the node set sustains next to the probes; raise it for slow runs), forces on the shaft (the negated support reactions and
-    film force), F_r, F_t (eq. 10-11), eccentricity, whirl rate, ring contact state and rub.
+    ``bearing_forces`` (ersfd_msgs/BearingForces): a block of force samples, one sample every
+    ``1 / force_rate`` simulated seconds (default 50 Hz) on one grid across blocks, published
+    after the probe block that ends at or after each ``force_period`` (default 0.1 s: 5 samples
+    per message; a message per sample cost the simulator, analysis and recorder as much as the
+    probe blocks did): forces on the shaft (the negated support reactions and film force), F_r,
+    F_t (eq. 10-11), eccentricity, whirl rate, ring contact state, rub and the running count of
+    rub events (rising edges of the 10 kHz contact flag).
 
 Subscribes ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint): omega ramps at ``acceleration`` towards
 ``speed`` and holds it. ``acceleration = 0`` (beyond the message's "> 0") means *hold the speed
@@ -36,6 +39,7 @@ block_duration, initial_speed, start, rtol and seed are read-only): see :meth:`S
 """
 from __future__ import annotations
 
+import array
 import math
 import threading
 import time
@@ -120,6 +124,8 @@ class Simulator(Node):
                                       1e-3, 1.0, read_only=True)
         self.force_rate = declare(self, "force_rate", 50.0, "bearing-force samples per simulated second, Hz",
                                   0.1, MAX_SAMPLE_RATE)
+        force_period = declare(self, "force_period", 0.1, "simulated time between BearingForces blocks, s "
+                               "(at least one probe block)", 0.0, 10.0)
         state_period = declare(self, "state_period", 0.1, "simulated time between RigState messages, s "
                                "(at least one block)", 0.0, 10.0)
         clock_period = declare(self, "clock_period", 0.1, "simulated time between /clock messages, s "
@@ -145,7 +151,9 @@ class Simulator(Node):
         self.damper_type = RigState.DAMPER_SFD if self.params.damper.type == "sfd" else RigState.DAMPER_ERSFD
         self._command = (initial_speed, 0.0)   # (target speed rad/s, acceleration rad/s^2)
         self._force_phase = 0                  # samples since the last bearing-force sample
-        self._contact_events = 0
+        self._forces: list[dict] = []          # force samples of the block not yet published
+        self._contact_events = 0               # rub events so far (rising edges of chunk.contact)
+        self._last_contact = False
         self._sequence = 0
         self._diverged: str | None = None
         self._rate_marks: list[tuple[float, float]] = []
@@ -153,6 +161,7 @@ class Simulator(Node):
         half_sample = 0.5 / self.sample_rate
         self._state_cadence = Cadence(state_period, half_sample, STATE_MAX_WALL)
         self._clock_cadence = Cadence(clock_period, half_sample)
+        self._force_cadence = Cadence(force_period, half_sample)
         pm = self.probe_model
         # The per-block message: the channel description is set once, the signals per block
         # (publish() serializes synchronously, so the one object can be refilled).
@@ -193,6 +202,8 @@ class Simulator(Node):
         for p in params:
             if p.name == "force_rate":
                 self.force_rate = float(p.value)
+            elif p.name == "force_period":
+                self._force_cadence.period = float(p.value)
             elif p.name == "state_period":
                 self._state_cadence.period = float(p.value)
             elif p.name == "clock_period":
@@ -274,51 +285,68 @@ class Simulator(Node):
         self.probe_pub.publish(msg)
         self._sequence += 1
         self.blocks_published += 1
-        self._contact_events += int(chunk.contact_events)
-        self._publish_forces(chunk)
         t_end = float(chunk.t[-1])
+        self._publish_forces(chunk, t_end)
         if self._clock_cadence.due(t_end):
             self.clock_pub.publish(Clock(clock=time_msg(round(t_end * 1e9))))
         if self._state_cadence.due(t_end):
             self._publish_state(RigState.STATUS_RUNNING, "", chunk)
 
-    def _publish_forces(self, chunk) -> None:
-        """One BearingForces message per ``1 / force_rate`` s of simulated time, the samples of
-        this chunk that fall on that grid computed together."""
+    def _publish_forces(self, chunk, t_end: float) -> None:
+        """Sample this chunk's forces every ``1 / force_rate`` s of simulated time (one grid across
+        chunks) and publish the samples gathered so far as one BearingForces block at the end of
+        every ``force_period``."""
         stride = max(1, int(round(self.sample_rate / self.force_rate)))
         n = chunk.t.size
         first = (-self._force_phase) % stride
         self._force_phase = (self._force_phase + n) % stride
-        if first >= n:
-            return
-        from ersfd_rig.physics.integrator import station_displacement
+        rising = chunk.contact & ~np.concatenate(([self._last_contact], chunk.contact[:-1]))
+        events = self._contact_events + np.cumsum(rising)          # rub events up to each sample
+        self._last_contact = bool(chunk.contact[-1])
+        if first < n:
+            from ersfd_rig.physics.integrator import station_displacement
 
-        k = np.arange(first, n, stride)
-        u = station_displacement(chunk.q[k], self.damper_z)        # m, journal at z = l2
-        v = station_displacement(chunk.q_dot[k], self.damper_z)    # m/s
-        e2 = u[:, 0] ** 2 + u[:, 1] ** 2
-        moving = e2 > 1e-30                                        # e > 1e-15 m: a whirl rate exists
-        whirl = np.where(moving, (u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]) / np.where(moving, e2, 1.0), 0.0)
-        e = np.sqrt(e2)
-        rub = chunk.contact[k]
-        rub_force = np.where(rub, self.params.damper.contact_stiffness * (e - self.play), 0.0)
-        # one row per sample: F_r, F_t, film x/y and rub force on the shaft, e, eps, whirl, then
-        # the support forces on the shaft x1, y1, x2, y2, x3, y3 (the negated reactions)
-        rows = finite_array(np.column_stack((
-            chunk.film_fr[k], chunk.film_ft[k], -chunk.film_fx[k], -chunk.film_fy[k], rub_force, e,
-            chunk.film_eps[k], whirl, -chunk.support_force[k].reshape(k.size, 6)))).tolist()
-        states, rubs, stamps = chunk.film_state[k].tolist(), rub.tolist(), np.round(chunk.t[k] * 1e9).tolist()
-        vd, events = self.params.damper.seepage_velocity, self._contact_events
-        for row, state, rubbing, stamp in zip(rows, states, rubs, stamps):
-            fr, ft, fx, fy, f_rub, ecc, eps, w = row[:8]
-            msg = BearingForces(
-                support_force_x=row[8::2], support_force_y=row[9::2], damper_force_radial=fr,
-                damper_force_tangential=ft, damper_force_x=fx, damper_force_y=fy, eccentricity=ecc,
-                eccentricity_ratio=eps, whirl_rate=w, seepage_velocity=vd, contact_state=int(state),
-                rub=bool(rubbing), rub_force=f_rub, contact_event_count=events)
-            msg.header.stamp = time_msg(stamp)
-            msg.header.frame_id = FRAME_ID
-            self.force_pub.publish(msg)
+            k = np.arange(first, n, stride)
+            u = station_displacement(chunk.q[k], self.damper_z)        # m, journal at z = l2
+            v = station_displacement(chunk.q_dot[k], self.damper_z)    # m/s
+            e2 = u[:, 0] ** 2 + u[:, 1] ** 2
+            moving = e2 > 1e-30                                        # e > 1e-15 m: a whirl rate exists
+            whirl = np.where(moving, (u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]) / np.where(moving, e2, 1.0), 0.0)
+            e = np.sqrt(e2)
+            rub = chunk.contact[k]
+            # forces on the shaft: the negated support reactions and film force
+            self._forces.append(dict(
+                t=chunk.t[k], support=-chunk.support_force[k], fr=chunk.film_fr[k], ft=chunk.film_ft[k],
+                fx=-chunk.film_fx[k], fy=-chunk.film_fy[k], e=e, eps=chunk.film_eps[k], whirl=whirl,
+                state=chunk.film_state[k], rub=rub,
+                rub_force=np.where(rub, self.params.damper.contact_stiffness * (e - self.play), 0.0),
+                events=events[k]))
+        self._contact_events = int(events[-1])
+        if self._forces and self._force_cadence.due(t_end):
+            self.force_pub.publish(self._force_message())
+            self._forces = []
+
+    def _force_message(self) -> BearingForces:
+        """The BearingForces block of the samples gathered since the last one."""
+        parts = self._forces
+        cat = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+        support = finite_array(cat["support"])                        # (n, 3, 2) N
+        msg = BearingForces(
+            sample_rate=self.force_rate, samples=cat["t"].size,
+            support_force_x=float_array(support[:, :, 0]), support_force_y=float_array(support[:, :, 1]),
+            damper_force_radial=float_array(finite_array(cat["fr"])),
+            damper_force_tangential=float_array(finite_array(cat["ft"])),
+            damper_force_x=float_array(finite_array(cat["fx"])), damper_force_y=float_array(finite_array(cat["fy"])),
+            eccentricity=float_array(finite_array(cat["e"])),
+            eccentricity_ratio=float_array(finite_array(cat["eps"])),
+            whirl_rate=float_array(finite_array(cat["whirl"])),
+            seepage_velocity=self.params.damper.seepage_velocity,
+            contact_state=array.array("B", cat["state"].astype(np.uint8).tobytes()),
+            rub=cat["rub"].tolist(), rub_force=float_array(finite_array(cat["rub_force"])),
+            contact_event_count=array.array("Q", cat["events"].astype(np.uint64).tobytes()))
+        msg.header.stamp = time_msg(round(float(cat["t"][0]) * 1e9))
+        msg.header.frame_id = FRAME_ID
+        return msg
 
     def _achieved_rate(self) -> float:
         now = time.monotonic()

@@ -6,8 +6,9 @@ summary (messages in log-time order); a file cut short (no summary: crash, SIGKI
 loss) is read record by record up to the cut, in file order (see :mod:`.scan`); ``complete``
 tells which. Iterate :class:`RawMessage` (topic, type, log_time, publish_time, CDR bytes) with
 :meth:`BagReader.messages`, or decoded messages with :meth:`BagReader.decoded`: with the
-installed Python type (``rclpy.serialization.deserialize_message``) when it is importable,
-otherwise from the schema stored in the file (``mcap_ros2``'s dynamic decoder, for ``ros2msg``).
+installed Python type (``rclpy.serialization.deserialize_message``) when it is importable and
+its definition is the one stored in the file, otherwise from the stored schema (``mcap_ros2``'s
+dynamic decoder, for ``ros2msg``): a recording made before a message changed stays readable.
 """
 from __future__ import annotations
 
@@ -24,6 +25,12 @@ from .metadata import METADATA_FILENAME, METADATA_RECORD_KEY, METADATA_RECORD_NA
 from .qos import QosProfile, parse_profiles
 from .scan import MAGIC, TolerantScan
 from .writer import MESSAGE_ENCODING, PROFILE
+
+
+def _fields_only(definition: str) -> list[str]:
+    """A ros2msg definition without comments, blank lines and repeated spaces."""
+    lines = (" ".join(line.split("#", 1)[0].split()) for line in definition.splitlines())
+    return [line for line in lines if line]
 
 
 @dataclass(frozen=True)
@@ -277,6 +284,19 @@ class BagReader:
                 decode = decoders[raw.topic] = self.decoder(raw.topic)
             yield raw, decode(raw.data)
 
+    @staticmethod
+    def _installed_matches(info) -> bool:
+        """Whether the installed definition of ``info.type`` is the one the file was written with
+        (comments and spacing aside); True when the file stores no ros2msg schema to compare."""
+        if info.schema_encoding != "ros2msg" or not info.schema_text:
+            return True
+        from .definitions import DefinitionNotFound, DefinitionSource
+        try:
+            installed = DefinitionSource().definition(info.type)
+        except (DefinitionNotFound, ValueError):
+            return True
+        return installed.encoding != "ros2msg" or _fields_only(installed.text) == _fields_only(info.schema_text)
+
     def decoder(self, topic: str):
         """A function CDR bytes -> message for ``topic``; RecordingError if it cannot decode."""
         info = self.topics[topic]
@@ -285,7 +305,7 @@ class BagReader:
                                  f"only '{MESSAGE_ENCODING}' can be decoded")
         from .ros_types import message_class
         cls = message_class(info.type)
-        if cls is not None:
+        if cls is not None and self._installed_matches(info):
             from rclpy.serialization import deserialize_message
             return lambda data: deserialize_message(data, cls)
         if info.schema_encoding != "ros2msg" or not info.schema_text:

@@ -117,15 +117,37 @@ class ForceSample:
     contact_event_count: int
 
     @classmethod
-    def from_message(cls, msg) -> "ForceSample":
-        return cls(t=stamp_seconds(msg.header),
-                   support_force_x=tuple(float(v) for v in msg.support_force_x),
-                   support_force_y=tuple(float(v) for v in msg.support_force_y),
-                   damper_force_radial=float(msg.damper_force_radial),
-                   damper_force_tangential=float(msg.damper_force_tangential),
-                   eccentricity=float(msg.eccentricity), eccentricity_ratio=float(msg.eccentricity_ratio),
-                   whirl_rate=float(msg.whirl_rate), contact_state=int(msg.contact_state), rub=bool(msg.rub),
-                   rub_force=float(msg.rub_force), contact_event_count=int(msg.contact_event_count))
+    def from_message(cls, msg) -> list["ForceSample"]:
+        """The samples of a ``BearingForces`` block (sample k at stamp + k / sample_rate); a
+        message of the earlier one-sample layout (no ``samples`` field) gives its one sample."""
+        t0 = stamp_seconds(msg.header)
+        if not hasattr(msg, "samples"):
+            return [cls(t=t0, support_force_x=tuple(float(v) for v in msg.support_force_x),
+                        support_force_y=tuple(float(v) for v in msg.support_force_y),
+                        damper_force_radial=float(msg.damper_force_radial),
+                        damper_force_tangential=float(msg.damper_force_tangential),
+                        eccentricity=float(msg.eccentricity), eccentricity_ratio=float(msg.eccentricity_ratio),
+                        whirl_rate=float(msg.whirl_rate), contact_state=int(msg.contact_state), rub=bool(msg.rub),
+                        rub_force=float(msg.rub_force), contact_event_count=int(msg.contact_event_count))]
+        n = int(msg.samples)
+        fields = {name: list(getattr(msg, name)) for name in (
+            "damper_force_radial", "damper_force_tangential", "eccentricity", "eccentricity_ratio", "whirl_rate",
+            "contact_state", "rub", "rub_force", "contact_event_count")}
+        fx, fy = list(msg.support_force_x), list(msg.support_force_y)
+        short = [name for name, v in fields.items() if len(v) != n]
+        short += [name for name, v in (("support_force_x", fx), ("support_force_y", fy)) if len(v) != 3 * n]
+        if short or not (n == 0 or msg.sample_rate > 0):
+            raise ValueError(f"BearingForces: samples = {n}, sample_rate = {msg.sample_rate!r} Hz, but "
+                             f"{', '.join(short) or 'sample_rate'} do not fit (need n, 3 n per support array, rate > 0)")
+        dt = 1.0 / msg.sample_rate if n else 0.0
+        return [cls(t=t0 + k * dt, support_force_x=tuple(fx[3 * k:3 * k + 3]), support_force_y=tuple(fy[3 * k:3 * k + 3]),
+                    damper_force_radial=fields["damper_force_radial"][k],
+                    damper_force_tangential=fields["damper_force_tangential"][k],
+                    eccentricity=fields["eccentricity"][k], eccentricity_ratio=fields["eccentricity_ratio"][k],
+                    whirl_rate=fields["whirl_rate"][k], contact_state=int(fields["contact_state"][k]),
+                    rub=bool(fields["rub"][k]), rub_force=fields["rub_force"][k],
+                    contact_event_count=int(fields["contact_event_count"][k]))
+                for k in range(n)]
 
 
 @dataclass(frozen=True)

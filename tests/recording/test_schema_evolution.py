@@ -1,0 +1,88 @@
+"""A recording made before one of the rig's messages changed stays readable: the reader decodes a
+topic with the schema stored in the file when the installed definition differs from it.
+
+The file here is written with the one-sample BearingForces of the first release (its CDR bytes
+encoded from that schema by mcap_ros2's independent encoder, not by rclpy), while the installed
+BearingForces is a block of samples."""
+from mcap_ros2._dynamic import serialize_dynamic
+
+from ersfd_rig.recording import BagReader, BagWriter, DefinitionSource, TopicMetadata
+from ersfd_rig.recording.definitions import DELIMITER_RULE, MessageDefinition
+from ersfd_rig.views.samples import ForceSample
+
+TYPE = "ersfd_msgs/msg/BearingForces"
+OLD_FIELDS = """\
+uint8 SUSPENSION = 0
+uint8 INNER_BOSSES = 1
+uint8 OUTER_BOSSES = 2
+uint8 BOTH_BOSSES = 3
+std_msgs/Header header
+float64[3] support_force_x
+float64[3] support_force_y
+float64 damper_force_radial
+float64 damper_force_tangential
+float64 damper_force_x
+float64 damper_force_y
+float64 eccentricity
+float64 eccentricity_ratio
+float64 whirl_rate
+float64 seepage_velocity
+uint8 contact_state
+bool rub
+float64 rub_force
+uint64 contact_event_count
+"""
+
+
+def old_definition() -> str:
+    """The first release's BearingForces with the installed std_msgs/Header after it."""
+    installed = DefinitionSource().definition(TYPE).text
+    header = installed[installed.index(DELIMITER_RULE):]
+    return OLD_FIELDS + "\n" + header
+
+
+def test_a_recording_of_the_one_sample_bearing_forces_still_decodes(tmp_path):
+    text = old_definition()
+    encode = serialize_dynamic(TYPE, text)[TYPE]
+    sample = {"header": {"stamp": {"sec": 12, "nanosec": 500_000_000}, "frame_id": "rig"},
+              "support_force_x": [1.0, 2.0, 3.0], "support_force_y": [-1.0, -2.0, -3.0],
+              "damper_force_radial": 40.0, "damper_force_tangential": 5.0, "damper_force_x": 6.0,
+              "damper_force_y": 7.0, "eccentricity": 2e-5, "eccentricity_ratio": 0.125, "whirl_rate": 120.0,
+              "seepage_velocity": 0.0, "contact_state": 1, "rub": True, "rub_force": 9.0,
+              "contact_event_count": 3}
+    path = tmp_path / "old.mcap"
+    writer = BagWriter(path)
+    writer.create_topic(TopicMetadata(name="/bearing_forces", type=TYPE, serialization_format="cdr"),
+                        MessageDefinition(TYPE, "ros2msg", text))
+    writer.write("/bearing_forces", encode(sample), 12_500_000_000, 12_500_000_000)
+    writer.close()
+
+    [(raw, msg)] = list(BagReader(path).decoded())
+    assert raw.topic == "/bearing_forces"
+    assert msg.damper_force_radial == 40.0 and list(msg.support_force_y) == [-1.0, -2.0, -3.0]
+    [s] = ForceSample.from_message(msg)
+    assert s.t == 12.5 and s.support_force_x == (1.0, 2.0, 3.0) and s.eccentricity_ratio == 0.125
+    assert s.contact_state == 1 and s.rub and s.contact_event_count == 3
+
+
+def test_a_recording_of_the_installed_definition_decodes_with_the_installed_type(tmp_path):
+    from ersfd_msgs.msg import BearingForces
+    from rclpy.serialization import serialize_message
+
+    path = tmp_path / "new.mcap"
+    writer = BagWriter(path)
+    writer.create_topic(TopicMetadata(name="/bearing_forces", type=TYPE, serialization_format="cdr"),
+                        DefinitionSource().definition(TYPE))
+    msg = BearingForces(sample_rate=50.0, samples=2, support_force_x=[1.0] * 6, support_force_y=[2.0] * 6,
+                        damper_force_radial=[3.0, 4.0], damper_force_tangential=[0.0, 0.0],
+                        eccentricity=[1e-5, 2e-5], eccentricity_ratio=[0.1, 0.2], whirl_rate=[1.0, 2.0],
+                        contact_state=[0, 0], rub=[False, False], rub_force=[0.0, 0.0], contact_event_count=[0, 0],
+                        damper_force_x=[0.0, 0.0], damper_force_y=[0.0, 0.0])
+    msg.header.stamp.sec = 3
+    writer.write("/bearing_forces", serialize_message(msg), 3_000_000_000, 3_000_000_000)
+    writer.close()
+    [(_, back)] = list(BagReader(path).decoded())
+    assert isinstance(back, BearingForces)
+    samples = ForceSample.from_message(back)
+    assert [s.t for s in samples] == [3.0, 3.02] and [s.damper_force_radial for s in samples] == [3.0, 4.0]
+    assert samples[1].eccentricity_ratio == 0.2
