@@ -73,8 +73,18 @@ def _joined(block, last, joined):
     for i in range(rows):
         if joined:
             out[i, 0] = last[i]
-        for j in range(n):
-            out[i, off + j] = block[i, j]
+        out[i, off:] = block[i]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _joined_1d(block, last, joined):
+    """``block`` (n,) with ``last`` in front if ``joined``."""
+    off = 1 if joined else 0
+    out = np.empty(block.size + off)
+    if joined:
+        out[0] = last
+    out[off:] = block
     return out
 
 
@@ -119,8 +129,7 @@ def track_block(t, phi, omega, x, last_t, last_phi, last_w, last_x, joined, orde
     """
     n_ch = x.shape[0]
     n_ord = orders.size
-    tpw = _joined(np.vstack((t, phi, omega)), np.array([last_t, last_phi, last_w]), joined)
-    T, P, W = tpw[0], tpw[1], tpw[2]
+    T, P, W = _joined_1d(t, last_t, joined), _joined_1d(phi, last_phi, joined), _joined_1d(omega, last_w, joined)
     X = _joined(x, last_x, joined)
     n = T.size
     off = 1 if joined else 0
@@ -175,28 +184,37 @@ def track_block(t, phi, omega, x, last_t, last_phi, last_w, last_x, joined, orde
         for i in range(n_b):
             a = -(orders[k] * b[i])
             cos_b[k, i], sin_b[k, i] = math.cos(a), math.sin(a)
-    y_re, y_im, pieces_im = np.empty(n), np.empty(n), np.empty(n - 1)
+    dphi = np.empty(n - 1)
+    for j in range(n - 1):
+        dphi[j] = P[j + 1] - P[j]
     cum_re, cum_im = np.empty(n), np.empty(n)
     bef_re, bef_im, aft_re, aft_im = np.empty(n_b), np.empty(n_b), np.empty(n_b), np.empty(n_b)
     int_re, int_im = np.empty(n_b + 1), np.empty(n_b + 1)
     int_x = np.empty((n_ch, n_ord, n_b + 1), dtype=np.complex128)
     for c in range(n_ch):
         for k in range(n_ord):
-            for j in range(n):
-                y_re[j], y_im[j] = _real_times(X[c, j], cos_s[k, j], sin_s[k, j])
+            # cumulative trapezoid pieces 0.5 (y[j] + y[j + 1]) dphi[j] of y = x exp(-i k phi)
+            cum_re[0] = cum_im[0] = 0.0
+            a_re, a_im = _real_times(X[c, 0], cos_s[k, 0], sin_s[k, 0])
             for j in range(n - 1):
-                h_re, h_im = _real_times(0.5, y_re[j] + y_re[j + 1], y_im[j] + y_im[j + 1])
-                pieces[j], pieces_im[j] = _times_real(h_re, h_im, P[j + 1] - P[j])
-            _cumulative(pieces, cum_re)
-            _cumulative(pieces_im, cum_im)
+                b_re, b_im = _real_times(X[c, j + 1], cos_s[k, j + 1], sin_s[k, j + 1])
+                h_re, h_im = _real_times(0.5, a_re + b_re, a_im + b_im)
+                p_re, p_im = _times_real(h_re, h_im, dphi[j])
+                if j == 0:
+                    cum_re[1], cum_im[1] = p_re, p_im
+                else:
+                    cum_re[j + 1], cum_im[j + 1] = cum_re[j] + p_re, cum_im[j] + p_im
+                a_re, a_im = b_re, b_im
             for i in range(n_b):
                 s = seg[i]
-                width = P[s + 1] - P[s]
+                width = dphi[s]
                 x_b = X[c, s] + f[i] * (X[c, s + 1] - X[c, s])
                 yb_re, yb_im = _real_times(x_b, cos_b[k, i], sin_b[k, i])
-                h_re, h_im = _real_times(0.5, y_re[s] + yb_re, y_im[s] + yb_im)
+                ys_re, ys_im = _real_times(X[c, s], cos_s[k, s], sin_s[k, s])
+                h_re, h_im = _real_times(0.5, ys_re + yb_re, ys_im + yb_im)
                 bef_re[i], bef_im[i] = _times_real(h_re, h_im, f[i] * width)
-                h_re, h_im = _real_times(0.5, yb_re + y_re[s + 1], yb_im + y_im[s + 1])
+                ys_re, ys_im = _real_times(X[c, s + 1], cos_s[k, s + 1], sin_s[k, s + 1])
+                h_re, h_im = _real_times(0.5, yb_re + ys_re, yb_im + ys_im)
                 aft_re[i], aft_im[i] = _times_real(h_re, h_im, (1.0 - f[i]) * width)
             _integrals(cum_re, seg, bef_re, aft_re, acc_x[c, k].real, int_re)
             _integrals(cum_im, seg, bef_im, aft_im, acc_x[c, k].imag, int_im)
