@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ersfd_rig.analysis.curve_features import rad_s_to_rpm
+from ersfd_rig.analysis.run_summary import TheoryPeak, margin_range, summarize
 from ersfd_rig.progress import Progress
 from ersfd_rig.recording import BagReader, RecordingError
 from ersfd_rig.views.samples import ForceSample, ProbeBlockData, SetpointSample, stamp_seconds
@@ -36,7 +36,6 @@ CURVE_TYPE = "ersfd_msgs/msg/AmplitudeFrequencyCurve"
 PARAMETERS_KEY = "ersfd_rig.parameters"
 DEFAULT_THEORY_POINTS = 121
 THEORY_MIN_FRACTION = 0.05  # the theory grid starts at >= 5 % of the top speed (omega > 0 needed)
-UM = 1e6
 
 
 def default_rrd(recording: Path) -> Path:
@@ -114,6 +113,30 @@ def compare_with_live(result, live) -> LiveCheck:
                      equal=bool(np.isfinite(worst) and worst <= 1e-9 * max(top, 1e-300)))
 
 
+def measured_range_theory(params, measured_speeds, channel_names, axial_positions, orientations,
+                          points: int = DEFAULT_THEORY_POINTS):
+    """Harmonic-balance theory curves (``views.theory.TheoryCurves``) of the probes on ``points``
+    speeds spanning the measured curve's ``measured_speeds`` (rad/s), from at least
+    THEORY_MIN_FRACTION of the top speed; None when the curve has fewer than 2 points or no speed > 0.
+
+    Probes at ``axial_positions`` (m) measuring along ``orientations`` (rad), as in ProbeBlock.
+    """
+    from ersfd_rig.views.theory import theory_curves
+
+    speeds = np.asarray(measured_speeds, dtype=float)
+    if speeds.size < 2 or speeds.max() <= 0:
+        return None
+    lo, hi = max(float(speeds.min()), THEORY_MIN_FRACTION * float(speeds.max())), float(speeds.max())
+    return theory_curves(params, np.linspace(lo, hi, int(points)), channel_names, axial_positions, orientations)
+
+
+def theory_peaks(theory) -> dict[str, TheoryPeak]:
+    """channel -> the peak of its slow run-up theory curve (``ChannelTheory.peak``); {} without theory."""
+    if theory is None:
+        return {}
+    return {c.name: TheoryPeak(*c.peak(theory.speeds, "run_up")) for c in theory.channels}
+
+
 @dataclass
 class OfflineAnalysis:
     """What ``analyze`` found in one recording (``to_dict`` is ``analyze --json``)."""
@@ -134,48 +157,38 @@ class OfflineAnalysis:
         return self.session.result()
 
     def summary(self) -> dict:
-        """The run's figures: the numbers both the text output and the report print."""
-        result = self.result
-        w1 = self.w1
+        """The run's figures (:func:`~ersfd_rig.analysis.run_summary.summarize`): the numbers both the
+        text output and the report print."""
+        s = summarize(self.result, self.w1, theory_peaks(self.theory), self.session.direction_results())
         criticals = []
-        for direction, res in [("both", result)] + list(self.session.direction_results().items()):
-            for c in res.critical_speeds:
-                sep = c.separation
-                criticals.append({
-                    "direction": direction, "channel": c.channel, "speed_rad_s": c.speed,
-                    "speed_rpm": c.speed_rpm, "omega_1": c.speed / w1,
-                    "peak_amplitude_pp_um": 2.0 * UM * c.peak_amplitude,
-                    "amplification_factor": c.amplification_factor, "af_basis": c.af_basis,
-                    "separation_margin_percent": None if sep is None else sep.margin_percent,
-                    "separation_position": None if sep is None else sep.position,
-                    "required_margin_percent": None if sep is None else sep.required_percent,
-                    "margin_passes": None if sep is None else sep.passes})
-        peaks = []
-        for p in result.peaks:
-            row = {"channel": p.name, "speed_rad_s": p.speed, "speed_rpm": float(rad_s_to_rpm(p.speed)),
-                   "omega_1": p.speed / w1, "amplitude_pp_um": 2.0 * UM * p.amplitude,
-                   "amplification_factor": p.amplification_factor,
-                   "theory_speed_rad_s": None, "theory_omega_1": None, "theory_amplitude_pp_um": None,
-                   "amplitude_error_percent": None}
-            curve = None if self.theory is None else self.theory.channel(p.name)
-            if curve is not None:
-                ts, ta = curve.peak(self.theory.speeds, "run_up")
-                row.update(theory_speed_rad_s=ts, theory_omega_1=ts / w1, theory_amplitude_pp_um=2.0 * UM * ta,
-                           amplitude_error_percent=100.0 * (p.amplitude - ta) / ta if ta > 0 else None)
-            peaks.append(row)
-        speeds = result.speeds
+        for row in s.critical_speeds:
+            c, sep = row.critical, row.critical.separation
+            criticals.append({
+                "direction": row.direction, "channel": c.channel, "speed_rad_s": c.speed,
+                "speed_rpm": c.speed_rpm, "omega_1": row.omega_1, "peak_amplitude_pp_um": row.peak_pp_um,
+                "amplification_factor": c.amplification_factor, "af_basis": c.af_basis,
+                "separation_margin_percent": None if sep is None else sep.margin_percent,
+                "separation_position": None if sep is None else sep.position,
+                "required_margin_percent": None if sep is None else sep.required_percent,
+                "margin_passes": None if sep is None else sep.passes})
+        peaks = [{"channel": p.peak.name, "speed_rad_s": p.peak.speed, "speed_rpm": p.speed_rpm,
+                  "omega_1": p.omega_1, "amplitude_pp_um": p.amplitude_pp_um,
+                  "amplification_factor": p.peak.amplification_factor,
+                  "theory_speed_rad_s": None if p.theory is None else p.theory.speed,
+                  "theory_omega_1": p.theory_omega_1, "theory_amplitude_pp_um": p.theory_pp_um,
+                  "amplitude_error_percent": p.amplitude_error_percent} for p in s.peaks]
         return {
             "source": str(self.source), "complete_file": self.complete_file,
             "parameters_from": self.parameters_from, "damper_type": self.params.damper.type,
-            "w1_rad_s": w1, "w1_rpm": float(rad_s_to_rpm(w1)),
-            "operating_range_rad_s": None if result.operating_range is None else list(result.operating_range),
-            "speed_range_rad_s": [float(speeds.min()), float(speeds.max())] if speeds.size else None,
-            "directions": sorted(self.session.direction_results()),
+            "w1_rad_s": s.w1, "w1_rpm": s.w1_rpm,
+            "operating_range_rad_s": None if s.operating_range is None else list(s.operating_range),
+            "speed_range_rad_s": None if s.speed_range is None else list(s.speed_range),
+            "directions": list(s.directions),
             "critical_speeds": criticals, "peaks": peaks,
             "theory": None if self.theory is None else self.theory.to_dict(),
             "contacts": self.session.contacts().to_dict(),
-            "revolutions": result.revolutions, "blocks_received": result.blocks_received,
-            "blocks_lost": result.blocks_lost, "rrd": None if self.rrd is None else str(self.rrd),
+            "revolutions": s.revolutions, "blocks_received": s.blocks_received,
+            "blocks_lost": s.blocks_lost, "rrd": None if self.rrd is None else str(self.rrd),
             "live_curve": None if self.live_check is None else self.live_check.to_dict(),
         }
 
@@ -208,7 +221,6 @@ def analyze_recording(path, params=None, *, rrd: Path | None | bool = True, theo
     from ersfd_rig.physics.parameters import load_parameters
     from ersfd_rig.physics.rotor import RotorModel
     from ersfd_rig.views.rerun_views import RunUpViews
-    from ersfd_rig.views.theory import theory_curves
 
     if int(theory_points) != theory_points or theory_points < 2:
         raise ValueError(f"theory_points: must be an integer >= 2, got {theory_points!r}")
@@ -246,7 +258,7 @@ def analyze_recording(path, params=None, *, rrd: Path | None | bool = True, theo
                         continue
                     if session is None:
                         session = RunUpSession(block.channel_names, views=views,
-                                               operating_range=tuple(params.operation.speed_range))
+                                               operating_range=margin_range(params.operation.speed_range))
                         for setpoint in pending:
                             session.feed_setpoint(setpoint)
                     session.feed_block(block)
@@ -266,13 +278,11 @@ def analyze_recording(path, params=None, *, rrd: Path | None | bool = True, theo
                         session.feed_forces(sample)
         if session is None:
             raise RecordingError(f"{source}: topic {probe_topic} has no readable messages")
-        speeds = session.result().speeds
-        if theory and speeds.size >= 2 and speeds.max() > 0:
-            lo, hi = max(float(speeds.min()), THEORY_MIN_FRACTION * float(speeds.max())), float(speeds.max())
+        if theory:
             first = session.first_block
-            theory_result = theory_curves(params, np.linspace(lo, hi, int(theory_points)), first.channel_names,
-                                          first.axial_positions, first.orientations)
-            if views is not None:
+            theory_result = measured_range_theory(params, session.result().speeds, first.channel_names,
+                                                  first.axial_positions, first.orientations, theory_points)
+            if views is not None and theory_result is not None:
                 views.log_theory(theory_result, session.channel_names)
         session.finish()
     except BaseException:

@@ -4,7 +4,10 @@ The simulator, ramp controller, analysis and recorder nodes run as separate proc
 (:mod:`ersfd_rig.launcher`) on the environment's ROS_DOMAIN_ID. This command waits until they
 are up, sends one ``RunUp`` goal, shows progress on stderr (a terminal only, not with --json),
 shuts the nodes down (SIGINT, wait, kill) and prints the summary. Ctrl-C during the ramp cancels
-the goal (the rig holds its speed) and reports the partial result.
+the goal (the rig holds its speed) and reports the partial result. The summary's figures are
+:func:`~ersfd_rig.analysis.run_summary.summarize`'s of the analysis node's final curve (rebuilt as
+a RunUpResult) against the harmonic-balance theory over the measured speeds: the same rule
+``ersfd-rig analyze`` applies to a recording.
 
 Every run writes ``<output>/run_up_<UTC time>/``: ``result.json`` (summary and measured curve),
 ``recording/`` (the MCAP bag of every topic with the rig parameters in its ``custom_data``,
@@ -159,54 +162,76 @@ def _fmt(value, spec: str) -> str:
     return "n/a" if value is None else format(value, spec)
 
 
-def _summary(result, goal, params, w1: float, diagnostics: dict) -> dict:
-    """Critical speeds, per-channel peaks, measured vs theory and block counts from a RunUp result."""
+def _probe_layout(params) -> tuple[list, list, list]:
+    """(channel names, axial positions m, orientations rad) of the rig's probes, as the simulator
+    publishes them in every ProbeBlock and the analysis node names its curve's channels."""
+    names = [f"{p.name}_{axis}" for p in params.probes for axis in ("x", "y")]
+    positions = [params.station_z(p.station) for p in params.probes for _ in ("x", "y")]
+    angles = [math.radians(a) for p in params.probes for a in (p.angle_x_deg, p.angle_y_deg)]
+    return names, positions, angles
+
+
+def live_result(curve, diagnostics: dict, params, min_prominence: float | None = None):
+    """The live analysis node's RunUpResult, rebuilt from its AmplitudeFrequencyCurve message and
+    its last ``/diagnostics`` counts (str values), with ``min_prominence`` the node's (None: default)."""
     import numpy as np
 
-    from ersfd_rig.analysis.curve_features import assess_margin
+    from ersfd_rig.analysis.run_summary import margin_range, result_of_curve
+    from ersfd_rig.analysis.run_up import ChannelCurve
+    from ersfd_rig.views.samples import stamp_seconds
 
-    op = params.operation.speed_range
-    curve = result.curve
-    speeds = np.asarray(curve.speeds, float)
-    crit = []
-    for c in result.critical_speeds:
-        af = c.amplification_factor or None
-        margin = assess_margin(c.speed, af, *op).to_dict() if op[0] > 0 else None
-        crit.append(dict(channel=c.channel_name, speed=c.speed, speed_rpm=c.speed * RPM_PER_RAD_S,
-                         omega_1=c.speed / w1, peak_amplitude=c.peak_amplitude, peak_um_pp=2e6 * c.peak_amplitude,
-                         amplification_factor=af, half_power_speeds=[c.half_power_speed_low, c.half_power_speed_high],
-                         separation=margin))
-    peaks, measured = [], {}
-    for ch, amp, af in zip(curve.channels, result.peak_amplitudes, result.amplification_factors):
-        a = np.asarray(ch.amplitude_1x, float)
-        speed = float(speeds[int(np.argmax(a))]) if a.size else 0.0
-        peaks.append(dict(channel=ch.channel_name, peak_amplitude=amp, peak_um_pp=2e6 * amp, speed=speed,
-                          amplification_factor=af or None))
-        measured[ch.channel_name] = (speed, amp)
-    theory = []
-    for t in curve.theory:
-        stable = np.asarray(t.stable, bool)
-        ts, ta = np.asarray(t.speeds, float)[stable], np.asarray(t.amplitudes, float)[stable]
-        inside = (ts >= min(goal.start_speed, goal.end_speed)) & (ts <= max(goal.start_speed, goal.end_speed))
-        ch = f"{t.station_name}_x"
-        if not inside.any() or ch not in measured or measured[ch][1] <= 0:
+    speeds = np.asarray(curve.speeds, dtype=float)
+    channels = [ChannelCurve(c.channel_name, *(np.asarray(v, dtype=float) for v in
+                                               (c.amplitude_1x, c.phase_1x, c.amplitude_2x, c.phase_2x)))
+                for c in curve.channels]
+    if not channels:   # no curve came (the ramp never started): the rig's channels, empty
+        empty = np.zeros(0)
+        channels = [ChannelCurve(name, empty, empty, empty, empty) for name in _probe_layout(params)[0]]
+    count = {k: int(diagnostics.get(k, 0)) for k in ("revolutions", "blocks_received", "blocks_lost",
+                                                     "samples_received")}
+    options = {} if min_prominence is None else {"min_prominence": min_prominence}
+    return result_of_curve(speeds, channels, margin_range(params.operation.speed_range), **count,
+                           t_end=stamp_seconds(curve.header) if speeds.size else None, **options)
+
+
+def _differs_from_node(curve, result) -> bool:
+    """True unless ``result``'s critical speeds are the ones the node put in ``curve``."""
+    node = [(c.channel_name, c.speed) for c in curve.critical_speeds]
+    mine = [(c.channel, c.speed) for c in result.critical_speeds]
+    return len(node) != len(mine) or any(a != b or not math.isclose(x, y, rel_tol=1e-12)
+                                         for (a, x), (b, y) in zip(node, mine))
+
+
+def _summary(result, params, w1: float, theory) -> dict:
+    """The report's critical speeds, per-channel peaks, measured vs theory (x probe of each station)
+    and block counts: :func:`~ersfd_rig.analysis.run_summary.summarize` of the live ``result``
+    (RunUpResult) against ``theory`` (TheoryCurves or None), named as result.json names them."""
+    from ersfd_rig.analysis.run_summary import summarize
+    from ersfd_rig.offline import theory_peaks
+
+    s = summarize(result, w1, theory_peaks(theory))
+    crit = [dict(channel=c.channel, speed=c.speed, speed_rpm=c.speed_rpm, omega_1=row.omega_1,
+                 peak_amplitude=c.peak_amplitude, peak_um_pp=row.peak_pp_um, amplification_factor=c.amplification_factor,
+                 half_power_speeds=[c.n1, c.n2], separation=None if c.separation is None else c.separation.to_dict())
+            for row in s.critical_speeds_of() for c in [row.critical]]
+    peaks = [dict(channel=p.peak.name, peak_amplitude=p.peak.amplitude, peak_um_pp=p.amplitude_pp_um,
+                  speed=p.peak.speed, amplification_factor=p.peak.amplification_factor) for p in s.peaks]
+    by_channel = {p.peak.name: p for p in s.peaks}
+    theory_rows = []
+    for station in (probe.name for probe in params.probes):
+        p = by_channel.get(f"{station}_x")
+        if p is None or p.theory is None or p.amplitude_error_percent is None:
             continue
-        i = int(np.argmax(np.where(inside, ta, -1.0)))
-        ms, ma = measured[ch]
-        theory.append(dict(station=t.station_name, channel=ch, method=t.method, theory_speed=float(ts[i]),
-                           theory_amplitude=float(ta[i]), theory_um_pp=2e6 * float(ta[i]), measured_speed=ms,
-                           measured_amplitude=ma, measured_um_pp=2e6 * ma,
-                           speed_error_percent=100.0 * (ms - ts[i]) / ts[i],
-                           amplitude_error_percent=100.0 * (ma - ta[i]) / ta[i]))
-    received = int(diagnostics.get("blocks_received", 0))
-    lost = int(diagnostics.get("blocks_lost", 0))
-    per_block = int(diagnostics.get("samples_received", 0)) // received if received else 0
-    first, last = int(diagnostics.get("first_sequence", -1)), int(diagnostics.get("last_sequence", -1))
-    published = last - first + 1 if first >= 0 else 0
-    blocks = dict(blocks_published=published, blocks_received=received, blocks_lost=lost,
-                  samples_published=published * per_block, samples_received=received * per_block,
-                  samples_lost=(published - received) * per_block)
-    return dict(critical_speeds=crit, peaks=peaks, theory=theory, blocks=blocks)
+        theory_rows.append(dict(station=station, channel=p.peak.name, method=theory.method,
+                                theory_speed=p.theory.speed, theory_amplitude=p.theory.amplitude,
+                                theory_um_pp=p.theory_pp_um, measured_speed=p.peak.speed,
+                                measured_amplitude=p.peak.amplitude, measured_um_pp=p.amplitude_pp_um,
+                                speed_error_percent=p.speed_error_percent,
+                                amplitude_error_percent=p.amplitude_error_percent))
+    blocks = dict(blocks_published=s.blocks_published, blocks_received=s.blocks_received, blocks_lost=s.blocks_lost,
+                  samples_published=s.samples_received + s.samples_lost, samples_received=s.samples_received,
+                  samples_lost=s.samples_lost)
+    return dict(critical_speeds=crit, peaks=peaks, theory=theory_rows, blocks=blocks)
 
 
 def _curve_dict(curve) -> dict:
@@ -320,7 +345,7 @@ def execute(options: RunUpOptions) -> RunUpReport:
     import yaml
 
     from ersfd_rig.launcher import NodeFailed, NodeSet, rig_nodes
-    from ersfd_rig.offline import PARAMETERS_KEY
+    from ersfd_rig.offline import PARAMETERS_KEY, measured_range_theory
     from ersfd_rig.physics import linear
     from ersfd_rig.physics.parameters import load_parameters, parse_overrides
     from ersfd_rig.physics.rotor import RotorModel
@@ -365,7 +390,12 @@ def execute(options: RunUpOptions) -> RunUpReport:
                 client.close()
         finally:   # the nodes run in their own sessions: stop them even if closing the client fails
             exit_codes = nodes.stop()
-    summary = _summary(result, goal, params, w1, diagnostics)
+    live = live_result(result.curve, diagnostics, params, extra.get("analysis", {}).get("min_prominence"))
+    if _differs_from_node(result.curve, live):
+        print("ersfd-rig run-up: warning: the critical speeds recomputed from the node's curve differ from "
+              "the node's own; the summary uses the recomputed ones", file=sys.stderr)
+    theory = measured_range_theory(params, live.speeds, *_probe_layout(params))
+    summary = _summary(live, params, w1, theory)
     report_dir = None
     if options.report and result.recording_paths:
         report_dir = _write_report(result.recording_paths[0], run_dir / "report", options.progress)

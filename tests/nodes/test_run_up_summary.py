@@ -1,0 +1,108 @@
+"""``ersfd-rig run-up``'s summary from the analysis node's curve message, without running nodes.
+
+The node's message is made by the node's own ``curve_message``; the run-up command rebuilds the
+RunUpResult from it and prints :func:`~ersfd_rig.analysis.run_summary.summarize`'s figures.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from ersfd_msgs.action import RunUp
+from ersfd_rig.analysis.run_summary import result_of_curve
+from ersfd_rig.analysis.run_up import ChannelCurve
+from ersfd_rig.commands.run_up import _differs_from_node, _summary, live_result
+from ersfd_rig.nodes.analysis import curve_message
+from ersfd_rig.physics import load_parameters
+from ersfd_rig.views.theory import ChannelTheory, TheoryCurves
+
+WN, ZETA = 120.0, 0.02          # rad/s, 1: the synthetic resonance of every channel
+SPEEDS = np.arange(100.0, 140.0, 0.1)
+W1 = 122.914                     # rad/s
+
+
+def sdof(speeds, wn, amplitude):
+    """Steady unbalance response amplitude * r^2 / (1 - r^2 + 2 i zeta r), r = w / wn (complex, m)."""
+    r = speeds / wn
+    return amplitude * r * r / (1.0 - r * r + 2j * ZETA * r)
+
+
+def channel(name, amplitude):
+    h = sdof(SPEEDS, WN, amplitude)
+    flat = np.full(SPEEDS.size, 1e-7)
+    return ChannelCurve(name, np.abs(h), np.mod(-np.angle(h), 2 * np.pi), flat, flat)
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_parameters()    # Table 1: probes damper, disk, support3; operating range 160..185 rad/s
+
+
+@pytest.fixture(scope="module")
+def node_result(params):
+    """What the analysis node computed for a curve of its six channels."""
+    names = [f"{p.name}_{axis}" for p in params.probes for axis in "xy"]
+    return result_of_curve(SPEEDS, [channel(n, 50e-6 * (1 + i)) for i, n in enumerate(names)], (160.0, 185.0),
+                           revolutions=400, blocks_received=900, blocks_lost=0, samples_received=180_000, t_end=21.0)
+
+
+DIAGNOSTICS = {"revolutions": "400", "blocks_received": "900", "blocks_lost": "0", "samples_received": "180000",
+               "first_sequence": "10", "last_sequence": "909", "rejected_blocks": "0"}
+
+
+def test_the_rebuilt_result_is_the_nodes(params, node_result):
+    msg = curve_message(node_result, [])
+    live = live_result(msg, DIAGNOSTICS, params)
+    assert live.critical_speeds == node_result.critical_speeds and len(live.critical_speeds) == 6
+    assert live.peaks == node_result.peaks
+    np.testing.assert_array_equal(live.speeds, node_result.speeds)
+    assert (live.revolutions, live.blocks_received, live.samples_received, live.t_end) == (400, 900, 180_000, 21.0)
+    assert not _differs_from_node(msg, live)
+    msg.critical_speeds[0].speed += 1e-6
+    assert _differs_from_node(msg, live)
+
+
+def test_run_up_summary_names_the_shared_figures(params, node_result):
+    live = live_result(curve_message(node_result, []), DIAGNOSTICS, params)
+    wt = 118.0   # rad/s: the theory resonance, a little below the measured one
+    grid = np.linspace(100.0, 140.0, 161)
+    amp = np.abs(sdof(grid, wt, 50e-6))
+    theory = TheoryCurves("harmonic_balance", grid, W1, 2e-4,
+                          tuple(ChannelTheory(n, {"run_up": amp, "run_down": amp},
+                                              {"run_up": np.zeros_like(grid), "run_down": np.zeros_like(grid)})
+                                for n in ("damper_x", "damper_y", "disk_x")), ())
+    s = _summary(live, params, W1, theory)
+
+    damper = next(c for c in s["critical_speeds"] if c["channel"] == "damper_x")
+    w_peak = WN / math.sqrt(1.0 - 2.0 * ZETA**2)     # peak of r^2 |H|
+    assert damper["speed"] == pytest.approx(w_peak, rel=2e-4)
+    assert damper["omega_1"] == pytest.approx(damper["speed"] / W1, rel=1e-15)
+    assert damper["speed_rpm"] == pytest.approx(damper["speed"] * 60.0 / (2.0 * math.pi), rel=1e-15)
+    assert damper["peak_um_pp"] == pytest.approx(2e6 * damper["peak_amplitude"], rel=1e-15)
+    assert damper["amplification_factor"] == pytest.approx(1.0 / (2.0 * ZETA), rel=0.03)
+    assert damper["separation"]["position"] == "below"
+    assert damper["separation"]["margin_percent"] == pytest.approx(100.0 * (160.0 - damper["speed"]) / 160.0)
+
+    peak = next(p for p in s["peaks"] if p["channel"] == "damper_x")
+    assert (peak["speed"], peak["peak_amplitude"]) == (damper["speed"], damper["peak_amplitude"])
+
+    # measured vs theory on the x probe of each station that has a theory curve (disk_x and damper_x)
+    assert [t["station"] for t in s["theory"]] == ["damper", "disk"]
+    t = s["theory"][0]
+    theory_peak = wt / math.sqrt(1.0 - 2.0 * ZETA**2)
+    assert t["theory_speed"] == pytest.approx(theory_peak, rel=2e-4)
+    assert t["speed_error_percent"] == pytest.approx(100.0 * (WN - wt) / wt, rel=2e-3)   # +1.69 %
+    assert t["amplitude_error_percent"] == pytest.approx(
+        100.0 * (t["measured_amplitude"] - t["theory_amplitude"]) / t["theory_amplitude"], rel=1e-12)
+    assert abs(t["amplitude_error_percent"]) < 0.5    # same Q and static amplitude: the same peak height
+
+    assert s["blocks"] == dict(blocks_published=900, blocks_received=900, blocks_lost=0, samples_published=180_000,
+                               samples_received=180_000, samples_lost=0)
+
+
+def test_no_curve_gives_an_empty_summary(params):
+    live = live_result(RunUp.Result().curve, {}, params)
+    assert [c.name for c in live.channels] == [f"{p.name}_{a}" for p in params.probes for a in "xy"]
+    s = _summary(live, params, W1, None)
+    assert s["critical_speeds"] == [] and s["peaks"] == [] and s["theory"] == []
+    assert s["blocks"]["blocks_published"] == 0 and s["blocks"]["samples_lost"] == 0
