@@ -39,9 +39,20 @@ def _analysis_status(msg):
     return None
 
 
-# Seen once in a full tests/nodes run (not alone, not in 6 reruns): most likely a node process of an
-# earlier test on the same ROS domain still shutting down and publishing. A rerun after a pause
-# gives it time to go; three failures in a row still fail the test.
+def _seen(nodes, statuses, curves) -> str:
+    """What the test saw of the node, for a failure message."""
+    return (f"last analysis status {statuses[-1] if statuses else None}; {len(curves.messages)} curve "
+            f"message(s); tail of {nodes.process('analysis').log_path}:\n{nodes.process('analysis').log_tail()}")
+
+
+# Flaky under CPU load, for a measured reason: `ersfd-rig play` offers the probes rosbag2's default
+# history (keep_last 10), 10 ms of blocks at this replay's 1000 blocks/s. When the node's DDS reader
+# is starved for longer (2 cores shared with other jobs), the player overwrites blocks the node has
+# not acknowledged, and the node counts the gaps as lost: with two CPU-bound processes beside the
+# test, 53 and 205 of 942 blocks were lost; with the player's depth raised to 1000, none. No stray
+# process or second session was ever on the domain (tests/conftest.py now fails a module if one is).
+# The fix belongs to the player's QoS (recording/qos.py, playback_profile); until then a rerun after
+# a pause rides out a load spike, and three failures in a row still fail the test.
 @pytest.mark.flaky(reruns=2, reruns_delay=5)
 def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
     offline = analyze_recording(SAMPLE, rrd=False, theory=False, quiet=True).result
@@ -72,13 +83,17 @@ def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
         def all_revolutions():
             nodes.check()
             return any(int(s["revolutions"]) >= offline.revolutions for s in statuses())
-        wait_until(all_revolutions, 30.0, f"the node to complete {offline.revolutions} revolutions", poll=0.05)
+        try:
+            wait_until(all_revolutions, 30.0, f"the node to complete {offline.revolutions} revolutions", poll=0.05)
+        except AssertionError as exc:
+            raise AssertionError(f"{exc}; {_seen(nodes, statuses(), curves)}") from None
         time.sleep(SETTLE)
         final = statuses()[-1]
         live = curves.messages[-1]
+        seen = _seen(nodes, statuses(), curves)
 
-    assert int(final["revolutions"]) == offline.revolutions
-    assert final["blocks_lost"] == "0" and final["rejected_blocks"] == "0", final
+    assert int(final["revolutions"]) == offline.revolutions, seen
+    assert final["blocks_lost"] == "0" and final["rejected_blocks"] == "0", seen
     np.testing.assert_array_equal(np.asarray(live.speeds), offline.speeds)
     mine = {c.name: c.amplitude_1x for c in offline.channels}
     assert {c.channel_name for c in live.channels} == set(mine)
