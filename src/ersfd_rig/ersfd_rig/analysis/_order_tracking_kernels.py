@@ -41,13 +41,13 @@ def block_is_valid(t, phi, omega, x):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _times_real(re, im, r):
     """(re + i im) * (r + 0i), as numpy's complex product computes it."""
     return re * r - im * 0.0, re * 0.0 + im * r
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _real_times(r, re, im):
     """(r + 0i) * (re + i im), as numpy's complex product computes it."""
     return r * re - 0.0 * im, r * im + 0.0 * re
@@ -73,7 +73,8 @@ def _joined(block, last, joined):
     for i in range(rows):
         if joined:
             out[i, 0] = last[i]
-        out[i, off:] = block[i]
+        for j in range(n):
+            out[i, off + j] = block[i, j]
     return out
 
 
@@ -84,7 +85,8 @@ def _joined_1d(block, last, joined):
     out = np.empty(block.size + off)
     if joined:
         out[0] = last
-    out[off:] = block
+    for j in range(block.size):
+        out[off + j] = block[j]
     return out
 
 
@@ -125,7 +127,7 @@ def track_block(t, phi, omega, x, last_t, last_phi, last_w, last_x, joined, orde
     t_closed): the revolutions completed (as ``OrderTrackResult``), the open revolution's new
     integrals and sample count, the index of the last keyphasor event passed (next_m - 1: none)
     and its time, s (t_open if none). ``ok`` is
-    False, and nothing else meaningful, if the shaft passed two events between two samples.
+    False, and the rest not to be used, if the shaft passed two events between two samples.
     """
     n_ch = x.shape[0]
     n_ord = orders.size
@@ -141,17 +143,20 @@ def track_block(t, phi, omega, x, last_t, last_phi, last_w, last_x, joined, orde
     seg = np.empty(n_b, dtype=np.int64)
     f = np.empty(n_b)
     r = 0
+    ok = True
     for i in range(n_b):
         b[i] = TWO_PI * float(next_m + i)
         while P[r] < b[i]:
             r += 1
         seg[i] = r - 1
-        if i > 0 and seg[i] == seg[i - 1]:
-            empty = np.zeros(0)
-            return (False, np.zeros(0, dtype=np.int64), empty, empty, np.zeros((0, n_ch, n_ord), dtype=np.complex128),
-                    np.zeros(0, dtype=np.int64), acc_x, acc_w, acc_n, next_m - 1, t_open)
+        if i > 0 and seg[i] == seg[i - 1]:   # two events in one sample interval: the caller raises
+            ok = False
+            break
         s = seg[i]
         f[i] = (b[i] - P[s]) / (P[s + 1] - P[s])
+    if not ok:   # go on without events; the caller uses nothing but ok
+        n_b = 0
+        b, seg, f = b[:0], seg[:0], f[:0]
 
     # shaft speed: the time integral of omega per revolution
     t_b = np.empty(n_b)
@@ -254,4 +259,4 @@ def track_block(t, phi, omega, x, last_t, last_phi, last_w, last_x, joined, orde
         for k in range(n_ord):
             acc[c, k] = int_x[c, k, n_b]
     t_closed = t_b[n_b - 1] if n_b else t_open
-    return True, revolution, t_mid, omega_mean, vectors, samples, acc, int_w[n_b], acc_n, next_m + n_b - 1, t_closed
+    return ok, revolution, t_mid, omega_mean, vectors, samples, acc, int_w[n_b], acc_n, next_m + n_b - 1, t_closed
