@@ -45,14 +45,13 @@ def _seen(nodes, statuses, curves) -> str:
             f"message(s); tail of {nodes.process('analysis').log_path}:\n{nodes.process('analysis').log_tail()}")
 
 
-# Flaky under CPU load, for a measured reason: `ersfd-rig play` offers the probes rosbag2's default
-# history (keep_last 10), 10 ms of blocks at this replay's 1000 blocks/s. When the node's DDS reader
-# is starved for longer (2 cores shared with other jobs), the player overwrites blocks the node has
-# not acknowledged, and the node counts the gaps as lost: with two CPU-bound processes beside the
-# test, 53 and 205 of 942 blocks were lost; with the player's depth raised to 1000, none. No stray
-# process or second session was ever on the domain (tests/conftest.py now fails a module if one is).
-# The fix belongs to the player's QoS (recording/qos.py, playback_profile); until then a rerun after
-# a pause rides out a load spike, and three failures in a row still fail the test.
+# Under CPU load this test was flaky, for a measured reason: `ersfd-rig play` offered the probes
+# rosbag2's default history (keep_last 10), 10 ms of blocks at this replay's 1000 blocks/s, so a
+# node starved of CPU for longer lost blocks it had not acknowledged (with two CPU-bound processes
+# beside the test: 53 and 205 of 942 lost). The player now offers a deep queue (recording/qos.py,
+# playback_profile): none lost in the same runs, except once in three with both burners, when the
+# node had 40 % of a core for 1000 blocks/s and fell more than 1000 blocks behind: real overload,
+# which the node reports as lost blocks. The rerun after a pause stays for that case only.
 @pytest.mark.flaky(reruns=2, reruns_delay=5)
 def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
     offline = analyze_recording(SAMPLE, rrd=False, theory=False, quiet=True).result

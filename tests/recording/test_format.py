@@ -13,7 +13,7 @@ from std_msgs.msg import Float64MultiArray, String
 from ersfd_rig.recording import BagReader, BagWriter, DefinitionSource, QosProfile, TopicMetadata
 from ersfd_rig.recording.definitions import package_share_directory
 from ersfd_rig.recording.metadata import BagMetadata
-from ersfd_rig.recording.qos import parse_profiles, serialize_profiles
+from ersfd_rig.recording.qos import parse_profiles, playback_profile, serialize_profiles
 from ersfd_rig.recording.yaml_emitter import dump
 
 # The first rosbag2 metadata record of rosbag2's own test bag
@@ -239,3 +239,20 @@ def test_string_payloads_round_trip_bytes_exactly(tmp_path):
         bag.write("/s", data, i, i)
     bag.close()
     assert [m.data for m in BagReader(path).messages()] == payloads
+
+
+def test_player_offers_the_recorded_history_depth_or_a_deep_queue():
+    deep = QosProfile(history="keep_last", depth=500, reliability="reliable")
+    shallow = QosProfile(history="keep_last", depth=1, reliability="reliable")
+    assert playback_profile([deep]).depth == 500 and playback_profile([deep]).history == "keep_last"
+    assert playback_profile([shallow, deep]).depth == 500            # the deepest of same-QoS publishers
+    # what DDS reports (and the recordings hold): history unknown -> a deep queue, not rosbag2's 10
+    unknown = QosProfile(history="unknown", depth=0, reliability="reliable")
+    assert (playback_profile([unknown]).history, playback_profile([unknown]).depth) == ("keep_last", 1000)
+    assert playback_profile([QosProfile(history="keep_all", depth=0)]).history == "keep_all"
+    latched = QosProfile(history="keep_last", depth=1, durability="transient_local")
+    assert playback_profile([latched]).durability == "transient_local"
+    # publishers that disagree: rosbag2's default offer
+    mixed = playback_profile([deep, QosProfile(history="keep_last", depth=5, reliability="best_effort")])
+    assert (mixed.history, mixed.depth, mixed.reliability, mixed.durability) == ("keep_last", 10, "reliable",
+                                                                                 "volatile")

@@ -134,18 +134,31 @@ def parse_profiles(text_or_nodes) -> tuple[QosProfile, ...]:
     return tuple(QosProfile.from_node(node) for node in nodes)
 
 
+PLAYER_DEPTH = 1000
+"""keep_last depth the player offers where the recording does not know the publisher's history."""
+
+
 def playback_profile(profiles) -> QosProfile:
     """The QoS a player offers for a topic (rosbag2 ``adapt_offer_to_recorded_offers``).
 
-    If every recorded publisher offered effectively the same QoS, offer that with rosbag2's
-    default history (keep_last, depth 10); otherwise (or with no record) rosbag2's default
-    offer: keep_last 10, reliable, volatile.
+    If every recorded publisher offered effectively the same QoS, offer that; otherwise (or with
+    no record) rosbag2's default offer: keep_last 10, reliable, volatile. The history differs
+    from rosbag2's fixed keep_last 10: the deepest the recorded publishers had (keep_all if one
+    kept all), and keep_last ``PLAYER_DEPTH`` where the record does not say (DDS reports
+    history "unknown", as it does for every topic ``ros2 bag record`` sees). With depth 10, 10 ms
+    of the rig's probe blocks at 20x, a subscriber starved of CPU for a moment lost blocks that
+    it never lost live (measured: 53 and 205 of 942 with two CPU burners beside it; none with
+    depth 1000, the simulator's own).
     """
     default = QosProfile(history="keep_last", depth=10)
     profiles = tuple(profiles)
     if profiles and all(p.same_compatibility(profiles[0]) for p in profiles[1:]):
         first = profiles[0]
-        return QosProfile(history="keep_last", depth=10, reliability=first.reliability,
+        keep_all = any(p.history == "keep_all" for p in profiles)
+        known = [p.depth for p in profiles if p.history == "keep_last" and p.depth > 0]
+        depth = max(known) if known else PLAYER_DEPTH
+        return QosProfile(history="keep_all" if keep_all else "keep_last", depth=0 if keep_all else depth,
+                          reliability=first.reliability,
                           durability=first.durability, deadline_ns=first.deadline_ns,
                           lifespan_ns=first.lifespan_ns, liveliness=first.liveliness,
                           liveliness_lease_duration_ns=first.liveliness_lease_duration_ns,

@@ -19,8 +19,9 @@ from .ros_types import message_class, to_rclpy
 
 DEFAULT_CLOCK_HZ = 40.0
 """``ros2 bag play --clock`` default publication rate (Hz)."""
-ACK_TIMEOUT = 2.0
-"""Longest wait for reliable subscribers to acknowledge the last messages (s)."""
+ACK_TIMEOUT = 10.0
+"""Longest wait for reliable subscribers to acknowledge the last messages (s); it returns as soon
+as they have, so only a subscriber still working through a deep queue makes it wait long."""
 
 
 class RosPlayer:
