@@ -150,6 +150,20 @@ def finite_array(values) -> np.ndarray:
 
 # --- process entry point ---------------------------------------------------------------------
 
+def freeze_startup_objects() -> None:
+    """Collect, then exempt every object alive now from later garbage collections (``gc.freeze``).
+
+    A node imports numpy, scipy, numba and rclpy: some 100,000 objects that live as long as the
+    process. Python's full (generation 2) collections traverse them all, each time: measured in
+    the analysis node, 50-120 ms with the rig at 20x real time, every few seconds, which is
+    the tail of the curve latency. Frozen, they are never traversed again.
+    """
+    import gc
+
+    gc.collect()
+    gc.freeze()
+
+
 def run(node_factory, args=None, executor_factory=None) -> int:
     """Create the node, spin it until SIGINT/SIGTERM, then shut down quietly (exit code 0).
 
@@ -167,6 +181,7 @@ def run(node_factory, args=None, executor_factory=None) -> int:
     try:
         node = node_factory()
         executor.add_node(node)
+        freeze_startup_objects()
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

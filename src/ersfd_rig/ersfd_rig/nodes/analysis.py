@@ -51,7 +51,7 @@ from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpda
                             SpeedSetpoint, TheoryCurve)
 from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
 from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, create_draining_subscription, declare,
-                                     declare_rig, float_array, run, time_msg)
+                                     declare_rig, float_array, freeze_startup_objects, run, time_msg)
 from ersfd_rig.views.samples import ForceSample, ProbeBlockData, SetpointSample
 from ersfd_rig.views.session import RunUpSession
 
@@ -202,6 +202,7 @@ class Analysis(Node):
         self._bad_blocks = 0
         self._last_status = None
         self._next_update = 0.0
+        self._warm = False
         self._timer = self.create_timer(self.curve_period, self._publish_if_new)
         self._update_timer = self.create_timer(max(self.update_period, 1e-3), self._publish_update)
         self._publish_if_new()
@@ -273,6 +274,11 @@ class Analysis(Node):
         self.diagnostics_pub.publish(self._diagnostics(result))
         self.curve_pub.publish(curve_message(result, self.theory))
         self._next_publish = now + COST_FACTOR * (time.monotonic() - now)
+        if result.revolutions and not self._warm:
+            # the first curve ran every lazy path once (numba dispatch, curve features): freeze
+            # what that created too, so later full collections stay short (freeze_startup_objects)
+            self._warm = True
+            freeze_startup_objects()
 
     def _diagnostics(self, result: RunUpResult) -> DiagnosticArray:
         a = self.analyzer

@@ -39,7 +39,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from ersfd_rig.nodes._common import create_draining_subscription
+from ersfd_rig.nodes._common import create_draining_subscription, freeze_startup_objects
 from ersfd_rig.recording.definitions import DefinitionSource
 from ersfd_rig.recording.metadata import TopicMetadata
 from ersfd_rig.recording.qos import subscription_profile
@@ -187,6 +187,7 @@ def main(args=None) -> int:
     try:
         recorder = Recorder()
         executor.add_node(recorder)
+        freeze_startup_objects()
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
         recorder.drain(executor)
