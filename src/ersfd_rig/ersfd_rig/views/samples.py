@@ -7,6 +7,7 @@ Units as the messages: s, Hz, m, rad, rad/s, N.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,12 @@ PHASE_RAMP = 2
 def stamp_seconds(header) -> float:
     """A std_msgs/Header stamp as seconds (float)."""
     return float(header.stamp.sec) + 1e-9 * float(header.stamp.nanosec)
+
+
+@functools.lru_cache(maxsize=64)
+def _names(values: tuple) -> tuple[str, ...]:
+    """``values`` as a tuple of str; every block of a run has the same names, so they are converted once."""
+    return tuple(str(v) for v in values)
 
 
 @dataclass(frozen=True)
@@ -61,13 +68,13 @@ class ProbeBlockData:
     @classmethod
     def from_message(cls, msg) -> "ProbeBlockData":
         n = int(msg.samples_per_channel)
-        names = tuple(str(s) for s in msg.channel_names)
+        names = _names(tuple(msg.channel_names))
         x = np.asarray(msg.displacements, dtype=float)
         if x.size != n * len(names):
             raise ValueError(f"displacements: has {x.size} values, expected samples_per_channel x channels "
                              f"= {n} x {len(names)}")
         return cls(t0=stamp_seconds(msg.header), sample_rate=float(msg.sample_rate), sequence=int(msg.sequence),
-                   channel_names=names, station_names=tuple(str(s) for s in msg.station_names),
+                   channel_names=names, station_names=_names(tuple(msg.station_names)),
                    axial_positions=np.asarray(msg.axial_positions, dtype=float),
                    orientations=np.asarray(msg.orientations, dtype=float),
                    displacements=x.reshape(len(names), n),
@@ -77,12 +84,14 @@ class ProbeBlockData:
 
     @property
     def n(self) -> int:
-        return int(self.displacements.shape[1])
+        return self.displacements.shape[1]
 
-    @property
+    @functools.cached_property
     def times(self) -> np.ndarray:
-        """(n,) sample times, s."""
-        return self.t0 + np.arange(self.n) / self.sample_rate
+        """(n,) sample times, s (computed once, read-only)."""
+        t = self.t0 + np.arange(self.n) / self.sample_rate
+        t.flags.writeable = False
+        return t
 
     def pairs(self) -> tuple[ProbePair, ...]:
         """X/Y pairs: the first two channels of every station that has at least two."""

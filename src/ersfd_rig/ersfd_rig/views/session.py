@@ -32,6 +32,8 @@ each of these as it happens. Units: s, m, rad, rad/s, Hz, N.
 """
 from __future__ import annotations
 
+import functools
+import math
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -120,6 +122,7 @@ class ContactSummary:
                 "state_fractions": dict(self.state_fractions)}
 
 
+@functools.lru_cache(maxsize=16)
 def _power_of_two(n: float) -> int:
     return int(2 ** max(6, int(round(np.log2(max(n, 2.0))))))
 
@@ -236,7 +239,8 @@ class RunUpSession:
         t = block.times
         self._snapshot_orbits(block, t)
         self._update_cascade(block, t)
-        self._publish_closed_cells(block, analyzer.last_revolutions if new else None)
+        if self.views is not None:
+            self._publish_closed_cells(block, analyzer.last_revolutions if new else None)
         return done
 
     def feed_forces(self, sample: ForceSample) -> None:
@@ -250,10 +254,11 @@ class RunUpSession:
 
     def finish(self) -> None:
         """Log what is still open (the last curve cells, criticals); call once at the end of a run."""
+        if self.views is None:
+            return
         for direction in DIRECTIONS:
             self._publish_cells(direction, open_cell=None)
-        if self.views is not None:
-            self.views.finish(self)
+        self.views.finish(self)
 
     # -- results -----------------------------------------------------------------------------
     def result(self) -> RunUpResult:
@@ -292,7 +297,7 @@ class RunUpSession:
 
     def _keep_history(self, block: ProbeBlockData):
         """Keep samples at most ``history_rate`` Hz; return the kept (t, omega, x) or None."""
-        stride = max(1, int(np.ceil(block.sample_rate / self.history_rate - 1e-9)))
+        stride = max(1, math.ceil(block.sample_rate / self.history_rate - 1e-9))
         first = -self._samples_seen % stride    # every stride-th sample of the whole stream
         self._samples_seen += block.n
         if first >= block.n:
@@ -312,7 +317,7 @@ class RunUpSession:
         recent.extend(t, block.shaft_angles, block.shaft_speeds, block.displacements)
         phi = recent.columns()[1]
         span = phi[-1] - phi[0]
-        recent.drop(int(np.searchsorted(phi, phi[-1] - 2.5 * TWO_PI, side="right")) - 1)  # keep 2.5 turns
+        recent.drop(int(phi.searchsorted(phi[-1] - 2.5 * TWO_PI, side="right")) - 1)  # keep 2.5 turns
         speed = float(block.shaft_speeds[-1])
         if speed <= 0 or span < 2.0 * TWO_PI:
             return
@@ -367,7 +372,8 @@ class RunUpSession:
 
     def _publish_closed_cells(self, block: ProbeBlockData, revolutions) -> None:
         """Publish the current direction's cells that closed with this block (``revolutions``: the ones
-        it completed in that direction, or None).
+        it completed in that direction, or None). Only for the views: nothing else reads the cells'
+        publication state.
 
         Reading the whole curve costs O(cells), so it is read only when a cell may have closed: the
         pending cells are every cell that can show a curve point not yet logged. A revolution of
