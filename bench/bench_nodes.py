@@ -20,7 +20,7 @@ core, from /proc), so the node that runs out of CPU first is named, and the CPU 
 on the machine used meanwhile ("other"): on a shared machine a step with a busy "other" column
 measured the neighbours, not the rig.
 
-    .venv/bin/python bench/bench_nodes.py [--window 4] [--factors 10 20 30 40 60 80] [--param NODE.NAME=VALUE]
+    .venv/bin/python bench/bench_nodes.py [--window 4] [--warmup 3] [--factors 10 20 30 40 60 80] [--param NODE.NAME=VALUE]
 """
 from __future__ import annotations
 
@@ -86,6 +86,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--window", type=float, default=4.0, help="wall seconds per step (default 4)")
     ap.add_argument("--factors", type=float, nargs="+", default=[10, 20, 30, 40, 60, 80])
+    ap.add_argument("--warmup", type=float, default=3.0, help="wall seconds before the first step (default 3)")
     ap.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
                     help="a node parameter (YAML value), e.g. simulator.force_rate=10; repeatable")
     opts = ap.parse_args()
@@ -162,6 +163,11 @@ def main() -> int:
                 raise SystemExit("the node set did not come up in 90 s")
             time.sleep(0.05)
         setpoint.publish(SpeedSetpoint(speed=122.9, acceleration=50.0))
+        # warm-up, not measured: the first curve runs the lazy paths (numba dispatch, curve
+        # features) and the analysis node's one-off garbage-collector freeze after them
+        time.sleep(1.0)
+        begin_curve()
+        time.sleep(opts.warmup)
         for factor in opts.factors:
             value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(factor))
             result = call(params, SetParameters.Request(parameters=[Parameter(name="real_time_factor", value=value)]))

@@ -211,3 +211,18 @@ def test_slow_run_up_peak_matches_the_steady_state_curve():
     fast = ig.run_up(BASE, 0.8 * w1, 1.3 * w1, 4.0, 2000, stations=("damper",))
     f_speed, f_amp = one_x_per_revolution(fast)
     assert f_amp.max() < amp.max() and f_speed[f_amp.argmax()] > speed[amp.argmax()]
+
+
+def test_all_stations_at_once_equal_the_one_station_formula():
+    """station_displacements (the chunk's stations) vs station_displacement per station, exactly;
+    x = x_c + z theta_y, y = y_c - z theta_x at each z (model.md)."""
+    from ersfd_rig.physics.integrator import station_displacement, station_displacements
+
+    q = np.random.default_rng(7).standard_normal((3, 40, 4))
+    zs = (0.25, 0.0, -0.4)
+    out = station_displacements(q, zs)
+    assert out.shape == (3, 40, 3, 2)
+    for s, z in enumerate(zs):
+        np.testing.assert_array_equal(out[..., s, :], station_displacement(q, z))
+    np.testing.assert_array_equal(out[..., 0, 0], q[..., 0] + 0.25 * q[..., 3])
+    assert station_displacements(q, ()).shape == (3, 40, 0, 2)

@@ -130,6 +130,18 @@ def station_displacement(q: np.ndarray, z: float) -> np.ndarray:
     return np.stack([q[..., 0] + z * q[..., 3], q[..., 1] - z * q[..., 2]], axis=-1)
 
 
+def station_displacements(q: np.ndarray, station_z) -> np.ndarray:
+    """(..., len(station_z), 2) displacements [m] at the axial positions ``station_z`` [m]: the
+    :func:`station_displacement` of every station at once."""
+    z = np.asarray(station_z, dtype=float)
+    out = np.empty(q.shape[:-1] + (z.size, 2))
+    np.multiply(q[..., 3:4], z, out=out[..., 0])
+    out[..., 0] += q[..., 0:1]
+    np.multiply(q[..., 2:3], -z, out=out[..., 1])
+    out[..., 1] += q[..., 1:2]
+    return out
+
+
 def _check(name: str, value, lo: float, hi: float, unit: str, lo_open: bool = False) -> float:
     try:
         v = float(value)
@@ -311,8 +323,7 @@ def _chunk(ts, out, station_z, prev_contact) -> Chunk:
     """The batch :class:`Chunk` of a run's raw output arrays (rig axis first)."""
     Y = out["Y"]
     q, qd = Y[..., :4], Y[..., 4:]
-    stations = np.stack([station_displacement(q, z) for z in station_z], axis=-2) if station_z \
-        else np.zeros(q.shape[:-1] + (0, 2))
+    stations = station_displacements(q, station_z)
     contact = out["contact"]
     before = np.concatenate([prev_contact[:, None], contact[:, :-1]], axis=1)
     F = out["F"]
