@@ -102,7 +102,6 @@ def main():
     ref_1x = one_x(ref.t, ref.phi, ref.stations[:, 0, 0], ref.stations[:, 0, 1])
     peak = ref_1x.max()
 
-    rows = []
     c, wall = min((rig_run(RTOL, 10000) for _ in range(3)), key=lambda r: r[1])
     err = np.max(np.abs(one_x(c.t, c.phi, c.stations[:, 0, 0], c.stations[:, 0, 1]) - ref_1x)) / peak
     print(f"rig integrator, rtol {RTOL:g}, 10 kHz output: {wall * 1e3 / DURATION:.2f} ms per "

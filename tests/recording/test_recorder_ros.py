@@ -4,7 +4,6 @@ reader against the publishers' own sequence numbers."""
 import signal
 import time
 
-import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 

@@ -2,7 +2,6 @@
 import json
 
 import matplotlib.image as mpimg
-import numpy as np
 import pytest
 
 from conftest import THEORY_POINTS, run_cli

@@ -8,7 +8,6 @@ Subscribes
     ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint): the run's curve starts at the stamp of the first
     PHASE_RAMP set-point after another phase (the spin-up to the start speed is not part of it).
     ``bearing_forces`` (ersfd_msgs/BearingForces): forces, eccentricity and rub events for the views.
-    ``rig_state`` (ersfd_msgs/RigState): divergence and configuration errors are logged.
 Publishes
     ``amplitude_frequency_curve`` (ersfd_msgs/AmplitudeFrequencyCurve, reliable, TRANSIENT_LOCAL,
     depth 1): the measured curve with its critical speeds (API 684 half-power AF; separation
@@ -47,8 +46,8 @@ from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, CriticalSpeed, ProbeBlock, ProbeCurve, RigState,
-                            SpeedSetpoint, TheoryCurve)
+from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, CriticalSpeed,
+                            ProbeBlock, ProbeCurve, SpeedSetpoint, TheoryCurve)
 from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
 from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, create_draining_subscription, declare,
                                      declare_rig, float_array, freeze_startup_objects, run, time_msg)
@@ -195,12 +194,10 @@ class Analysis(Node):
                                      on_batch=self._publish_update)
         self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, LATCHED_QOS)
         create_draining_subscription(self, BearingForces, "bearing_forces", self._on_forces, PROBE_QOS)
-        self.create_subscription(RigState, "rig_state", self._on_state, STATE_QOS)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATE_QOS)
         self._dirty = True
         self._next_publish = 0.0
         self._bad_blocks = 0
-        self._last_status = None
         self._next_update = 0.0
         self._warm = False
         self._timer = self.create_timer(self.curve_period, self._publish_if_new)
@@ -241,11 +238,6 @@ class Analysis(Node):
         self._bad_blocks += 1
         self.get_logger().error(f"probe block rejected ({self._bad_blocks} so far): {why}",
                                 throttle_duration_sec=5.0)
-
-    def _on_state(self, msg: RigState) -> None:
-        if msg.status != self._last_status and msg.status in (RigState.STATUS_DIVERGED, RigState.STATUS_ERROR):
-            self.get_logger().error(f"simulator reports status {msg.status}: {msg.message}")
-        self._last_status = msg.status
 
     def close(self) -> None:
         """Finish the views (the .rrd is complete afterwards); called once at shutdown."""
