@@ -108,6 +108,9 @@ def test_curve_updates_rebuild_the_published_curve(ros, rig):
     updates = ros.collect("amplitude_frequency_curve_updates", AmplitudeFrequencyCurveUpdate, qos=UPDATE_QOS,
                           node=node)
     curves = ros.collect("amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS, node=node)
+    # volatile topic: be matched before the run starts, or its first update (sequence 0) is not ours
+    wait_until(lambda: updates.subscription.get_publisher_count() > 0, 10.0, "the update publisher")
+    time.sleep(0.5)
     goal = RunUp.Goal(start_speed=60.0, end_speed=70.0, ramp_rate=2.0)
     handle = ros.wait_future(client.send_goal_async(goal), 10.0, "goal response")
     assert handle.accepted
