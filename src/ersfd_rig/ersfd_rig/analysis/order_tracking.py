@@ -39,6 +39,10 @@ TWO_PI = 2.0 * np.pi
 _NO_SAMPLE = np.zeros(0)  # the kernel's previous sample when there is none
 
 
+def _is_c_float64(a) -> bool:
+    return type(a) is np.ndarray and a.dtype == np.float64 and a.flags.c_contiguous
+
+
 @dataclass(frozen=True)
 class OrderTrackResult:
     """Completed revolutions of an order track.
@@ -253,19 +257,17 @@ class OrderTracker:
         return self._step(t, phi, omega, x, last)
 
     def _checked(self, t, phi, omega, channels):
-        """The block as float64 arrays (t, phi, omega, x); raises as :meth:`_checked_fully`.
+        """The block as C-contiguous float64 arrays (t, phi, omega, x); raises as :meth:`_checked_fully`.
 
-        A block that is already C-contiguous float64 arrays of matching shapes has its values
-        checked by a kernel; anything else, or a block that fails, goes through the full checks.
+        A block that is already such arrays of matching shapes has its values checked by a kernel;
+        anything else, or a block that fails, goes through the full checks.
         """
-        block = (t, phi, omega, channels)
-        if all(type(a) is np.ndarray and a.dtype == np.float64 and a.flags.c_contiguous for a in block):
-            n = t.size
-            if (t.ndim == phi.ndim == omega.ndim == 1 and phi.size == omega.size == n
-                    and channels.shape == (self.n_channels, n)
-                    and _kernels.block_is_valid(t, phi, omega, channels)):
-                return block
-        return self._checked_fully(t, phi, omega, channels)
+        if (_is_c_float64(t) and _is_c_float64(phi) and _is_c_float64(omega) and _is_c_float64(channels)
+                and t.ndim == phi.ndim == omega.ndim == 1 and phi.size == omega.size == t.size
+                and channels.shape == (self.n_channels, t.size)
+                and _kernels.block_is_valid(t, phi, omega, channels)):
+            return t, phi, omega, channels
+        return tuple(np.ascontiguousarray(a) for a in self._checked_fully(t, phi, omega, channels))
 
     def _checked_fully(self, t, phi, omega, channels):
         """Every check of the block's arguments, raising ValueError naming the argument."""
@@ -283,14 +285,13 @@ class OrderTracker:
         return t, phi, omega, x
 
     def _step(self, t, phi, omega, x, last) -> OrderTrackResult:
-        """The revolutions a checked block completes (``last``: the sample before it, or None)."""
+        """The revolutions a block from :meth:`_checked` completes (``last``: the sample before it, or None)."""
         joined = last is not None
         lt, lphi, lw, lx = last if joined else (0.0, 0.0, 0.0, _NO_SAMPLE)
         (ok, revolution, t_mid, omega_mean, vectors, samples, acc_x, acc_w, acc_n, closed,
-         t_closed) = _kernels.track_block(
-            np.ascontiguousarray(t), np.ascontiguousarray(phi), np.ascontiguousarray(omega),
-            np.ascontiguousarray(x), lt, lphi, lw, lx, joined, self._k, self._next_m, self._open is not None,
-            self._t_open, self._acc_x, self._acc_w, self._acc_n)
+         t_closed) = _kernels.track_block(t, phi, omega, x, lt, lphi, lw, lx, joined, self._k, self._next_m,
+                                          self._open is not None, self._t_open, self._acc_x, self._acc_w,
+                                          self._acc_n)
         if not ok:
             return self._numpy_step(t, phi, omega, x, last)   # raises the error with its message
         self._acc_x, self._acc_w, self._acc_n = acc_x, acc_w, acc_n
