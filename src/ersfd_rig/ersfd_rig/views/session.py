@@ -28,7 +28,10 @@ a replayed recording and ``ersfd-rig analyze`` give the same curve. The time-dom
 (waveforms, forces, contacts) keeps the whole run, spin-up included.
 
 An optional ``views`` object (:class:`~ersfd_rig.views.rerun_views.RunUpViews`) is told about
-each of these as it happens. Units: s, m, rad, rad/s, Hz, N.
+each of these as it happens. With ``curve_only=True`` (no views allowed) a session keeps only the
+run's analyzer and the force samples: no direction analyzers, waveform history, orbits or cascade,
+which is all an analysis node without views needs (its result is the same). Units: s, m, rad,
+rad/s, Hz, N.
 """
 from __future__ import annotations
 
@@ -134,7 +137,9 @@ class RunUpSession:
                  speed_resolution: float = DEFAULT_SPEED_RESOLUTION, min_prominence: float = 0.1,
                  orbit_step: float = DEFAULT_ORBIT_STEP, cascade_fft: int | None = None,
                  cascade_speed_step: float = DEFAULT_CASCADE_SPEED_STEP,
-                 history_rate: float = DEFAULT_HISTORY_RATE, views=None):
+                 history_rate: float = DEFAULT_HISTORY_RATE, views=None, curve_only: bool = False):
+        if curve_only and views is not None:
+            raise ValueError("curve_only: the views need the whole session; pass curve_only=False with views")
         for name, value in (("orbit_step", orbit_step), ("cascade_speed_step", cascade_speed_step),
                             ("history_rate", history_rate)):
             if not (np.isfinite(value) and value > 0):
@@ -151,6 +156,7 @@ class RunUpSession:
         self.cascade_speed_step = float(cascade_speed_step)
         self.history_rate = float(history_rate)
         self.views = views
+        self.curve_only = bool(curve_only)
         self.pairs: tuple[ProbePair, ...] = ()
         self.orbits: list[OrbitSnapshot] = []
         self.spectra: list[SpectrumRecord] = []
@@ -191,7 +197,7 @@ class RunUpSession:
             self.pairs = block.pairs()
             if self.views is not None:
                 self.views.start(self)
-        if block.n:
+        if block.n and not self.curve_only:
             kept = self._keep_history(block)
             if self.views is not None and kept is not None:
                 self.views.waveforms(self, *kept)
@@ -226,7 +232,7 @@ class RunUpSession:
     def _feed_speed_domain(self, block: ProbeBlockData) -> int:
         done = self.analyzer.feed(block.t0, block.sample_rate, block.displacements, block.shaft_angles,
                                   block.shaft_speeds, block.sequence)
-        if block.n == 0:
+        if block.n == 0 or self.curve_only:
             return done
         self.direction = self._direction_of(block)
         analyzer = self.directional[self.direction]
@@ -266,7 +272,8 @@ class RunUpSession:
         return self.analyzer.result()
 
     def direction_results(self) -> dict[str, RunUpResult]:
-        """direction -> its own result, for the directions that completed any revolution."""
+        """direction -> its own result, for the directions that completed any revolution (none with
+        ``curve_only``)."""
         return {d: a.result() for d, a in self.directional.items() if a.revolutions}
 
     def contacts(self) -> ContactSummary:
