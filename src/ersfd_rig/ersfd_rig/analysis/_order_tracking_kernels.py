@@ -126,8 +126,8 @@ def track_block(t, phi, omega, x, last_t, last_phi, last_w, last_x, joined, orde
     Returns (ok, revolution, t_mid, omega_mean, vectors, samples, acc_x, acc_w, acc_n, closed,
     t_closed): the revolutions completed (as ``OrderTrackResult``), the open revolution's new
     integrals and sample count, the index of the last keyphasor event passed (next_m - 1: none)
-    and its time, s (t_open if none). ``ok`` is
-    False, and the rest not to be used, if the shaft passed two events between two samples.
+    and its time, s (t_open if none). ``ok`` is False, and the rest not to be used, if the shaft
+    passed two events between two samples.
     """
     n_ch = x.shape[0]
     n_ord = orders.size
