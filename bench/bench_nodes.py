@@ -20,7 +20,10 @@ core, from /proc), so the node that runs out of CPU first is named, and the CPU 
 on the machine used meanwhile ("other"): on a shared machine a step with a busy "other" column
 measured the neighbours, not the rig.
 
-    .venv/bin/python bench/bench_nodes.py [--window 4] [--warmup 3] [--factors 10 20 30 40 60 80] [--param NODE.NAME=VALUE]
+    .venv/bin/python bench/bench_nodes.py [--views] [--window 4] [--warmup 3] [--factors 10 20 30 40 60 80]
+                                          [--param NODE.NAME=VALUE]
+
+``--views`` adds the analysis node's Rerun views (an .rrd file), which ``ersfd-rig run-up`` writes.
 """
 from __future__ import annotations
 
@@ -37,6 +40,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src" / "ersfd_rig"))
 os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 101)))
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+TARGET_FACTOR = 20.0   # issue 4: >= 20x real time, zero lost blocks, p99 latency < 50 ms
 
 
 def cpu_seconds(pid: int) -> float:
@@ -86,6 +92,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--window", type=float, default=4.0, help="wall seconds per step (default 4)")
     ap.add_argument("--factors", type=float, nargs="+", default=[10, 20, 30, 40, 60, 80])
+    ap.add_argument("--views", action="store_true",
+                    help="the analysis node also writes the Rerun views (.rrd), as in ersfd-rig run-up")
     ap.add_argument("--warmup", type=float, default=3.0, help="wall seconds before the first step (default 3)")
     ap.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
                     help="a node parameter (YAML value), e.g. simulator.force_rate=10; repeatable")
@@ -101,7 +109,8 @@ def main() -> int:
     out = Path(tempfile.mkdtemp(prefix="bench_nodes_"))
     specs = rig_nodes(None, [], simulator={"real_time_factor": opts.factors[0], "initial_speed": 122.9,
                                            **extra["simulator"]},
-                      ramp_controller=extra["ramp_controller"], analysis={"theory_points": 0, **extra["analysis"]},
+                      ramp_controller=extra["ramp_controller"], analysis={"theory_points": 0, **({"rrd_path": str(out / "run_up.rrd")} if opts.views else {}),
+                                **extra["analysis"]},
                       recorder={"output": str(out / "recording"), **extra["recorder"]})
     lock = threading.Lock()
     states, curves, updates, diag = [], [], [], {}
@@ -147,13 +156,14 @@ def main() -> int:
             setpoint.publish(msg)
             time.sleep(0.2)
 
-    print(f"node set: simulator + ramp_controller + analysis + recorder, 10 kHz x 6 channels, "
-          f"20 ms blocks, rotor at w1; {opts.window:g} s per step; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}")
+    print(f"node set: simulator + ramp_controller + analysis{' (with Rerun views)' if opts.views else ''} + "
+          f"recorder, 10 kHz x 6 channels, 20 ms blocks, rotor at w1; {opts.window:g} s per step; "
+          f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}")
     names = [spec.name for spec in specs]
     print(f"{'':37} {'update latency ms':>17} {'curve ms':>8}")
     print(f"{'requested':>9} {'achieved':>9} {'blocks':>7} {'lost':>5} {'p50':>8} {'p99':>8} {'p99':>8} "
           f"{'sustained':>9}  CPU % of a core: " + " ".join(f"{n[:10]:>10}" for n in names) + "      bench      other")
-    best = 0.0
+    best, steps = 0.0, {}
     with NodeSet(specs, out / "logs") as nodes:
         spinner.start()
         deadline = time.monotonic() + 90.0
@@ -192,6 +202,7 @@ def main() -> int:
             lost = d.get("blocks_lost", -1)
             ok = lost == 0 and achieved >= 0.95 * factor
             best = max(best, factor) if ok else best
+            steps[factor] = (ok, float(np.percentile(lat, 99)))
             print(f"{factor:9g} {achieved:9.1f} {d.get('blocks_received', 0):7d} {lost:5d} "
                   f"{np.percentile(lat, 50):8.1f} {np.percentile(lat, 99):8.1f} {np.percentile(curve_lat, 99):8.1f} "
                   f"{'yes' if ok else 'no':>9}  "
@@ -201,6 +212,10 @@ def main() -> int:
     node.destroy_node()
     rclpy.try_shutdown()
     print(f"largest sustained real-time factor: {best:g} (target >= 20); logs and recording in {out}")
+    if TARGET_FACTOR in steps:
+        ok, p99 = steps[TARGET_FACTOR]
+        print(f"at {TARGET_FACTOR:g}x: {'sustained' if ok else 'NOT sustained'}, update latency p99 {p99:.1f} ms "
+              f"(target < 50): {'met' if ok and p99 < 50.0 else 'NOT met'}")
     return 0
 
 

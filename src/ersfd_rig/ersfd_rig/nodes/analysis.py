@@ -184,7 +184,8 @@ class Analysis(Node):
                                    + (f"; live at {self.views.address}" if self.views.address else ""))
         op = self.params.operation.speed_range
         self.session = RunUpSession(self.channel_names, operating_range=op if op[0] > 0 else None,
-                                    speed_resolution=resolution, min_prominence=prominence, views=self.views)
+                                    speed_resolution=resolution, min_prominence=prominence, views=self.views,
+                                    curve_only=self.views is None)   # nothing here reads orbits or spectra
         self.analyzer = self.session.analyzer
 
         self.curve_pub = self.create_publisher(AmplitudeFrequencyCurve, "amplitude_frequency_curve", LATCHED_QOS)
@@ -220,7 +221,9 @@ class Analysis(Node):
         except ValueError as exc:
             self._reject(str(exc))
             return
-        self._dirty = self._dirty or done > 0
+        if done:
+            self._dirty = True
+            self._publish_update()   # due ones now, not after the batch: the views' work per block must not delay it
 
     def _on_setpoint(self, msg: SpeedSetpoint) -> None:
         before = self.session.curve_start
