@@ -150,6 +150,10 @@ def finite_array(values) -> np.ndarray:
 
 # --- process entry point ---------------------------------------------------------------------
 
+SHUTDOWN_SETTLE = 1.0
+"""s: how long an executor error may wait for a SIGINT's context shutdown to show (see run)."""
+
+
 def freeze_startup_objects() -> None:
     """Collect, then exempt every object alive now from later garbage collections (``gc.freeze``).
 
@@ -187,7 +191,12 @@ def run(node_factory, args=None, executor_factory=None) -> int:
         pass
     except RuntimeError:
         # rclpy can fail taking a message while SIGINT shuts the context down under the
-        # executor; that is part of a normal shutdown, anything else is a real error.
+        # executor (seen: "Unable to convert call argument '0' to Python object" in
+        # take_message, the context still ok for a moment after); that is part of a normal
+        # shutdown, anything else is a real error.
+        deadline = time.monotonic() + SHUTDOWN_SETTLE
+        while rclpy.ok() and time.monotonic() < deadline:
+            time.sleep(0.01)
         if rclpy.ok():
             raise
     except ValueError as exc:
