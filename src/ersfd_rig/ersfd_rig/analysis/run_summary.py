@@ -26,7 +26,7 @@ import numpy as np
 
 from ._validate import positive
 from .curve_features import CriticalSpeed, rad_s_to_rpm
-from .run_up import ChannelCurve, ChannelPeak, RunUpAnalyzer, RunUpResult
+from .run_up import DEFAULT_MIN_PROMINENCE, ChannelCurve, ChannelPeak, RunUpResult, curve_result
 
 PP_UM_PER_M = 2e6    # um pk-pk per m 0-peak
 BOTH = "both"        # direction of the whole curve (the analysis node's), as opposed to "run_up"/"run_down"
@@ -39,37 +39,17 @@ def margin_range(speed_range) -> tuple[float, float] | None:
     return (lo, hi) if lo > 0 else None
 
 
-class _GivenCurve(RunUpAnalyzer):
-    """A RunUpAnalyzer holding a curve it did not accumulate: its ``result()`` applies the
-    analyzer's own rules (critical speeds, channel peaks) to that curve."""
-
-    def __init__(self, speeds: np.ndarray, channels: tuple[ChannelCurve, ...], operating_range, **options):
-        super().__init__([c.name for c in channels], operating_range, **options)
-        self._given = (speeds, channels)
-
-    def curve(self) -> tuple[np.ndarray, tuple[ChannelCurve, ...]]:
-        return self._given
-
-
 def result_of_curve(speeds, channels: Sequence[ChannelCurve], operating_range: tuple[float, float] | None = None,
-                    *, revolutions: int = 0, blocks_received: int = 0, blocks_lost: int = 0,
-                    samples_received: int = 0, t_end: float | None = None, **analyzer_options) -> RunUpResult:
+                    *, min_prominence: float = DEFAULT_MIN_PROMINENCE, **counts) -> RunUpResult:
     """The RunUpResult of a curve accumulated elsewhere (the live analysis node's, from its message).
 
     ``speeds`` (n,) rad/s ascending and ``channels`` as :meth:`RunUpAnalyzer.curve` gives them;
-    critical speeds (against ``operating_range``, rad/s) and channel peaks are found by
-    :meth:`RunUpAnalyzer.result`, so they equal the node's when ``analyzer_options``
-    (``min_prominence``) are the node's. The counts are copied as given.
+    critical speeds (against ``operating_range``, rad/s) and channel peaks by the analyzer's own
+    rule (:func:`~ersfd_rig.analysis.run_up.curve_result`), so they equal the node's when
+    ``min_prominence`` is the node's. ``counts`` (revolutions, blocks_received, blocks_lost,
+    samples_received, t_end) are copied as given.
     """
-    speeds = np.asarray(speeds, dtype=float)
-    channels = tuple(channels)
-    for ch in channels:
-        if ch.amplitude_1x.shape != speeds.shape:
-            raise ValueError(f"channels: {ch.name} has {ch.amplitude_1x.size} points, speeds has {speeds.size}")
-    analyzer = _GivenCurve(speeds, channels, operating_range, **analyzer_options)
-    analyzer.revolutions, analyzer.blocks_received, analyzer.blocks_lost = revolutions, blocks_received, blocks_lost
-    analyzer.samples_received, analyzer.t_end = samples_received, t_end
-    return analyzer.result()
+    return curve_result(speeds, channels, operating_range, min_prominence, **counts)
 
 
 def _error_percent(measured: float, theory: float) -> float | None:

@@ -38,6 +38,7 @@ from .order_tracking import OrderTracker
 
 ORDERS = (1, 2)
 DEFAULT_SPEED_RESOLUTION = 0.1  # rad/s, grid cell of the accumulated curve
+DEFAULT_MIN_PROMINENCE = 0.1    # critical-speed peak prominence, fraction of the largest amplitude
 TWO_PI = 2.0 * np.pi
 
 
@@ -152,7 +153,7 @@ class RunUpAnalyzer:
     """
 
     def __init__(self, channel_names: Sequence[str], operating_range: tuple[float, float] | None = None,
-                 speed_resolution: float = DEFAULT_SPEED_RESOLUTION, min_prominence: float = 0.1):
+                 speed_resolution: float = DEFAULT_SPEED_RESOLUTION, min_prominence: float = DEFAULT_MIN_PROMINENCE):
         self.channel_names = tuple(str(n) for n in channel_names)
         if not self.channel_names or len(set(self.channel_names)) != len(self.channel_names):
             raise ValueError(f"channel_names: need unique names, got {list(self.channel_names)}")
@@ -269,26 +270,40 @@ class RunUpAnalyzer:
     def result(self) -> RunUpResult:
         """The curve so far with its critical speeds, peaks and block counts."""
         speeds, channels = self.curve()
-        criticals: list[CriticalSpeed] = []
-        peaks = []
-        for ch in channels:
-            found = self._criticals(speeds, ch)
-            criticals += found
-            if found:
-                top = max(found, key=lambda c: c.peak_amplitude)
-                peaks.append(ChannelPeak(ch.name, top.speed, top.peak_amplitude, top.amplification_factor))
-            elif speeds.size:
-                i = int(np.argmax(ch.amplitude_1x))
-                peaks.append(ChannelPeak(ch.name, float(speeds[i]), float(ch.amplitude_1x[i]), None))
-        criticals.sort(key=lambda c: (c.speed, c.channel))
-        return RunUpResult(speeds=speeds, channels=channels, critical_speeds=tuple(criticals),
-                           peaks=tuple(peaks), operating_range=self.operating_range,
-                           revolutions=self.revolutions, blocks_received=self.blocks_received,
-                           blocks_lost=self.blocks_lost, samples_received=self.samples_received,
-                           t_end=self.t_end)
+        return curve_result(speeds, channels, self.operating_range, self.min_prominence,
+                            revolutions=self.revolutions, blocks_received=self.blocks_received,
+                            blocks_lost=self.blocks_lost, samples_received=self.samples_received, t_end=self.t_end)
 
-    def _criticals(self, speeds: np.ndarray, ch: ChannelCurve) -> list[CriticalSpeed]:
-        if speeds.size < 3:
-            return []
-        bode = BodeCurve(speeds, ch.amplitude_1x, np.degrees(ch.phase_1x), ch.name)
-        return find_critical_speeds(bode, self.operating_range, self.min_prominence)
+
+def curve_result(speeds: np.ndarray, channels: Sequence[ChannelCurve], operating_range: tuple[float, float] | None,
+                 min_prominence: float, *, revolutions: int = 0, blocks_received: int = 0, blocks_lost: int = 0,
+                 samples_received: int = 0, t_end: float | None = None) -> RunUpResult:
+    """The :class:`RunUpResult` of a curve: every channel's 1X critical speeds (API 684, against
+    ``operating_range`` rad/s, peaks of ``min_prominence``) and its peak; counts as given.
+
+    ``speeds`` (n,) rad/s ascending and ``channels`` as :meth:`RunUpAnalyzer.curve` gives them;
+    the analyzer's own result and a curve rebuilt from a message both come from here.
+    """
+    speeds = np.asarray(speeds, dtype=float)
+    channels = tuple(channels)
+    for ch in channels:
+        if ch.amplitude_1x.shape != speeds.shape:
+            raise ValueError(f"channels: {ch.name} has {ch.amplitude_1x.size} points, speeds has {speeds.size}")
+    criticals: list[CriticalSpeed] = []
+    peaks = []
+    for ch in channels:
+        found = []
+        if speeds.size >= 3:
+            bode = BodeCurve(speeds, ch.amplitude_1x, np.degrees(ch.phase_1x), ch.name)
+            found = find_critical_speeds(bode, operating_range, min_prominence)
+        criticals += found
+        if found:
+            top = max(found, key=lambda c: c.peak_amplitude)
+            peaks.append(ChannelPeak(ch.name, top.speed, top.peak_amplitude, top.amplification_factor))
+        elif speeds.size:
+            i = int(np.argmax(ch.amplitude_1x))
+            peaks.append(ChannelPeak(ch.name, float(speeds[i]), float(ch.amplitude_1x[i]), None))
+    criticals.sort(key=lambda c: (c.speed, c.channel))
+    return RunUpResult(speeds=speeds, channels=channels, critical_speeds=tuple(criticals), peaks=tuple(peaks),
+                       operating_range=operating_range, revolutions=revolutions, blocks_received=blocks_received,
+                       blocks_lost=blocks_lost, samples_received=samples_received, t_end=t_end)
