@@ -323,3 +323,18 @@ def test_lists_and_strided_arrays_give_what_contiguous_arrays_give():
     for args in [(t.tolist(), phi.tolist(), omega.tolist(), x.tolist()), (t, phi, omega, wide)]:
         res = track_orders(*args)
         assert np.array_equal(res.vectors, ref.vectors) and np.array_equal(res.t_mid, ref.t_mid)
+
+
+def test_compile_kernels_leaves_trackers_unchanged():
+    """The node's warm-up runs on its own tracker: a tracker made before it gives the same result."""
+    from ersfd_rig.analysis.order_tracking import OrderTracker, compile_kernels
+
+    t = np.arange(2000) / 1000.0
+    phi = 50.0 * t
+    x = np.vstack([1e-5 * np.cos(phi - 0.4)])
+    before = OrderTracker(1)
+    compile_kernels()
+    a = before.update(t, phi, np.full(t.size, 50.0), x)
+    b = OrderTracker(1).update(t, phi, np.full(t.size, 50.0), x)
+    np.testing.assert_array_equal(a.vectors, b.vectors)
+    np.testing.assert_allclose(np.abs(a.vectors[:, 0, 0]), 1e-5, rtol=1e-3)

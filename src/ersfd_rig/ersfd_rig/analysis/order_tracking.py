@@ -388,6 +388,19 @@ class _NumpyOrderTracker(OrderTracker):
     _step = OrderTracker._numpy_step
 
 
+def compile_kernels() -> None:
+    """Compile (or load from numba's cache) the order-tracking kernels now, on a tiny record.
+
+    They compile on first use otherwise: about 2.6 s on a fresh machine, 0.13 s from the cache.
+    The analysis node calls this before it subscribes, so its first probe blocks do not queue
+    behind the compiler.
+    """
+    t = np.arange(64) / 1000.0
+    tracker = OrderTracker(1)
+    tracker.update(t, 100.0 * t, np.full(t.size, 100.0), np.zeros((1, t.size)))
+    tracker.update(t + 0.064, 100.0 * (t + 0.064), np.full(t.size, 100.0), np.zeros((1, t.size)))
+
+
 def track_orders(
     t, phi, omega, channels, orders: Sequence[int] = (1, 2), channel_names: Sequence[str] | None = None
 ) -> OrderTrackResult:

@@ -187,6 +187,9 @@ class Analysis(Node):
                                     speed_resolution=resolution, min_prominence=prominence, views=self.views,
                                     curve_only=self.views is None)   # nothing here reads orbits or spectra
         self.analyzer = self.session.analyzer
+        from ersfd_rig.analysis.order_tracking import compile_kernels
+
+        compile_kernels()   # before the probe subscription exists, so no block waits for numba
 
         self.curve_pub = self.create_publisher(AmplitudeFrequencyCurve, "amplitude_frequency_curve", LATCHED_QOS)
         self.update_pub = self.create_publisher(AmplitudeFrequencyCurveUpdate, "amplitude_frequency_curve_updates",
