@@ -20,8 +20,8 @@ core, from /proc), so the node that runs out of CPU first is named, and the CPU 
 on the machine used meanwhile ("other"): on a shared machine a step with a busy "other" column
 measured the neighbours, not the rig.
 
-    .venv/bin/python bench/bench_nodes.py [--views] [--window 4] [--warmup 3] [--factors 10 20 30 40 60 80]
-                                          [--param NODE.NAME=VALUE]
+    source scripts/env.sh && python bench/bench_nodes.py [--views] [--window 4] [--warmup 3]
+        [--factors 10 20 30 40 60 80] [--param NODE.NAME=VALUE]
 
 ``--views`` adds the analysis node's Rerun views (an .rrd file), which ``ersfd-rig run-up`` writes.
 """
