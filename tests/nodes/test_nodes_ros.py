@@ -30,11 +30,14 @@ def node_set(tmp_path_factory):
 
 @pytest.fixture
 def rig(ros, node_set):
-    """The harness with the node set up: a rig state arrived and the action server is ready."""
+    """The harness with the node set up: a rig state arrived, the action server is ready and the
+    analysis node has published its first curve (its subscriptions exist), as ersfd-rig run-up waits."""
     node = ros.node("test_client")
     states = ros.collect("rig_state", RigState, qos=STATE_QOS, node=node)
+    curves = ros.collect("amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS, node=node)
     client = ActionClient(node, RunUp, "run_up")
-    wait_until(lambda: states.messages and client.server_is_ready(), 60.0, "the node set", poll=0.05)
+    wait_until(lambda: states.messages and curves.messages and client.server_is_ready(), 60.0, "the node set",
+               poll=0.05)
     node_set.check()
     return node, states, client
 

@@ -26,7 +26,7 @@ from ros_harness import wait_until
 SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "table1_ersfd_run_up.mcap"
 TOPICS = ("/probes", "/speed_setpoint", "/bearing_forces")
 RATE = 2.0            # x the recorded pace (~10x real time): 20x real time at 2 kHz, well within the node's reach
-DISCOVERY_DELAY = 1.0  # s the player waits after creating its publishers
+DISCOVERY_DELAY = 4.0  # s the player waits after creating its publishers (see below)
 SETTLE = 0.5          # s after the last revolution arrived: the curve published with it is in
 RELATIVE = 1e-9       # amplitude agreement, relative to the largest 1X amplitude
 
@@ -45,6 +45,10 @@ def _seen(nodes, statuses, curves) -> str:
             f"message(s); tail of {nodes.process('analysis').log_path}:\n{nodes.process('analysis').log_tail()}")
 
 
+# Discovery: alone, the player's publishers match the node within 0.1 s; after a module that ran
+# node processes on this domain, in 1.5-2.7 s (measured): the first announcements are lost and the
+# next periodic one (Fast DDS: every 3 s) finds the node. With 1 s the replay once began, and
+# ended, before anything matched (the player's JSON now says: subscribers_at_start 0 per topic).
 # Under CPU load this test was flaky, for a measured reason: `ersfd-rig play` offered the probes
 # rosbag2's default history (keep_last 10), 10 ms of blocks at this replay's 1000 blocks/s, so a
 # node starved of CPU for longer lost blocks it had not acknowledged (with two CPU-bound processes
@@ -85,7 +89,8 @@ def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
         try:
             wait_until(all_revolutions, 30.0, f"the node to complete {offline.revolutions} revolutions", poll=0.05)
         except AssertionError as exc:
-            raise AssertionError(f"{exc}; {_seen(nodes, statuses(), curves)}") from None
+            raise AssertionError(f"{exc}; player: {played['subscribers_at_start']} subscriber(s) matched at "
+                                 f"start; {_seen(nodes, statuses(), curves)}") from None
         time.sleep(SETTLE)
         final = statuses()[-1]
         live = curves.messages[-1]

@@ -37,6 +37,7 @@ class PlayResult:
     wall_time_s: float
     replayed_topics: list
     skipped_topics: dict
+    subscribers_at_start: dict   # topic -> subscriptions matched when the replay began
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -45,6 +46,10 @@ class PlayResult:
         lines = [f"published {self.published} messages from {self.path} in {self.wall_time_s:.3f} s"
                  f" ({self.loops} loops completed)"]
         lines += [f"skipped {topic}: {reason}" for topic, reason in self.skipped_topics.items()]
+        unheard = sorted(t for t, n in self.subscribers_at_start.items() if n == 0)
+        if unheard:
+            lines.append(f"no subscriber was matched when the replay began on: {', '.join(unheard)} "
+                         "(their first messages reached no one; --delay gives discovery more time)")
         return "\n".join(lines)
 
 
@@ -88,6 +93,7 @@ def run(args):
         except ValueError as exc:
             raise CommandError(str(exc), exit_code=2) from exc
         stop.wait(args.delay)
+        matched = {name: pub.get_subscription_count() for name, pub in player.publishers.items()}
         try:
             stats = player.play(rate=args.rate, start_offset=args.start, loop=args.loop,
                                 should_stop=stop.is_set)
@@ -98,4 +104,4 @@ def run(args):
         rclpy.try_shutdown()
     return PlayResult(path=str(reader.path), published=stats.published, loops=stats.loops,
                       wall_time_s=stats.wall_time, replayed_topics=sorted(player.publishers),
-                      skipped_topics=player.skipped)
+                      skipped_topics=player.skipped, subscribers_at_start=matched)

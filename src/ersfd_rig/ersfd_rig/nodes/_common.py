@@ -175,9 +175,17 @@ def run(node_factory, args=None, executor_factory=None) -> int:
     printed as one line and gives exit code 2. The node's ``close()`` (if any) runs before the
     node is destroyed.
     """
+    import signal
+
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+    # rclpy's own SIGINT/SIGTERM handler shuts the context down (spin then raises
+    # ExternalShutdownException) and chains to Python's, which by default raises
+    # KeyboardInterrupt wherever the main thread is: inside a numba kernel that surfaced as a
+    # SystemError and a traceback. The context shutdown alone ends the node.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: None)
     rclpy.init(args=args)
     node = None
     executor = (executor_factory or SingleThreadedExecutor)()
