@@ -304,11 +304,11 @@ class Simulator(Node):
         events = self._contact_events + np.cumsum(rising)          # rub events up to each sample
         self._last_contact = bool(chunk.contact[-1])
         if first < n:
-            from ersfd_rig.physics.integrator import station_displacement
+            from ersfd_rig.physics.integrator import station_displacements
 
             k = np.arange(first, n, stride)
-            u = station_displacement(chunk.q[k], self.damper_z)        # m, journal at z = l2
-            v = station_displacement(chunk.q_dot[k], self.damper_z)    # m/s
+            u = station_displacements(chunk.q[k], (self.damper_z,))[:, 0]       # m, journal at z = l2
+            v = station_displacements(chunk.q_dot[k], (self.damper_z,))[:, 0]   # m/s
             e2 = u[:, 0] ** 2 + u[:, 1] ** 2
             moving = e2 > 1e-30                                        # e > 1e-15 m: a whirl rate exists
             whirl = np.where(moving, (u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]) / np.where(moving, e2, 1.0), 0.0)

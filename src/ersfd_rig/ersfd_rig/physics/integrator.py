@@ -363,6 +363,8 @@ class _Clock:
 
 
 def _per_rig(name: str, value, n_rig: int, lo: float, hi: float, unit: str) -> list[float]:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):   # the node's case, every chunk
+        return [_check(name, value, lo, hi, unit)] * n_rig
     arr = np.asarray(value, dtype=float) if np.ndim(value) <= 1 else None
     if arr is None or arr.size not in (1, n_rig):
         raise ParameterError(f"{name} = {value!r} must be a number or {n_rig} numbers [{unit}]")
