@@ -123,3 +123,15 @@ def test_bad_files(tmp_path):
     bad.write_text("- 1\n- 2\n")
     with pytest.raises(ParameterError, match="must hold a mapping"):
         load_parameters(bad)
+
+
+def test_probe_channels_follow_the_probe_pairs_in_block_order():
+    """Two channels per probe pair, x then y: name, axial z of its station, angle in rad."""
+    p = load_parameters()
+    names, z, angles = p.probe_channels()
+    assert len(names) == len(z) == len(angles) == 2 * len(p.probes)
+    for i, probe in enumerate(p.probes):
+        assert names[2 * i:2 * i + 2] == [f"{probe.name}_x", f"{probe.name}_y"]
+        assert z[2 * i] == z[2 * i + 1] == p.station_z(probe.station)
+        assert angles[2 * i] == math.radians(probe.angle_x_deg) and angles[2 * i + 1] == math.radians(probe.angle_y_deg)
+    assert names[:2] == ["damper_x", "damper_y"] and z[0] == p.rotor.l2           # Table 1 default: damper first

@@ -162,15 +162,6 @@ def _fmt(value, spec: str) -> str:
     return "n/a" if value is None else format(value, spec)
 
 
-def _probe_layout(params) -> tuple[list, list, list]:
-    """(channel names, axial positions m, orientations rad) of the rig's probes, as the simulator
-    publishes them in every ProbeBlock and the analysis node names its curve's channels."""
-    names = [f"{p.name}_{axis}" for p in params.probes for axis in ("x", "y")]
-    positions = [params.station_z(p.station) for p in params.probes for _ in ("x", "y")]
-    angles = [math.radians(a) for p in params.probes for a in (p.angle_x_deg, p.angle_y_deg)]
-    return names, positions, angles
-
-
 def live_result(curve, diagnostics: dict, params, min_prominence: float | None = None):
     """The live analysis node's RunUpResult, rebuilt from its AmplitudeFrequencyCurve message and
     its last ``/diagnostics`` counts (str values), with ``min_prominence`` the node's (None: default)."""
@@ -186,7 +177,7 @@ def live_result(curve, diagnostics: dict, params, min_prominence: float | None =
                 for c in curve.channels]
     if not channels:   # no curve came (the ramp never started): the rig's channels, empty
         empty = np.zeros(0)
-        channels = [ChannelCurve(name, empty, empty, empty, empty) for name in _probe_layout(params)[0]]
+        channels = [ChannelCurve(name, empty, empty, empty, empty) for name in params.probe_channels()[0]]
     count = {k: int(diagnostics.get(k, 0)) for k in ("revolutions", "blocks_received", "blocks_lost",
                                                      "samples_received")}
     options = {} if min_prominence is None else {"min_prominence": min_prominence}
@@ -394,7 +385,7 @@ def execute(options: RunUpOptions) -> RunUpReport:
     if _differs_from_node(result.curve, live):
         print("ersfd-rig run-up: warning: the critical speeds recomputed from the node's curve differ from "
               "the node's own; the summary uses the recomputed ones", file=sys.stderr)
-    theory = measured_range_theory(params, live.speeds, *_probe_layout(params))
+    theory = measured_range_theory(params, live.speeds, *params.probe_channels())
     summary = _summary(live, params, w1, theory)
     report_dir = None
     if options.report and result.recording_paths:

@@ -37,7 +37,6 @@ to the nearer edge of the operating range (negative inside the range; -1 when no
 """
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -135,7 +134,7 @@ class Analysis(Node):
 
         rotor = RotorModel.from_parameters(self.params)
         w1 = linear.first_critical_speed(rotor)
-        self.channel_names = [f"{p.name}_{axis}" for p in self.params.probes for axis in ("x", "y")]
+        self.channel_names, positions, angles = self.params.probe_channels()
         resolution = declare(self, "speed_resolution", 0.1, "speed grid cell of the measured curve, rad/s",
                              1e-4, 100.0, read_only=True)
         prominence = declare(self, "min_prominence", 0.1, "critical-speed peak prominence, fraction of the "
@@ -168,11 +167,7 @@ class Analysis(Node):
             if rrd_path or serve:
                 from ersfd_rig.views.theory import theory_curves as probe_theory
 
-                p = self.params
-                overlay = probe_theory(p, speeds, self.channel_names,
-                                       [p.station_z(pr.station) for pr in p.probes for _ in "xy"],
-                                       [math.radians(a) for pr in p.probes for a in (pr.angle_x_deg, pr.angle_y_deg)],
-                                       curve=curve)
+                overlay = probe_theory(self.params, speeds, self.channel_names, positions, angles, curve=curve)
         self.get_logger().info(f"theory curve: {points} speeds {lo:.6g}..{hi:.6g} rad/s in "
                                f"{time.monotonic() - started:.2f} s; channels {', '.join(self.channel_names)}")
         self.views = None

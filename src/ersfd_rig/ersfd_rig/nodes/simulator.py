@@ -67,9 +67,8 @@ class ProbeModel:
         self.probes = params.probes
         self.stations = tuple(p.station for p in self.probes)
         self.station_names = [p.name for p in self.probes for _ in "xy"]
-        self.channel_names = [f"{p.name}_{axis}" for p in self.probes for axis in "xy"]
-        self.axial_positions = [params.station_z(p.station) for p in self.probes for _ in "xy"]
-        self.orientations = np.radians([a for p in self.probes for a in (p.angle_x_deg, p.angle_y_deg)])
+        self.channel_names, self.axial_positions, angles = params.probe_channels()
+        self.orientations = np.array(angles)   # rad
         self.sensitivities = [p.sensitivity for p in self.probes for _ in "xy"]
         self.gap_voltages = [p.gap_voltage for p in self.probes for _ in "xy"]
         self.runout = np.array([p.runout for p in self.probes for _ in "xy"])

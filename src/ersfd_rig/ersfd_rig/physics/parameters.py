@@ -140,6 +140,15 @@ class RigParameters:
             return named[station]
         return float(station)
 
+    def probe_channels(self) -> tuple[list[str], list[float], list[float]]:
+        """(channel names, axial positions z [m], measuring-axis angles [rad] from +x towards +y)
+        of the probe channels: ``<name>_x`` then ``<name>_y`` of each ``probes`` pair, in the
+        order of ProbeBlock's channels."""
+        names = [f"{p.name}_{axis}" for p in self.probes for axis in ("x", "y")]
+        positions = [self.station_z(p.station) for p in self.probes for _ in ("x", "y")]
+        angles = [math.radians(a) for p in self.probes for a in (p.angle_x_deg, p.angle_y_deg)]
+        return names, positions, angles
+
     @property
     def support_z(self) -> tuple[float, float, float]:
         """Axial positions z_i [m] of supports 1, 2, 3: (l1 + l2, l2, -l3)."""
