@@ -252,18 +252,33 @@ class RunUpAnalyzer:
         self._updates += 1
         return update
 
+    def cell_keys(self) -> list[int]:
+        """Grid indices of the cells holding revolutions, ascending (cell i: [i, i + 1) * speed_resolution)."""
+        return sorted(self._cells)
+
+    def mean_speeds(self, keys: list[int]) -> np.ndarray:
+        """Mean speed [rad/s] of the revolutions in each of the cells ``keys`` (as :meth:`curve`)."""
+        return np.array([self._cells[k][1] for k in keys]) / np.array([self._cells[k][0] for k in keys], dtype=np.int64)
+
+    def curve_cells(self, keys: list[int]) -> tuple[np.ndarray, tuple[ChannelCurve, ...]]:
+        """(speeds rad/s, per-channel curves) of the cells ``keys`` only: :meth:`curve`'s values
+        there, without the cost of the whole curve."""
+        speeds, _, channels = self._points(keys)
+        return speeds, channels
+
     def _points(self, keys: list[int]) -> tuple[np.ndarray, np.ndarray, tuple[ChannelCurve, ...]]:
         """(mean speeds rad/s, revolution counts, per-channel curves) of grid cells ``keys``."""
         if not keys:
             empty = np.zeros(0)
             return (empty, np.zeros(0, dtype=np.int64),
                     tuple(ChannelCurve(n, empty, empty, empty, empty) for n in self.channel_names))
-        counts = np.array([self._cells[k][0] for k in keys], dtype=np.int64)
-        speeds = np.array([self._cells[k][1] for k in keys]) / counts
-        vectors = np.stack([self._cells[k][2] for k in keys]) / counts[:, None, None]  # (n, C, K)
+        accs = [self._cells[k] for k in keys]
+        counts = np.array([a[0] for a in accs], dtype=np.int64)
+        speeds = np.array([a[1] for a in accs]) / counts
+        vectors = np.array([a[2] for a in accs]) / counts[:, None, None]  # (n, C, K)
+        amplitude, lag = np.abs(vectors), _lag_rad(vectors)   # every channel and order at once
         channels = tuple(
-            ChannelCurve(name, np.abs(vectors[:, c, 0]), _lag_rad(vectors[:, c, 0]),
-                         np.abs(vectors[:, c, 1]), _lag_rad(vectors[:, c, 1]))
+            ChannelCurve(name, amplitude[:, c, 0], lag[:, c, 0], amplitude[:, c, 1], lag[:, c, 1])
             for c, name in enumerate(self.channel_names))
         return speeds, counts, channels
 

@@ -402,15 +402,17 @@ class RunUpSession:
     def _publish_cells(self, direction: str, open_cell: int | None) -> None:
         """Tell the views about curve cells not yet shown; ``open_cell`` (and its neighbours) may
         still gain revolutions and wait (None: publish everything)."""
-        speeds, channels = self.directional[direction].curve()
-        if not speeds.size:
+        analyzer = self.directional[direction]
+        keys = analyzer.cell_keys()
+        if not keys:
             return
-        cells = np.floor(speeds / self.speed_resolution).astype(np.int64)
+        cells = np.floor(analyzer.mean_speeds(keys) / self.speed_resolution).astype(np.int64)
         logged = self._logged_cells[direction]
         new = [i for i, c in enumerate(cells.tolist())
                if c not in logged and (open_cell is None or abs(c - open_cell) > 1)]
         if not new:
             return
         logged.update(int(cells[i]) for i in new)
-        if self._show_speed_domain:
-            self.views.curve_points(self, direction, speeds[new], channels, np.asarray(new))
+        if self._show_speed_domain:   # the new cells' points only: the whole curve is O(cells) per call
+            speeds, channels = analyzer.curve_cells([keys[i] for i in new])
+            self.views.curve_points(self, direction, speeds, channels, np.arange(len(new)))
