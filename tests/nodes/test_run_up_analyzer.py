@@ -136,3 +136,24 @@ def test_updates_carry_exactly_the_changed_cells():
     for b in blocks(0.5, 90.0, 91.0, signal, 2):
         an.feed(**b)
     assert an.take_update().sequence == 0               # a new curve's first update
+
+
+def test_curve_cells_are_the_whole_curve_at_those_cells():
+    """curve_cells(keys) and mean_speeds(keys) give curve()'s values at those cells, exactly."""
+    def signal(phi, omega):
+        return np.vstack([40e-6 * np.cos(phi - 0.3) + 5e-6 * np.cos(2 * phi), 20e-6 * np.cos(phi + 1.0)])
+
+    an = RunUpAnalyzer(["a", "b"], speed_resolution=0.5)
+    for b in blocks(3.0, 90.0, 100.0, signal, 2):
+        an.feed(**b)
+    speeds, channels = an.curve()
+    keys = an.cell_keys()
+    assert len(keys) == speeds.size > 10
+    np.testing.assert_array_equal(an.mean_speeds(keys), speeds)
+    pick = [1, 4, len(keys) - 1]
+    part_speeds, part = an.curve_cells([keys[i] for i in pick])
+    np.testing.assert_array_equal(part_speeds, speeds[pick])
+    for whole, some in zip(channels, part):
+        assert whole.name == some.name
+        for field in ("amplitude_1x", "phase_1x", "amplitude_2x", "phase_2x"):
+            np.testing.assert_array_equal(getattr(some, field), getattr(whole, field)[pick])
