@@ -172,9 +172,10 @@ class Analysis(Node):
                                f"{time.monotonic() - started:.2f} s; channels {', '.join(self.channel_names)}")
         self.views = None
         if rrd_path or serve:
-            from ersfd_rig.views.rerun_views import RunUpViews
+            from ersfd_rig.views.rerun_views import LIVE_FLUSH_WALL, RunUpViews
 
-            self.views = RunUpViews.open(rrd_path or None, serve=serve, port=port, theory=overlay)
+            self.views = RunUpViews.open(rrd_path or None, serve=serve, port=port, theory=overlay,
+                                         min_flush_wall=LIVE_FLUSH_WALL)
             self.get_logger().info(f"run views: {rrd_path or '(no file)'}"
                                    + (f"; live at {self.views.address}" if self.views.address else ""))
         op = self.params.operation.speed_range

@@ -20,7 +20,10 @@ Bode plots). Rerun's 2D views draw +y downwards, so 2D points are logged as (x, 
 
 Cost: the time series (waveforms, speed, forces) and the Bode/polar points are gathered and sent
 as one column batch per entity every :data:`FLUSH_INTERVAL` of simulated time, but at most once
-per :data:`MIN_FLUSH_WALL` of wall time (a fast run or a recording sends fewer, larger batches),
+per ``min_flush_wall`` of wall time (default :data:`MIN_FLUSH_WALL`: a fast run or a recording
+sends fewer, larger batches; the live analysis node uses :data:`LIVE_FLUSH_WALL`, since the
+analysis waits while a batch is sent: at 20x real time, 0.2 s batches put a p99 of 67-128 ms on
+the curve updates, 0.05 s ones 25-30 ms),
 and at ``restart``/``finish``/``close``; so logging costs little per block when the views run
 live inside the analysis node. Orbits, spectra and events are logged as they come.
 
@@ -50,6 +53,7 @@ COLORS = {"run_up": (31, 119, 180), "run_down": (214, 39, 40),
 CASCADE_MAX_ORDER = 4.0   # the cascade tensor spans +-4X of the top speed
 FLUSH_INTERVAL = 0.5      # s of simulated time between batches of time series and curve points
 MIN_FLUSH_WALL = 0.2      # s of wall time at least between two batches (Rerun's cost is per batch)
+LIVE_FLUSH_WALL = 0.05    # s, the same for the live analysis node: a batch stalls its probe blocks
 
 
 def speed_index(omega) -> np.ndarray:
@@ -69,8 +73,10 @@ class RunUpViews:
         theory: optional :class:`~ersfd_rig.views.theory.TheoryCurves` to overlay.
     """
 
-    def __init__(self, recording: rr.RecordingStream, theory=None, address: str | None = None):
+    def __init__(self, recording: rr.RecordingStream, theory=None, address: str | None = None,
+                 min_flush_wall: float = MIN_FLUSH_WALL):
         self.rec = recording
+        self.min_flush_wall = float(min_flush_wall)
         self.theory = theory
         self.address = address
         self._started = False
@@ -84,7 +90,8 @@ class RunUpViews:
 
     @classmethod
     def open(cls, rrd: str | Path | None = None, *, spawn: bool = False, serve: bool = False,
-             port: int = 9876, theory=None, recording_id: str | None = None) -> "RunUpViews":
+             port: int = 9876, theory=None, recording_id: str | None = None,
+             min_flush_wall: float = MIN_FLUSH_WALL) -> "RunUpViews":
         """A recording stream saving to ``rrd`` and/or shown live.
 
         ``spawn``: start a native viewer (``rerun``) on ``port`` and stream to it. ``serve``: host a
@@ -109,7 +116,7 @@ class RunUpViews:
             address = f"rerun+http://{LOOPBACK}:{int(port)}/proxy"
             sinks.append(rr.GrpcSink(address))
         rec.set_sinks(*sinks)
-        return cls(rec, theory=theory, address=address)
+        return cls(rec, theory=theory, address=address, min_flush_wall=min_flush_wall)
 
     def close(self) -> None:
         """Flush and end the stream (the .rrd is complete after this)."""
@@ -195,7 +202,7 @@ class RunUpViews:
         elif t >= self._flush_due and time.monotonic() >= self._flush_wall_due:
             self.flush()
             self._flush_due = t + FLUSH_INTERVAL
-            self._flush_wall_due = time.monotonic() + MIN_FLUSH_WALL
+            self._flush_wall_due = time.monotonic() + self.min_flush_wall
 
     def flush(self) -> None:
         """Send the gathered time series and curve points now, one column batch per entity."""
