@@ -9,9 +9,10 @@ from rclpy.action import ActionClient
 from action_msgs.msg import GoalStatus
 
 from ersfd_msgs.action import RunUp
-from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, RigState
+from diagnostic_msgs.msg import DiagnosticArray
+from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, RigState
 from ersfd_rig.launcher import NodeSet, rig_nodes
-from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
+from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS
 from ersfd_rig.nodes.analysis import UPDATE_QOS
 from ros_harness import wait_until
 
@@ -141,6 +142,31 @@ def test_curve_updates_rebuild_the_published_curve(ros, rig):
         assert [held[c][2][k] for c in cells] == list(zip(ch.amplitude_1x, ch.phase_1x, ch.amplitude_2x,
                                                           ch.phase_2x))
     assert sum(held[c][1] for c in cells) == run[-1].revolutions
+
+
+def test_a_malformed_force_block_is_rejected_and_the_analysis_goes_on(ros, rig, node_set):
+    """A BearingForces block whose arrays do not fit its sample count (a foreign publisher's) is
+    counted in the analysis node's diagnostics as rejected; the node keeps publishing curves."""
+    node, _, _ = rig
+    diagnostics = ros.collect("/diagnostics", DiagnosticArray, qos=STATE_QOS, node=node)
+    bad = node.create_publisher(BearingForces, "bearing_forces", PROBE_QOS)
+    wait_until(lambda: bad.get_subscription_count() > 0, 10.0, "the analysis node's force subscription")
+
+    def rejected():
+        for msg in diagnostics.messages:
+            for status in msg.status:
+                if status.name == "analysis":
+                    values = {kv.key: kv.value for kv in status.values}
+                    if int(values["rejected_blocks"]) > 0:
+                        return True
+        bad.publish(BearingForces(sample_rate=50.0, samples=3, damper_force_radial=[1.0]))
+        return False
+
+    wait_until(rejected, 15.0, "a rejected block in the diagnostics", poll=0.2)
+    before = len(diagnostics.messages)
+    wait_until(lambda: len(diagnostics.messages) > before + 2, 10.0, "more diagnostics after the bad block")
+    node_set.check()                                  # every node process still running
+    node.destroy_publisher(bad)
 
 
 def test_nodes_shut_down_cleanly_on_sigint(node_set):

@@ -24,7 +24,8 @@ Publishes
     the curve live. Merging the updates up to a full curve's stamp gives that curve exactly.
     ``/diagnostics`` (diagnostic_msgs/DiagnosticArray), with every curve: status ``analysis`` with
     the run's block counts (``blocks_received``, ``blocks_lost``, ``samples_received``,
-    ``first_sequence``, ``last_sequence``, ``revolutions``) since the curve started.
+    ``first_sequence``, ``last_sequence``, ``revolutions``) since the curve started, and
+    ``rejected_blocks``: probe or force blocks dropped as malformed (each logged), since start.
 Views
     With ``rrd_path`` set, the Rerun views of the run (Bode with theory, polar, orbits, cascade,
     waveforms, forces, contact) are written there as the run goes, and finished on shutdown;
@@ -233,12 +234,17 @@ class Analysis(Node):
             self._publish_if_new(force=True)
 
     def _on_forces(self, msg: BearingForces) -> None:
-        for sample in ForceSample.from_message(msg):
+        try:
+            samples = ForceSample.from_message(msg)
+        except ValueError as exc:   # a malformed block from a foreign publisher: dropped, logged
+            self._reject(str(exc), "bearing-force")
+            return
+        for sample in samples:
             self.session.feed_forces(sample)
 
-    def _reject(self, why: str) -> None:
+    def _reject(self, why: str, kind: str = "probe") -> None:
         self._bad_blocks += 1
-        self.get_logger().error(f"probe block rejected ({self._bad_blocks} so far): {why}",
+        self.get_logger().error(f"{kind} block rejected ({self._bad_blocks} so far): {why}",
                                 throttle_duration_sec=5.0)
 
     def close(self) -> None:
