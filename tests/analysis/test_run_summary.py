@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from ersfd_rig.analysis.curve_features import CriticalSpeed, SeparationMargin
-from ersfd_rig.analysis.run_summary import BOTH, TheoryPeak, margin_range, result_of_curve, summarize
-from ersfd_rig.analysis.run_up import ChannelCurve, ChannelPeak, RunUpResult
+from ersfd_rig.analysis.run_summary import BOTH, TheoryPeak, margin_range, summarize
+from ersfd_rig.analysis.run_up import ChannelCurve, ChannelPeak, RunUpResult, curve_result
 
 W1 = 100.0  # rad/s
 
@@ -75,7 +75,7 @@ def test_zero_theory_amplitude_gives_no_error_and_bad_w1_is_named():
 
 def test_empty_result_has_no_speed_range_and_no_rows():
     empty = np.zeros(0)
-    result = result_of_curve(empty, [ChannelCurve("x", empty, empty, empty, empty)], None)
+    result = curve_result(empty, [ChannelCurve("x", empty, empty, empty, empty)], None)
     s = summarize(result, W1)
     assert s.speed_range is None and s.critical_speeds == () and s.peaks == ()
     assert s.blocks_published == 0 and s.samples_per_block == 0
@@ -91,7 +91,7 @@ def test_curve_of_a_single_dof_resonance_gives_its_peak_and_q():
     flat = np.full(speeds.size, 1e-6)
     resonant = ChannelCurve("x", np.abs(h), np.mod(-np.angle(h), 2 * np.pi), flat, flat)
     still = ChannelCurve("y", np.linspace(1e-6, 2e-6, speeds.size), flat, flat, flat)
-    result = result_of_curve(speeds, [resonant, still], (160.0, 185.0), revolutions=5, blocks_received=7,
+    result = curve_result(speeds, [resonant, still], (160.0, 185.0), revolutions=5, blocks_received=7,
                              blocks_lost=1, samples_received=1400, t_end=3.0)
     [crit] = result.critical_speeds
     assert crit.channel == "x"
@@ -104,7 +104,7 @@ def test_curve_of_a_single_dof_resonance_gives_its_peak_and_q():
     assert (result.revolutions, result.blocks_received, result.blocks_lost, result.samples_received,
             result.t_end) == (5, 7, 1, 1400, 3.0)
     with pytest.raises(ValueError, match="channels: x"):
-        result_of_curve(speeds[:-1], [resonant], None)
+        curve_result(speeds[:-1], [resonant], None)
 
 
 def test_margin_range_is_none_without_an_operating_range():

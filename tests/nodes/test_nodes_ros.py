@@ -14,7 +14,7 @@ from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdat
 from ersfd_rig.launcher import NodeSet, rig_nodes
 from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS
 from ersfd_rig.nodes.analysis import UPDATE_QOS
-from ros_harness import wait_until
+from ros_harness import analysis_status, wait_until
 
 NODE_NAMES = ("simulator", "ramp_controller", "analysis")
 
@@ -153,12 +153,8 @@ def test_a_malformed_force_block_is_rejected_and_the_analysis_goes_on(ros, rig, 
     wait_until(lambda: bad.get_subscription_count() > 0, 10.0, "the analysis node's force subscription")
 
     def rejected():
-        for msg in diagnostics.messages:
-            for status in msg.status:
-                if status.name == "analysis":
-                    values = {kv.key: kv.value for kv in status.values}
-                    if int(values["rejected_blocks"]) > 0:
-                        return True
+        if any(int(s["rejected_blocks"]) > 0 for s in map(analysis_status, list(diagnostics.messages)) if s):
+            return True
         bad.publish(BearingForces(sample_rate=50.0, samples=3, damper_force_radial=[1.0]))
         return False
 

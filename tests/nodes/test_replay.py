@@ -20,7 +20,7 @@ from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
 from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
 from ersfd_rig.offline import analyze_recording
 from ersfd_rig.recording import BagReader
-from ros_harness import wait_until
+from ros_harness import analysis_status, wait_until
 
 # The Table 1 ERSFD sample: the rig the node loads by default.
 SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "table1_ersfd_run_up.mcap"
@@ -29,14 +29,6 @@ RATE = 2.0            # x the recorded pace (~10x real time): 20x real time at 2
 DISCOVERY_DELAY = 4.0  # s the player waits after creating its publishers (see below)
 SETTLE = 0.5          # s after the last revolution arrived: the curve published with it is in
 RELATIVE = 1e-9       # amplitude agreement, relative to the largest 1X amplitude
-
-
-def _analysis_status(msg):
-    """The analysis node's diagnostics values (str -> str), else None."""
-    for status in msg.status:
-        if status.name == "analysis":
-            return {kv.key: kv.value for kv in status.values}
-    return None
 
 
 def _seen(nodes, statuses, curves) -> str:
@@ -81,7 +73,7 @@ def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
         assert played["published"] == recorded and sorted(played["replayed_topics"]) == sorted(TOPICS)
 
         def statuses():
-            return [s for s in map(_analysis_status, list(diagnostics.messages)) if s is not None]
+            return [s for s in map(analysis_status, list(diagnostics.messages)) if s is not None]
 
         def all_revolutions():
             nodes.check()

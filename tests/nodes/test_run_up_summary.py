@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from ersfd_msgs.action import RunUp
-from ersfd_rig.analysis.run_summary import result_of_curve
-from ersfd_rig.analysis.run_up import ChannelCurve
+from ersfd_rig.analysis.run_up import ChannelCurve, curve_result
 from ersfd_rig.commands.run_up import _differs_from_node, _summary, live_result
 from ersfd_rig.nodes.analysis import curve_message
 from ersfd_rig.physics import load_parameters
@@ -42,7 +41,7 @@ def params():
 def node_result(params):
     """What the analysis node computed for a curve of its six channels."""
     names = [f"{p.name}_{axis}" for p in params.probes for axis in "xy"]
-    return result_of_curve(SPEEDS, [channel(n, 50e-6 * (1 + i)) for i, n in enumerate(names)], (160.0, 185.0),
+    return curve_result(SPEEDS, [channel(n, 50e-6 * (1 + i)) for i, n in enumerate(names)], (160.0, 185.0),
                            revolutions=400, blocks_received=900, blocks_lost=0, samples_received=180_000, t_end=21.0)
 
 

@@ -105,3 +105,11 @@ def wait_until(condition, timeout=10.0, what='condition', poll=0.01):
         if time.monotonic() > deadline:
             raise AssertionError(f'timed out after {timeout} s waiting for {what}')
         time.sleep(poll)
+
+
+def analysis_status(msg):
+    """The analysis node's values (str -> str) in a DiagnosticArray, else None."""
+    for status in msg.status:
+        if status.name == "analysis":
+            return {kv.key: kv.value for kv in status.values}
+    return None

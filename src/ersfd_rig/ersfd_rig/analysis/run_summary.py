@@ -3,7 +3,7 @@
 :func:`summarize` turns a measured :class:`~ersfd_rig.analysis.run_up.RunUpResult` into a
 :class:`RunSummary`. The two commands normalise their inputs to a RunUpResult first: ``analyze``
 runs the offline analysis of a recording, ``run-up`` rebuilds the live analysis node's result
-from the curve in its message (:func:`result_of_curve`). The figures therefore come from one
+from the curve in its message (:func:`~ersfd_rig.analysis.run_up.curve_result`). The figures therefore come from one
 rule; each command then only names them as its JSON always has.
 
 Figures (speeds rad/s unless named rpm, amplitudes m 0-peak unless named pk-pk):
@@ -20,13 +20,13 @@ Figures (speeds rad/s unless named rpm, amplitudes m 0-peak unless named pk-pk):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Mapping
 
 import numpy as np
 
 from ._validate import positive
 from .curve_features import CriticalSpeed, rad_s_to_rpm
-from .run_up import DEFAULT_MIN_PROMINENCE, ChannelCurve, ChannelPeak, RunUpResult, curve_result
+from .run_up import ChannelPeak, RunUpResult
 
 PP_UM_PER_M = 2e6    # um pk-pk per m 0-peak
 BOTH = "both"        # direction of the whole curve (the analysis node's), as opposed to "run_up"/"run_down"
@@ -37,19 +37,6 @@ def margin_range(speed_range) -> tuple[float, float] | None:
     sets none (``operation.speed_range`` with N_min = 0)."""
     lo, hi = (float(v) for v in speed_range)
     return (lo, hi) if lo > 0 else None
-
-
-def result_of_curve(speeds, channels: Sequence[ChannelCurve], operating_range: tuple[float, float] | None = None,
-                    *, min_prominence: float = DEFAULT_MIN_PROMINENCE, **counts) -> RunUpResult:
-    """The RunUpResult of a curve accumulated elsewhere (the live analysis node's, from its message).
-
-    ``speeds`` (n,) rad/s ascending and ``channels`` as :meth:`RunUpAnalyzer.curve` gives them;
-    critical speeds (against ``operating_range``, rad/s) and channel peaks by the analyzer's own
-    rule (:func:`~ersfd_rig.analysis.run_up.curve_result`), so they equal the node's when
-    ``min_prominence`` is the node's. ``counts`` (revolutions, blocks_received, blocks_lost,
-    samples_received, t_end) are copied as given.
-    """
-    return curve_result(speeds, channels, operating_range, min_prominence, **counts)
 
 
 def _error_percent(measured: float, theory: float) -> float | None:

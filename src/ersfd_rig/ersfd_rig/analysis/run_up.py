@@ -258,7 +258,12 @@ class RunUpAnalyzer:
 
     def mean_speeds(self, keys: list[int]) -> np.ndarray:
         """Mean speed [rad/s] of the revolutions in each of the cells ``keys`` (as :meth:`curve`)."""
-        return np.array([self._cells[k][1] for k in keys]) / np.array([self._cells[k][0] for k in keys], dtype=np.int64)
+        return self._counts_and_speeds(keys)[1]
+
+    def _counts_and_speeds(self, keys: list[int]) -> tuple[np.ndarray, np.ndarray]:
+        """(revolution counts, mean speeds rad/s) of grid cells ``keys``."""
+        counts = np.array([self._cells[k][0] for k in keys], dtype=np.int64)
+        return counts, np.array([self._cells[k][1] for k in keys]) / counts
 
     def curve_cells(self, keys: list[int]) -> tuple[np.ndarray, tuple[ChannelCurve, ...]]:
         """(speeds rad/s, per-channel curves) of the cells ``keys`` only: :meth:`curve`'s values
@@ -272,10 +277,8 @@ class RunUpAnalyzer:
             empty = np.zeros(0)
             return (empty, np.zeros(0, dtype=np.int64),
                     tuple(ChannelCurve(n, empty, empty, empty, empty) for n in self.channel_names))
-        accs = [self._cells[k] for k in keys]
-        counts = np.array([a[0] for a in accs], dtype=np.int64)
-        speeds = np.array([a[1] for a in accs]) / counts
-        vectors = np.array([a[2] for a in accs]) / counts[:, None, None]  # (n, C, K)
+        counts, speeds = self._counts_and_speeds(keys)
+        vectors = np.array([self._cells[k][2] for k in keys]) / counts[:, None, None]  # (n, C, K)
         amplitude, lag = np.abs(vectors), _lag_rad(vectors)   # every channel and order at once
         channels = tuple(
             ChannelCurve(name, amplitude[:, c, 0], lag[:, c, 0], amplitude[:, c, 1], lag[:, c, 1])
@@ -290,14 +293,16 @@ class RunUpAnalyzer:
                             blocks_lost=self.blocks_lost, samples_received=self.samples_received, t_end=self.t_end)
 
 
-def curve_result(speeds: np.ndarray, channels: Sequence[ChannelCurve], operating_range: tuple[float, float] | None,
-                 min_prominence: float, *, revolutions: int = 0, blocks_received: int = 0, blocks_lost: int = 0,
+def curve_result(speeds: np.ndarray, channels: Sequence[ChannelCurve],
+                 operating_range: tuple[float, float] | None = None, min_prominence: float = DEFAULT_MIN_PROMINENCE,
+                 *, revolutions: int = 0, blocks_received: int = 0, blocks_lost: int = 0,
                  samples_received: int = 0, t_end: float | None = None) -> RunUpResult:
     """The :class:`RunUpResult` of a curve: every channel's 1X critical speeds (API 684, against
     ``operating_range`` rad/s, peaks of ``min_prominence``) and its peak; counts as given.
 
     ``speeds`` (n,) rad/s ascending and ``channels`` as :meth:`RunUpAnalyzer.curve` gives them;
-    the analyzer's own result and a curve rebuilt from a message both come from here.
+    the analyzer's own result and a curve rebuilt elsewhere (the live node's, from its message:
+    ``ersfd-rig run-up``) both come from here, so they agree when ``min_prominence`` is the node's.
     """
     speeds = np.asarray(speeds, dtype=float)
     channels = tuple(channels)

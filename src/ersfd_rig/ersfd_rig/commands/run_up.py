@@ -167,8 +167,8 @@ def live_result(curve, diagnostics: dict, params, min_prominence: float | None =
     its last ``/diagnostics`` counts (str values), with ``min_prominence`` the node's (None: default)."""
     import numpy as np
 
-    from ersfd_rig.analysis.run_summary import margin_range, result_of_curve
-    from ersfd_rig.analysis.run_up import ChannelCurve
+    from ersfd_rig.analysis.run_summary import margin_range
+    from ersfd_rig.analysis.run_up import ChannelCurve, curve_result
     from ersfd_rig.views.samples import stamp_seconds
 
     speeds = np.asarray(curve.speeds, dtype=float)
@@ -181,8 +181,8 @@ def live_result(curve, diagnostics: dict, params, min_prominence: float | None =
     count = {k: int(diagnostics.get(k, 0)) for k in ("revolutions", "blocks_received", "blocks_lost",
                                                      "samples_received")}
     options = {} if min_prominence is None else {"min_prominence": min_prominence}
-    return result_of_curve(speeds, channels, margin_range(params.operation.speed_range), **count,
-                           t_end=stamp_seconds(curve.header) if speeds.size else None, **options)
+    return curve_result(speeds, channels, margin_range(params.operation.speed_range), **count,
+                        t_end=stamp_seconds(curve.header) if speeds.size else None, **options)
 
 
 def _differs_from_node(curve, result) -> bool:
