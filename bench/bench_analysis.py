@@ -55,7 +55,7 @@ def run_up_messages(seconds: float | None) -> tuple[list[str], list[bytes]]:
 
     from ersfd_msgs.msg import ProbeBlock
     from ersfd_rig.nodes._common import float_array, time_msg
-    from ersfd_rig.nodes.simulator import ProbeModel
+    from ersfd_rig.physics.probes import ProbeModel
     from ersfd_rig.physics import linear
     from ersfd_rig.physics.integrator import Simulation
     from ersfd_rig.physics.parameters import load_parameters
@@ -98,7 +98,7 @@ def tracker_per_block(messages, repeat: int) -> dict[str, float]:
     import numpy as np
 
     from ersfd_rig.analysis.order_tracking import OrderTracker, _NumpyOrderTracker
-    from ersfd_rig.views.samples import ProbeBlockData
+    from ersfd_rig.analysis.samples import ProbeBlockData
 
     blocks = []
     for m in messages:
@@ -117,8 +117,8 @@ def tracker_per_block(messages, repeat: int) -> dict[str, float]:
 
 def child_feed(path: str, curve_only: bool) -> None:
     """In the measuring process: print JSON {seconds, blocks, revolutions, module} of one run."""
-    from ersfd_rig.views.samples import ProbeBlockData
-    from ersfd_rig.views.session import RunUpSession
+    from ersfd_rig.analysis.samples import ProbeBlockData
+    from ersfd_rig.analysis.session import RunUpSession
 
     with open(path, "rb") as f:
         names, data = pickle.load(f)

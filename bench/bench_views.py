@@ -52,13 +52,13 @@ def views_tree_at(rev: str, root: Path) -> Path:
 
 def child(recording: str, rrd: str | None, repeat: int, decode_only: bool) -> None:
     """Run in the measuring process: print JSON {seconds: [...], blocks: n}."""
-    from ersfd_rig.offline import PROBE_TYPE, analyze_recording
+    from ersfd_rig.analysis.offline import PROBE_TYPE, analyze_recording
 
     times, blocks = [], 0
     for _ in range(repeat):
         if decode_only:
             from ersfd_rig.recording import BagReader
-            from ersfd_rig.views.samples import ForceSample, ProbeBlockData
+            from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData
 
             reader = BagReader(recording)
             probe = next(t.name for t in reader.topics.values() if t.type == PROBE_TYPE)

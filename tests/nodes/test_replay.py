@@ -18,7 +18,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from ersfd_msgs.msg import AmplitudeFrequencyCurve
 from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
 from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
-from ersfd_rig.offline import analyze_recording
+from ersfd_rig.analysis.offline import analyze_recording
 from ersfd_rig.recording import BagReader
 from ros_harness import analysis_status, wait_until
 

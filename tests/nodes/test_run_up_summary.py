@@ -13,7 +13,7 @@ from ersfd_rig.analysis.run_up import ChannelCurve, curve_result
 from ersfd_rig.commands.run_up import _differs_from_node, _summary, live_result
 from ersfd_rig.nodes.analysis import curve_message
 from ersfd_rig.physics import load_parameters
-from ersfd_rig.views.theory import ChannelTheory, TheoryCurves
+from ersfd_rig.analysis.theory import ChannelTheory, TheoryCurves
 
 WN, ZETA = 120.0, 0.02          # rad/s, 1: the synthetic resonance of every channel
 SPEEDS = np.arange(100.0, 140.0, 0.1)

@@ -10,7 +10,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from conftest import REPO, run_cli
-from ersfd_rig.offline import recorded_parameters
+from ersfd_rig.analysis.offline import recorded_parameters
 from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.physics.steady_state import harmonic_balance_curve
 from ersfd_rig.recording import BagReader

@@ -8,7 +8,7 @@ from mcap_ros2._dynamic import serialize_dynamic
 
 from ersfd_rig.recording import BagReader, BagWriter, DefinitionSource, TopicMetadata
 from ersfd_rig.recording.definitions import DELIMITER_RULE, MessageDefinition
-from ersfd_rig.views.samples import ForceSample
+from ersfd_rig.analysis.samples import ForceSample
 
 TYPE = "ersfd_msgs/msg/BearingForces"
 OLD_FIELDS = """\

@@ -5,10 +5,10 @@ import pytest
 from rerun.chunk import RrdReader
 
 from conftest import THEORY_POINTS
-from ersfd_rig.offline import analyze_recording
+from ersfd_rig.analysis.offline import analyze_recording
 from ersfd_rig.views import paths
 from ersfd_rig.views.rerun_views import speed_index
-from ersfd_rig.views.theory import theory_curves
+from ersfd_rig.analysis.theory import theory_curves
 
 
 @pytest.fixture(scope="module")

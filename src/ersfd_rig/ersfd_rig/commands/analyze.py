@@ -1,7 +1,7 @@
 """``ersfd-rig analyze FILE``: a recorded run's amplitude-frequency curve and run-up summary, offline.
 
 No ROS graph: the recording is decoded and fed to the same RunUpAnalyzer the analysis node
-uses (:mod:`ersfd_rig.offline`), so the curve equals the live one. Writes the Rerun views to a
+uses (:mod:`ersfd_rig.analysis.offline`), so the curve equals the live one. Writes the Rerun views to a
 ``.rrd`` beside the recording unless ``--rrd``/``--no-rrd`` say otherwise.
 """
 from __future__ import annotations
@@ -21,7 +21,7 @@ def add_analysis_options(parser) -> None:
 
 def analyze(args, rrd, live: bool = False):
     """Run the offline analysis for ``args``; RecordingError becomes a CommandError."""
-    from ersfd_rig.offline import DEFAULT_THEORY_POINTS, analyze_recording
+    from ersfd_rig.analysis.offline import DEFAULT_THEORY_POINTS, analyze_recording
     from ersfd_rig.recording.errors import RecordingError
 
     try:

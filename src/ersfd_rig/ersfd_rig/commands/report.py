@@ -1,6 +1,6 @@
 """``ersfd-rig report FILE [-o DIR]``: PNG figures and a Markdown/HTML summary of a recorded run.
 
-The numbers come from the same :func:`ersfd_rig.offline.analyze_recording` summary that
+The numbers come from the same :func:`ersfd_rig.analysis.offline.analyze_recording` summary that
 ``ersfd-rig analyze --json`` prints, so report and JSON agree.
 """
 from __future__ import annotations
@@ -52,7 +52,7 @@ def run(args) -> ReportResult:
 
 
 def write_report(analysis, out: Path, quiet: bool = False) -> ReportResult:
-    """Figures, report.md, report.html and summary.json of an :class:`~ersfd_rig.offline.OfflineAnalysis`."""
+    """Figures, report.md, report.html and summary.json of an :class:`~ersfd_rig.analysis.offline.OfflineAnalysis`."""
     from ersfd_rig.progress import Progress
     from ersfd_rig.views.figures import write_figures
     from ersfd_rig.views.report import summary_html, summary_markdown

@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import math
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -169,7 +168,7 @@ def live_result(curve, diagnostics: dict, params, min_prominence: float | None =
 
     from ersfd_rig.analysis.run_summary import margin_range
     from ersfd_rig.analysis.run_up import ChannelCurve, curve_result
-    from ersfd_rig.views.samples import stamp_seconds
+    from ersfd_rig.analysis.samples import stamp_seconds
 
     speeds = np.asarray(curve.speeds, dtype=float)
     channels = [ChannelCurve(c.channel_name, *(np.asarray(v, dtype=float) for v in
@@ -198,7 +197,7 @@ def _summary(result, params, w1: float, theory) -> dict:
     and block counts: :func:`~ersfd_rig.analysis.run_summary.summarize` of the live ``result``
     (RunUpResult) against ``theory`` (TheoryCurves or None), named as result.json names them."""
     from ersfd_rig.analysis.run_summary import summarize
-    from ersfd_rig.offline import theory_peaks
+    from ersfd_rig.analysis.offline import theory_peaks
 
     s = summarize(result, w1, theory_peaks(theory))
     crit = [dict(channel=c.channel, speed=c.speed, speed_rpm=c.speed_rpm, omega_1=row.omega_1,
@@ -255,78 +254,7 @@ def goal_for(options: RunUpOptions, w1: float):
     return goal
 
 
-class _Client:
-    """The launcher's own ROS node: action client, rig state, diagnostics, spun in a thread."""
-
-    def __init__(self):
-        import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.action import ActionClient
-        from rclpy.executors import SingleThreadedExecutor
-
-        from ersfd_msgs.action import RunUp
-        from ersfd_msgs.msg import AmplitudeFrequencyCurve, RigState
-        from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
-
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.node = rclpy.create_node("run_up_client", context=self.context)
-        self.action = ActionClient(self.node, RunUp, "run_up")
-        self.state = None
-        self.curve_seen = False
-        self.diagnostics: dict = {}
-        self.node.create_subscription(RigState, "rig_state", self._on_state, STATE_QOS)
-        self.node.create_subscription(AmplitudeFrequencyCurve, "amplitude_frequency_curve",
-                                      self._on_curve, LATCHED_QOS)
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, STATE_QOS)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self):
-        while not self._stop.is_set() and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def _on_state(self, msg):
-        self.state = msg
-
-    def _on_curve(self, msg):
-        self.curve_seen = True
-
-    def _on_diagnostics(self, msg):
-        for status in msg.status:
-            if status.name == "analysis":
-                self.diagnostics = {kv.key: kv.value for kv in status.values}
-
-    def ready(self, want_recorder: bool) -> bool:
-        nodes = set(self.node.get_node_names())
-        return (self.state is not None and self.curve_seen and self.action.server_is_ready()
-                and (not want_recorder or "recorder" in nodes))
-
-    def close(self):
-        import rclpy
-
-        self._stop.set()
-        self._thread.join(timeout=5.0)
-        self.action.destroy()
-        self.executor.shutdown(timeout_sec=2.0)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-
-
-def _wait(condition, timeout: float, what: str, nodes) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        nodes.check()
-        if time.monotonic() > deadline:
-            raise CommandError(f"timed out after {timeout:g} s waiting for {what}")
-        time.sleep(0.02)
-
-
-def _progress_line(feedback, goal) -> str:
-    fb = feedback.feedback
+def _progress_line(fb) -> str:
     return (f"\r  {fb.speed:8.2f} rad/s ({fb.speed * RPM_PER_RAD_S:6.0f} rpm)  {100 * fb.progress:5.1f} %  "
             f"1X {fb.channel_name} {2e6 * fb.amplitude_1x:7.1f} um pk-pk   ")
 
@@ -335,8 +263,9 @@ def execute(options: RunUpOptions) -> RunUpReport:
     """Run one run-up through the node set; write result.json; return the report."""
     import yaml
 
+    from ersfd_rig.analysis.offline import PARAMETERS_KEY, measured_range_theory
     from ersfd_rig.launcher import NodeFailed, NodeSet, rig_nodes
-    from ersfd_rig.offline import PARAMETERS_KEY, measured_range_theory
+    from ersfd_rig.nodes.run_up_client import RunUpClient
     from ersfd_rig.physics import linear
     from ersfd_rig.physics.parameters import load_parameters, parse_overrides
     from ersfd_rig.physics.rotor import RotorModel
@@ -365,8 +294,8 @@ def execute(options: RunUpOptions) -> RunUpReport:
     nodes = NodeSet(specs, run_dir / "logs")
     try:
         nodes.start()
-        client = _Client()
-        _wait(lambda: client.ready(options.record), STARTUP_TIMEOUT, "the nodes to come up", nodes)
+        client = RunUpClient()
+        client.wait_until_ready(STARTUP_TIMEOUT, recorder=options.record, check=nodes.check)
         if options.serve:
             print(f"rerun views live at rerun+http://127.0.0.1:{options.port}/proxy "
                   f"(connect with: rerun --connect rerun+http://127.0.0.1:{options.port}/proxy)", file=sys.stderr)
@@ -374,6 +303,8 @@ def execute(options: RunUpOptions) -> RunUpReport:
         rtf = client.state.real_time_factor if client.state is not None else 0.0
         diagnostics = dict(client.diagnostics)
     except NodeFailed as exc:
+        raise CommandError(str(exc)) from None
+    except TimeoutError as exc:
         raise CommandError(str(exc)) from None
     finally:
         try:
@@ -410,7 +341,7 @@ def execute(options: RunUpOptions) -> RunUpReport:
 def _write_report(recording: str, out: Path, progress: bool) -> Path | None:
     """The run's report (figures, report.md/.html) from its recording, as ``ersfd-rig report`` makes it."""
     from ersfd_rig.commands.report import write_report
-    from ersfd_rig.offline import analyze_recording
+    from ersfd_rig.analysis.offline import analyze_recording
 
     try:
         write_report(analyze_recording(recording, rrd=False, quiet=not progress), out, quiet=not progress)
@@ -425,20 +356,17 @@ def _run_goal(client, goal, nodes, progress: bool):
     if progress:
         print(f"run-up {goal.start_speed:.2f} -> {goal.end_speed:.2f} rad/s at {goal.ramp_rate:g} rad/s^2",
               file=sys.stderr)
-    on_feedback = (lambda fb: print(_progress_line(fb, goal), end="", file=sys.stderr, flush=True)) if progress else None
-    sent = client.action.send_goal_async(goal, feedback_callback=on_feedback)
-    _wait(sent.done, 30.0, "the ramp controller to answer the goal", nodes)
-    handle = sent.result()
-    if not handle.accepted:
+    on_feedback = (lambda fb: print(_progress_line(fb), end="", file=sys.stderr, flush=True)) if progress else None
+    if not client.run_up(goal.start_speed, goal.end_speed, goal.ramp_rate, goal.dwell, goal.record,
+                         feedback_callback=on_feedback, check=nodes.check):
         raise CommandError("the ramp controller rejected the goal (see its log in the output directory)")
     started = time.monotonic()
-    done = handle.get_result_async()
     try:
-        _wait(done.done, math.inf, "the run-up result", nodes)
+        client.wait_for(client.is_task_complete, math.inf, "the run-up result", nodes.check)
     except KeyboardInterrupt:
         print("\ncancelling the run-up (speed held) ...", file=sys.stderr)
-        handle.cancel_goal_async()
-        _wait(done.done, 60.0, "the cancelled run-up's partial result", nodes)
+        client.cancel()
+        client.wait_for(client.is_task_complete, 60.0, "the cancelled run-up's partial result", nodes.check)
     if progress:
         print(file=sys.stderr)
-    return done.result().result, time.monotonic() - started
+    return client.get_result(), time.monotonic() - started

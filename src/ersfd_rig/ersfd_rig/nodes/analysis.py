@@ -1,7 +1,7 @@
 """The analysis node: probe blocks in, the amplitude-frequency (Bode) curve and the run views out.
 
 Subscribes
-    ``probes`` (ersfd_msgs/ProbeBlock): fed to a :class:`~ersfd_rig.views.session.RunUpSession`,
+    ``probes`` (ersfd_msgs/ProbeBlock): fed to a :class:`~ersfd_rig.analysis.session.RunUpSession`,
     whose :class:`~ersfd_rig.analysis.run_up.RunUpAnalyzer` order-tracks 1X/2X per revolution on a
     speed grid and counts lost blocks from ``sequence`` (``ersfd-rig analyze`` runs the same
     session on a recording, so live and offline results are equal).
@@ -51,8 +51,8 @@ from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpda
 from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
 from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, create_draining_subscription, declare,
                                      declare_rig, float_array, freeze_startup_objects, run, time_msg)
-from ersfd_rig.views.samples import ForceSample, ProbeBlockData, SetpointSample
-from ersfd_rig.views.session import RunUpSession
+from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData, SetpointSample
+from ersfd_rig.analysis.session import RunUpSession
 
 SOURCE = "run_up"
 COST_FACTOR = 5.0  # a full curve waits at least this many times its own compute time
@@ -166,7 +166,7 @@ class Analysis(Node):
             curve = steady_state.harmonic_balance_curve(rotor, speeds)
             self.theory = theory_curves(rotor, curve)
             if rrd_path or serve:
-                from ersfd_rig.views.theory import theory_curves as probe_theory
+                from ersfd_rig.analysis.theory import theory_curves as probe_theory
 
                 overlay = probe_theory(self.params, speeds, self.channel_names, positions, angles, curve=curve)
         self.get_logger().info(f"theory curve: {points} speeds {lo:.6g}..{hi:.6g} rad/s in "

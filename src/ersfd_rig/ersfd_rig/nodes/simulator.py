@@ -53,39 +53,12 @@ from rosgraph_msgs.msg import Clock
 from ersfd_msgs.msg import BearingForces, ProbeBlock, RigState, SpeedSetpoint
 from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, declare, declare_rig, duration_msg,
                                      finite, finite_array, float_array, run, time_msg)
+from ersfd_rig.physics.probes import ProbeModel
 
 FRAME_ID = "rig"
 RATE_WINDOW = 1.0  # s (wall), window of the achieved real-time factor
 MAX_LAG = 0.1      # s (wall): further behind the pace than this, the pace restarts (no catch-up burst)
 STATE_MAX_WALL = 0.1  # s (wall): below real time RigState still comes this often (a block permitting)
-
-
-class ProbeModel:
-    """The probe channels of a rig: geometry, readings from station displacements, runout, noise."""
-
-    def __init__(self, params, seed: int = 0):
-        self.probes = params.probes
-        self.stations = tuple(p.station for p in self.probes)
-        self.station_names = [p.name for p in self.probes for _ in "xy"]
-        self.channel_names, self.axial_positions, angles = params.probe_channels()
-        self.orientations = np.array(angles)   # rad
-        self.sensitivities = [p.sensitivity for p in self.probes for _ in "xy"]
-        self.gap_voltages = [p.gap_voltage for p in self.probes for _ in "xy"]
-        self.runout = np.array([p.runout for p in self.probes for _ in "xy"])
-        self.noise = np.array([p.noise for p in self.probes for _ in "xy"])
-        self._cos, self._sin = np.cos(self.orientations), np.sin(self.orientations)
-        self._rng = np.random.default_rng(seed)
-
-    def readings(self, stations: np.ndarray, phi: np.ndarray) -> np.ndarray:
-        """(n_channels, n) displacement along each probe axis [m] from stations (n, n_st, 2) [m]."""
-        ux = np.repeat(stations[:, :, 0].T, 2, axis=0)
-        uy = np.repeat(stations[:, :, 1].T, 2, axis=0)
-        out = ux * self._cos[:, None] + uy * self._sin[:, None]
-        if self.runout.any():
-            out += self.runout[:, None] * np.cos(phi[None, :] - self.orientations[:, None])
-        if self.noise.any():
-            out += self.noise[:, None] * self._rng.standard_normal(out.shape)
-        return out
 
 
 class Cadence:

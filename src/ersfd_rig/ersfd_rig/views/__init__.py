@@ -1,7 +1,6 @@
 """Views of a run: Rerun recording with its blueprint, matplotlib figures and the run report.
 
-- :mod:`.session`: :class:`RunUpSession`, the run as the views see it (fed probe blocks and forces).
-- :mod:`.rerun_views`: :class:`RunUpViews`, logs a session to Rerun (``.rrd``, viewer, server).
-- :mod:`.theory`: the model's steady-state 1X response at each probe (theory curves).
+- :mod:`.rerun_views`: :class:`RunUpViews`, logs a run session (:mod:`ersfd_rig.analysis.session`)
+  to Rerun (``.rrd``, viewer, server).
 - :mod:`.figures` / :mod:`.report`: PNG figures and the Markdown/HTML summary.
 """

@@ -13,8 +13,9 @@ from typing import Sequence
 
 import rerun.blueprint as rrb
 
+from ersfd_rig.analysis.session import DIRECTIONS
+
 from . import paths
-from .session import DIRECTIONS
 
 SPEED_TIMELINE = "speed_rpm"
 TIME_TIMELINE = "sim_time"

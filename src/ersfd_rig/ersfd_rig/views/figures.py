@@ -1,6 +1,6 @@
 """PNG figures of a run (matplotlib, Agg backend): the report's version of the Rerun views.
 
-``write_figures(analysis, out_dir)`` draws, from an :class:`~ersfd_rig.offline.OfflineAnalysis`:
+``write_figures(analysis, out_dir)`` draws, from an :class:`~ersfd_rig.analysis.offline.OfflineAnalysis`:
 Bode (1X amplitude um pk-pk and phase lag deg vs rpm, run-up / run-down / theory, critical
 speeds marked) and polar plots per probe pair, orbits (unfiltered, 1X, keyphasor dot; the
 damper clearance circle where the pair looks at the damper), the cascade (full spectrum vs
@@ -18,9 +18,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ersfd_rig.analysis.curve_features import rad_s_to_rpm  # noqa: E402
-
-from .samples import CONTACT_STATE_NAMES  # noqa: E402
-from .session import DIRECTIONS  # noqa: E402
+from ersfd_rig.analysis.samples import CONTACT_STATE_NAMES  # noqa: E402
+from ersfd_rig.analysis.session import DIRECTIONS  # noqa: E402
 
 UM = 1e6
 DPI = 110

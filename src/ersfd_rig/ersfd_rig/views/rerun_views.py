@@ -1,6 +1,6 @@
 """Rerun views of a run-up: what a vibration engineer looks at, live or from a recording.
 
-:class:`RunUpViews` is the ``views`` of a :class:`~ersfd_rig.views.session.RunUpSession`; the
+:class:`RunUpViews` is the ``views`` of a :class:`~ersfd_rig.analysis.session.RunUpSession`; the
 session calls it as data arrive, so the same code serves the analysis node (block by block) and
 ``ersfd-rig analyze`` (a recording). It logs (entity paths in :mod:`.paths`):
 
@@ -39,11 +39,11 @@ import numpy as np
 import rerun as rr
 
 from ersfd_rig.analysis.curve_features import rad_s_to_rpm
+from ersfd_rig.analysis.samples import CONTACT_STATE_NAMES
+from ersfd_rig.analysis.session import DIRECTIONS
 
 from . import paths
 from .blueprint import SPEED_TIMELINE, TIME_TIMELINE, run_up_blueprint
-from .samples import CONTACT_STATE_NAMES
-from .session import DIRECTIONS
 
 APPLICATION_ID = "ersfd_rig"
 LOOPBACK = "127.0.0.1"
@@ -70,7 +70,7 @@ class RunUpViews:
 
     Args:
         recording: the ``rr.RecordingStream`` to log to (its sinks already set).
-        theory: optional :class:`~ersfd_rig.views.theory.TheoryCurves` to overlay.
+        theory: optional :class:`~ersfd_rig.analysis.theory.TheoryCurves` to overlay.
     """
 
     def __init__(self, recording: rr.RecordingStream, theory=None, address: str | None = None,
@@ -158,7 +158,7 @@ class RunUpViews:
             self.log_theory(self.theory, session.channel_names)
 
     def log_theory(self, theory, channels) -> None:
-        """Overlay the theory curves (:class:`~ersfd_rig.views.theory.TheoryCurves`) on the Bode plots."""
+        """Overlay the theory curves (:class:`~ersfd_rig.analysis.theory.TheoryCurves`) on the Bode plots."""
         self.theory = th = theory
         index = [rr.TimeColumn(SPEED_TIMELINE, sequence=speed_index(th.speeds))]
         for ch in channels:

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from ersfd_msgs.msg import SpeedSetpoint
 
-from ersfd_rig.views import samples
-from ersfd_rig.views.samples import ProbeBlockData, SetpointSample
-from ersfd_rig.views.session import RunUpSession
+from ersfd_rig.analysis import samples
+from ersfd_rig.analysis.samples import ProbeBlockData, SetpointSample
+from ersfd_rig.analysis.session import RunUpSession
 
 FS = 2000.0            # Hz
 BLOCK = 40             # samples per block (20 ms)
@@ -133,7 +133,7 @@ def _write_recording(path, setpoints):
 def test_analyze_until_ignores_set_points_stamped_after_it(tmp_path):
     """``until`` reproduces the curve the node had then: a later spin-up and RAMP (a second step of a
     bench run) must not restart it."""
-    from ersfd_rig.offline import analyze_recording
+    from ersfd_rig.analysis.offline import analyze_recording
 
     spin_up = samples.SETPOINT_PHASES.index("spin_up")
     until = 5.0

@@ -1,6 +1,6 @@
 """The run's analyzer and the ramp directions' analyzers, order-tracking a block once where they agree.
 
-:class:`~ersfd_rig.views.session.RunUpSession` feeds every block to the run's
+:class:`~ersfd_rig.analysis.session.RunUpSession` feeds every block to the run's
 :class:`~ersfd_rig.analysis.run_up.RunUpAnalyzer` and then to the analyzer of the current ramp
 direction. The two see the same blocks except around a turn-around, where the direction's
 analyzer restarts its order tracker (a sequence gap) and the run's does not. Order tracking is

@@ -4,7 +4,7 @@ The engine of ``ersfd-rig analyze`` and ``ersfd-rig report``. No ROS graph is ne
 recording is read with :class:`~ersfd_rig.recording.BagReader` and its messages are decoded
 (installed rclpy types, else the schema stored in the file). Probe blocks go, in log-time order,
 through the same :class:`~ersfd_rig.analysis.run_up.RunUpAnalyzer` the analysis node uses
-(inside :class:`~ersfd_rig.views.session.RunUpSession`), so the curve and critical speeds equal
+(inside :class:`~ersfd_rig.analysis.session.RunUpSession`), so the curve and critical speeds equal
 the live ones. Topics are found by type: ``ersfd_msgs/msg/ProbeBlock`` (required),
 ``ersfd_msgs/msg/BearingForces`` and ``ersfd_msgs/msg/SpeedSetpoint`` (optional; the set-points'
 RAMP phase marks where the run's curve starts, as in the node). ``until`` stops at a simulated
@@ -26,8 +26,8 @@ import numpy as np
 from ersfd_rig.analysis.run_summary import TheoryPeak, margin_range, summarize
 from ersfd_rig.progress import Progress
 from ersfd_rig.recording import BagReader, RecordingError
-from ersfd_rig.views.samples import ForceSample, ProbeBlockData, SetpointSample, stamp_seconds
-from ersfd_rig.views.session import RunUpSession
+from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData, SetpointSample, stamp_seconds
+from ersfd_rig.analysis.session import RunUpSession
 
 PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
 FORCES_TYPE = "ersfd_msgs/msg/BearingForces"
@@ -115,13 +115,13 @@ def compare_with_live(result, live) -> LiveCheck:
 
 def measured_range_theory(params, measured_speeds, channel_names, axial_positions, orientations,
                           points: int = DEFAULT_THEORY_POINTS):
-    """Harmonic-balance theory curves (``views.theory.TheoryCurves``) of the probes on ``points``
+    """Harmonic-balance theory curves (``analysis.theory.TheoryCurves``) of the probes on ``points``
     speeds spanning the measured curve's ``measured_speeds`` (rad/s), from at least
     THEORY_MIN_FRACTION of the top speed; None when the curve has fewer than 2 points or no speed > 0.
 
     Probes at ``axial_positions`` (m) measuring along ``orientations`` (rad), as in ProbeBlock.
     """
-    from ersfd_rig.views.theory import theory_curves
+    from ersfd_rig.analysis.theory import theory_curves
 
     speeds = np.asarray(measured_speeds, dtype=float)
     if speeds.size < 2 or speeds.max() <= 0:

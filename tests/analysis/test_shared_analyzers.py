@@ -11,9 +11,9 @@ import pytest
 
 from ersfd_rig.analysis.order_tracking import OrderTracker
 from ersfd_rig.analysis.run_up import RunUpAnalyzer
-from ersfd_rig.views.samples import ProbeBlockData
-from ersfd_rig.views.session import RunUpSession
-from ersfd_rig.views.shared_analyzers import FollowingAnalyzer, LeadAnalyzer, same_state
+from ersfd_rig.analysis.samples import ProbeBlockData
+from ersfd_rig.analysis.session import RunUpSession
+from ersfd_rig.analysis.shared_analyzers import FollowingAnalyzer, LeadAnalyzer, same_state
 
 FS, BLOCK = 2000.0, 40          # Hz, samples per block (20 ms)
 NAMES = ("a_x", "a_y", "b_x", "b_y")

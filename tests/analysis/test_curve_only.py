@@ -3,8 +3,8 @@ of the per-block work for the figures."""
 import numpy as np
 import pytest
 
-from ersfd_rig.views.samples import PHASE_RAMP, PHASE_SPIN_UP, ProbeBlockData, SetpointSample
-from ersfd_rig.views.session import RunUpSession
+from ersfd_rig.analysis.samples import PHASE_RAMP, PHASE_SPIN_UP, ProbeBlockData, SetpointSample
+from ersfd_rig.analysis.session import RunUpSession
 
 FS, BLOCK = 2000.0, 40
 NAMES = ("a_x", "a_y", "b_x", "b_y")

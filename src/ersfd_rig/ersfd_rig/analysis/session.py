@@ -1,7 +1,7 @@
 """One run of the rig as the views see it: blocks and forces in, curves, orbits and spectra out.
 
 :class:`RunUpSession` is fed the same probe blocks as the analysis node, live (block by block)
-or from a recording (:mod:`ersfd_rig.offline`), and does in one place what every view needs:
+or from a recording (:mod:`ersfd_rig.analysis.offline`), and does in one place what every view needs:
 
 - the run's :class:`~ersfd_rig.analysis.run_up.RunUpAnalyzer` (``session.analyzer``: the node's
   own analysis, so its ``result()`` is what the node publishes), and one more analyzer per ramp

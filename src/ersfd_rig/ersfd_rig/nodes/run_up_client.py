@@ -1,0 +1,168 @@
+"""A client of a running rig, in the manner of nav2_simple_commander's BasicNavigator.
+
+:class:`RunUpClient` is a small rclpy node of its own (own context, spun in a thread) that
+follows ``rig_state``, the latched ``amplitude_frequency_curve`` and the analysis node's
+``/diagnostics``, and sends ``RunUp`` goals to the ramp controller's ``run_up`` action. From a
+user's script, with the rig running (``ros2 launch ersfd_rig rig.launch.py`` or
+:class:`~ersfd_rig.launcher.NodeSet`) on the same ROS_DOMAIN_ID::
+
+    from ersfd_rig.nodes.run_up_client import RunUpClient
+
+    with RunUpClient() as rig:
+        rig.wait_until_ready(timeout=90.0)
+        if rig.run_up(start_speed=100.0, end_speed=140.0, ramp_rate=2.0):
+            while not rig.is_task_complete():
+                fb = rig.get_feedback()        # RunUp.Feedback or None: speed rad/s, progress, 1X
+                time.sleep(0.1)
+            result = rig.get_result()          # RunUp.Result: success, message, the curve
+
+``cancel()`` stops the ramp (the rig holds its speed) and the result is then the partial one.
+Speeds rad/s, ramp rate rad/s^2, dwell and timeouts s.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+
+from ersfd_msgs.action import RunUp
+from ersfd_msgs.msg import AmplitudeFrequencyCurve, RigState
+from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
+
+SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn
+POLL_PERIOD = 0.02   # s (wall) between checks while waiting for a condition
+
+
+class RunUpClient:
+    """Sends run-ups to the rig and follows it; see the module docstring."""
+
+    def __init__(self, node_name: str = "run_up_client"):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node(node_name, context=self.context)
+        self.action = ActionClient(self.node, RunUp, "run_up")
+        self.state: RigState | None = None       # the last rig_state
+        self.curve: AmplitudeFrequencyCurve | None = None   # the last amplitude_frequency_curve
+        self.diagnostics: dict = {}              # the analysis node's last status values (str)
+        self.node.create_subscription(RigState, "rig_state", self._on_state, STATE_QOS)
+        self.node.create_subscription(AmplitudeFrequencyCurve, "amplitude_frequency_curve",
+                                      self._on_curve, LATCHED_QOS)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, STATE_QOS)
+        self._goal_handle = None
+        self._result_future = None
+        self._feedback: RunUp.Feedback | None = None
+        self._feedback_callback = None
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name=node_name, daemon=True)
+        self._thread.start()
+
+    # --- the rig ---------------------------------------------------------------------------
+
+    def is_ready(self, recorder: bool = False) -> bool:
+        """True once the simulator (rig_state), the analysis node (its latched curve) and the ramp
+        controller (action server) are up, and with ``recorder`` the recorder node too."""
+        return (self.state is not None and self.curve is not None and self.action.server_is_ready()
+                and (not recorder or "recorder" in self.node.get_node_names()))
+
+    def wait_until_ready(self, timeout: float = math.inf, recorder: bool = False, check=None) -> None:
+        """Wait until :meth:`is_ready`; TimeoutError after ``timeout`` s. ``check()``, if given, is
+        called while waiting and may raise (e.g. ``NodeSet.check`` when a node died)."""
+        self.wait_for(lambda: self.is_ready(recorder), timeout, "the rig's nodes to come up", check)
+
+    def wait_for(self, condition, timeout: float, what: str, check=None) -> None:
+        """Wait until ``condition()`` is true; TimeoutError naming ``what`` after ``timeout`` s."""
+        deadline = time.monotonic() + timeout
+        while not condition():
+            if check is not None:
+                check()
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"timed out after {timeout:g} s waiting for {what}")
+            time.sleep(POLL_PERIOD)
+
+    # --- a run-up --------------------------------------------------------------------------
+
+    def run_up(self, start_speed: float, end_speed: float, ramp_rate: float, dwell: float = 0.0,
+               record: bool = False, feedback_callback=None, timeout: float = 30.0, check=None) -> bool:
+        """Send one RunUp goal (rad/s, rad/s^2, s); True if the ramp controller accepted it.
+
+        ``feedback_callback(feedback)`` gets each ``RunUp.Feedback`` (in the spin thread);
+        ``record`` needs a recorder node. TimeoutError if the controller does not answer in
+        ``timeout`` s.
+        """
+        goal = RunUp.Goal(start_speed=float(start_speed), end_speed=float(end_speed),
+                          ramp_rate=float(ramp_rate), dwell=float(dwell), record=bool(record))
+        self._feedback, self._feedback_callback = None, feedback_callback
+        self._goal_handle = self._result_future = None
+        sent = self.action.send_goal_async(goal, feedback_callback=self._on_feedback)
+        self.wait_for(sent.done, timeout, "the ramp controller to answer the goal", check)
+        handle = sent.result()
+        if not handle.accepted:
+            return False
+        self._goal_handle = handle
+        self._result_future = handle.get_result_async()
+        return True
+
+    def is_task_complete(self) -> bool:
+        """True when the last accepted run-up has its result (or none was accepted)."""
+        return self._result_future is None or self._result_future.done()
+
+    def get_feedback(self) -> RunUp.Feedback | None:
+        """The newest feedback of the current run-up (None before the first)."""
+        return self._feedback
+
+    def get_result(self) -> RunUp.Result | None:
+        """The result of the last run-up once complete, else None."""
+        if self._result_future is None or not self._result_future.done():
+            return None
+        return self._result_future.result().result
+
+    def cancel(self) -> None:
+        """Cancel the current run-up: the rig holds its speed, the result is the partial one."""
+        if self._goal_handle is not None and not self.is_task_complete():
+            self._goal_handle.cancel_goal_async()
+
+    # --- lifetime --------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Stop spinning and destroy the node and its context."""
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+        self.action.destroy()
+        self.executor.shutdown(timeout_sec=2.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self) -> "RunUpClient":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # --- callbacks -------------------------------------------------------------------------
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=SPIN_PERIOD)
+
+    def _on_state(self, msg: RigState) -> None:
+        self.state = msg
+
+    def _on_curve(self, msg: AmplitudeFrequencyCurve) -> None:
+        self.curve = msg
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name == "analysis":
+                self.diagnostics = {kv.key: kv.value for kv in status.values}
+
+    def _on_feedback(self, feedback) -> None:
+        self._feedback = feedback.feedback
+        if self._feedback_callback is not None:
+            self._feedback_callback(feedback.feedback)
