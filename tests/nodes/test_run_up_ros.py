@@ -63,3 +63,14 @@ def test_nodes_exit_cleanly_and_the_run_is_recorded(report):
     for log in Path(report.output_dir, "logs").glob("*.log"):
         text = log.read_text()
         assert "Traceback" not in text and "terminate called" not in text, log
+
+
+def test_the_output_directory_is_the_golden_one(report):
+    """result.json, summary.json and report.md as before issue 13's restructuring, apart from times,
+    paths and the run-to-run timing spread (tests/nodes/golden.py says what is compared how). The
+    golden was made by ``ersfd-rig run-up`` with this module's W_START, W_END, RATE and real-time
+    factor, so the CLI path and this in-process one must give the same directory."""
+    from golden import compare_run
+
+    differences = compare_run(Path(report.output_dir))
+    assert not differences, "\n".join(differences)
