@@ -1,9 +1,8 @@
 """Per-block cost of the run views pipeline (RunUpSession + RunUpViews), before and after its speed-up.
 
 ``analyze_recording`` (theory curve off: it is a one-off, not per block) runs on a recording, with
-and without the .rrd, once with the views package as it was at ``--before`` (default: the commit
-before the speed-up) and once with the working tree; everything outside ``ersfd_rig/views`` is the
-working tree's in both. Each case runs in its own process, ``--repeat`` times; the fastest run
+and without the .rrd, once with the ersfd_rig package as it was at ``--before`` (default: the
+commit before the speed-up) and once with the working tree. Each case runs in its own process, ``--repeat`` times; the fastest run
 counts (the machine is shared). Printed per case: ms per probe block, and the real-time factor
 that cost allows at 50 blocks per simulated second (20 ms blocks), i.e. 20 ms / cost. The MCAP
 read + decode alone (no session) is printed too: it is in every figure, and the live node does
@@ -30,35 +29,41 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = REPO / "src" / "ersfd_rig" / "ersfd_rig"
-VIEWS = "src/ersfd_rig/ersfd_rig/views"
+PACKAGE_PATH = "src/ersfd_rig/ersfd_rig"
 BEFORE = "85cf627"          # the last commit with the per-block logging and double order tracking
 BLOCK_SECONDS = 0.02        # 50 blocks per simulated second
 
 
-def views_tree_at(rev: str, root: Path) -> Path:
-    """A copy of the working tree's ersfd_rig package with ``views/`` as it was at ``rev``; its sys.path entry."""
-    dest = root / "ersfd_rig"
-    shutil.copytree(PACKAGE, dest, ignore=shutil.ignore_patterns("__pycache__"))
-    shutil.rmtree(dest / "views")
-    (dest / "views").mkdir()
-    names = subprocess.run(["git", "ls-tree", "--name-only", f"{rev}:{VIEWS}"], cwd=REPO, check=True,
-                           capture_output=True, text=True).stdout.split()
-    for name in names:
-        text = subprocess.run(["git", "show", f"{rev}:{VIEWS}/{name}"], cwd=REPO, check=True,
-                              capture_output=True).stdout
-        (dest / "views" / name).write_bytes(text)
-    return root
+def package_at(rev: str, root: Path) -> Path:
+    """The ersfd_rig package as it was at ``rev``, extracted under ``root``; its sys.path entry."""
+    root.mkdir(parents=True, exist_ok=True)
+    archive = subprocess.run(["git", "archive", rev, PACKAGE_PATH], cwd=REPO, check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(root)], input=archive, check=True)
+    return root / Path(PACKAGE_PATH).parent
+
+
+def _analyze(recording: str, rrd):
+    """The package's offline analysis with views: this tree's entry point, or the one before issue 13
+    moved the pipeline into analysis/ (``ersfd_rig.offline.analyze_recording``)."""
+    try:
+        from ersfd_rig.commands.analyze import analyze_with_views
+    except ImportError:
+        from ersfd_rig.offline import analyze_recording as analyze_with_views
+    return analyze_with_views(recording, rrd=rrd or False, theory=False, quiet=True)
 
 
 def child(recording: str, rrd: str | None, repeat: int, decode_only: bool) -> None:
     """Run in the measuring process: print JSON {seconds: [...], blocks: n}."""
-    from ersfd_rig.analysis.offline import PROBE_TYPE, analyze_recording
+    PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
 
     times, blocks = [], 0
     for _ in range(repeat):
         if decode_only:
             from ersfd_rig.recording import BagReader
-            from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData
+            try:
+                from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData
+            except ImportError:   # the package before issue 13's move
+                from ersfd_rig.views.samples import ForceSample, ProbeBlockData
 
             reader = BagReader(recording)
             probe = next(t.name for t in reader.topics.values() if t.type == PROBE_TYPE)
@@ -73,7 +78,7 @@ def child(recording: str, rrd: str | None, repeat: int, decode_only: bool) -> No
             times.append(time.perf_counter() - t0)
             continue
         t0 = time.perf_counter()
-        analysis = analyze_recording(recording, rrd=rrd or False, theory=False, quiet=True)
+        analysis = _analyze(recording, rrd)
         times.append(time.perf_counter() - t0)
         blocks = analysis.session.analyzer.blocks_received
         assert analysis.session.first_block is not None
@@ -122,7 +127,7 @@ def main() -> None:
         parser.error(f"recording: {args.recording} does not exist (see the module docstring to make one)")
     with tempfile.TemporaryDirectory(prefix="bench_views_") as tmp:
         tmp = Path(tmp)
-        before = views_tree_at(args.before, tmp / "before")
+        before = package_at(args.before, tmp / "before")
         after = REPO / "src" / "ersfd_rig"
         decode = measure(after, args.recording, None, args.repeat, decode_only=True)
         decode_ms = 1e3 * min(decode["seconds"]) / decode["blocks"]

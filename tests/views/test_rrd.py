@@ -5,7 +5,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from conftest import THEORY_POINTS
-from ersfd_rig.analysis.offline import analyze_recording
+from ersfd_rig.commands.analyze import analyze_with_views
 from ersfd_rig.views import paths
 from ersfd_rig.views.rerun_views import speed_index
 from ersfd_rig.analysis.theory import theory_curves
@@ -14,7 +14,7 @@ from ersfd_rig.analysis.theory import theory_curves
 @pytest.fixture(scope="module")
 def analyzed(recording, tmp_path_factory):
     rrd = tmp_path_factory.mktemp("rrd") / "run.rrd"
-    return analyze_recording(recording["path"], rrd=rrd, theory_points=THEORY_POINTS, quiet=True), rrd
+    return analyze_with_views(recording["path"], rrd=rrd, theory_points=THEORY_POINTS, quiet=True), rrd
 
 
 def _series(rrd, entity: str, timeline: str = "speed_rpm") -> tuple[np.ndarray, np.ndarray]:

@@ -12,22 +12,34 @@ time, so a curve the node published mid-run can be reproduced. When the recordin
 analysis node's own ``AmplitudeFrequencyCurve``, the last one is compared with the offline curve
 at the same simulated time (:class:`LiveCheck`): equal unless the live node lost blocks.
 
+Views are the caller's: ``views`` is a callable that opens them (a
+:class:`~ersfd_rig.views.rerun_views.RunUpViews`), called once the recording is known readable, so
+a bad file leaves no half-written ``.rrd``; the pipeline tells them what it computes and never
+imports them (``commands/analyze.py`` wires the two together).
+
 Rig parameters (theory curve, w1, operating range): a recording made by the rig may carry
 them as YAML in the bag's ``custom_data`` under :data:`PARAMETERS_KEY`; otherwise the caller's
 (``--config``/``--set``, default the paper's Table 1 rig) are used, and the summary says which.
 """
 from __future__ import annotations
 
+import copy
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from ersfd_rig.analysis.run_summary import TheoryPeak, margin_range, summarize
-from ersfd_rig.progress import Progress
-from ersfd_rig.recording import BagReader, RecordingError
 from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData, SetpointSample, stamp_seconds
 from ersfd_rig.analysis.session import RunUpSession
+from ersfd_rig.analysis.theory import theory_curves
+from ersfd_rig.physics import linear
+from ersfd_rig.physics.parameters import load_parameters
+from ersfd_rig.physics.rotor import RotorModel
+from ersfd_rig.progress import Progress
+from ersfd_rig.recording import BagReader, RecordingError
 
 PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
 FORCES_TYPE = "ersfd_msgs/msg/BearingForces"
@@ -61,10 +73,6 @@ def _topic_of_type(reader: BagReader, type_name: str, required: bool) -> str | N
 
 def recorded_parameters(reader: BagReader):
     """The rig parameters stored in the recording (``custom_data[PARAMETERS_KEY]``), else None."""
-    import yaml
-
-    from ersfd_rig.physics.parameters import load_parameters
-
     for file in reader.files:
         text = (file.rosbag2_metadata.custom_data.get(PARAMETERS_KEY) if file.rosbag2_metadata else None)
         if text:
@@ -121,8 +129,6 @@ def measured_range_theory(params, measured_speeds, channel_names, axial_position
 
     Probes at ``axial_positions`` (m) measuring along ``orientations`` (rad), as in ProbeBlock.
     """
-    from ersfd_rig.analysis.theory import theory_curves
-
     speeds = np.asarray(measured_speeds, dtype=float)
     if speeds.size < 2 or speeds.max() <= 0:
         return None
@@ -149,17 +155,21 @@ class OfflineAnalysis:
     theory: object | None         # TheoryCurves
     rrd: Path | None
     complete_file: bool
-    views: object | None = None   # RunUpViews still open (serve=True: the server lives until views.close())
+    views: object | None = None   # the views the analysis fed, still open (the caller closes them)
     live_check: LiveCheck | None = None
 
     @property
     def result(self):
         return self.session.result()
 
-    def summary(self) -> dict:
-        """The run's figures (:func:`~ersfd_rig.analysis.run_summary.summarize`): the numbers both the
-        text output and the report print."""
-        s = summarize(self.result, self.w1, theory_peaks(self.theory), self.session.direction_results())
+    @functools.cached_property
+    def summary_figures(self):
+        """The run's :class:`~ersfd_rig.analysis.run_summary.RunSummary`, computed once."""
+        return summarize(self.result, self.w1, theory_peaks(self.theory), self.session.direction_results())
+
+    @functools.cached_property
+    def _summary(self) -> dict:
+        s = self.summary_figures
         criticals = []
         for row in s.critical_speeds:
             c, sep = row.critical, row.critical.separation
@@ -192,105 +202,141 @@ class OfflineAnalysis:
             "live_curve": None if self.live_check is None else self.live_check.to_dict(),
         }
 
+    def summary(self) -> dict:
+        """The run's figures as the text output, the report and ``analyze --json`` print them
+        (from :attr:`summary_figures`; built once, a fresh copy each call)."""
+        return copy.deepcopy(self._summary)
+
     def to_dict(self) -> dict:
         return {"summary": self.summary(), "curve": self.result.to_dict()}
 
-    def format_text(self) -> str:
-        from ersfd_rig.views.report import summary_text
 
-        return summary_text(self.summary())
+@dataclass(frozen=True)
+class _Topics:
+    """The recording's topics the analysis reads, found by type."""
+
+    probes: str
+    forces: str | None
+    setpoints: str | None
+
+    @classmethod
+    def of(cls, reader: BagReader) -> "_Topics":
+        topics = cls(_topic_of_type(reader, PROBE_TYPE, required=True),
+                     _topic_of_type(reader, FORCES_TYPE, required=False),
+                     _topic_of_type(reader, SETPOINT_TYPE, required=False))
+        if reader.topics[topics.probes].message_count == 0:
+            raise RecordingError(f"{reader.path}: topic {topics.probes} has no messages")
+        return topics
+
+    @property
+    def names(self) -> list[str]:
+        return [t for t in (self.probes, self.forces, self.setpoints) if t]
 
 
-def analyze_recording(path, params=None, *, rrd: Path | None | bool = True, theory: bool = True,
-                      theory_points: int = DEFAULT_THEORY_POINTS, quiet: bool = False,
-                      spawn: bool = False, serve: bool = False, port: int = 9876,
+class _Replay:
+    """Feeds a recording's messages, in log-time order, to one RunUpSession (made at the first block)."""
+
+    def __init__(self, topics: _Topics, params, views, live, until: float | None):
+        self.topics, self.params, self.views, self.live, self.until = topics, params, views, live, until
+        self.session: RunUpSession | None = None
+        self.live_check: LiveCheck | None = None
+        self._pending: list[SetpointSample] = []   # set-points logged before the first probe block
+
+    def _after_until(self, t: float) -> bool:
+        return self.until is not None and t > self.until + 1e-9
+
+    def feed(self, topic: str, msg) -> None:
+        if topic == self.topics.probes:
+            self._feed_block(ProbeBlockData.from_message(msg))
+        elif topic == self.topics.setpoints:
+            setpoint = SetpointSample.from_message(msg)
+            if self._after_until(setpoint.t):
+                return   # the node had not seen it yet: a later RAMP would restart the curve
+            if self.session is None:
+                self._pending.append(setpoint)
+            else:
+                self.session.feed_setpoint(setpoint)
+        elif self.session is not None:
+            for sample in ForceSample.from_message(msg):
+                self.session.feed_forces(sample)
+
+    def _feed_block(self, block: ProbeBlockData) -> None:
+        t_last = block.t0 + (block.n - 1) / block.sample_rate
+        if self._after_until(t_last):
+            return
+        if self.session is None:
+            self.session = RunUpSession(block.channel_names, views=self.views,
+                                        operating_range=margin_range(self.params.operation.speed_range))
+            for setpoint in self._pending:
+                self.session.feed_setpoint(setpoint)
+        self.session.feed_block(block)
+        if self.live is not None and self.live_check is None and t_last >= stamp_seconds(self.live.header) - 1e-6:
+            self.live_check = compare_with_live(self.session.result(), self.live)
+
+
+def _rig_parameters(reader: BagReader, params):
+    """(parameters, where from): the recording's own, else ``params``, else the Table 1 rig."""
+    stored = recorded_parameters(reader)
+    if stored is not None:
+        return stored, "recording"
+    return (params if params is not None else load_parameters()), "command line"
+
+
+def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None, theory: bool = True,
+                      theory_points: int = DEFAULT_THEORY_POINTS, theory_result=None, quiet: bool = False,
                       until: float | None = None) -> OfflineAnalysis:
     """Analyze the recording at ``path`` (``.mcap`` file or bag directory).
 
     Args:
         params: RigParameters used when the recording carries none (None: the Table 1 rig).
-        rrd: output ``.rrd`` (True: beside the recording, False/None: no file).
+        views: a callable opening the views to feed (see the module docstring), or None. They are
+            closed here if the analysis fails, else left open in the result for the caller.
+        rrd: the ``.rrd`` those views write, for the summary (None or False: none).
         theory: compute the harmonic-balance theory curve over the recorded speed range.
         theory_points: speeds of the theory curve (>= 2).
-        quiet: no progress bar. spawn / serve / port: live viewing (see ``RunUpViews.open``); with
-            ``serve`` the server stays up in ``result.views`` until the caller closes it.
+        theory_result: that theory curve already solved (``measured_range_theory`` of this rig over
+            this run's speeds): used instead of solving it again.
+        quiet: no progress bar.
         until: simulated time (s): probe blocks ending after it and set-points stamped after it are
             not analysed (None: all).
     """
-    from ersfd_rig.physics import linear
-    from ersfd_rig.physics.parameters import load_parameters
-    from ersfd_rig.physics.rotor import RotorModel
-    from ersfd_rig.views.rerun_views import RunUpViews
-
     if int(theory_points) != theory_points or theory_points < 2:
         raise ValueError(f"theory_points: must be an integer >= 2, got {theory_points!r}")
     source = Path(path)
     reader = BagReader(source)
-    probe_topic = _topic_of_type(reader, PROBE_TYPE, required=True)
-    force_topic = _topic_of_type(reader, FORCES_TYPE, required=False)
-    setpoint_topic = _topic_of_type(reader, SETPOINT_TYPE, required=False)
-    stored = recorded_parameters(reader)
-    parameters_from = "recording" if stored is not None else "command line"
-    params = stored if stored is not None else (params if params is not None else load_parameters())
-    rotor = RotorModel.from_parameters(params)
-    w1 = float(linear.first_critical_speed(rotor))
-    topics = [t for t in (probe_topic, force_topic, setpoint_topic) if t]
-    total = sum(reader.topics[t].message_count for t in topics)
-    if reader.topics[probe_topic].message_count == 0:
-        raise RecordingError(f"{source}: topic {probe_topic} has no messages")
-
+    topics = _Topics.of(reader)
+    params, parameters_from = _rig_parameters(reader, params)
+    w1 = float(linear.first_critical_speed(RotorModel.from_parameters(params)))
     live = _last_live_curve(reader)   # before the views open: an error here must not leave a half .rrd
-    out = default_rrd(source) if rrd is True else (Path(rrd) if rrd else None)
-    views = None
-    if out is not None or spawn or serve:
-        views = RunUpViews.open(out, spawn=spawn, serve=serve, port=port)
-    live_check = None
-    session = None
-    pending: list[SetpointSample] = []   # set-points logged before the first probe block
-    theory_result = None
+    opened = views() if views is not None else None
     try:
-        with Progress("analyze", total, quiet=quiet) as bar:
-            for raw, msg in reader.decoded(topics):
-                bar.update()
-                if raw.topic == probe_topic:
-                    block = ProbeBlockData.from_message(msg)
-                    if until is not None and block.t0 + (block.n - 1) / block.sample_rate > until + 1e-9:
-                        continue
-                    if session is None:
-                        session = RunUpSession(block.channel_names, views=views,
-                                               operating_range=margin_range(params.operation.speed_range))
-                        for setpoint in pending:
-                            session.feed_setpoint(setpoint)
-                    session.feed_block(block)
-                    if live is not None and live_check is None and \
-                            block.t0 + (block.n - 1) / block.sample_rate >= stamp_seconds(live.header) - 1e-6:
-                        live_check = compare_with_live(session.result(), live)
-                elif raw.topic == setpoint_topic:
-                    setpoint = SetpointSample.from_message(msg)
-                    if until is not None and setpoint.t > until + 1e-9:
-                        continue   # the node had not seen it yet: a later RAMP would restart the curve
-                    if session is None:
-                        pending.append(setpoint)
-                    else:
-                        session.feed_setpoint(setpoint)
-                elif session is not None:
-                    for sample in ForceSample.from_message(msg):
-                        session.feed_forces(sample)
-        if session is None:
-            raise RecordingError(f"{source}: topic {probe_topic} has no readable messages")
+        replay = _replay(reader, topics, params, opened, live, until, quiet)
+        session = replay.session
+        theory_overlay = None
         if theory:
-            first = session.first_block
-            theory_result = measured_range_theory(params, session.result().speeds, first.channel_names,
-                                                  first.axial_positions, first.orientations, theory_points)
-            if views is not None and theory_result is not None:
-                views.log_theory(theory_result, session.channel_names)
+            theory_overlay = theory_result if theory_result is not None else measured_range_theory(
+                params, session.result().speeds, session.first_block.channel_names,
+                session.first_block.axial_positions, session.first_block.orientations, theory_points)
+            if opened is not None and theory_overlay is not None:
+                opened.log_theory(theory_overlay, session.channel_names)
         session.finish()
     except BaseException:
-        if views is not None:
-            views.close()
+        if opened is not None:
+            opened.close()
         raise
-    if views is not None and not serve:
-        views.close()
     return OfflineAnalysis(source=source, session=session, params=params, parameters_from=parameters_from,
-                           w1=w1, theory=theory_result, rrd=out, complete_file=reader.complete,
-                           views=views if serve else None, live_check=live_check)
+                           w1=w1, theory=theory_overlay, rrd=Path(rrd) if rrd else None, complete_file=reader.complete,
+                           views=opened, live_check=replay.live_check)
+
+
+def _replay(reader: BagReader, topics: _Topics, params, views, live, until, quiet: bool) -> _Replay:
+    """Every message of ``topics`` through a :class:`_Replay`, with a progress bar."""
+    replay = _Replay(topics, params, views, live, until)
+    total = sum(reader.topics[t].message_count for t in topics.names)
+    with Progress("analyze", total, quiet=quiet) as bar:
+        for raw, msg in reader.decoded(topics.names):
+            bar.update()
+            replay.feed(raw.topic, msg)
+    if replay.session is None:
+        raise RecordingError(f"{reader.path}: topic {topics.probes} has no readable messages")
+    return replay

@@ -6,6 +6,9 @@ uses (:mod:`ersfd_rig.analysis.offline`), so the curve equals the live one. Writ
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
+
 from ersfd_rig.commands.common import CommandError, add_json_flag, add_rig_options, load_rig
 
 
@@ -19,18 +22,57 @@ def add_analysis_options(parser) -> None:
     add_json_flag(parser)
 
 
-def analyze(args, rrd, live: bool = False):
+def analyze(args, rrd, live: bool = False) -> "AnalyzeResult":
     """Run the offline analysis for ``args``; RecordingError becomes a CommandError."""
-    from ersfd_rig.analysis.offline import DEFAULT_THEORY_POINTS, analyze_recording
+    from ersfd_rig.analysis.offline import DEFAULT_THEORY_POINTS
     from ersfd_rig.recording.errors import RecordingError
 
     try:
-        return analyze_recording(
+        return AnalyzeResult(analyze_with_views(
             args.path, load_rig(args), rrd=rrd, theory=not args.no_theory,
             theory_points=DEFAULT_THEORY_POINTS if args.theory_points is None else args.theory_points,
-            quiet=args.json, spawn=live and args.spawn, serve=live and args.serve, port=getattr(args, "port", 9876))
+            quiet=args.json, spawn=live and args.spawn, serve=live and args.serve, port=getattr(args, "port", 9876)))
     except RecordingError as exc:
         raise CommandError(str(exc)) from exc
+
+
+def analyze_with_views(path, params=None, *, rrd=True, spawn: bool = False, serve: bool = False,
+                       port: int = 9876, **options):
+    """:func:`~ersfd_rig.analysis.offline.analyze_recording` feeding the Rerun views.
+
+    ``rrd``: the ``.rrd`` to write (True: beside the recording, False/None: none); ``spawn`` /
+    ``serve`` / ``port``: live viewing (``RunUpViews.open``). With ``serve`` the views stay open
+    in the result's ``views`` until the caller closes them; otherwise they are closed here.
+    ``options``: the other keywords of ``analyze_recording``.
+    """
+    from ersfd_rig.analysis.offline import analyze_recording, default_rrd
+    from ersfd_rig.views.rerun_views import RunUpViews
+
+    out = default_rrd(path) if rrd is True else (Path(rrd) if rrd else None)
+    opener = None
+    if out is not None or spawn or serve:
+        def opener():
+            return RunUpViews.open(out, spawn=spawn, serve=serve, port=port)
+    analysis = analyze_recording(path, params, views=opener, rrd=out, **options)
+    if analysis.views is not None and not serve:
+        analysis.views.close()
+        analysis.views = None
+    return analysis
+
+
+@dataclass
+class AnalyzeResult:
+    """What ``analyze`` prints: the analysis's ``to_dict`` (``--json``) or its summary as text."""
+
+    analysis: object   # OfflineAnalysis
+
+    def to_dict(self) -> dict:
+        return self.analysis.to_dict()
+
+    def format_text(self) -> str:
+        from ersfd_rig.views.report import summary_text
+
+        return summary_text(self.analysis.summary())
 
 
 def register(subparsers) -> None:
@@ -58,16 +100,17 @@ def run(args):
 
     rrd = False if args.no_rrd else (args.rrd or True)
     result = analyze(args, rrd, live=True)
-    if result.views is not None:  # --serve: keep the loopback server up until Ctrl-C
+    views = result.analysis.views
+    if views is not None:  # --serve: keep the loopback server up until Ctrl-C
         print(result.format_text() if not args.json else "", file=sys.stderr)
-        print(f"serving the views: rerun {result.views.address}  (Ctrl-C to stop)", file=sys.stderr, flush=True)
+        print(f"serving the views: rerun {views.address}  (Ctrl-C to stop)", file=sys.stderr, flush=True)
         try:
             while True:
                 time.sleep(1.0)
         except KeyboardInterrupt:
             pass
         finally:
-            result.views.close()
+            views.close()
     elif args.spawn and not args.json:
         print("views sent to the spawned Rerun viewer", file=sys.stderr)
     return result

@@ -48,7 +48,7 @@ def default_directory(path: Path) -> Path:
 
 def run(args) -> ReportResult:
     out = Path(args.output) if args.output else default_directory(Path(args.path))
-    return write_report(analyze(args, rrd=False), out, quiet=args.json)
+    return write_report(analyze(args, rrd=False).analysis, out, quiet=args.json)
 
 
 def write_report(analysis, out: Path, quiet: bool = False) -> ReportResult:
