@@ -137,10 +137,8 @@ def measured_range_theory(params, measured_speeds, channel_names, axial_position
 
 
 def theory_peaks(theory) -> dict[str, TheoryPeak]:
-    """channel -> the peak of its slow run-up theory curve (``ChannelTheory.peak``); {} without theory."""
-    if theory is None:
-        return {}
-    return {c.name: TheoryPeak(*c.peak(theory.speeds, "run_up")) for c in theory.channels}
+    """channel -> the peak of its slow run-up theory curve (``TheoryCurves.peaks``); {} without theory."""
+    return {} if theory is None else theory.peaks
 
 
 @dataclass

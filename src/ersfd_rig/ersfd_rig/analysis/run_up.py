@@ -312,18 +312,35 @@ def curve_result(speeds: np.ndarray, channels: Sequence[ChannelCurve],
     criticals: list[CriticalSpeed] = []
     peaks = []
     for ch in channels:
-        found = []
-        if speeds.size >= 3:
-            bode = BodeCurve(speeds, ch.amplitude_1x, np.degrees(ch.phase_1x), ch.name)
-            found = find_critical_speeds(bode, operating_range, min_prominence)
+        peak, found = channel_peak(speeds, ch.amplitude_1x, ch.phase_1x, ch.name, operating_range, min_prominence)
         criticals += found
-        if found:
-            top = max(found, key=lambda c: c.peak_amplitude)
-            peaks.append(ChannelPeak(ch.name, top.speed, top.peak_amplitude, top.amplification_factor))
-        elif speeds.size:
-            i = int(np.argmax(ch.amplitude_1x))
-            peaks.append(ChannelPeak(ch.name, float(speeds[i]), float(ch.amplitude_1x[i]), None))
+        if peak is not None:
+            peaks.append(peak)
     criticals.sort(key=lambda c: (c.speed, c.channel))
     return RunUpResult(speeds=speeds, channels=channels, critical_speeds=tuple(criticals), peaks=tuple(peaks),
                        operating_range=operating_range, revolutions=revolutions, blocks_received=blocks_received,
                        blocks_lost=blocks_lost, samples_received=samples_received, t_end=t_end)
+
+
+def channel_peak(speeds: np.ndarray, amplitude: np.ndarray, phase: np.ndarray, name: str,
+                 operating_range: tuple[float, float] | None = None,
+                 min_prominence: float = DEFAULT_MIN_PROMINENCE) -> tuple[ChannelPeak | None, list[CriticalSpeed]]:
+    """The peak rule of a 1X curve, measured or theory: (its :class:`ChannelPeak`, its critical speeds).
+
+    ``speeds`` (n,) rad/s ascending, ``amplitude`` (n,) m 0-peak, ``phase`` (n,) rad lag. The
+    critical speeds are :func:`find_critical_speeds`'s (API 684, against ``operating_range``
+    rad/s; none on fewer than 3 points); the peak is the highest of them, else the largest point
+    (no amplification factor), else None on an empty curve.
+    """
+    speeds = np.asarray(speeds, dtype=float)
+    found = []
+    if speeds.size >= 3:
+        found = find_critical_speeds(BodeCurve(speeds, amplitude, np.degrees(phase), name), operating_range,
+                                     min_prominence)
+    if found:
+        top = max(found, key=lambda c: c.peak_amplitude)
+        return ChannelPeak(name, top.speed, top.peak_amplitude, top.amplification_factor), found
+    if speeds.size:
+        i = int(np.argmax(amplitude))
+        return ChannelPeak(name, float(speeds[i]), float(amplitude[i]), None), found
+    return None, found

@@ -48,41 +48,26 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, CriticalSpeed,
                             ProbeBlock, ProbeCurve, SpeedSetpoint, TheoryCurve)
+from ersfd_rig.analysis.order_tracking import compile_kernels
 from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
-from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, create_draining_subscription, declare,
-                                     declare_rig, float_array, freeze_startup_objects, run, time_msg)
 from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData, SetpointSample
 from ersfd_rig.analysis.session import RunUpSession
+from ersfd_rig.analysis.theory import StationRoots, TheoryCurves, theory_curves
+from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, create_draining_subscription, declare,
+                                     declare_rig, float_array, freeze_startup_objects, run, time_msg)
+from ersfd_rig.physics import linear
+from ersfd_rig.physics.rotor import RotorModel
 
 SOURCE = "run_up"
 COST_FACTOR = 5.0  # a full curve waits at least this many times its own compute time
 UPDATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def theory_curves(rotor, curve) -> list[TheoryCurve]:
-    """Harmonic-balance steady-state ``curve`` (every root, with stability) at each probe station.
-
-    Amplitudes are orbit radii [m] (= the 0-peak 1X amplitude any probe direction sees on a
-    circular orbit); phases are lags [rad] behind the unbalance.
-    """
-    from ersfd_rig.physics import linear
-
-    params = rotor.params
-    u_phase = np.exp(-1j * params.unbalance.phase)
-    out = []
-    for probe in params.probes:
-        b = linear.station_vector(rotor, params.station_z(probe.station))
-        speeds, amps, phases, stable = [], [], [], []
-        for solution in curve.solutions:
-            for orbit in solution.orbits:
-                u = complex(b @ orbit.q)
-                speeds.append(solution.omega)
-                amps.append(abs(u))
-                phases.append(float(np.mod(-np.angle(u * u_phase), 2 * np.pi)))
-                stable.append(orbit.stable is not False)
-        out.append(TheoryCurve(method=curve.method, station_name=probe.name, speeds=float_array(speeds),
-                               amplitudes=float_array(amps), phases=float_array(phases), stable=stable))
-    return out
+def theory_message(roots: StationRoots) -> TheoryCurve:
+    """analysis.theory.StationRoots -> ersfd_msgs/TheoryCurve (every root at one probe station)."""
+    return TheoryCurve(method=roots.method, station_name=roots.station, speeds=float_array(roots.speeds),
+                       amplitudes=float_array(roots.amplitudes), phases=float_array(roots.phases),
+                       stable=list(roots.stable))
 
 
 def critical_speed_message(c) -> CriticalSpeed:
@@ -130,12 +115,23 @@ class Analysis(Node):
     def __init__(self, **node_kwargs):
         super().__init__("analysis", **node_kwargs)
         self.params = declare_rig(self)
-        from ersfd_rig.physics import linear, steady_state
-        from ersfd_rig.physics.rotor import RotorModel
+        self.channel_names = self.params.probe_channels()[0]
+        w1 = linear.first_critical_speed(RotorModel.from_parameters(self.params))
+        settings = self._declare_parameters(w1)
+        overlay = self._solve_theory(*settings["theory"])
+        self.views = self._open_views(*settings["views"], overlay)
+        op = self.params.operation.speed_range
+        self.session = RunUpSession(self.channel_names, operating_range=op if op[0] > 0 else None,
+                                    speed_resolution=settings["resolution"], min_prominence=settings["prominence"],
+                                    views=self.views,
+                                    curve_only=self.views is None)   # nothing here reads orbits or spectra
+        self.analyzer = self.session.analyzer
+        compile_kernels()   # before the probe subscription exists, so no block waits for numba
+        self._create_interfaces()
+        self._publish_if_new()
 
-        rotor = RotorModel.from_parameters(self.params)
-        w1 = linear.first_critical_speed(rotor)
-        self.channel_names, positions, angles = self.params.probe_channels()
+    def _declare_parameters(self, w1: float) -> dict:
+        """Declare the node's parameters (read-only ones fixed at start); return the start settings."""
         resolution = declare(self, "speed_resolution", 0.1, "speed grid cell of the measured curve, rad/s",
                              1e-4, 100.0, read_only=True)
         prominence = declare(self, "min_prominence", 0.1, "critical-speed peak prominence, fraction of the "
@@ -158,36 +154,36 @@ class Analysis(Node):
             raise ValueError(f"parameters theory_speed_min = {lo:g}, theory_speed_max = {hi:g} rad/s: "
                              "need 0 < min < max")
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        return dict(resolution=resolution, prominence=prominence, theory=(lo, hi, points),
+                    views=(rrd_path, serve, port))
 
+    def _solve_theory(self, lo: float, hi: float, points: int) -> TheoryCurves | None:
+        """The steady-state theory on ``points`` speeds lo..hi rad/s, solved once: ``self.theory`` (the
+        messages: every root per station) and the returned overlay of the views (None: no theory)."""
         started = time.monotonic()
         self.theory, overlay = [], None
         if points:
-            speeds = np.linspace(lo, hi, points)
-            curve = steady_state.harmonic_balance_curve(rotor, speeds)
-            self.theory = theory_curves(rotor, curve)
-            if rrd_path or serve:
-                from ersfd_rig.analysis.theory import theory_curves as probe_theory
-
-                overlay = probe_theory(self.params, speeds, self.channel_names, positions, angles, curve=curve)
+            _, positions, angles = self.params.probe_channels()
+            overlay = theory_curves(self.params, np.linspace(lo, hi, points), self.channel_names, positions, angles)
+            self.theory = [theory_message(roots) for roots in overlay.stations]
         self.get_logger().info(f"theory curve: {points} speeds {lo:.6g}..{hi:.6g} rad/s in "
                                f"{time.monotonic() - started:.2f} s; channels {', '.join(self.channel_names)}")
-        self.views = None
-        if rrd_path or serve:
-            from ersfd_rig.views.rerun_views import LIVE_FLUSH_WALL, RunUpViews
+        return overlay
 
-            self.views = RunUpViews.open(rrd_path or None, serve=serve, port=port, theory=overlay,
-                                         min_flush_wall=LIVE_FLUSH_WALL)
-            self.get_logger().info(f"run views: {rrd_path or '(no file)'}"
-                                   + (f"; live at {self.views.address}" if self.views.address else ""))
-        op = self.params.operation.speed_range
-        self.session = RunUpSession(self.channel_names, operating_range=op if op[0] > 0 else None,
-                                    speed_resolution=resolution, min_prominence=prominence, views=self.views,
-                                    curve_only=self.views is None)   # nothing here reads orbits or spectra
-        self.analyzer = self.session.analyzer
-        from ersfd_rig.analysis.order_tracking import compile_kernels
+    def _open_views(self, rrd_path: str, serve: bool, port: int, overlay):
+        """The run's Rerun views (None when neither a file nor a live server is asked for)."""
+        if not (rrd_path or serve):
+            return None
+        from ersfd_rig.views.rerun_views import LIVE_FLUSH_WALL, RunUpViews   # rerun only when views are on
 
-        compile_kernels()   # before the probe subscription exists, so no block waits for numba
+        views = RunUpViews.open(rrd_path or None, serve=serve, port=port, theory=overlay,
+                                min_flush_wall=LIVE_FLUSH_WALL)
+        self.get_logger().info(f"run views: {rrd_path or '(no file)'}"
+                               + (f"; live at {views.address}" if views.address else ""))
+        return views
 
+    def _create_interfaces(self) -> None:
+        """Publishers, subscriptions and timers (after the session exists: callbacks use it)."""
         self.curve_pub = self.create_publisher(AmplitudeFrequencyCurve, "amplitude_frequency_curve", LATCHED_QOS)
         self.update_pub = self.create_publisher(AmplitudeFrequencyCurveUpdate, "amplitude_frequency_curve_updates",
                                                 UPDATE_QOS)
@@ -203,7 +199,6 @@ class Analysis(Node):
         self._warm = False
         self._timer = self.create_timer(self.curve_period, self._publish_if_new)
         self._update_timer = self.create_timer(max(self.update_period, 1e-3), self._publish_update)
-        self._publish_if_new()
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         for p in params:
