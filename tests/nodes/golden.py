@@ -11,13 +11,14 @@ A run-up over ROS is not bit-for-bit repeatable even for one seed: where the cur
 ends depends on when the ramp controller's set-points reach the simulator (sim time advances in
 /clock steps of 0.1 s), and the spin-up before the goal on how fast the nodes came up. Two runs
 of the same command measured 1.8e-3 rad/s apart in critical speed, 1.3e-5 relative in amplitude,
-9e-5 in AF, 3e-4 relative in the measured-vs-theory errors, and by up to 17 % in the counts of
-blocks, revolutions and force samples. So:
+9e-5 in AF, up to 8e-3 percentage points in the measured-vs-theory errors (a difference of two
+close numbers: 1e-4 relative in the measured amplitude, the noise at the peak not being the same
+samples), and by up to 17 % in the counts of blocks, revolutions and force samples. So:
 
 - keys, list lengths (outside the curve), strings, booleans and None are compared exactly;
 - the counts and the spans that depend on that timing (:data:`TIMING`) only as present and >= 0;
-- speeds to 0.02 rad/s (0.2 rpm, Omega_1 2e-4), every other number to 1e-3 relative: ten
-  times the run-to-run spread, and below what a changed rule (another peak, another theory
+- speeds to 0.02 rad/s (0.2 rpm, Omega_1 2e-4), the measured-vs-theory errors to 0.05
+  percentage points, every other number to 1e-3 relative: about ten times the run-to-run spread, and below what a changed rule (another peak, another theory
   branch or grid, another summary field) would move;
 - the measured curve by interpolating the golden one onto the new speeds: 1X amplitude within
   5e-3 of the peak, phase within 0.05 rad (the interpolation error between the two grids is 1e-3
@@ -46,6 +47,7 @@ SPEED_KEYS = {"speed", "speed_rad_s", "theory_speed", "measured_speed", "theory_
               "half_power_speeds", "w1", "w1_rad_s"}
 RPM_KEYS = {"speed_rpm", "w1_rpm"}
 OMEGA_KEYS = {"omega_1", "theory_omega_1"}
+ERROR_KEYS = {"speed_error_percent", "amplitude_error_percent"}
 TIMING_LINES = ("- recording:", "- measured speeds:", "- revolutions analysed:", "- contact:")
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
@@ -91,6 +93,8 @@ def _close(key: str, a: float, b: float) -> bool:
         return abs(a - b) <= 0.2
     if key in OMEGA_KEYS:
         return abs(a - b) <= 2e-4
+    if key in ERROR_KEYS:
+        return abs(a - b) <= 0.05
     return math.isclose(a, b, rel_tol=1e-3, abs_tol=1e-12)
 
 

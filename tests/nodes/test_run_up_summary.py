@@ -9,11 +9,13 @@ import numpy as np
 import pytest
 
 from ersfd_msgs.action import RunUp
+from ersfd_rig.analysis.offline import theory_peaks
+from ersfd_rig.analysis.run_summary import summarize
 from ersfd_rig.analysis.run_up import ChannelCurve, curve_result
+from ersfd_rig.analysis.theory import ChannelTheory, TheoryCurves
 from ersfd_rig.commands.run_up import _differs_from_node, _summary, live_result
 from ersfd_rig.nodes.analysis import curve_message
 from ersfd_rig.physics import load_parameters
-from ersfd_rig.analysis.theory import ChannelTheory, TheoryCurves
 
 WN, ZETA = 120.0, 0.02          # rad/s, 1: the synthetic resonance of every channel
 SPEEDS = np.arange(100.0, 140.0, 0.1)
@@ -70,7 +72,7 @@ def test_run_up_summary_names_the_shared_figures(params, node_result):
                           tuple(ChannelTheory(n, {"run_up": amp, "run_down": amp},
                                               {"run_up": np.zeros_like(grid), "run_down": np.zeros_like(grid)})
                                 for n in ("damper_x", "damper_y", "disk_x")), ())
-    s = _summary(live, params, W1, theory)
+    s = _summary(summarize(live, W1, theory_peaks(theory)), params, theory)
 
     damper = next(c for c in s["critical_speeds"] if c["channel"] == "damper_x")
     w_peak = WN / math.sqrt(1.0 - 2.0 * ZETA**2)     # peak of r^2 |H|
@@ -102,6 +104,6 @@ def test_run_up_summary_names_the_shared_figures(params, node_result):
 def test_no_curve_gives_an_empty_summary(params):
     live = live_result(RunUp.Result().curve, {}, params)
     assert [c.name for c in live.channels] == [f"{p.name}_{a}" for p in params.probes for a in "xy"]
-    s = _summary(live, params, W1, None)
+    s = _summary(summarize(live, W1), params, None)
     assert s["critical_speeds"] == [] and s["peaks"] == [] and s["theory"] == []
     assert s["blocks"]["blocks_published"] == 0 and s["blocks"]["samples_lost"] == 0

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ersfd_rig.analysis.run_summary import TheoryPeak, margin_range, summarize
+from ersfd_rig.analysis.run_summary import TheoryPeak, margin_range, summarize, summary_record
 from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData, SetpointSample, stamp_seconds
 from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import theory_curves
@@ -129,11 +129,19 @@ def measured_range_theory(params, measured_speeds, channel_names, axial_position
 
     Probes at ``axial_positions`` (m) measuring along ``orientations`` (rad), as in ProbeBlock.
     """
+    grid = theory_grid(measured_speeds, points)
+    if grid is None:
+        return None
+    return theory_curves(params, grid, channel_names, axial_positions, orientations)
+
+
+def theory_grid(measured_speeds, points: int = DEFAULT_THEORY_POINTS) -> np.ndarray | None:
+    """The ``points`` speeds (rad/s) of :func:`measured_range_theory` for ``measured_speeds``."""
     speeds = np.asarray(measured_speeds, dtype=float)
     if speeds.size < 2 or speeds.max() <= 0:
         return None
     lo, hi = max(float(speeds.min()), THEORY_MIN_FRACTION * float(speeds.max())), float(speeds.max())
-    return theory_curves(params, np.linspace(lo, hi, int(points)), channel_names, axial_positions, orientations)
+    return np.linspace(lo, hi, int(points))
 
 
 def theory_peaks(theory) -> dict[str, TheoryPeak]:
@@ -167,38 +175,12 @@ class OfflineAnalysis:
 
     @functools.cached_property
     def _summary(self) -> dict:
-        s = self.summary_figures
-        criticals = []
-        for row in s.critical_speeds:
-            c, sep = row.critical, row.critical.separation
-            criticals.append({
-                "direction": row.direction, "channel": c.channel, "speed_rad_s": c.speed,
-                "speed_rpm": c.speed_rpm, "omega_1": row.omega_1, "peak_amplitude_pp_um": row.peak_pp_um,
-                "amplification_factor": c.amplification_factor, "af_basis": c.af_basis,
-                "separation_margin_percent": None if sep is None else sep.margin_percent,
-                "separation_position": None if sep is None else sep.position,
-                "required_margin_percent": None if sep is None else sep.required_percent,
-                "margin_passes": None if sep is None else sep.passes})
-        peaks = [{"channel": p.peak.name, "speed_rad_s": p.peak.speed, "speed_rpm": p.speed_rpm,
-                  "omega_1": p.omega_1, "amplitude_pp_um": p.amplitude_pp_um,
-                  "amplification_factor": p.peak.amplification_factor,
-                  "theory_speed_rad_s": None if p.theory is None else p.theory.speed,
-                  "theory_omega_1": p.theory_omega_1, "theory_amplitude_pp_um": p.theory_pp_um,
-                  "amplitude_error_percent": p.amplitude_error_percent} for p in s.peaks]
-        return {
-            "source": str(self.source), "complete_file": self.complete_file,
-            "parameters_from": self.parameters_from, "damper_type": self.params.damper.type,
-            "w1_rad_s": s.w1, "w1_rpm": s.w1_rpm,
-            "operating_range_rad_s": None if s.operating_range is None else list(s.operating_range),
-            "speed_range_rad_s": None if s.speed_range is None else list(s.speed_range),
-            "directions": list(s.directions),
-            "critical_speeds": criticals, "peaks": peaks,
-            "theory": None if self.theory is None else self.theory.to_dict(),
-            "contacts": self.session.contacts().to_dict(),
-            "revolutions": s.revolutions, "blocks_received": s.blocks_received,
-            "blocks_lost": s.blocks_lost, "rrd": None if self.rrd is None else str(self.rrd),
-            "live_curve": None if self.live_check is None else self.live_check.to_dict(),
-        }
+        return summary_record(
+            self.summary_figures, source=str(self.source), complete_file=self.complete_file,
+            parameters_from=self.parameters_from, damper_type=self.params.damper.type,
+            theory=None if self.theory is None else self.theory.to_dict(),
+            contacts=self.session.contacts().to_dict(), rrd=None if self.rrd is None else str(self.rrd),
+            live_curve=None if self.live_check is None else self.live_check.to_dict())
 
     def summary(self) -> dict:
         """The run's figures as the text output, the report and ``analyze --json`` print them
@@ -292,8 +274,8 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
         rrd: the ``.rrd`` those views write, for the summary (None or False: none).
         theory: compute the harmonic-balance theory curve over the recorded speed range.
         theory_points: speeds of the theory curve (>= 2).
-        theory_result: that theory curve already solved (``measured_range_theory`` of this rig over
-            this run's speeds): used instead of solving it again.
+        theory_result: that theory curve already solved (``measured_range_theory`` of this rig):
+            used instead of solving it again when it has this run's grid and channels.
         quiet: no progress bar.
         until: simulated time (s): probe blocks ending after it and set-points stamped after it are
             not analysed (None: all).
@@ -310,13 +292,9 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
     try:
         replay = _replay(reader, topics, params, opened, live, until, quiet)
         session = replay.session
-        theory_overlay = None
-        if theory:
-            theory_overlay = theory_result if theory_result is not None else measured_range_theory(
-                params, session.result().speeds, session.first_block.channel_names,
-                session.first_block.axial_positions, session.first_block.orientations, theory_points)
-            if opened is not None and theory_overlay is not None:
-                opened.log_theory(theory_overlay, session.channel_names)
+        theory_overlay = _theory(params, session, theory_points, theory_result) if theory else None
+        if opened is not None and theory_overlay is not None:
+            opened.log_theory(theory_overlay, session.channel_names)
         session.finish()
     except BaseException:
         if opened is not None:
@@ -325,6 +303,19 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
     return OfflineAnalysis(source=source, session=session, params=params, parameters_from=parameters_from,
                            w1=w1, theory=theory_overlay, rrd=Path(rrd) if rrd else None, complete_file=reader.complete,
                            views=opened, live_check=replay.live_check)
+
+
+def _theory(params, session: RunUpSession, points: int, solved):
+    """The theory overlay of the session's measured speeds: ``solved`` if it is on that grid for
+    these channels, else solved here (None: no grid)."""
+    first = session.first_block
+    grid = theory_grid(session.result().speeds, points)
+    if grid is None:
+        return None
+    if solved is not None and np.array_equal(solved.speeds, grid) \
+            and tuple(c.name for c in solved.channels) == tuple(first.channel_names):
+        return solved
+    return theory_curves(params, grid, first.channel_names, first.axial_positions, first.orientations)
 
 
 def _replay(reader: BagReader, topics: _Topics, params, views, live, until, quiet: bool) -> _Replay:

@@ -1,10 +1,12 @@
-"""The figures of one run-up: what ``ersfd-rig run-up`` and ``ersfd-rig analyze`` both report.
+"""The figures of one run-up: what ``ersfd-rig run-up``, ``analyze`` and ``report`` all report.
 
 :func:`summarize` turns a measured :class:`~ersfd_rig.analysis.run_up.RunUpResult` into a
 :class:`RunSummary`. The two commands normalise their inputs to a RunUpResult first: ``analyze``
 runs the offline analysis of a recording, ``run-up`` rebuilds the live analysis node's result
 from the curve in its message (:func:`~ersfd_rig.analysis.run_up.curve_result`). The figures therefore come from one
-rule; each command then only names them as its JSON always has.
+rule, built once per run; :func:`summary_record` is their one schema (``analyze --json``,
+``summary.json``, the report and every command's text); ``run-up``'s result.json keeps the field
+names it always had (``commands/run_up.py``).
 
 Figures (speeds rad/s unless named rpm, amplitudes m 0-peak unless named pk-pk):
 - Omega_1 = omega / w1: the paper's dimensionless speed, w1 the first forward synchronous
@@ -149,3 +151,42 @@ def summarize(result: RunUpResult, w1: float, theory: Mapping[str, TheoryPeak] |
         peaks=tuple(_peak(p, theory.get(p.name), w1) for p in result.peaks),
         revolutions=result.revolutions, blocks_received=result.blocks_received,
         blocks_lost=result.blocks_lost, samples_received=result.samples_received)
+
+
+def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, parameters_from: str,
+                   damper_type: str, theory: dict | None, contacts: dict | None, rrd: str | None = None,
+                   live_curve: dict | None = None) -> dict:
+    """The run's figures in the one schema that ``analyze --json`` (``summary``), the report
+    (``summary.json``, report.md/.html) and every command's text print, for ``s`` and the facts
+    of where the run came from: ``source`` (recording path, None: the live analysis node),
+    ``theory`` (``TheoryCurves.to_dict()``), ``contacts`` (``ContactSummary.to_dict()``; None: not
+    followed), the views' ``rrd`` path and ``live_curve`` (``LiveCheck.to_dict()``)."""
+    criticals = []
+    for row in s.critical_speeds:
+        c, sep = row.critical, row.critical.separation
+        criticals.append({
+            "direction": row.direction, "channel": c.channel, "speed_rad_s": c.speed,
+            "speed_rpm": c.speed_rpm, "omega_1": row.omega_1, "peak_amplitude_pp_um": row.peak_pp_um,
+            "amplification_factor": c.amplification_factor, "af_basis": c.af_basis,
+            "separation_margin_percent": None if sep is None else sep.margin_percent,
+            "separation_position": None if sep is None else sep.position,
+            "required_margin_percent": None if sep is None else sep.required_percent,
+            "margin_passes": None if sep is None else sep.passes})
+    peaks = [{"channel": p.peak.name, "speed_rad_s": p.peak.speed, "speed_rpm": p.speed_rpm,
+              "omega_1": p.omega_1, "amplitude_pp_um": p.amplitude_pp_um,
+              "amplification_factor": p.peak.amplification_factor,
+              "theory_speed_rad_s": None if p.theory is None else p.theory.speed,
+              "theory_omega_1": p.theory_omega_1, "theory_amplitude_pp_um": p.theory_pp_um,
+              "amplitude_error_percent": p.amplitude_error_percent} for p in s.peaks]
+    return {
+        "source": source, "complete_file": complete_file,
+        "parameters_from": parameters_from, "damper_type": damper_type,
+        "w1_rad_s": s.w1, "w1_rpm": s.w1_rpm,
+        "operating_range_rad_s": None if s.operating_range is None else list(s.operating_range),
+        "speed_range_rad_s": None if s.speed_range is None else list(s.speed_range),
+        "directions": list(s.directions),
+        "critical_speeds": criticals, "peaks": peaks,
+        "theory": theory, "contacts": contacts,
+        "revolutions": s.revolutions, "blocks_received": s.blocks_received,
+        "blocks_lost": s.blocks_lost, "rrd": rrd, "live_curve": live_curve,
+    }

@@ -114,38 +114,24 @@ class RunUpReport:
     report_path: str | None
     exit_codes: dict
     curve: dict = field(repr=False, default_factory=dict)
+    summary: dict = field(repr=False, default_factory=dict)   # summary_record: what the text prints
 
     def to_dict(self, with_curve: bool = False) -> dict:
-        out = {k: v for k, v in self.__dict__.items() if k != "curve"}
+        out = {k: v for k, v in self.__dict__.items() if k not in ("curve", "summary")}
         if with_curve:
             out["curve"] = self.curve
         return out
 
     def format_text(self) -> str:
+        """The run, then its figures as ``analyze`` prints them (one formatter), then the outputs."""
+        from ersfd_rig.views.report import summary_text
+
         g = self.goal
         status = f"run-up {'completed' if self.success else 'NOT completed'}"
         lines = [status if self.message == status else f"{status}: {self.message}",
-                 f"rig: damper {self.damper}, w1 = {self.w1:.3f} rad/s ({self.w1 * RPM_PER_RAD_S:.0f} rpm); ramp "
-                 f"{g['start_speed']:.2f} -> {g['end_speed']:.2f} rad/s at {g['ramp_rate']:g} rad/s^2, "
+                 f"ramp {g['start_speed']:.2f} -> {g['end_speed']:.2f} rad/s at {g['ramp_rate']:g} rad/s^2, "
                  f"real-time factor {self.real_time_factor:.1f} ({self.wall_time:.1f} s wall)"]
-        if not self.critical_speeds:
-            lines.append("critical speeds: none found in the measured range")
-        for c in self.critical_speeds:
-            sm = c["separation"]
-            sm_text = "" if sm is None else (f", separation margin {sm['margin_percent']:.1f} % {sm['position']} the "
-                                              f"operating range (required {_fmt(sm['required_percent'], '.1f')} %: "
-                                              f"{'pass' if sm['passes'] else 'FAIL' if sm['passes'] is False else '?'})")
-            lines.append(f"critical speed {c['channel']}: {c['speed_rpm']:.0f} rpm, Omega_1 = {c['omega_1']:.4f} "
-                         f"({c['speed']:.2f} rad/s), peak {c['peak_um_pp']:.1f} um pk-pk, "
-                         f"AF = {_fmt(c['amplification_factor'], '.1f')}{sm_text}")
-        lines.append("peak 1X per probe (um pk-pk @ rad/s, AF):  " + "  ".join(
-            f"{p['channel']} {p['peak_um_pp']:.1f} @ {p['speed']:.2f}, {_fmt(p['amplification_factor'], '.1f')}"
-            for p in self.peaks))
-        for t in self.theory:
-            lines.append(f"measured vs theory {t['station']}: peak speed {t['measured_speed']:.2f} vs "
-                         f"{t['theory_speed']:.2f} rad/s ({t['speed_error_percent']:+.2f} %), amplitude "
-                         f"{t['measured_um_pp']:.1f} vs {t['theory_um_pp']:.1f} um pk-pk "
-                         f"({t['amplitude_error_percent']:+.2f} %)")
+        lines.append(summary_text(self.summary))
         b = self.blocks
         lines.append(f"samples per channel: published {b['samples_published']}, received {b['samples_received']}, "
                      f"lost {b['samples_lost']} ({b['blocks_lost']} of {b['blocks_published']} blocks)")
@@ -155,10 +141,6 @@ class RunUpReport:
         if self.report_path:
             lines.append(f"report: {self.report_path}")
         return "\n".join(lines)
-
-
-def _fmt(value, spec: str) -> str:
-    return "n/a" if value is None else format(value, spec)
 
 
 def live_result(curve, diagnostics: dict, params, min_prominence: float | None = None):
@@ -192,14 +174,10 @@ def _differs_from_node(curve, result) -> bool:
                                          for (a, x), (b, y) in zip(node, mine))
 
 
-def _summary(result, params, w1: float, theory) -> dict:
-    """The report's critical speeds, per-channel peaks, measured vs theory (x probe of each station)
-    and block counts: :func:`~ersfd_rig.analysis.run_summary.summarize` of the live ``result``
-    (RunUpResult) against ``theory`` (TheoryCurves or None), named as result.json names them."""
-    from ersfd_rig.analysis.run_summary import summarize
-    from ersfd_rig.analysis.offline import theory_peaks
-
-    s = summarize(result, w1, theory_peaks(theory))
+def _summary(s, params, theory) -> dict:
+    """result.json's critical speeds, per-channel peaks, measured vs theory (x probe of each station)
+    and block counts: the figures ``s`` (:class:`~ersfd_rig.analysis.run_summary.RunSummary` of the
+    live result against ``theory``, TheoryCurves or None) named as result.json always named them."""
     crit = [dict(channel=c.channel, speed=c.speed, speed_rpm=c.speed_rpm, omega_1=row.omega_1,
                  peak_amplitude=c.peak_amplitude, peak_um_pp=row.peak_pp_um, amplification_factor=c.amplification_factor,
                  half_power_speeds=[c.n1, c.n2], separation=None if c.separation is None else c.separation.to_dict())
@@ -263,7 +241,8 @@ def execute(options: RunUpOptions) -> RunUpReport:
     """Run one run-up through the node set; write result.json; return the report."""
     import yaml
 
-    from ersfd_rig.analysis.offline import PARAMETERS_KEY, measured_range_theory
+    from ersfd_rig.analysis.offline import PARAMETERS_KEY, measured_range_theory, theory_peaks
+    from ersfd_rig.analysis.run_summary import summarize, summary_record
     from ersfd_rig.launcher import NodeFailed, NodeSet, rig_nodes
     from ersfd_rig.nodes.run_up_client import RunUpClient
     from ersfd_rig.physics import linear
@@ -316,11 +295,14 @@ def execute(options: RunUpOptions) -> RunUpReport:
     if _differs_from_node(result.curve, live):
         print("ersfd-rig run-up: warning: the critical speeds recomputed from the node's curve differ from "
               "the node's own; the summary uses the recomputed ones", file=sys.stderr)
-    theory = measured_range_theory(params, live.speeds, *params.probe_channels())
-    summary = _summary(live, params, w1, theory)
+    theory = measured_range_theory(params, live.speeds, *params.probe_channels())   # solved once: also the report's
+    figures = summarize(live, w1, theory_peaks(theory))
     report_dir = None
     if options.report and result.recording_paths:
-        report_dir = _write_report(result.recording_paths[0], run_dir / "report", options.progress)
+        report_dir = _write_report(result.recording_paths[0], run_dir / "report", theory, options.progress)
+    record = summary_record(figures, source=None, complete_file=True, parameters_from="command line",
+                            damper_type=params.damper.type, theory=None if theory is None else theory.to_dict(),
+                            contacts=None)
     report = RunUpReport(success=result.success, message=result.message, damper=params.damper.type, w1=w1,
                          goal=dict(start_speed=goal.start_speed, end_speed=goal.end_speed,
                                    ramp_rate=goal.ramp_rate, dwell=goal.dwell, record=goal.record,
@@ -329,7 +311,7 @@ def execute(options: RunUpOptions) -> RunUpReport:
                          recording_paths=list(result.recording_paths), exit_codes=exit_codes,
                          views_path=str(views_path) if views_path and views_path.exists() else None,
                          report_path=str(report_dir / "report.md") if report_dir else None,
-                         curve=_curve_dict(result.curve), **summary)
+                         curve=_curve_dict(result.curve), summary=record, **_summary(figures, params, theory))
     (run_dir / "result.json").write_text(json.dumps(_jsonable(report.to_dict(with_curve=True)), indent=1,
                                                     allow_nan=False))
     if any(code != 0 for code in exit_codes.values()):
@@ -338,13 +320,15 @@ def execute(options: RunUpOptions) -> RunUpReport:
     return report
 
 
-def _write_report(recording: str, out: Path, progress: bool) -> Path | None:
-    """The run's report (figures, report.md/.html) from its recording, as ``ersfd-rig report`` makes it."""
-    from ersfd_rig.commands.report import write_report
+def _write_report(recording: str, out: Path, theory, progress: bool) -> Path | None:
+    """The run's report (figures, report.md/.html) from its recording, as ``ersfd-rig report`` makes
+    it, with the ``theory`` (TheoryCurves or None) the run-up already solved where its grid fits."""
     from ersfd_rig.analysis.offline import analyze_recording
+    from ersfd_rig.commands.report import write_report
 
     try:
-        write_report(analyze_recording(recording, rrd=False, quiet=not progress), out, quiet=not progress)
+        write_report(analyze_recording(recording, theory_result=theory, quiet=not progress), out,
+                     quiet=not progress)
     except (OSError, ValueError) as exc:   # the run itself is done: say why there is no report
         print(f"ersfd-rig run-up: warning: no report: {exc}", file=sys.stderr)
         return None

@@ -1,13 +1,17 @@
-"""The run report: a readable summary (terminal text, Markdown, HTML) of ``OfflineAnalysis.summary()``.
+"""The run report: a readable summary (terminal text, Markdown, HTML) of a run's summary record.
 
-Every number printed here comes from the summary dict that ``ersfd-rig analyze --json`` prints
-under ``summary``, so the report and the JSON agree by construction. Units: speeds rpm, rad/s
+Every number printed here comes from the summary dict
+(:func:`~ersfd_rig.analysis.run_summary.summary_record`) that ``ersfd-rig analyze --json`` prints
+under ``summary``, so the report and the JSON agree by construction; ``summary_text`` is the one
+text formatter of ``analyze``, ``report`` and ``run-up``. Units: speeds rpm, rad/s
 and Omega_1 = w / w1 (the paper's speed ratio); amplitudes um peak-to-peak; margins percent.
 """
 from __future__ import annotations
 
 import html
 from pathlib import Path
+
+from ersfd_rig.analysis.curve_features import rad_s_to_rpm
 
 
 def _num(value, fmt: str, none: str = "n/a") -> str:
@@ -33,8 +37,6 @@ PEAK_HEADER = ["channel", "rpm", "Omega_1", "1X pk-pk [um]", "theory rpm", "theo
 
 
 def _peak_rows(summary: dict) -> list[list[str]]:
-    from ersfd_rig.analysis.curve_features import rad_s_to_rpm
-
     rows = []
     for p in summary["peaks"]:
         ts = p["theory_speed_rad_s"]
@@ -48,19 +50,23 @@ def _facts(summary: dict) -> list[str]:
     c = summary["contacts"]
     op = summary["operating_range_rad_s"]
     span = summary["speed_range_rad_s"]
+    source = summary["source"]
     lines = [
-        f"recording: {summary['source']}" + ("" if summary["complete_file"] else " (cut short, read up to the cut)"),
+        ("curve: the live analysis node's" if source is None else f"recording: {source}")
+        + ("" if summary["complete_file"] else " (cut short, read up to the cut)"),
         f"damper: {summary['damper_type']}; rig parameters from the {summary['parameters_from']}",
         f"w1 = {summary['w1_rad_s']:.2f} rad/s = {summary['w1_rpm']:.0f} rpm (first forward critical, no film)",
         "measured speeds: " + ("none" if span is None else f"{span[0]:.1f} .. {span[1]:.1f} rad/s")
         + f"; directions: {', '.join(summary['directions']) or 'none'}",
         "operating range: " + ("not set" if op is None else f"{op[0]:.1f} .. {op[1]:.1f} rad/s"),
         f"revolutions analysed: {summary['revolutions']}; blocks {summary['blocks_received']}, lost {summary['blocks_lost']}",
-        f"contact: {c['events']} rub event(s), {c['rub_samples']} of {c['samples']} force samples in rub"
-        + ("" if c["first_event_time_s"] is None else f", first at t = {c['first_event_time_s']:.3f} s")
-        + ("" if c["max_eccentricity_ratio"] is None else f"; max e/c = {c['max_eccentricity_ratio']:.3f}"),
     ]
-    if c["samples"]:
+    if c is not None:
+        lines.append(
+            f"contact: {c['events']} rub event(s), {c['rub_samples']} of {c['samples']} force samples in rub"
+            + ("" if c["first_event_time_s"] is None else f", first at t = {c['first_event_time_s']:.3f} s")
+            + ("" if c["max_eccentricity_ratio"] is None else f"; max e/c = {c['max_eccentricity_ratio']:.3f}"))
+    if c is not None and c["samples"]:
         lines.append("ring state (fraction of samples): "
                      + ", ".join(f"{k} {v:.2f}" for k, v in c["state_fractions"].items()))
     return lines
@@ -73,7 +79,7 @@ def _text_table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def summary_text(summary: dict) -> str:
-    """The terminal summary of ``ersfd-rig analyze``."""
+    """The terminal summary of a run (``ersfd-rig analyze``, ``run-up``)."""
     lines = _facts(summary) + ["", "critical speeds (API 684; 'both' = the analysis node's curve):"]
     crit = _critical_rows(summary)
     lines += _text_table(CRITICAL_HEADER, crit) if crit else ["  none found"]
