@@ -1,4 +1,5 @@
-# Source me (bash): activates the ersfd-rig venv and the ros2_ws overlay.
+# Source me (bash): activates the ersfd-rig venv and the ros2_ws overlay, and puts bin/ (the
+# ersfd-rig command) first on PATH.
 #   source scripts/env.sh
 # Run scripts/bootstrap.sh first (./ersfd-rig and `make test` do it for you).
 # Honours ERSFD_VENV and ERSFD_WS like bootstrap.sh.
@@ -21,4 +22,8 @@ source "$_ersfd_venv/bin/activate"
 # shellcheck disable=SC1091
 source "$_ersfd_ws/install/setup.bash"
 export ERSFD_ROOT="$_ersfd_root"
+case ":$PATH:" in
+    *":$_ersfd_root/bin:"*) ;;
+    *) export PATH="$_ersfd_root/bin:$PATH" ;;
+esac
 unset _ersfd_root _ersfd_venv _ersfd_ws

@@ -62,3 +62,14 @@ def test_missing_tool_fails_clearly_before_touching_anything(tmp_path, missing, 
     assert len(listed) == 1 and message in listed[0], proc.stderr
     assert 'how to fix' in proc.stderr
     assert not venv.exists()
+
+
+def test_env_puts_the_ersfd_rig_command_on_path():
+    """README: after `source scripts/env.sh`, `ersfd-rig` runs this working tree's CLI."""
+    script = f'source {REPO / "scripts" / "env.sh"} && command -v ersfd-rig && ersfd-rig --version'
+    proc = subprocess.run(['bash', '-c', script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    where, version = proc.stdout.split()[0], proc.stdout.split()[-1]
+    assert Path(where).resolve() == (REPO / 'bin' / 'ersfd-rig').resolve()
+    assert version == subprocess.run([sys.executable, '-c', 'import ersfd_rig; print(ersfd_rig.__version__)'],
+                                     capture_output=True, text=True, cwd=REPO / 'src' / 'ersfd_rig').stdout.strip()
