@@ -144,15 +144,27 @@ def orbits_figure(analysis, pair, path: Path) -> Path:
     return _save(fig, path)
 
 
-def cascade_figure(analysis, pair, path: Path) -> Path:
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5.5), constrained_layout=True, squeeze=False)
-    for ax, d in zip(axes.ravel(), DIRECTIONS):
+def _cascade_records(analysis, pair) -> dict[str, list]:
+    """direction -> its spectra of ``pair`` by speed, for the directions with at least two."""
+    out = {}
+    for d in DIRECTIONS:
         recs = sorted((r for r in analysis.session.spectra if r.pair == pair.name and r.direction == d),
                       key=lambda r: r.speed)
+        if len(recs) >= 2:
+            out[d] = recs
+    return out
+
+
+def cascade_figure(analysis, pair, path: Path) -> Path:
+    """One panel per ramp direction that has spectra (one saying so when none has)."""
+    by_direction = _cascade_records(analysis, pair) or {"run_up": []}
+    fig, axes = plt.subplots(1, len(by_direction), figsize=(6.5 * len(by_direction), 5.5),
+                             constrained_layout=True, squeeze=False)
+    for ax, (d, recs) in zip(axes.ravel(), by_direction.items()):
         ax.set_title(f"{pair.name} full-spectrum cascade, {d.replace('_', '-')}", fontsize=10)
         ax.set_xlabel("frequency [Hz]  (< 0: backward whirl)")
         ax.set_ylabel("shaft speed [rpm]")
-        if len(recs) < 2:
+        if not recs:
             ax.text(0.5, 0.5, "no spectra", ha="center", transform=ax.transAxes)
             continue
         top = max(r.speed for r in recs) / (2 * np.pi)
@@ -163,10 +175,12 @@ def cascade_figure(analysis, pair, path: Path) -> Path:
         mesh = ax.pcolormesh(freq[band], rpm, amp, shading="nearest", cmap="viridis",
                              norm=matplotlib.colors.PowerNorm(0.5, vmin=0, vmax=max(amp.max(), 1e-12)))
         fig.colorbar(mesh, ax=ax, label="amplitude [um 0-pk]")
+        label_rpm = rpm[0] + 0.9 * (rpm[-1] - rpm[0])   # inside the axes, clear of the top edge
         for order, style in ((1, "-"), (-1, "--"), (2, ":")):
             ax.plot(order * rpm / 60.0, rpm, style, color="white", lw=0.8, alpha=0.8)
-            ax.annotate(f"{order}X", (order * rpm[-1] / 60.0, rpm[-1]), color="white", fontsize=8,
-                        ha="center", va="bottom")
+            ax.annotate(f"{order}X", (order * label_rpm / 60.0, label_rpm), textcoords="offset points",
+                        xytext=(4, 0), color="white", fontsize=8, ha="left", va="center",
+                        bbox=dict(boxstyle="round,pad=0.15", fc="black", ec="none", alpha=0.5))
     return _save(fig, path)
 
 
