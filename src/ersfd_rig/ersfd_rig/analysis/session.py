@@ -49,7 +49,7 @@ from ersfd_rig.analysis.run_up import DEFAULT_SPEED_RESOLUTION, RunUpResult
 from ersfd_rig.analysis.spectrum import full_spectrum
 
 from .buffers import RecentSamples, Segmenter
-from .samples import ForceSample, ProbeBlockData, ProbePair, SetpointSample
+from .samples import CONTACT_STATE_NAMES, ForceSample, ProbeBlockData, ProbePair, SetpointSample
 from .shared_analyzers import FollowingAnalyzer, LeadAnalyzer
 
 DIRECTIONS = ("run_up", "run_down")
@@ -277,8 +277,6 @@ class RunUpSession:
         return {d: a.result() for d, a in self.directional.items() if a.revolutions}
 
     def contacts(self) -> ContactSummary:
-        from .samples import CONTACT_STATE_NAMES
-
         forces = self.history.forces
         events, last_count, last_rub, first = 0, 0, False, None
         for f in forces:

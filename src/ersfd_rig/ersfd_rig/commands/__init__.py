@@ -1,1 +1,7 @@
-"""Subcommands of ``ersfd-rig``: one module each, discovered by :mod:`ersfd_rig.cli`."""
+"""One module per ``ersfd-rig`` subcommand (see :mod:`ersfd_rig.cli`).
+
+The deferred imports that keep ``ersfd-rig --help`` fast: a command module imports only the
+standard library and :mod:`.common` at its top, and everything else (numpy, physics, analysis,
+views with matplotlib and rerun, ROS: rclpy, ersfd_msgs, the launcher and the nodes) inside the
+function that runs the command, because ``--help`` imports every command module to list them.
+"""

@@ -239,24 +239,47 @@ def _progress_line(fb) -> str:
 
 def execute(options: RunUpOptions) -> RunUpReport:
     """Run one run-up through the node set; write result.json; return the report."""
-    import yaml
+    params = _rig_parameters(options)
+    w1 = _first_critical(params)
+    goal = goal_for(options, w1)
+    run_dir = Path(options.output) / f"run_up_{datetime.now(timezone.utc):%Y_%m_%d-%H_%M_%S_%f}"
+    views_path = run_dir / "run_up.rrd" if options.views else None
+    nodes = _node_set(options, params, goal, run_dir, views_path)
+    result, wall, rtf, diagnostics, exit_codes = _drive(nodes, goal, options)
+    report = _report(options, params, w1, goal, result, diagnostics, run_dir, views_path,
+                     wall=wall, rtf=rtf, exit_codes=exit_codes)
+    (run_dir / "result.json").write_text(json.dumps(_jsonable(report.to_dict(with_curve=True)), indent=1,
+                                                    allow_nan=False))
+    if any(code != 0 for code in exit_codes.values()):
+        print(f"ersfd-rig run-up: warning: node exit codes {exit_codes}; logs in {run_dir / 'logs'}",
+              file=sys.stderr)
+    return report
 
-    from ersfd_rig.analysis.offline import PARAMETERS_KEY, measured_range_theory, theory_peaks
-    from ersfd_rig.analysis.run_summary import summarize, summary_record
-    from ersfd_rig.launcher import NodeFailed, NodeSet, rig_nodes
-    from ersfd_rig.nodes.run_up_client import RunUpClient
-    from ersfd_rig.physics import linear
+
+def _rig_parameters(options: RunUpOptions):
     from ersfd_rig.physics.parameters import load_parameters, parse_overrides
-    from ersfd_rig.physics.rotor import RotorModel
 
     overrides = parse_overrides(options.overrides)
     if options.damper:
         overrides["damper.type"] = options.damper
-    params = load_parameters(options.config, overrides)
-    w1 = linear.first_critical_speed(RotorModel.from_parameters(params))
-    goal = goal_for(options, w1)
-    run_dir = Path(options.output) / f"run_up_{datetime.now(timezone.utc):%Y_%m_%d-%H_%M_%S_%f}"
-    views_path = run_dir / "run_up.rrd" if options.views else None
+    return load_parameters(options.config, overrides)
+
+
+def _first_critical(params) -> float:
+    """w1, rad/s: the first forward synchronous critical speed without film (eq. 24)."""
+    from ersfd_rig.physics import linear
+    from ersfd_rig.physics.rotor import RotorModel
+
+    return linear.first_critical_speed(RotorModel.from_parameters(params))
+
+
+def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Path | None):
+    """The launcher's NodeSet of the run (not started): the nodes with this run's parameters."""
+    import yaml
+
+    from ersfd_rig.analysis.offline import PARAMETERS_KEY
+    from ersfd_rig.launcher import NodeSet, rig_nodes
+
     lo, hi = sorted((goal.start_speed, goal.end_speed))
     extra = options.node_parameters
     specs = rig_nodes(
@@ -269,8 +292,16 @@ def execute(options: RunUpOptions) -> RunUpReport:
         recorder={"output": str(run_dir / "recording"),
                   "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"],
                   **extra.get("recorder", {})} if options.record else None)
+    return NodeSet(specs, run_dir / "logs")
+
+
+def _drive(nodes, goal, options: RunUpOptions):
+    """Start the nodes, run the goal through a RunUpClient, stop them: (RunUp.Result, ramp wall s,
+    achieved real-time factor, the analysis node's last diagnostics, node exit codes)."""
+    from ersfd_rig.launcher import NodeFailed
+    from ersfd_rig.nodes.run_up_client import RunUpClient
+
     client = None
-    nodes = NodeSet(specs, run_dir / "logs")
     try:
         nodes.start()
         client = RunUpClient()
@@ -281,9 +312,7 @@ def execute(options: RunUpOptions) -> RunUpReport:
         result, wall = _run_goal(client, goal, nodes, options.progress)
         rtf = client.state.real_time_factor if client.state is not None else 0.0
         diagnostics = dict(client.diagnostics)
-    except NodeFailed as exc:
-        raise CommandError(str(exc)) from None
-    except TimeoutError as exc:
+    except (NodeFailed, TimeoutError) as exc:
         raise CommandError(str(exc)) from None
     finally:
         try:
@@ -291,11 +320,22 @@ def execute(options: RunUpOptions) -> RunUpReport:
                 client.close()
         finally:   # the nodes run in their own sessions: stop them even if closing the client fails
             exit_codes = nodes.stop()
-    live = live_result(result.curve, diagnostics, params, extra.get("analysis", {}).get("min_prominence"))
+    return result, wall, rtf, diagnostics, exit_codes
+
+
+def _report(options: RunUpOptions, params, w1: float, goal, result, diagnostics: dict, run_dir: Path,
+            views_path: Path | None, *, wall: float, rtf: float, exit_codes: dict) -> RunUpReport:
+    """The run's figures from the node's final curve (theory solved once, also for the report
+    written from the recording) as a RunUpReport."""
+    from ersfd_rig.analysis.offline import measured_range_theory, theory_peaks
+    from ersfd_rig.analysis.run_summary import summarize, summary_record
+
+    min_prominence = options.node_parameters.get("analysis", {}).get("min_prominence")
+    live = live_result(result.curve, diagnostics, params, min_prominence)
     if _differs_from_node(result.curve, live):
         print("ersfd-rig run-up: warning: the critical speeds recomputed from the node's curve differ from "
               "the node's own; the summary uses the recomputed ones", file=sys.stderr)
-    theory = measured_range_theory(params, live.speeds, *params.probe_channels())   # solved once: also the report's
+    theory = measured_range_theory(params, live.speeds, *params.probe_channels())
     figures = summarize(live, w1, theory_peaks(theory))
     report_dir = None
     if options.report and result.recording_paths:
@@ -303,21 +343,15 @@ def execute(options: RunUpOptions) -> RunUpReport:
     record = summary_record(figures, source=None, complete_file=True, parameters_from="command line",
                             damper_type=params.damper.type, theory=None if theory is None else theory.to_dict(),
                             contacts=None)
-    report = RunUpReport(success=result.success, message=result.message, damper=params.damper.type, w1=w1,
-                         goal=dict(start_speed=goal.start_speed, end_speed=goal.end_speed,
-                                   ramp_rate=goal.ramp_rate, dwell=goal.dwell, record=goal.record,
-                                   real_time_factor=options.real_time_factor),
-                         real_time_factor=rtf, wall_time=wall, output_dir=str(run_dir),
-                         recording_paths=list(result.recording_paths), exit_codes=exit_codes,
-                         views_path=str(views_path) if views_path and views_path.exists() else None,
-                         report_path=str(report_dir / "report.md") if report_dir else None,
-                         curve=_curve_dict(result.curve), summary=record, **_summary(figures, params, theory))
-    (run_dir / "result.json").write_text(json.dumps(_jsonable(report.to_dict(with_curve=True)), indent=1,
-                                                    allow_nan=False))
-    if any(code != 0 for code in exit_codes.values()):
-        print(f"ersfd-rig run-up: warning: node exit codes {exit_codes}; logs in {run_dir / 'logs'}",
-              file=sys.stderr)
-    return report
+    return RunUpReport(success=result.success, message=result.message, damper=params.damper.type, w1=w1,
+                       goal=dict(start_speed=goal.start_speed, end_speed=goal.end_speed,
+                                 ramp_rate=goal.ramp_rate, dwell=goal.dwell, record=goal.record,
+                                 real_time_factor=options.real_time_factor),
+                       real_time_factor=rtf, wall_time=wall, output_dir=str(run_dir),
+                       recording_paths=list(result.recording_paths), exit_codes=exit_codes,
+                       views_path=str(views_path) if views_path and views_path.exists() else None,
+                       report_path=str(report_dir / "report.md") if report_dir else None,
+                       curve=_curve_dict(result.curve), summary=record, **_summary(figures, params, theory))
 
 
 def _write_report(recording: str, out: Path, theory, progress: bool) -> Path | None:

@@ -57,6 +57,7 @@ from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, create_d
                                      declare_rig, float_array, freeze_startup_objects, run, time_msg)
 from ersfd_rig.physics import linear
 from ersfd_rig.physics.rotor import RotorModel
+from ersfd_rig.views.rerun_views import LIVE_FLUSH_WALL, RunUpViews
 
 SOURCE = "run_up"
 COST_FACTOR = 5.0  # a full curve waits at least this many times its own compute time
@@ -174,8 +175,6 @@ class Analysis(Node):
         """The run's Rerun views (None when neither a file nor a live server is asked for)."""
         if not (rrd_path or serve):
             return None
-        from ersfd_rig.views.rerun_views import LIVE_FLUSH_WALL, RunUpViews   # rerun only when views are on
-
         views = RunUpViews.open(rrd_path or None, serve=serve, port=port, theory=overlay,
                                 min_flush_wall=LIVE_FLUSH_WALL)
         self.get_logger().info(f"run views: {rrd_path or '(no file)'}"

@@ -53,6 +53,9 @@ from rosgraph_msgs.msg import Clock
 from ersfd_msgs.msg import BearingForces, ProbeBlock, RigState, SpeedSetpoint
 from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, declare, declare_rig, duration_msg,
                                      finite, finite_array, float_array, run, time_msg)
+from ersfd_rig.physics.integrator import (DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation,
+                                          station_displacements)
+from ersfd_rig.physics.oil_film import FilmModel
 from ersfd_rig.physics.probes import ProbeModel
 
 FRAME_ID = "rig"
@@ -87,21 +90,28 @@ class Simulator(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__("simulator", **node_kwargs)
-        from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, Simulation
-
         self.params = declare_rig(self)
+        start = self._declare_parameters()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._build_rig(**start)
+        self._create_interfaces()
+        self.get_logger().info(f"rig: damper {self.params.damper.type}, {len(self.probe_model.channel_names)} "
+                               f"probe channels at {self.sample_rate:g} Hz, blocks of {self.samples_per_block}, "
+                               f"real-time factor {self.real_time_factor:g}")
+        self._worker.start()
+
+    def _declare_parameters(self) -> dict:
+        """Declare the node's parameters; return the read-only start settings (see the module docstring)."""
         self.sample_rate = declare(self, "sample_rate", 10_000.0, "probe sample rate, Hz", 100.0,
                                    MAX_SAMPLE_RATE, read_only=True)
         self.block_duration = declare(self, "block_duration", 0.02, "simulated time per probe block, s",
                                       1e-3, 1.0, read_only=True)
         self.force_rate = declare(self, "force_rate", 50.0, "bearing-force samples per simulated second, Hz",
                                   0.1, MAX_SAMPLE_RATE)
-        force_period = declare(self, "force_period", 0.1, "simulated time between BearingForces blocks, s "
-                               "(at least one probe block)", 0.0, 10.0)
-        state_period = declare(self, "state_period", 0.1, "simulated time between RigState messages, s "
-                               "(at least one block)", 0.0, 10.0)
-        clock_period = declare(self, "clock_period", 0.1, "simulated time between /clock messages, s "
-                               "(at least one block)", 0.0, 10.0)
+        periods = {name: declare(self, name, 0.1, f"simulated time between {what}, s (at least one probe block)",
+                                 0.0, 10.0)
+                   for name, what in (("force_period", "BearingForces blocks"), ("state_period", "RigState messages"),
+                                      ("clock_period", "/clock messages"))}
         self.real_time_factor = declare(self, "real_time_factor", 1.0, "simulated seconds per wall second; "
                                         "0 = as fast as possible", 0.0, 10_000.0)
         initial_speed = declare(self, "initial_speed", 0.0, "spin speed at start, rad/s", 0.0, 1e5, read_only=True)
@@ -112,10 +122,11 @@ class Simulator(Node):
         self.samples_per_block = self._samples_per_block(self.sample_rate, self.block_duration)
         if start not in ("rest", "orbit"):
             raise ValueError(f"parameter start = {start!r}; allowed: rest, orbit")
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        return dict(start=start, initial_speed=initial_speed, rtol=rtol, seed=seed, **periods)
 
-        from ersfd_rig.physics.oil_film import FilmModel
-
+    def _build_rig(self, start: str, initial_speed: float, rtol: float, seed: int, force_period: float,
+                   state_period: float, clock_period: float) -> None:
+        """The simulation, the probes and the per-run state of the published streams."""
         self.probe_model = ProbeModel(self.params, seed)
         self.damper_z = self.params.station_z("damper")                # m, z = l2
         self.play = FilmModel.from_parameters(self.params.damper).play  # m, radial play (rub beyond)
@@ -134,6 +145,9 @@ class Simulator(Node):
         self._state_cadence = Cadence(state_period, half_sample, STATE_MAX_WALL)
         self._clock_cadence = Cadence(clock_period, half_sample)
         self._force_cadence = Cadence(force_period, half_sample)
+
+    def _create_interfaces(self) -> None:
+        """The reusable probe message, publishers, the set-point subscription and the worker thread."""
         pm = self.probe_model
         # The per-block message: the channel description is set once, the signals per block
         # (publish() serializes synchronously, so the one object can be refilled).
@@ -142,7 +156,6 @@ class Simulator(Node):
                                      orientations=pm.orientations.tolist(), sensitivities=pm.sensitivities,
                                      gap_voltages=pm.gap_voltages, keyphasor_angle=0.0)
         self._probe_msg.header.frame_id = FRAME_ID
-
         self.probe_pub = self.create_publisher(ProbeBlock, "probes", PROBE_QOS)
         self.force_pub = self.create_publisher(BearingForces, "bearing_forces", PROBE_QOS)
         self.state_pub = self.create_publisher(RigState, "rig_state", STATE_QOS)
@@ -151,10 +164,6 @@ class Simulator(Node):
         self._stop = threading.Event()
         self._pace_reset = threading.Event()
         self._worker = threading.Thread(target=self._loop, name="simulator", daemon=True)
-        self.get_logger().info(f"rig: damper {self.params.damper.type}, {len(self.probe_model.channel_names)} "
-                               f"probe channels at {self.sample_rate:g} Hz, blocks of {self.samples_per_block}, "
-                               f"real-time factor {self.real_time_factor:g}")
-        self._worker.start()
 
     @staticmethod
     def _samples_per_block(sample_rate: float, block_duration: float) -> int:
@@ -210,8 +219,6 @@ class Simulator(Node):
                 self._publish_state(*self._failure)
 
     def _integrate(self) -> None:
-        from ersfd_rig.physics.integrator import DivergenceError
-
         wall0, sim0 = time.monotonic(), self.sim.time
         while not self._stop.is_set():
             if self._diverged is not None:
@@ -276,8 +283,6 @@ class Simulator(Node):
         events = self._contact_events + np.cumsum(rising)          # rub events up to each sample
         self._last_contact = bool(chunk.contact[-1])
         if first < n:
-            from ersfd_rig.physics.integrator import station_displacements
-
             k = np.arange(first, n, stride)
             u = station_displacements(chunk.q[k], (self.damper_z,))[:, 0]       # m, journal at z = l2
             v = station_displacements(chunk.q_dot[k], (self.damper_z,))[:, 0]   # m/s
