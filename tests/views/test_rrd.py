@@ -1,4 +1,6 @@
 """A recorded run's .rrd holds the Bode series the analysis computed, the theory and the blueprint."""
+import re
+
 import numpy as np
 import pyarrow as pa
 import pytest
@@ -94,6 +96,26 @@ def test_blueprint_and_views_are_in_the_file(analyzed, recording):
         assert paths.waveform(name) in entities
         assert f"{paths.polar(name)}/run_up" in entities
     assert paths.ECCENTRICITY in entities and f"{paths.CONTACT}/rub_events" in entities
+
+
+def test_the_cascade_tensor_names_its_frequency_axis(analyzed):
+    """The Rerun cascade's columns are frequency bins: the axis name states the span and the bin
+    width of the spectra the session computed (read back from the .rrd)."""
+    analysis, rrd = analyzed
+    pair = analysis.session.pairs[0].name
+    spectra = [r for r in analysis.session.spectra if r.pair == pair and r.direction == "run_up"]
+    [tensor] = [row for chunk in RrdReader(rrd).stream() if chunk.entity_path == f"{paths.cascade(pair)}/run_up"
+                for row in chunk.to_record_batch().column(1).to_pylist()]
+    rows, cols = tensor[0]["shape"]
+    assert rows == len(spectra)
+    freq = spectra[0].frequency_hz
+    kept = freq[np.abs(freq) <= 4.0 * max(r.speed for r in spectra) / (2 * np.pi)]
+    assert cols == kept.size
+    name = tensor[0]["names"][1]
+    lo, hi, step = (float(v) for v in re.match(r"frequency (\S+)\.\.(\S+) Hz, (\S+) Hz/bin", name).groups())
+    assert (lo, hi) == pytest.approx((kept[0], kept[-1]), abs=0.05)
+    assert step == pytest.approx(freq[1] - freq[0], rel=1e-2)
+    assert tensor[0]["names"][0].startswith("speed ") and tensor[0]["names"][0].endswith(f"({rows} spectra)")
 
 
 def test_rub_events_are_counted(analyzed, recording):

@@ -11,7 +11,8 @@ session calls it as data arrive, so the same code serves the analysis node (bloc
   against rotation, as on a Bently polar plot);
 - unfiltered and 1X-filtered orbits (machine x/y, um) every few rad/s with the keyphasor dot;
 - the cascade: each full spectrum (um vs Hz, negative = backward whirl) as a bar chart on the
-  speed timeline, and at the end the whole cascade (speed x frequency) as a tensor;
+  speed timeline, and at the end the whole cascade (speed x frequency) as a tensor whose axis
+  names give their rpm and Hz spans (:func:`cascade_axes`);
 - probe waveforms, shaft speed, support and film forces, eccentricity ratio, ring contact state
   and rub events against time.
 
@@ -59,6 +60,16 @@ LIVE_FLUSH_WALL = 0.05    # s, the same for the live analysis node: a batch stal
 def speed_index(omega) -> np.ndarray:
     """The ``speed_rpm`` sequence index of speeds in rad/s: rpm rounded to an integer."""
     return np.rint(rad_s_to_rpm(omega)).astype(np.int64)
+
+
+def cascade_axes(records, frequency_hz: np.ndarray) -> list[str]:
+    """The cascade tensor's two axes, named with their values: rows the spectra by ascending speed
+    (rpm span), columns the frequency bins (Hz span and bin width; < 0 backward whirl). Rerun's
+    tensor view draws no tick values, so the axis is stated in the name it shows."""
+    rpm = rad_s_to_rpm(np.array([r.speed for r in records]))
+    step = float(frequency_hz[1] - frequency_hz[0]) if frequency_hz.size > 1 else 0.0
+    return [f"speed {rpm.min():.0f}..{rpm.max():.0f} rpm ({len(records)} spectra)",
+            f"frequency {frequency_hz[0]:.1f}..{frequency_hz[-1]:.1f} Hz, {step:.3g} Hz/bin (< 0 backward)"]
 
 
 def _flip(x, y) -> np.ndarray:
@@ -325,5 +336,4 @@ class RunUpViews:
             band = np.ones_like(freq, dtype=bool)
         amplitude = np.stack([r.amplitude[band] for r in records]) * UM
         self.rec.log(f"{paths.cascade(pair)}/{direction}",
-                     rr.Tensor(amplitude, dim_names=["speed (ascending spectra)", "frequency (-4X..+4X)"]),
-                     static=True)
+                     rr.Tensor(amplitude, dim_names=cascade_axes(records, freq[band])), static=True)
