@@ -163,7 +163,7 @@ class CallLog:
     def waveforms(self, session, t, omega, x): pass
     def forces(self, session, sample, event): pass
     def restart(self, session): pass
-    def finish(self, session): pass
+    def finish(self, session, results): pass
 
     def curve_points(self, session, direction, speeds, channels, index):
         self.curve_speeds.extend(np.asarray(speeds).tolist())

@@ -32,6 +32,7 @@ import numpy as np
 import yaml
 
 from ersfd_rig.analysis.run_summary import TheoryPeak, margin_range, summarize, summary_record
+from ersfd_rig.analysis.run_up import RunUpResult
 from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData, SetpointSample, stamp_seconds
 from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import theory_curves
@@ -161,17 +162,15 @@ class OfflineAnalysis:
     theory: object | None         # TheoryCurves
     rrd: Path | None
     complete_file: bool
+    result: RunUpResult           # the run's curve (both directions: the analysis node's result)
+    direction_results: dict       # direction -> its own RunUpResult (RunUpSession.finish)
     views: object | None = None   # the views the analysis fed, still open (the caller closes them)
     live_check: LiveCheck | None = None
-
-    @property
-    def result(self):
-        return self.session.result()
 
     @functools.cached_property
     def summary_figures(self):
         """The run's :class:`~ersfd_rig.analysis.run_summary.RunSummary`, computed once."""
-        return summarize(self.result, self.w1, theory_peaks(self.theory), self.session.direction_results())
+        return summarize(self.result, self.w1, theory_peaks(self.theory), self.direction_results)
 
     @functools.cached_property
     def _summary(self) -> dict:
@@ -292,24 +291,25 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
     try:
         replay = _replay(reader, topics, params, opened, live, until, quiet)
         session = replay.session
-        theory_overlay = _theory(params, session, theory_points, theory_result) if theory else None
+        result = session.result()
+        theory_overlay = _theory(params, session, result, theory_points, theory_result) if theory else None
         if opened is not None and theory_overlay is not None:
             opened.log_theory(theory_overlay, session.channel_names)
-        session.finish()
+        directions = session.finish()
     except BaseException:
         if opened is not None:
             opened.close()
         raise
     return OfflineAnalysis(source=source, session=session, params=params, parameters_from=parameters_from,
                            w1=w1, theory=theory_overlay, rrd=Path(rrd) if rrd else None, complete_file=reader.complete,
-                           views=opened, live_check=replay.live_check)
+                           result=result, direction_results=directions, views=opened, live_check=replay.live_check)
 
 
-def _theory(params, session: RunUpSession, points: int, solved):
-    """The theory overlay of the session's measured speeds: ``solved`` if it is on that grid for
-    these channels, else solved here (None: no grid)."""
+def _theory(params, session: RunUpSession, result: RunUpResult, points: int, solved):
+    """The theory overlay of the measured speeds of ``result``: ``solved`` if it is on that grid
+    for these channels, else solved here (None: no grid)."""
     first = session.first_block
-    grid = theory_grid(session.result().speeds, points)
+    grid = theory_grid(result.speeds, points)
     if grid is None:
         return None
     if solved is not None and np.array_equal(solved.speeds, grid) \

@@ -258,13 +258,16 @@ class RunUpSession:
         if self.views is not None:
             self.views.forces(self, sample, event)
 
-    def finish(self) -> None:
-        """Log what is still open (the last curve cells, criticals); call once at the end of a run."""
-        if self.views is None:
-            return
-        for direction in DIRECTIONS:
-            self._publish_cells(direction, open_cell=None)
-        self.views.finish(self)
+    def finish(self) -> dict[str, RunUpResult]:
+        """End of a run (call once): log what is still open (the last curve cells) and give the
+        views the finished direction results; return those results (:meth:`direction_results`,
+        computed here once)."""
+        results = self.direction_results()
+        if self.views is not None:
+            for direction in DIRECTIONS:
+                self._publish_cells(direction, open_cell=None)
+            self.views.finish(self, results)
+        return results
 
     # -- results -----------------------------------------------------------------------------
     def result(self) -> RunUpResult:

@@ -44,7 +44,7 @@ def _omega1_axis(ax, w1: float) -> None:
 
 
 def bode_figure(analysis, pair, path: Path) -> Path:
-    results = analysis.session.direction_results()
+    results = analysis.direction_results
     theory = analysis.theory
     fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), sharex=True, constrained_layout=True)
     for col, name in enumerate((pair.x_name, pair.y_name)):
@@ -79,7 +79,7 @@ def bode_figure(analysis, pair, path: Path) -> Path:
 
 
 def polar_figure(analysis, pair, path: Path) -> Path:
-    results = analysis.session.direction_results()
+    results = analysis.direction_results
     theory = analysis.theory
     fig, axes = plt.subplots(1, 2, figsize=(11, 6), subplot_kw={"projection": "polar"})
     fig.subplots_adjust(bottom=0.12, top=0.85, wspace=0.35)

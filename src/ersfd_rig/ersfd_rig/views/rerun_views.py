@@ -307,11 +307,12 @@ class RunUpViews:
                                                                   colors=np.tile(COLORS[direction], (speeds.size, 1)),
                                                                   radii=np.full(speeds.size, 0.4)))
 
-    def finish(self, session) -> None:
-        """End of the run: critical speeds, the cascade tensors and a summary line per direction."""
+    def finish(self, session, results: dict) -> None:
+        """End of the run: critical speeds, the cascade tensors and a summary line per direction
+        (``results``: direction -> its finished RunUpResult)."""
         self._flush_at_latest_time()
         rec = self.rec
-        for direction, result in session.direction_results().items():
+        for direction, result in results.items():
             for c in result.critical_speeds:
                 rec.set_time(SPEED_TIMELINE, sequence=int(speed_index(c.speed)))
                 rec.log(f"{paths.amplitude(c.channel)}/critical_{direction}", rr.Scalars(2.0 * UM * c.peak_amplitude))
