@@ -1,0 +1,48 @@
+"""RunUpClient as a user's script drives it (README): real nodes started with the launcher's
+NodeSet on this session's isolated domain, a run-up sent, followed by its feedback, cancelled,
+and the partial result read back."""
+import time
+
+import pytest
+
+from ersfd_rig.launcher import NodeSet, rig_nodes
+from ersfd_rig.nodes.run_up_client import RunUpClient
+
+W_START, W_END, RATE = 100.0, 140.0, 2.0   # rad/s, rad/s^2: a 20 s ramp, cancelled well before its end
+
+
+@pytest.fixture(scope="module")
+def rig(tmp_path_factory):
+    nodes = NodeSet(rig_nodes(None, [], simulator={"real_time_factor": 10.0},
+                              analysis={"theory_points": 0}), tmp_path_factory.mktemp("client") / "logs")
+    nodes.start()
+    client = None
+    try:
+        client = RunUpClient("test_run_up_client")
+        client.wait_until_ready(timeout=90.0, check=nodes.check)
+        yield client, nodes
+    finally:
+        if client is not None:
+            client.close()
+        nodes.stop()
+
+
+def test_a_cancelled_run_up_returns_its_partial_result(rig):
+    client, nodes = rig
+    assert client.is_task_complete() and client.get_result() is None   # nothing sent yet
+    seen = []
+    assert client.run_up(W_START, W_END, RATE, feedback_callback=seen.append, check=nodes.check)
+    client.wait_for(lambda: client.get_feedback() is not None and client.get_feedback().speed > W_START + 2.0,
+                    60.0, "feedback past the start speed", nodes.check)
+    assert not client.is_task_complete()
+    client.cancel()
+    client.wait_for(client.is_task_complete, 60.0, "the cancelled run-up's result", nodes.check)
+    result = client.get_result()
+    assert not result.success and result.message.startswith("cancelled at"), result.message
+    reached = float(result.message.split()[2])
+    assert W_START < reached < W_END
+    assert seen and seen[-1].speed <= reached + 1.0           # feedback followed the ramp up to the cancel
+    assert all(0.0 <= fb.progress <= 1.0 for fb in seen)
+    assert len(result.curve.speeds) > 0 and result.curve.speeds[-1] <= reached + 1.0
+    time.sleep(0.5)
+    assert client.state is not None and abs(client.state.speed - reached) < 2.0   # the rig holds its speed
