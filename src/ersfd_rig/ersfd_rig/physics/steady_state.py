@@ -30,6 +30,7 @@ reaction on the left-hand side), by default :func:`ersfd_rig.physics.oil_film.fi
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
@@ -46,6 +47,7 @@ FilmForceFunction = Callable[..., object]
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
 _J4 = scipy.linalg.block_diag(_J, _J)   # rotation generator of (x, y) and (theta_x, theta_y)
+_J4_SQ = _J4 @ _J4
 
 
 def default_film(rotor: RotorModel) -> FilmForceFunction:
@@ -75,10 +77,70 @@ class _Circular:
         f = self(e)
         return (np.asarray(f.fx) + 1j * np.asarray(f.fy)) / np.asarray(e, float)
 
+    @property
+    def scalar_stiffness(self) -> Callable[[float], complex] | None:
+        """k_f(e) for one e > 0 [m] straight from the numba kernel when the film is the rig's own
+        (:func:`default_film`): the same kernel and arithmetic as :meth:`stiffness`; else None."""
+        vector = _film_vector(self.film)
+        if vector is None:
+            return None
+        from ersfd_rig.physics.oil_film import film_xy
+
+        w = self.omega
+
+        def k(e):
+            fx, fy = film_xy(vector, e, 0.0, 0.0, e * w)[:2]
+            return complex(fx, fy) / e
+
+        return k
+
+
+def _film_vector(film) -> np.ndarray | None:
+    """The kernel vector of a :func:`default_film` (a partial of oil_film.film_force), else None."""
+    from ersfd_rig.physics import oil_film
+
+    if (isinstance(film, functools.partial) and film.func is oil_film.film_force and not film.keywords
+            and len(film.args) == 1 and isinstance(film.args[0], oil_film.FilmModel)):
+        return film.args[0].vector
+    return None
+
+
+class _Stiffness:
+    """``k_f`` of a :class:`_Circular` as the vectorised callable the root finder takes, carrying
+    the scalar path as ``.scalar`` (None when the film has none)."""
+
+    def __init__(self, circ: "_Circular"):
+        self._circ = circ
+        self.scalar = circ.scalar_stiffness
+
+    def __call__(self, e):
+        return self._circ.stiffness(e)
+
 
 def _residual(kf, H: complex, G: complex, e):
     """r(e) = e |1 + k_f(e) H| - |G| [m]: zero on a steady circular orbit."""
     return np.asarray(e) * np.abs(1.0 + kf(e) * H) - abs(G)
+
+
+def _scalar_residual(kf, H: complex, G: complex) -> Callable[[float], float]:
+    """r(e) of :func:`_residual` for one e [m], through ``kf.scalar`` when the film has a scalar
+    path (the same kernel without the array wrapping: the same numbers, faster)."""
+    scalar = getattr(kf, "scalar", None)
+    if scalar is None:
+        return lambda v: float(_residual(kf, H, G, v))
+    g = abs(G)
+    return lambda v: v * abs(1.0 + scalar(v) * H) - g
+
+
+@functools.lru_cache(maxsize=8)
+def _root_grid(grid_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """(eps grid in (0, 1), extension factors beyond 1) of :func:`amplitude_roots` (read-only)."""
+    eps = np.concatenate([np.linspace(1e-4, 0.95, grid_points),
+                          1.0 - np.geomspace(0.05, 1e-5, grid_points // 4)[1:]])
+    extension = 1.0 + np.geomspace(1e-5, 1.0, 40)
+    eps.flags.writeable = False
+    extension.flags.writeable = False
+    return eps, extension
 
 
 def amplitude_roots(kf: Callable, H: complex, G: complex, clearance: float,
@@ -89,11 +151,9 @@ def amplitude_roots(kf: Callable, H: complex, G: complex, clearance: float,
     e_max grows beyond c into the rub region until the residual is positive.
     """
     c = clearance
-    eps = np.concatenate([np.linspace(1e-4, 0.95, grid_points),
-                          1.0 - np.geomspace(0.05, 1e-5, grid_points // 4)[1:]])
+    eps, extension = _root_grid(grid_points)
     e = eps * c
     r = _residual(kf, H, G, e)
-    extension = 1.0 + np.geomspace(1e-5, 1.0, 40)
     factor = 1.0
     while r[-1] <= 0.0:
         if factor > 1e4:
@@ -103,23 +163,28 @@ def amplitude_roots(kf: Callable, H: complex, G: complex, clearance: float,
         e = np.concatenate([e, e_new])
         r = np.concatenate([r, _residual(kf, H, G, e_new)])
         factor *= 2.0
-    f = lambda v: float(_residual(kf, H, G, v))
+    f = _scalar_residual(kf, H, G)
     brackets = []
     negative = r <= 0.0
-    for i in range(len(e) - 1):
-        if negative[i] != negative[i + 1]:
+    # sign changes between grid points, and (where the sign does not change) interior local
+    # extrema on the wrong side of zero, which may hide a root pair between grid points
+    change = negative[:-1] != negative[1:]
+    inner = np.zeros(len(e) - 1, dtype=bool)
+    mid = r[1:-1]
+    is_min = (mid > 0) & (mid < r[:-2]) & (mid <= r[2:])
+    is_max = (mid <= 0) & (mid > r[:-2]) & (mid >= r[2:])
+    inner[1:] = is_min | is_max
+    for i in np.flatnonzero(change | inner):
+        if change[i]:
             brackets.append((e[i], e[i + 1]))
-        elif 0 < i and i < len(e) - 1:
+        else:
             # a root pair between grid points: a local minimum above zero or maximum below zero
             lo, hi = e[i - 1], e[i + 1]
-            is_min = r[i] > 0 and r[i] < r[i - 1] and r[i] <= r[i + 1]
-            is_max = r[i] <= 0 and r[i] > r[i - 1] and r[i] >= r[i + 1]
-            if is_min or is_max:
-                sign = 1.0 if is_min else -1.0
-                opt = scipy.optimize.minimize_scalar(lambda v: sign * f(v), bounds=(lo, hi),
-                                                     method="bounded", options=dict(xatol=1e-12 * c))
-                if opt.fun < 0:  # f crosses zero at the extremum: two roots
-                    brackets += [(lo, opt.x), (opt.x, hi)]
+            sign = 1.0 if is_min[i - 1] else -1.0
+            opt = scipy.optimize.minimize_scalar(lambda v: sign * f(v), bounds=(lo, hi),
+                                                 method="bounded", options=dict(xatol=1e-12 * c))
+            if opt.fun < 0:  # f crosses zero at the extremum: two roots
+                brackets += [(lo, opt.x), (opt.x, hi)]
     roots = [scipy.optimize.brentq(f, a, b, xtol=1e-14 * c, rtol=1e-13) for a, b in brackets]
     return np.unique(np.round(np.asarray(roots) / (1e-12 * c)) * (1e-12 * c))
 
@@ -259,14 +324,27 @@ def lab_rhs(rotor: RotorModel, film: FilmForceFunction, omega: float) -> Callabl
     Minv = np.linalg.inv(rotor.M)
     T = rotor.damper_matrix
     C = rotor.C + omega * rotor.G
+    vector = _film_vector(film)
+    if vector is not None:   # the rig's own film: its kernel directly (the same numbers)
+        from ersfd_rig.physics.oil_film import film_xy
+
+        def film_fxy(xd, yd, vxd, vyd):
+            return film_xy(vector, xd, yd, vxd, vyd)[:2]
+    else:
+        def film_fxy(xd, yd, vxd, vyd):
+            f = film(xd, yd, vxd, vyd)
+            return float(f.fx), float(f.fy)
+
+    last = [None, None]   # (t, unbalance force at t): the rotating frame asks at t = 0 only
 
     def rhs(t, s):
         q, v = s[:4], s[4:]
         xd, yd = T @ q
         vxd, vyd = T @ v
-        f = film(xd, yd, vxd, vyd)
-        force = rotor.unbalance_force(omega * t, omega) - C @ v - rotor.K @ q \
-            - T.T @ np.array([float(f.fx), float(f.fy)])
+        fx, fy = film_fxy(float(xd), float(yd), float(vxd), float(vyd))
+        if last[0] != t:
+            last[0], last[1] = t, rotor.unbalance_force(omega * t, omega)
+        force = last[1] - C @ v - rotor.K @ q - T.T @ np.array([fx, fy])
         return np.concatenate([v, Minv @ force])
 
     return rhs
@@ -285,7 +363,7 @@ def rotating_rhs(rotor: RotorModel, film: FilmForceFunction, omega: float) -> Ca
         qr, vr = s[:4], s[4:]
         v_lab = vr + omega * (_J4 @ qr)
         acc = lab(0.0, np.concatenate([qr, v_lab]))[4:]
-        return np.concatenate([vr, acc - 2 * omega * (_J4 @ vr) - omega ** 2 * (_J4 @ _J4 @ qr)])
+        return np.concatenate([vr, acc - 2 * omega * (_J4 @ vr) - omega ** 2 * (_J4_SQ @ qr)])
 
     return rhs
 
@@ -307,7 +385,31 @@ def rotating_eigenvalues(rotor: RotorModel, film: FilmForceFunction, omega: floa
     h = 1e-7 * c
     l2 = rotor.damper_z
     scale = np.array([1, 1, 1 / l2, 1 / l2, omega, omega, omega / l2, omega / l2])
-    return np.linalg.eigvals(jacobian(rotating_rhs(rotor, film, omega), state, h * scale))
+    return np.linalg.eigvals(rotating_jacobian(rotor, film, omega, state, h * scale))
+
+
+def rotating_jacobian(rotor: RotorModel, film: FilmForceFunction, omega: float, state: np.ndarray,
+                      steps: np.ndarray) -> np.ndarray:
+    """Central-difference Jacobian of :func:`rotating_rhs` at ``state`` with per-component steps.
+
+    The same differences as :func:`jacobian`, with the 2n perturbed states evaluated together as
+    rows (one film call for all): the rotating-frame right-hand side of :func:`rotating_rhs`,
+    ``q_r'' = M^-1 (f_u(0) - (C + w G) v_lab - K q_r - T^T F) - 2 w J v_r - w^2 J^2 q_r``.
+    """
+    n = state.size
+    X = np.concatenate([state + np.diag(steps), state - np.diag(steps)])
+    qr, vr = X[:, :4], X[:, 4:]
+    T = rotor.damper_matrix
+    v_lab = vr + omega * (qr @ _J4.T)
+    d = qr @ T.T
+    vd = v_lab @ T.T
+    f = film(d[:, 0], d[:, 1], vd[:, 0], vd[:, 1])
+    F = np.stack([np.asarray(f.fx, float), np.asarray(f.fy, float)], axis=1)
+    C = rotor.C + omega * rotor.G
+    force = rotor.unbalance_force(0.0, omega) - v_lab @ C.T - qr @ rotor.K.T - F @ T
+    acc = force @ np.linalg.inv(rotor.M).T
+    rhs = np.concatenate([vr, acc - 2 * omega * (vr @ _J4.T) - omega ** 2 * (qr @ _J4_SQ.T)], axis=1)
+    return ((rhs[:n] - rhs[n:]) / (2 * steps[:, None])).T
 
 
 # --- harmonic balance ------------------------------------------------------------------------------
@@ -330,20 +432,27 @@ def _probe_z(rotor: RotorModel) -> dict:
 
 
 def harmonic_balance(rotor: RotorModel, omega: float, film: FilmForceFunction | None = None,
-                     stability: bool = True, w1: float | None = None) -> SpeedSolution:
-    """Every steady circular orbit at speed ``omega`` [rad/s] with its stability."""
+                     stability: bool = True, w1: float | None = None,
+                     system: linear.ComplexSystem | None = None) -> SpeedSolution:
+    """Every steady circular orbit at speed ``omega`` [rad/s] with its stability.
+
+    ``system``: the rotor's ``linear.complex_system(rotor, 0.0)`` if already built (its matrices
+    do not depend on the speed; a curve builds it once).
+    """
     film = default_film(rotor) if film is None else film
     w1 = linear.first_critical_speed(rotor) if w1 is None else w1
+    system = linear.complex_system(rotor, 0.0) if system is None else system
     c = rotor.params.damper.clearance
     circ = _Circular(film, omega)
-    H = linear.receptance(rotor, omega)
-    G = linear.unbalance_response(rotor, omega)
-    D = linear.synchronous_dynamic_stiffness(rotor, omega)
-    Fu = linear.unbalance_vector(rotor, omega)
     b = linear.station_vector(rotor, rotor.damper_z)
+    # the same operations as linear.synchronous_dynamic_stiffness, receptance and unbalance_response
+    D = dataclasses.replace(system, omega=float(omega)).dynamic_stiffness(1j * omega)
+    Fu = linear.unbalance_vector(rotor, omega)
+    H = complex(b @ np.linalg.solve(D, b))
+    G = complex(b @ np.linalg.solve(D, Fu))
     probes = _probe_z(rotor)
     orbits = []
-    for e in amplitude_roots(circ.stiffness, H, G, c):
+    for e in amplitude_roots(_Stiffness(circ), H, G, c):
         k = complex(circ.stiffness(e))
         ud = G / (1.0 + k * H)
         q = np.linalg.solve(D, Fu - k * b * ud)
@@ -393,7 +502,8 @@ def harmonic_balance_curve(rotor: RotorModel, speeds, film: FilmForceFunction | 
     film = default_film(rotor) if film is None else film
     w1 = linear.first_critical_speed(rotor)
     speeds = np.sort(np.asarray(speeds, float))
-    sols = [harmonic_balance(rotor, w, film, stability, w1) for w in speeds]
+    system = linear.complex_system(rotor, 0.0)
+    sols = [harmonic_balance(rotor, w, film, stability, w1, system) for w in speeds]
     return _curve("harmonic_balance", rotor, sols, w1)
 
 
@@ -464,7 +574,7 @@ def single_mode_averaging(rotor: RotorModel, omega: float, film: FilmForceFuncti
         return np.array([dA.real, dA.imag])
 
     orbits = []
-    for e in amplitude_roots(circ.stiffness, H1, G1, c):
+    for e in amplitude_roots(_Stiffness(circ), H1, G1, c):
         k = complex(circ.stiffness(e))
         A = f_n / (lin + k)
         lam = np.linalg.eigvals(jacobian(slow_flow, np.array([A.real, A.imag]), np.full(2, 1e-7 * c)))
