@@ -14,7 +14,7 @@ from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 
 PLAIN_ROOTS = ['numpy', 'scipy', 'numba', 'mcap', 'mcap-ros2-support', 'rerun-sdk',
-               'pyyaml', 'pytest', 'matplotlib']
+               'pyyaml', 'pytest', 'matplotlib', 'dask', 'distributed']
 EXTRAS = {'ros-jazzy-rclpy': '[fastrtps]'}
 NOT_LOCKED = {'pip'}
 ROOT = Path(__file__).resolve().parent.parent
