@@ -23,7 +23,7 @@ RIG_TOPICS = {"/probes": "ersfd_msgs/msg/ProbeBlock", "/speed_setpoint": "ersfd_
               "/amplitude_frequency_curve": "ersfd_msgs/msg/AmplitudeFrequencyCurve"}
 PEAK_TOLERANCE = 0.02             # critical speed vs the steady-state peak, relative (a 2 rad/s^2 ramp lags)
 THEORY_STEP = 0.1                 # rad/s, speed grid of the harmonic-balance curve (0.08 % of w1)
-COINCIDE_TOLERANCE = 1e-3         # ERSFD vs SFD critical speed and peak with Table 1's film, relative
+MAPPING_DIFFERENCE = 0.05         # SFD of clearance c + h00 vs the ERSFD's steady-state peak: at least 5 % higher
 
 
 @pytest.fixture(scope="module")
@@ -82,12 +82,23 @@ def test_analyze_finds_the_steady_state_peak_and_the_live_curve(damper, analyzed
         assert abs(c["speed_rad_s"] - peak) <= PEAK_TOLERANCE * peak, (c["channel"], c["speed_rad_s"], peak)
 
 
-def test_ersfd_and_sfd_samples_coincide_with_table1_film(analyzed):
-    """Table 1 (seepage_velocity 0, ring_state reduced): the reduced ERSFD's film is the SFD's."""
-    def by_channel(damper):
-        return {c["channel"]: c for c in analyzed(damper)["summary"]["critical_speeds"] if c["direction"] == "both"}
-    ersfd, sfd = by_channel("ersfd"), by_channel("sfd")
-    assert ersfd.keys() == sfd.keys()
-    for name, c in ersfd.items():
-        for key in ("speed_rad_s", "peak_amplitude_pp_um"):
-            assert c[key] == pytest.approx(sfd[name][key], rel=COINCIDE_TOLERANCE), (name, key)
+def test_an_sfd_under_the_boss_gap_mapping_differs_from_the_recorded_ersfd(analyzed):
+    """Mapping A of ``ersfd-rig study fig4``: a plain SFD whose film takes the boss gap too
+    (clearance c + h00, no ring) against the recorded ERSFD (clearance c). The recording's
+    measured peak agrees with its own steady state and is clearly below that SFD's."""
+    params = recorded_parameters(BagReader(SAMPLES["ersfd"]))
+    d = params.damper
+    sfd = params.replace(**{"damper.type": "sfd", "damper.clearance": d.clearance + d.boss_height})
+    summary = analyzed("ersfd")["summary"]
+    lo, hi = summary["speed_range_rad_s"]
+    speeds = np.arange(lo, hi + 1e-9, THEORY_STEP)
+    theory = {}
+    for name, p in (("ersfd", params), ("sfd", sfd)):
+        curve = harmonic_balance_curve(RotorModel.from_parameters(p), speeds)
+        theory[name] = 2e6 * max(o.station_amplitudes["damper"] for s in curve.solutions for o in s.orbits)
+    assert theory["sfd"] > (1 + MAPPING_DIFFERENCE) * theory["ersfd"], theory
+    measured = {c["channel"]: c["peak_amplitude_pp_um"] for c in summary["critical_speeds"]
+                if c["direction"] == "both"}
+    for channel in ("damper_x", "damper_y"):
+        assert measured[channel] == pytest.approx(theory["ersfd"], rel=PEAK_TOLERANCE), (channel, measured, theory)
+        assert measured[channel] < (1 - PEAK_TOLERANCE) * theory["sfd"], (channel, measured, theory)

@@ -30,7 +30,7 @@ from ersfd_rig.campaign.variant import DEFAULT_RAMP_RATE, SEARCH_POINTS, SearchS
 
 CACHE_VERSION = 1          # bump when a change alters results, so old cache files are not reused
 MAX_BATCH = 64
-CONNECT_TIMEOUT = 5.0      # s to reach a scheduler
+CONNECT_TIMEOUT = 3.0      # s to reach a scheduler (the issue: a clear error within 10 s)
 
 
 class ClusterError(RuntimeError):
@@ -117,7 +117,7 @@ class Cache:
 def dask_client(scheduler: str | None = None, workers: int | None = None):
     """A ``distributed.Client``: on ``scheduler`` if given (ClusterError if it does not answer
     within CONNECT_TIMEOUT s), else on a new LocalCluster of ``workers`` processes."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler:
         try:
@@ -130,14 +130,27 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
         finally:
             client.close()
         return
+    with local_cluster(workers) as cluster:
+        client = Client(cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+
+
+@contextlib.contextmanager
+def local_cluster(workers: int | None = None):
+    """A ``distributed.LocalCluster`` of ``workers`` processes (default: one per core), one thread
+    each, numba and OpenMP pinned to one thread per worker, scheduler on 127.0.0.1 only."""
+    from distributed import LocalCluster
+
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR, env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
-    client = Client(cluster)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=logging.ERROR,
+                           env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
     try:
-        yield client
+        yield cluster
     finally:
-        client.close()
         cluster.close()
 
 
@@ -170,8 +183,9 @@ def run_campaign(study: Study, base, options: Options, output_dir, *, client=Non
     specs, searches = variant_specs(study, base, options), search_specs(study, base, options)
     done = {s.key: cache.get(s.key) for s in specs + searches}
     done = {k: v for k, v in done.items() if v is not None}
-    pending = [s for s in specs if s.key not in done]
-    pending_searches = [s for s in searches if s.key not in done]
+    # one computation per distinct key: variants sharing a rig (or repeated) are computed once
+    pending = list({s.key: s for s in specs if s.key not in done}.values())
+    pending_searches = list({s.key: s for s in searches if s.key not in done}.values())
     if progress is not None:
         progress.set(len(specs) + len(searches) - len(pending) - len(pending_searches))
     n_workers = 0

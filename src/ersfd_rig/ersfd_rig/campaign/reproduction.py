@@ -12,7 +12,7 @@ from pathlib import Path
 
 DOC_NAME = "paper-reproduction.md"
 ORDER = ("fig4", "fig5a", "fig5b", "fig5c", "fig5d", "fig5e", "fig6a", "fig6b")
-ABOUT_10 = (0.85, 0.95)   # an ERSFD/SFD peak ratio counted as "about 10 % lower"
+ABOUT_10 = (0.88, 0.92)   # an ERSFD/SFD peak ratio counted as "about 10 % lower" (10 +- 2 %)
 
 
 def load_documents(directory) -> tuple[list, list]:
@@ -143,16 +143,23 @@ def _verdict_fig5e(doc) -> str:
 
 def _verdict_fig6a(doc) -> str:
     ok = _ok(doc)
-    best = min(ok, key=_peak)
+    pairs = [v for v in ok if v["value"] is not None and v["value"] >= 1e7]   # the paper's magnitude
+    if not pairs:
+        return "**not computed**: no stiffness pair of the paper's magnitude finished."
+    best = min(pairs, key=_peak)
     k = best["overrides"]["supports.stiffness"]
-    complexity = {v["label"]: v["hb"]["multi_root_speeds"] + len(v["hb"]["jumps"]) for v in ok}
-    most = max(complexity, key=complexity.get)
     smallest = abs(k[1] - 3e7) < 1 and abs(k[2] - 7e7) < 1
     head = ("**holds**" if smallest else "**does not hold**") + \
-        f": the smallest peak is at {best['label']} ({_peak(best):.4g} um)"
-    return (f"{head}; the most complex response (multi-root speeds + jumps) is {most} "
-            f"({complexity[most]}); the 'complex forms' claim of (2e7, 8e7) "
-            f"{'holds' if '2e+07' in most and '8e+07' in most else 'does not hold'}.")
+        f": among the pairs with k2 + k3 = 1e8 N/m the smallest peak is at {best['label']} ({_peak(best):.4g} um)"
+    complexity = {v["label"]: v["hb"]["multi_root_speeds"] + len(v["hb"]["jumps"]) for v in ok}
+    if not any(complexity.values()):
+        tail = "no pair has multiple steady amplitudes or jumps, so the 'more complex forms' at (2e7, 8e7) are not reproduced"
+    else:
+        most = max(complexity, key=complexity.get)
+        tail = f"the most complex response (speeds with several roots + jumps) is {most} ({complexity[most]})"
+    table1 = [v for v in ok if v["value"] is not None and v["value"] < 1e7]
+    t1 = f"; Table 1's (3e6, 6e6) gives {_peak(table1[0]):.4g} um" if table1 else ""
+    return f"{head}{t1}; {tail}."
 
 
 def _verdict_fig6b(doc) -> str:

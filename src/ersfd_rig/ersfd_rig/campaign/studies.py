@@ -259,9 +259,15 @@ def parse_values(key: str, text: str) -> list:
     values = []
     for s in items:
         try:
-            values.append(yaml.safe_load(s))
+            value = yaml.safe_load(s)
         except yaml.YAMLError:
             raise ParameterError(f"{where}: {s!r} is not a value") from None
+        if isinstance(value, str):   # YAML 1.1 reads 1e-3 (no dot) as text: take numeric text as a number
+            try:
+                value = float(value)
+            except ValueError:
+                pass
+        values.append(value)
     return values
 
 
