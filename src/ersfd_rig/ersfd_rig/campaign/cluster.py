@@ -170,13 +170,14 @@ class CampaignResult:
         return [r for r in self.variants + self.searches if r.get("status") != "ok"]
 
 
-def run_campaign(study: Study, base, options: Options, output_dir, *, client=None, scheduler: str | None = None,
-                 workers: int | None = None, progress=None) -> CampaignResult:
+def run_campaign(study: Study, base, options: Options, output_dir, *, client=None, get_client=None,
+                 scheduler: str | None = None, workers: int | None = None, progress=None) -> CampaignResult:
     """Compute (or take from the cache) every variant and search of ``study``.
 
-    ``client``: an existing ``distributed.Client`` to use (else one is made by :func:`dask_client`
-    when anything is left to compute); ``progress``: an :class:`ersfd_rig.progress.Progress`-like
-    object advanced by one per finished variant or search.
+    ``client``: an existing ``distributed.Client`` to use; ``get_client``: or a function returning
+    one, called only when something is left to compute; else one is made by :func:`dask_client`
+    (``scheduler``, ``workers``) when needed; ``progress``: an :class:`ersfd_rig.progress.Progress`-
+    like object advanced by one per finished variant or search.
     """
     t0 = time.perf_counter()
     cache = Cache(Path(output_dir))
@@ -191,6 +192,8 @@ def run_campaign(study: Study, base, options: Options, output_dir, *, client=Non
     n_workers = 0
     if pending or pending_searches or scheduler:
         with contextlib.ExitStack() as stack:
+            if client is None and get_client is not None:
+                client = get_client()
             if client is None:
                 client = stack.enter_context(dask_client(scheduler, workers))
             n_workers = max(1, len(client.scheduler_info().get("workers", {})))

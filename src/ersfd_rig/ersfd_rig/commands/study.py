@@ -141,9 +141,9 @@ def run(args) -> StudyReport:
     documents, paths = [], []
     total = sum(len(s.variants) + len(s.searches) for s in studies)
     try:
-        with Progress(f"study {args.name}", total, quiet=args.json) as bar, _client(args) as client:
+        with Progress(f"study {args.name}", total, quiet=args.json) as bar, _LazyClient(args) as client:
             for st in studies:
-                campaign = cluster.run_campaign(st, base, options, out_dir, client=client, progress=bar)
+                campaign = cluster.run_campaign(st, base, options, out_dir, get_client=client.get, progress=bar)
                 path, doc = output.write_study(out_dir, st, options, campaign)
                 study_figure(path.with_suffix(".png"), f"{st.figure or st.name}: {st.title}",
                              _figure_curves(campaign))
@@ -159,20 +159,26 @@ def run(args) -> StudyReport:
     return StudyReport(documents, paths, doc_path)
 
 
-class _client:
-    """One Dask client for the whole command, made only when some variant is not cached."""
+class _LazyClient:
+    """One Dask client for the whole command, made on the first :meth:`get` (so a fully cached
+    campaign starts no cluster; ``--scheduler`` is still checked by the first study)."""
 
     def __init__(self, args):
-        self.args, self._stack, self.client = args, None, None
-
-    def __enter__(self):
         import contextlib
 
+        self.args, self._stack, self._client = args, contextlib.ExitStack(), None
+
+    def get(self):
         from ersfd_rig.campaign import cluster
 
-        self._stack = contextlib.ExitStack()
-        self.client = self._stack.enter_context(cluster.dask_client(self.args.scheduler, self.args.workers))
-        return self.client
+        if self._client is None:
+            self._client = self._stack.enter_context(cluster.dask_client(self.args.scheduler, self.args.workers))
+        return self._client
+
+    def __enter__(self):
+        if self.args.scheduler:   # an address that does not answer fails before any work
+            self.get()
+        return self
 
     def __exit__(self, *exc):
         self._stack.close()
