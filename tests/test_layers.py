@@ -1,10 +1,10 @@
 """The layer rule: physics -> analysis -> views -> nodes/commands, nothing pointing back up.
 
-Every import statement under ``physics/``, ``analysis/`` and ``views/`` (module top or inside a
-function, relative ones resolved) is read from the source with :mod:`ast`: physics and analysis
-import no ROS (rclpy, ersfd_msgs or any other ROS interface package); views import nothing from
-physics; no layer imports one above it. A subprocess also imports every physics and analysis
-module and checks that rclpy and ersfd_msgs were not loaded along the way.
+Every import statement under ``physics/``, ``analysis/``, ``campaign/`` and ``views/`` (module top
+or inside a function, relative ones resolved) is read from the source with :mod:`ast`: physics,
+analysis and campaign (parameter studies, between analysis and the commands) import no ROS (rclpy, ersfd_msgs or any other ROS interface package); views import nothing from
+physics; no layer imports one above it. A subprocess also imports every physics, analysis and
+campaign module and checks that rclpy and ersfd_msgs were not loaded along the way.
 """
 import ast
 import subprocess
@@ -20,6 +20,8 @@ ABOVE = {   # layer -> ersfd_rig packages it must not import
     "physics": ("analysis", "views", "nodes", "commands", "launcher", "cli", "recording"),
     "analysis": ("views", "nodes", "commands", "launcher", "cli"),
     "views": ("physics", "nodes", "commands", "launcher", "cli"),
+    # parameter campaigns: build on physics and analysis, below the views and the commands
+    "campaign": ("views", "nodes", "commands", "launcher", "cli", "recording"),
 }
 
 
@@ -44,7 +46,7 @@ def violations(layer: str, source: str, module: str) -> list[str]:
     bad = []
     for line, name in imported_modules(source, module):
         root = name.split(".")[0]
-        if layer in ("physics", "analysis") and root in ROS:
+        if layer in ("physics", "analysis", "campaign") and root in ROS:
             bad.append(f"{module}:{line} imports {name} (ROS)")
         parts = name.split(".")
         if root == "ersfd_rig" and len(parts) > 1 and parts[1] in ABOVE[layer]:
@@ -84,7 +86,7 @@ def test_the_scan_sees_every_kind_of_import():
 
 
 def test_importing_physics_and_analysis_loads_no_ros():
-    modules = [m for layer in ("physics", "analysis") for _, m in layer_modules(layer)]
+    modules = [m for layer in ("physics", "analysis", "campaign") for _, m in layer_modules(layer)]
     modules = [m.removesuffix(".__init__") for m in modules]
     code = ("import importlib, sys\n"
             f"for m in {modules!r}:\n    importlib.import_module(m)\n"
