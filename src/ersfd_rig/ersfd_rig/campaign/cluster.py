@@ -28,7 +28,7 @@ from pathlib import Path
 from ersfd_rig.campaign.studies import Study
 from ersfd_rig.campaign.variant import DEFAULT_RAMP_RATE, SEARCH_POINTS, SearchSpec, VariantSpec, compute_batch, compute_search
 
-CACHE_VERSION = 1          # bump when a change alters results, so old cache files are not reused
+CACHE_VERSION = 2          # bump when a change alters results, so old cache files are not reused
 MAX_BATCH = 64
 CONNECT_TIMEOUT = 3.0      # s to reach a scheduler (the issue: a clear error within 10 s)
 

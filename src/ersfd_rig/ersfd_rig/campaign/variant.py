@@ -11,8 +11,8 @@ For every variant (a :class:`VariantSpec`):
 - **run-up** (unless ``time_domain`` is off): the same speed range ramped at
   ``alpha = ramp_rate w1^2`` [rad/s^2] (the dimensionless rate ``alpha / w1^2`` is held across
   variants; the default 6.62e-5 is 1 rad/s^2 at Table 1's w1), all the batch's rigs integrated
-  together by :class:`ersfd_rig.physics.integrator.BatchSimulation` from the linearised orbit at
-  the start speed, and order-tracked per rig with the rig's own 1X tracker
+  together by :class:`ersfd_rig.physics.integrator.BatchSimulation` (rtol 1e-6) from the
+  linearised orbit at the start speed, and order-tracked per rig with the rig's own 1X tracker
   (:class:`ersfd_rig.analysis.order_tracking.OrderTracker`); the 1X amplitude is the semi-major
   axis of the 1X orbit (:func:`ersfd_rig.analysis.orbit.forward_backward`).
 
@@ -35,6 +35,8 @@ CHUNK_SECONDS = 1.0
 MIN_SAMPLE_RATE = 1000.0                   # Hz
 SAMPLES_PER_REVOLUTION = 40
 SEARCH_POINTS = 41                         # speeds per curve inside the fig. 4 zeta1 search
+RUNUP_RTOL = 1e-6                          # integrator tolerance of the run-ups: its 1X error is ~1e-5
+                                           # (bench/bench_integrator.py), far below the 2 % asked
 
 
 @dataclass(frozen=True)
@@ -160,7 +162,8 @@ def _track(ramps: list, chunks_fn) -> dict:
     from ersfd_rig.analysis.order_tracking import OrderTracker
     from ersfd_rig.physics.integrator import BatchSimulation
 
-    sim = BatchSimulation([r.params for r in ramps], start="orbit", omega0=[r.w_lo for r in ramps])
+    sim = BatchSimulation([r.params for r in ramps], start="orbit", omega0=[r.w_lo for r in ramps],
+                          rtol=RUNUP_RTOL)
     fs = max(MIN_SAMPLE_RATE, SAMPLES_PER_REVOLUTION * max(r.w_hi for r in ramps) / (2 * math.pi))
     fs = 100.0 * math.ceil(fs / 100.0)
     trackers = [OrderTracker(4, orders=(1,)) for _ in ramps]
@@ -252,7 +255,8 @@ def _ramp_of(spec: VariantSpec, result: dict) -> tuple:
 
 
 def _runup_summary(result: dict, arr: np.ndarray, fs: float, w_lo, w_hi, alpha, w1) -> dict:
-    out = dict(alpha=alpha, duration=(w_hi - w_lo) / alpha, sample_rate=fs, revolutions=int(len(arr)))
+    out = dict(alpha=alpha, duration=(w_hi - w_lo) / alpha, sample_rate=fs, rtol=RUNUP_RTOL,
+               revolutions=int(len(arr)))
     if not len(arr):
         return dict(out, peak=None, ratio=None)
     ij, idk = int(np.argmax(arr[:, 3])), int(np.argmax(arr[:, 4]))
