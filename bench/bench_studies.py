@@ -136,12 +136,15 @@ def bench_workers(points: int) -> None:
 
 
 def bench_all(points: int) -> None:
-    from ersfd_rig.campaign import studies
+    """``ersfd-rig study all`` as a user runs it (cluster start-up, files and figures included)."""
+    import subprocess
 
-    with Measure() as m:
-        wall = _campaign(list(studies.PAPER_STUDIES), 2, points)
-    print(f"4. study all ({points} speeds, run-ups) on 2 workers: {wall:.1f} s {m.text()}; target < 180 s: "
-          f"{'met' if wall < 180 else 'NOT met'}")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO / "src" / "ersfd_rig"), os.environ.get("PYTHONPATH", "")]))
+    with tempfile.TemporaryDirectory() as out, Measure() as m:
+        subprocess.run([sys.executable, "-m", "ersfd_rig.cli", "study", "all", "--points", str(points), "--workers", "2",
+                        "--output", out, "--json"], env=env, check=True, stdout=subprocess.DEVNULL)
+    print(f"4. ersfd-rig study all ({points} speeds, run-ups) on 2 workers: {m.wall:.1f} s {m.text()}; "
+          f"target < 180 s: {'met' if m.wall < 180 else 'NOT met'}")
 
 
 def main() -> None:

@@ -9,6 +9,8 @@ are cached in ``DIR/cache`` so a rerun computes only what is missing.
 from __future__ import annotations
 
 import argparse
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -142,8 +144,15 @@ def run(args) -> StudyReport:
     total = sum(len(s.variants) + len(s.searches) for s in studies)
     try:
         with Progress(f"study {args.name}", total, quiet=args.json) as bar, _LazyClient(args) as client:
-            for st in studies:
-                campaign = cluster.run_campaign(st, base, options, out_dir, get_client=client.get, progress=bar)
+            progress = _Locked(bar)
+
+            def campaign_of(st):
+                return cluster.run_campaign(st, base, options, out_dir, get_client=client.get, progress=progress)
+
+            # all studies' batches at once on the one cluster, so no worker idles at a study's tail
+            with ThreadPoolExecutor(max_workers=len(studies)) as pool:
+                campaigns = list(pool.map(campaign_of, studies))
+            for st, campaign in zip(studies, campaigns):
                 path, doc = output.write_study(out_dir, st, options, campaign)
                 study_figure(path.with_suffix(".png"), f"{st.figure or st.name}: {st.title}",
                              _figure_curves(campaign))
@@ -159,6 +168,21 @@ def run(args) -> StudyReport:
     return StudyReport(documents, paths, doc_path)
 
 
+class _Locked:
+    """A progress bar updated from several threads."""
+
+    def __init__(self, bar):
+        self._bar, self._lock = bar, threading.Lock()
+
+    def set(self, done):
+        with self._lock:
+            self._bar.set(done)
+
+    def update(self, amount=1.0):
+        with self._lock:
+            self._bar.update(amount)
+
+
 class _LazyClient:
     """One Dask client for the whole command, made on the first :meth:`get` (so a fully cached
     campaign starts no cluster; ``--scheduler`` is still checked by the first study)."""
@@ -167,13 +191,15 @@ class _LazyClient:
         import contextlib
 
         self.args, self._stack, self._client = args, contextlib.ExitStack(), None
+        self._lock = threading.Lock()
 
     def get(self):
         from ersfd_rig.campaign import cluster
 
-        if self._client is None:
-            self._client = self._stack.enter_context(cluster.dask_client(self.args.scheduler, self.args.workers))
-        return self._client
+        with self._lock:
+            if self._client is None:
+                self._client = self._stack.enter_context(cluster.dask_client(self.args.scheduler, self.args.workers))
+            return self._client
 
     def __enter__(self):
         if self.args.scheduler:   # an address that does not answer fails before any work

@@ -13,13 +13,18 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+MAX_CURVES = 30   # a 10,000-variant sweep is read from its CSVs, not from one picture
+
 
 def study_figure(path, title: str, curves: list, *, ylabel: str = "journal amplitude [um 0-pk]") -> Path:
     """Write the figure. ``curves``: dicts with ``label`` and ``hb`` (columns omega_1, journal,
     stable, on_run_up, on_run_down as lists) and optionally ``runup`` (omega_1, journal)."""
+    shown = curves[:MAX_CURVES]
+    if len(curves) > MAX_CURVES:
+        title = f"{title} ({MAX_CURVES} of {len(curves)} variants shown)"
     fig, ax = plt.subplots(figsize=(7.0, 4.6), dpi=120)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for n, c in enumerate(curves):
+    for n, c in enumerate(shown):
         color = colors[n % len(colors)]
         hb = c.get("hb")
         if hb:
