@@ -20,15 +20,16 @@ MAX_POINTS = 5000
 DEFAULT_OUTPUT = "studies"
 
 
-def register(subparsers) -> None:
-    from ersfd_rig.campaign.studies import STUDY_NAMES
+STUDY_HELP = "fig4, fig5a..fig5e, fig6a, fig6b, custom, all or report"   # campaign.studies.STUDY_NAMES + all, report
 
+
+def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "study", help="the paper's parameter studies (Fig. 4-6) and custom sweeps, local or on Dask",
         description="Families of amplitude-frequency curves: harmonic balance (every root, stability, "
                     "jumps, refined peaks) and a batched time-domain run-up per variant, computed on a "
                     "Dask LocalCluster (or --scheduler ADDRESS), cached by parameter hash in --output.")
-    parser.add_argument("name", metavar="NAME", help=f"one of {', '.join(STUDY_NAMES)}, all, report")
+    parser.add_argument("name", metavar="NAME", help=STUDY_HELP)
     parser.add_argument("--output", "-o", default=DEFAULT_OUTPUT, metavar="DIR",
                         help=f"output directory (default {DEFAULT_OUTPUT}/)")
     add_rig_options(parser)
