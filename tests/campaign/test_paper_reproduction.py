@@ -10,11 +10,12 @@ change to a study or to the physics, regenerate both with
     ersfd-rig study all --output docs/studies --doc docs/paper-reproduction.md
 """
 import json
+from pathlib import Path
 
-from conftest import REPO
 from ersfd_rig.campaign import reproduction, studies
 from ersfd_rig.physics.parameters import load_parameters
 
+REPO = Path(__file__).resolve().parents[2]
 DOC = REPO / "docs" / "paper-reproduction.md"
 STUDIES = REPO / "docs" / "studies"
 REGENERATE = "ersfd-rig study all --output docs/studies --doc docs/paper-reproduction.md"

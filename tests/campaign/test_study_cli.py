@@ -5,11 +5,13 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
-from conftest import REPO
 from ersfd_rig import cli
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.parametrize("args, message", [
