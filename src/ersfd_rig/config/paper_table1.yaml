@@ -39,6 +39,13 @@ unbalance:
   phase: 0.0                # [rad] angle of the unbalance from the keyphasor mark (not in the paper)
 operation:
   speed_range: [160.0, 185.0]  # [rad/s] continuous operating speed range for API 684 separation margins (not in the paper: 1.3-1.5 w1, supercritical)
+monitoring:                 # vibration severity of the probes' shaft displacement (not in the paper)
+  zone_ab: 4800.0           # k_AB [um (r/min)^0.5], zone A/B boundary S_pp = k_AB / sqrt(n) um pk-pk, n in r/min (ISO 7919-3:2009 Annex A, ISO 20816-3)
+  zone_bc: 9000.0           # k_BC [um (r/min)^0.5], zone B/C boundary (same source)
+  zone_cd: 13200.0          # k_CD [um (r/min)^0.5], zone C/D boundary (same source)
+  min_speed_rpm: 1000.0     # [r/min] below this speed the boundaries are held at their value here (the standard starts at 1000 r/min)
+  alert: 2.5e-4             # [m pk-pk] API 670 alert set-point (first-level alarm), any speed
+  danger: 4.0e-4            # [m pk-pk] API 670 danger set-point (shutdown level), any speed
 probes:                     # virtual proximity probes, an X/Y pair per station (not in the paper)
   - name: damper            # station name used in topic fields and channel names
     station: damper         # damper | disk | support1 | support2 | support3, or an axial position z [m]

@@ -37,7 +37,7 @@ from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData, SetpointSamp
 from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import theory_curves
 from ersfd_rig.physics import linear
-from ersfd_rig.physics.parameters import load_parameters
+from ersfd_rig.physics.parameters import load_parameters, with_default_sections
 from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.progress import Progress
 from ersfd_rig.recording import BagReader, RecordingError
@@ -77,7 +77,7 @@ def recorded_parameters(reader: BagReader):
     for file in reader.files:
         text = (file.rosbag2_metadata.custom_data.get(PARAMETERS_KEY) if file.rosbag2_metadata else None)
         if text:
-            return load_parameters(yaml.safe_load(text))
+            return load_parameters(with_default_sections(yaml.safe_load(text)))
     return None
 
 

@@ -106,6 +106,22 @@ class OperationParameters:
 
 
 @dataclass(frozen=True)
+class MonitoringParameters:
+    """Vibration severity limits of the probes' shaft relative displacement (not in the paper).
+
+    Zone boundaries S_pp = k / sqrt(n) um pk-pk, n in r/min (ISO 7919-3 Annex A / ISO 20816-3;
+    see ``analysis.vibration_zones``), and API 670 alert/danger set-points.
+    """
+
+    zone_ab: float = _p("um (r/min)^0.5", 0.0, 1e6, symbol="k_AB", lo_open=True)
+    zone_bc: float = _p("um (r/min)^0.5", 0.0, 1e6, symbol="k_BC", lo_open=True)
+    zone_cd: float = _p("um (r/min)^0.5", 0.0, 1e6, symbol="k_CD", lo_open=True)
+    min_speed_rpm: float = _p("r/min", 0.0, 1e6, lo_open=True)
+    alert: float = _p("m", 0.0, 1.0, lo_open=True)
+    danger: float = _p("m", 0.0, 1.0, lo_open=True)
+
+
+@dataclass(frozen=True)
 class ProbeParameters:
     """An X/Y pair of virtual proximity probes at one axial station (not in the paper)."""
 
@@ -129,6 +145,7 @@ class RigParameters:
     damper: DamperParameters
     unbalance: UnbalanceParameters
     operation: OperationParameters
+    monitoring: MonitoringParameters
     probes: tuple  # of ProbeParameters
 
     def station_z(self, station: str | float) -> float:
@@ -166,6 +183,7 @@ class RigParameters:
 SECTIONS = {
     "rotor": RotorParameters, "supports": SupportParameters, "bearing": BearingParameters,
     "damper": DamperParameters, "unbalance": UnbalanceParameters, "operation": OperationParameters,
+    "monitoring": MonitoringParameters,
 }
 _TUPLE_LENGTHS = {("supports", "stiffness"): 3, ("supports", "damping"): 3, ("operation", "speed_range"): 2}
 
@@ -266,6 +284,13 @@ def _cross_checks(p: RigParameters) -> None:
     if b.outer_race_radius <= b.inner_race_radius:
         raise ParameterError(f"parameter bearing.outer_race_radius = {b.outer_race_radius:g} m must exceed "
                              f"bearing.inner_race_radius = {b.inner_race_radius:g} m")
+    m = p.monitoring
+    if not m.zone_ab < m.zone_bc < m.zone_cd:
+        raise ParameterError(f"parameters monitoring.zone_ab, zone_bc, zone_cd = {m.zone_ab:g}, {m.zone_bc:g}, "
+                             f"{m.zone_cd:g} um (r/min)^0.5 must be increasing")
+    if not m.alert < m.danger:
+        raise ParameterError(f"parameter monitoring.danger = {m.danger:g} m must exceed monitoring.alert = "
+                             f"{m.alert:g} m")
     names = [probe.name for probe in p.probes]
     if len(set(names)) != len(names):
         raise ParameterError(f"parameter probes: names must be unique, got {names}")
@@ -329,6 +354,14 @@ def read_yaml(path: str | Path) -> dict:
     if not isinstance(data, dict):
         raise ParameterError(f"parameter file {path} must hold a mapping of sections, got {type(data).__name__}")
     return data
+
+
+def with_default_sections(data: Mapping) -> dict:
+    """``data`` with every section it lacks taken from the shipped Table 1 rig: for rig
+    parameters stored in a recording made before that section existed (e.g. ``monitoring``),
+    so an old recording stays readable. A parameter file given by a user is not completed."""
+    defaults = read_yaml(DEFAULT_CONFIG)
+    return {**{k: v for k, v in defaults.items() if k not in data}, **data}
 
 
 def load_parameters(source: str | Path | Mapping | None = None,
