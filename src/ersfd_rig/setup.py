@@ -28,6 +28,7 @@ setup(
             'ramp_controller = ersfd_rig.nodes.ramp_controller:main',
             'analysis = ersfd_rig.nodes.analysis:main',
             'recorder = ersfd_rig.nodes.recorder:main',
+            'foxglove_bridge = ersfd_rig.nodes.foxglove_bridge:main',
         ],
     },
 )

@@ -42,8 +42,9 @@ class NodeSpec:
 
 def rig_nodes(rig_file: str | None, overrides: list[str], damper_type: str = "", *, simulator: dict | None = None,
               ramp_controller: dict | None = None, analysis: dict | None = None,
-              recorder: dict | None = None) -> list[NodeSpec]:
-    """The node set of a run-up: simulator, ramp_controller, analysis (and recorder if given).
+              recorder: dict | None = None, bridge: dict | None = None) -> list[NodeSpec]:
+    """The node set of a run-up: simulator, ramp_controller, analysis (and recorder, Foxglove
+    bridge if given).
 
     ``rig_file``/``overrides``/``damper_type`` go to every node that loads the rig; the dicts add
     node parameters. The ramp controller runs on sim time (/clock from the simulator); the
@@ -57,6 +58,8 @@ def rig_nodes(rig_file: str | None, overrides: list[str], damper_type: str = "",
              NodeSpec("analysis", "analysis", {**rig, **(analysis or {})})]
     if recorder is not None:
         specs.append(NodeSpec("recorder", "recorder", dict(recorder)))
+    if bridge is not None:
+        specs.append(NodeSpec("foxglove_bridge", "foxglove_bridge", dict(bridge)))
     return specs
 
 

@@ -56,6 +56,8 @@ def register(subparsers) -> None:
                         help="serve the Rerun views live on 127.0.0.1 (connect a viewer to the printed address)")
     parser.add_argument("--port", type=int, default=9876, help="port of the live Rerun server (default 9876)")
     parser.add_argument("--no-report", action="store_true", help="do not write the report from the recording")
+    parser.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                        help="also serve the live topics to Foxglove on ws://127.0.0.1:PORT (default port 8765)")
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
@@ -78,16 +80,19 @@ class RunUpOptions:
     serve: bool = False
     port: int = 9876
     report: bool = True
+    foxglove: int | None = None          # port of a live Foxglove server (None: none)
     progress: bool = False
     node_parameters: dict = field(default_factory=dict)   # node name -> extra ROS parameters
 
 
 def run(args):
+    if args.foxglove is not None and not 0 < args.foxglove <= 65535:
+        raise CommandError(f"--foxglove = {args.foxglove}; the port must be in [1, 65535]", exit_code=2)
     options = RunUpOptions(config=args.config, overrides=list(args.overrides), damper=args.damper,
                            start=args.start, end=args.end, rate=args.rate, dwell=args.dwell,
                            real_time_factor=args.real_time_factor, output=args.output,
                            record=not args.no_record, views=not args.no_views, serve=args.serve, port=args.port,
-                           report=not args.no_report, progress=sys.stderr.isatty() and not args.json)
+                           report=not args.no_report, foxglove=args.foxglove, progress=sys.stderr.isatty() and not args.json)
     return execute(options)
 
 
@@ -291,7 +296,8 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
                   "rerun_port": int(options.port), **extra.get("analysis", {})},
         recorder={"output": str(run_dir / "recording"),
                   "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"],
-                  **extra.get("recorder", {})} if options.record else None)
+                  **extra.get("recorder", {})} if options.record else None,
+        bridge=None if options.foxglove is None else {"port": int(options.foxglove), **extra.get("foxglove_bridge", {})})
     return NodeSet(specs, run_dir / "logs")
 
 
@@ -306,6 +312,9 @@ def _drive(nodes, goal, options: RunUpOptions):
         nodes.start()
         client = RunUpClient()
         client.wait_until_ready(STARTUP_TIMEOUT, recorder=options.record, check=nodes.check)
+        if options.foxglove is not None:
+            print(f"foxglove live at ws://127.0.0.1:{options.foxglove} (Foxglove: Open connection, Foxglove WebSocket; "
+                  f"layout docs/foxglove_layout.json)", file=sys.stderr)
         if options.serve:
             print(f"rerun views live at rerun+http://127.0.0.1:{options.port}/proxy "
                   f"(connect with: rerun --connect rerun+http://127.0.0.1:{options.port}/proxy)", file=sys.stderr)

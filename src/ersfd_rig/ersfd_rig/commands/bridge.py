@@ -1,0 +1,43 @@
+"""``ersfd-rig bridge``: serve the rig's live ROS topics to Foxglove over its WebSocket protocol.
+
+Runs the :mod:`~ersfd_rig.nodes.foxglove_bridge` node in this process on the environment's
+ROS_DOMAIN_ID until Ctrl-C. Open Foxglove, "Open connection", Foxglove WebSocket,
+``ws://127.0.0.1:8765``, and load ``docs/foxglove_layout.json`` for the rig's panels.
+Loopback only unless ``--host`` says otherwise (e.g. ``--host 0.0.0.0`` for every interface).
+"""
+from __future__ import annotations
+
+from ersfd_rig.commands.common import CommandError
+
+
+def register(subparsers) -> None:
+    from ersfd_rig.nodes.foxglove_bridge import DEFAULT_HOST, DEFAULT_PORT
+
+    parser = subparsers.add_parser(
+        "bridge", help="serve the live ROS topics to Foxglove (foxglove.websocket.v1, CDR + ros2msg schemas)",
+        description="Serve every ROS topic of the rig, with its ros2msg schema and CDR messages, on a "
+                    "Foxglove WebSocket server until interrupted. Start it beside a running rig "
+                    "(or use `ersfd-rig run-up --foxglove`).")
+    parser.add_argument("--host", default=DEFAULT_HOST, help=f"address to listen on (default {DEFAULT_HOST}, loopback)")
+    parser.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"TCP port, 0 = any free one (default {DEFAULT_PORT})")
+    parser.add_argument("--topics", nargs="+", metavar="TOPIC", default=None, help="serve only these topics (default: all)")
+    parser.set_defaults(func=run)
+
+
+def ros_arguments(host: str, port: int, topics: list[str] | None) -> list[str]:
+    """The node's ``--ros-args`` for these options (also what run-up gives the bridge process)."""
+    if not 0 <= port <= 65535:
+        raise CommandError(f"--port = {port}; must be in [0, 65535]", exit_code=2)
+    if not host:
+        raise CommandError("--host is empty; give an address, e.g. 127.0.0.1", exit_code=2)
+    args = ["--ros-args", "-p", f"host:={host}", "-p", f"port:={port}"]
+    if topics:
+        args += ["-p", "topics:=[" + ",".join(f"'{t}'" for t in topics) + "]"]
+    return args
+
+
+def run(args) -> int:
+    from ersfd_rig.nodes._common import run as run_node
+    from ersfd_rig.nodes.foxglove_bridge import FoxgloveBridge
+
+    return run_node(FoxgloveBridge, ["ersfd-rig-bridge", *ros_arguments(args.host, args.port, args.topics)])
