@@ -173,6 +173,7 @@ class RunUpAnalyzer:
         self.first_sequence: int | None = None   # sequence of the first block fed since reset
         self.last_sequence: int | None = None
         self._last_vectors: np.ndarray | None = None
+        self._last_omega: float | None = None
         self.revolutions = 0
         self.blocks_received = 0
         self.blocks_lost = 0
@@ -229,10 +230,16 @@ class RunUpAnalyzer:
                 acc[2] += v
         self.revolutions += int(omega.size)
         self._last_vectors = vectors[-1]
+        self._last_omega = float(omega[-1])
 
     def latest_1x(self) -> np.ndarray | None:
         """(n_channels,) 1X amplitude, m 0-peak, of the last completed revolution (None: none yet)."""
         return None if self._last_vectors is None else np.abs(self._last_vectors[:, 0])
+
+    def latest_revolution(self) -> tuple[float, np.ndarray] | None:
+        """(mean speed rad/s, complex vectors (n_channels, orders) m 0-peak) of the last completed
+        revolution (None: none yet); vectors[:, 0] is 1X, [:, 1] 2X."""
+        return None if self._last_vectors is None else (self._last_omega, self._last_vectors)
 
     def curve(self) -> tuple[np.ndarray, tuple[ChannelCurve, ...]]:
         """(speeds rad/s ascending, per-channel curves) accumulated so far."""

@@ -26,6 +26,13 @@ Publishes
     the run's block counts (``blocks_received``, ``blocks_lost``, ``samples_received``,
     ``first_sequence``, ``last_sequence``, ``revolutions``) since the curve started, and
     ``rejected_blocks``: probe or force blocks dropped as malformed (each logged), since start.
+    Also every ``diagnostics_period`` wall s (default 1): a status ``probe <channel>`` per probe
+    channel with its overall and 1X levels, speed and ISO 7919 / 20816 zone with the API 670
+    alarm (``analysis.probe_monitor``, limits from the rig file's ``monitoring``), STALE when no
+    probe block came for ``stale_after`` wall s (default 2, so within 3 s).
+    ``order_tracking`` (sensor_msgs/JointState, with ``standard_topics``, default on): the 1X and
+    2X amplitude [um pk-pk] and phase lag [deg] of every channel and the speed [rpm] of the last
+    completed revolution, as named numbers (``nodes.monitoring``), with each curve update.
 Views
     With ``rrd_path`` set, the Rerun views of the run (Bode with theory, polar, orbits, cascade,
     waveforms, forces, contact) are written there as the run goes, and finished on shutdown;
@@ -42,17 +49,22 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
+from sensor_msgs.msg import JointState
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, CriticalSpeed,
                             ProbeBlock, ProbeCurve, SpeedSetpoint, TheoryCurve)
 from ersfd_rig.analysis.order_tracking import compile_kernels
+from ersfd_rig.analysis.probe_monitor import ProbeMonitor
 from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
 from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData, SetpointSample
 from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import StationRoots, TheoryCurves, theory_curves
+from ersfd_rig.analysis.vibration_zones import ZoneLimits
+from ersfd_rig.nodes import monitoring
 from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, create_draining_subscription, declare,
                                      declare_rig, float_array, freeze_startup_objects, run, time_msg)
 from ersfd_rig.physics import linear
@@ -127,6 +139,8 @@ class Analysis(Node):
                                     views=self.views,
                                     curve_only=self.views is None)   # nothing here reads orbits or spectra
         self.analyzer = self.session.analyzer
+        self.monitor = ProbeMonitor(self.channel_names, ZoneLimits.from_parameters(self.params.monitoring))
+        self._order_names = monitoring.order_tracking_names(self.channel_names)
         compile_kernels()   # before the probe subscription exists, so no block waits for numba
         self._create_interfaces()
         self._publish_if_new()
@@ -151,6 +165,12 @@ class Analysis(Node):
         serve = declare(self, "rerun_serve", False, "also serve the views live on 127.0.0.1:rerun_port",
                         read_only=True)
         port = declare(self, "rerun_port", 9876, "port of the live Rerun server", 1, 65535, read_only=True)
+        self.standard_topics = declare(self, "standard_topics", True, "also publish order_tracking "
+                                       "(sensor_msgs/JointState) for tools without ersfd_msgs", read_only=True)
+        self.diagnostics_period = declare(self, "diagnostics_period", 1.0, "wall time between probe "
+                                          "diagnostics, s", 0.05, 60.0, read_only=True)
+        self.stale_after = declare(self, "stale_after", 2.0, "wall time without probe blocks after which a probe "
+                                   "is STALE, s", 0.1, 60.0)
         if points and not 0.0 < lo < hi:
             raise ValueError(f"parameters theory_speed_min = {lo:g}, theory_speed_max = {hi:g} rad/s: "
                              "need 0 < min < max")
@@ -191,6 +211,10 @@ class Analysis(Node):
         self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, LATCHED_QOS)
         create_draining_subscription(self, BearingForces, "bearing_forces", self._on_forces, PROBE_QOS)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATE_QOS)
+        self.order_pub = (self.create_publisher(JointState, "order_tracking", STATE_QOS)
+                          if self.standard_topics else None)
+        self._probe_diagnostics_timer = self.create_timer(self.diagnostics_period, self._publish_probe_diagnostics,
+                                                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._dirty = True
         self._next_publish = 0.0
         self._bad_blocks = 0
@@ -204,6 +228,8 @@ class Analysis(Node):
             if p.name == "curve_period":
                 self._timer.timer_period_ns = int(p.value * 1e9)
                 self.curve_period = float(p.value)
+            elif p.name == "stale_after":
+                self.stale_after = float(p.value)
             elif p.name == "update_period":
                 self._update_timer.timer_period_ns = int(max(p.value, 1e-3) * 1e9)
                 self.update_period = float(p.value)
@@ -211,11 +237,16 @@ class Analysis(Node):
 
     def _on_probes(self, msg: ProbeBlock) -> None:
         try:
-            done = self.session.feed_block(ProbeBlockData.from_message(msg))
+            block = ProbeBlockData.from_message(msg)
+            done = self.session.feed_block(block)
         except ValueError as exc:
             self._reject(str(exc))
             return
+        if block.n:
+            self.monitor.feed_block(block.t0, block.sample_rate, block.displacements, block.shaft_speeds,
+                                    time.monotonic())
         if done:
+            self.monitor.feed_revolution(self.analyzer.latest_revolution()[1][:, 0])
             self._dirty = True
             self._publish_update()   # due ones now, not after the batch: the views' work per block must not delay it
 
@@ -257,6 +288,18 @@ class Analysis(Node):
             return
         self.update_pub.publish(update_message(update))
         self._next_update = now + self.update_period
+        latest = self.analyzer.latest_revolution()
+        if self.order_pub is not None and latest is not None:
+            self.order_pub.publish(monitoring.order_tracking(self._order_names, round(update.t_end * 1e9), *latest))
+
+    def _publish_probe_diagnostics(self) -> None:
+        """One status per probe channel: zone, levels, or STALE (1 Hz of wall time by default)."""
+        stale_after = self.stale_after
+        statuses = [monitoring.probe_status(ch, stale_after)
+                    for ch in self.monitor.status(time.monotonic(), stale_after)]
+        msg = DiagnosticArray(status=statuses)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(msg)
 
     def _publish_if_new(self, force: bool = False) -> None:
         now = time.monotonic()

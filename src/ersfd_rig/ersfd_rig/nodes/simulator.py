@@ -21,6 +21,16 @@ Publishes, per block of ``block_duration`` simulated seconds:
     F_t (eq. 10-11), eccentricity, whirl rate, ring contact state, rub and the running count of
     rub events (rising edges of the 10 kHz contact flag).
 
+With ``standard_topics`` (default on), the same data in standard types for tools without
+ersfd_msgs (``nodes.monitoring``): ``forces/support1`` .. ``forces/support3`` and
+``forces/damper_film`` (geometry_msgs/WrenchStamped, N, the last sample of each BearingForces
+block, frame ids ``support1`` .. ``support3``, ``damper``) and ``probe_voltages``
+(sensor_msgs/JointState: per channel the probe output gap_voltage - sensitivity x displacement
+[V], mean over the block, with every RigState). ``/diagnostics`` (diagnostic_msgs/DiagnosticArray)
+every ``diagnostics_period`` wall s (default 1): ``simulator`` (integrator status, achieved vs
+requested real-time factor, lag behind the pace) and ``damper`` (eccentricity ratio, ring contact
+state, rub events; WARN while rubbing or after a new rub event).
+
 Subscribes ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint): omega ramps at ``acceleration`` towards
 ``speed`` and holds it. ``acceleration = 0`` (beyond the message's "> 0") means *hold the speed
 the rig has when the set-point arrives* (the ramp controller's cancel). Invalid set-points
@@ -47,10 +57,16 @@ import traceback
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState
+
 from ersfd_msgs.msg import BearingForces, ProbeBlock, RigState, SpeedSetpoint
+from ersfd_rig.nodes import monitoring
 from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, declare, declare_rig, duration_msg,
                                      finite, finite_array, float_array, run, time_msg)
 from ersfd_rig.physics.integrator import (DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation,
@@ -62,6 +78,9 @@ FRAME_ID = "rig"
 RATE_WINDOW = 1.0  # s (wall), window of the achieved real-time factor
 MAX_LAG = 0.1      # s (wall): further behind the pace than this, the pace restarts (no catch-up burst)
 STATE_MAX_WALL = 0.1  # s (wall): below real time RigState still comes this often (a block permitting)
+WRENCH_TOPICS = ("support1", "support2", "support3", "damper_film")   # forces/<name>
+WRENCH_FRAMES = ("support1", "support2", "support3", "damper")
+RTF_WARN = 0.9       # achieved / requested real-time factor below this: simulator WARN
 
 
 class Cadence:
@@ -119,6 +138,10 @@ class Simulator(Node):
                         "initial_speed)", read_only=True)
         rtol = declare(self, "rtol", DEFAULT_RTOL, "integrator relative tolerance", 1e-12, 1e-3, read_only=True)
         seed = declare(self, "seed", 0, "seed of the probe noise", 0, 2**31 - 1, read_only=True)
+        self.standard_topics = declare(self, "standard_topics", True, "also publish forces/* (WrenchStamped) and "
+                                  "probe_voltages (JointState) for tools without ersfd_msgs", read_only=True)
+        self.diagnostics_period = declare(self, "diagnostics_period", 1.0, "wall time between diagnostics, s",
+                                          0.05, 60.0, read_only=True)
         self.samples_per_block = self._samples_per_block(self.sample_rate, self.block_duration)
         if start not in ("rest", "orbit"):
             raise ValueError(f"parameter start = {start!r}; allowed: rest, orbit")
@@ -160,6 +183,16 @@ class Simulator(Node):
         self.force_pub = self.create_publisher(BearingForces, "bearing_forces", PROBE_QOS)
         self.state_pub = self.create_publisher(RigState, "rig_state", STATE_QOS)
         self.clock_pub = self.create_publisher(Clock, "/clock", STATE_QOS)
+        self.wrench_pubs = self.voltage_pub = None
+        if self.standard_topics:
+            self.wrench_pubs = [self.create_publisher(WrenchStamped, f"forces/{name}", STATE_QOS)
+                                for name in WRENCH_TOPICS]
+            self.voltage_pub = self.create_publisher(JointState, "probe_voltages", STATE_QOS)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATE_QOS)
+        self._health = dict(status=RigState.STATUS_IDLE, message="", eps=0.0, contact=0, events=0, lag=0.0)
+        self._reported_events = 0
+        self.create_timer(self.diagnostics_period, self._publish_diagnostics,
+                          clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, LATCHED_QOS)
         self._stop = threading.Event()
         self._pace_reset = threading.Event()
@@ -243,6 +276,7 @@ class Simulator(Node):
             rtf = self.real_time_factor
             if rtf > 0:
                 delay = wall0 + (self.sim.time - sim0) / rtf - time.monotonic()
+                self._health["lag"] = max(0.0, -delay)
                 if delay > 0:
                     self._stop.wait(delay)
                 elif delay < -MAX_LAG:   # starved: run on from here instead of flooding to catch up
@@ -270,6 +304,10 @@ class Simulator(Node):
             self.clock_pub.publish(Clock(clock=time_msg(round(t_end * 1e9))))
         if self._state_cadence.due(t_end):
             self._publish_state(RigState.STATUS_RUNNING, "", chunk)
+            if self.voltage_pub is not None:
+                pm = self.probe_model
+                volts = np.asarray(pm.gap_voltages) - np.asarray(pm.sensitivities) * x.mean(axis=1)
+                self.voltage_pub.publish(monitoring.named_values(pm.channel_names, volts, round(t_end * 1e9), FRAME_ID))
 
     def _publish_forces(self, chunk, t_end: float) -> None:
         """Sample this chunk's forces every ``1 / force_rate`` s of simulated time (one grid across
@@ -301,7 +339,16 @@ class Simulator(Node):
         self._contact_events = int(events[-1])
         if self._forces and self._force_cadence.due(t_end):
             self.force_pub.publish(self._force_message())
+            if self.wrench_pubs is not None:
+                self._publish_wrenches(self._forces[-1])
             self._forces = []
+
+    def _publish_wrenches(self, last: dict) -> None:
+        """The last force sample of a block as one WrenchStamped per support and for the film."""
+        stamp = round(float(last["t"][-1]) * 1e9)
+        forces = [tuple(last["support"][-1, i]) for i in range(3)] + [(last["fx"][-1], last["fy"][-1])]
+        for pub, frame, (fx, fy) in zip(self.wrench_pubs, WRENCH_FRAMES, forces):
+            pub.publish(monitoring.wrench(frame, stamp, fx, fy))
 
     def _force_message(self) -> BearingForces:
         """The BearingForces block of the samples gathered since the last one."""
@@ -343,8 +390,40 @@ class Simulator(Node):
         if chunk is not None:
             msg.contact_state = int(chunk.film_state[-1])
             msg.eccentricity_ratio = finite(chunk.film_eps[-1])
+        self._health.update(status=status, message=message, eps=msg.eccentricity_ratio, contact=msg.contact_state,
+                            events=self._contact_events, rtf=msg.real_time_factor, sim_time=self.sim.time)
         msg.header.stamp = self.get_clock().now().to_msg()
         self.state_pub.publish(msg)
+
+    def _publish_diagnostics(self) -> None:
+        """``simulator`` and ``damper`` statuses (every ``diagnostics_period`` of wall time)."""
+        h = dict(self._health)
+        names = {v: k.removeprefix("STATUS_").lower() for k, v in vars(RigState).items() if k.startswith("STATUS_")}
+        requested, achieved = self.real_time_factor, h.get("rtf", 0.0)
+        if h["status"] in (RigState.STATUS_DIVERGED, RigState.STATUS_ERROR):
+            level, text = DiagnosticStatus.ERROR[0], f"integration stopped: {h['message']}"
+        elif h["status"] == RigState.STATUS_RUNNING and requested > 0 and achieved < RTF_WARN * requested:
+            level, text = DiagnosticStatus.WARN[0], (f"behind real time: factor {achieved:.2f} of {requested:g} "
+                                                    f"requested, lag {h['lag']:.2f} s")
+        else:
+            level, text = DiagnosticStatus.OK[0], f"{names.get(h['status'], h['status'])}, real-time factor {achieved:.2f}"
+        simulator = monitoring.status("simulator", level, text, {
+            "status": names.get(h["status"], h["status"]), "sim_time_s": float(h.get("sim_time", 0.0)),
+            "real_time_factor": float(achieved), "real_time_factor_requested": float(requested),
+            "lag_s": float(h["lag"]), "blocks_published": self.blocks_published})
+        new_events = h["events"] - self._reported_events
+        self._reported_events = h["events"]
+        contact = monitoring.CONTACT_STATES[h["contact"]] if h["contact"] < 4 else str(h["contact"])
+        rubbing = bool(self._last_contact)
+        level = DiagnosticStatus.WARN[0] if rubbing or new_events else DiagnosticStatus.OK[0]
+        text = ("rubbing the housing" if rubbing else f"{new_events} new rub events" if new_events
+                else f"eccentricity ratio {h['eps']:.3f}, ring {contact}")
+        damper = monitoring.status("damper", level, text, {
+            "type": self.params.damper.type, "eccentricity_ratio": float(h["eps"]), "contact_state": contact,
+            "rub": rubbing, "rub_events": h["events"], "rub_events_since_last": new_events})
+        msg = DiagnosticArray(status=[simulator, damper])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(msg)
 
     def close(self) -> None:
         """Stop the integration thread (called before the node is destroyed)."""

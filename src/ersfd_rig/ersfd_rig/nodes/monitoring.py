@@ -1,0 +1,95 @@
+"""Standard-type messages (common_interfaces only) for monitoring tools, built from the rig's data.
+
+Tools that know only the standard ROS messages (Foxglove, PlotJuggler, plant monitoring
+gateways) read these; docs/topics.md lists every topic and why each type was chosen:
+
+- ``geometry_msgs/WrenchStamped``: a force of one support or of the damper film on the shaft [N];
+- ``sensor_msgs/JointState`` as *named plain numbers*: ``name[i]`` says what ``position[i]`` is,
+  with its unit in the name (``damper_x/amplitude_1x_um_pp``); velocity and effort are empty.
+  It is the one common_interfaces message with a header, a name per value and float64 values,
+  and PlotJuggler and Foxglove both plot its entries by name/index without a custom parser;
+- ``diagnostic_msgs/DiagnosticArray``: per-probe vibration zones, damper, simulator, data path.
+
+Levels are diagnostic_msgs/DiagnosticStatus's: OK, WARN, ERROR, STALE.
+"""
+from __future__ import annotations
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState
+
+from ersfd_rig.nodes._common import finite, time_msg
+
+HARDWARE_ID = "ersfd_rig"
+RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+ORDER_FIELDS = ("amplitude_1x_um_pp", "phase_1x_deg", "amplitude_2x_um_pp", "phase_2x_deg")
+"""Per channel, in this order, the entries of an ``order_tracking`` JointState; then ``speed_rpm``."""
+CONTACT_STATES = ("suspension", "inner_bosses", "outer_bosses", "both_bosses")
+"""BearingForces contact_state values 0..3 by name."""
+
+
+def wrench(frame_id: str, stamp_ns: int, fx: float, fy: float) -> WrenchStamped:
+    """A planar force (fx, fy) [N] on the shaft at ``frame_id`` (rig axes), stamped ``stamp_ns``."""
+    msg = WrenchStamped()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = time_msg(stamp_ns)
+    msg.wrench.force.x, msg.wrench.force.y = finite(fx), finite(fy)
+    return msg
+
+
+def order_tracking_names(channel_names) -> list[str]:
+    """The ``name`` array of an ``order_tracking`` message (fixed for a rig)."""
+    return [f"{c}/{f}" for c in channel_names for f in ORDER_FIELDS] + ["speed_rpm"]
+
+
+def order_tracking(names: list[str], stamp_ns: int, speed: float, vectors) -> JointState:
+    """Named 1X/2X numbers of one revolution: per channel amplitude [um pk-pk] = 2 |V| 1e6 and phase
+    lag [deg] = -arg V in [0, 360) of the complex 0-peak vectors ``vectors`` (C, 2) [m], then the
+    revolution's mean speed [rpm] from ``speed`` [rad/s]."""
+    values = []
+    for v1, v2 in vectors[:, :2]:
+        for v in (v1, v2):
+            values += [2e6 * abs(v), math.degrees(-math.atan2(v.imag, v.real)) % 360.0]
+    values.append(speed * RPM_PER_RAD_S)
+    msg = JointState(name=names, position=[finite(v) for v in values])
+    msg.header.stamp = time_msg(stamp_ns)
+    return msg
+
+
+def named_values(names: list[str], values, stamp_ns: int, frame_id: str = "") -> JointState:
+    """``values[i]`` named ``names[i]`` (e.g. probe voltages [V] by channel name)."""
+    msg = JointState(name=list(names), position=[finite(v) for v in values])
+    msg.header.stamp = time_msg(stamp_ns)
+    msg.header.frame_id = frame_id
+    return msg
+
+
+def status(name: str, level: int, message: str, values: dict) -> DiagnosticStatus:
+    """A DiagnosticStatus of ``values`` (key -> value, shown as text: floats with 6 significant digits)."""
+    def text(v):
+        return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+    return DiagnosticStatus(level=bytes([level]), name=name, hardware_id=HARDWARE_ID, message=message,
+                            values=[KeyValue(key=k, value=text(v)) for k, v in values.items()])
+
+
+def probe_status(ch, stale_after: float) -> DiagnosticStatus:
+    """The status of one probe channel (``analysis.probe_monitor.ChannelStatus``): zone and levels."""
+    name = f"probe {ch.name}"
+    if ch.severity is None:
+        return status(name, DiagnosticStatus.STALE[0], "no probe data yet", {"zone": "", "age_s": ""})
+    s = ch.severity
+    values = {"zone": s.zone, "alarm": s.alarm or "none", "overall_um_pp": 1e6 * ch.overall_pp,
+              "amplitude_1x_um_pp": "" if ch.amplitude_1x_pp is None else 1e6 * ch.amplitude_1x_pp,
+              "phase_1x_deg": "" if ch.phase_1x is None else math.degrees(ch.phase_1x),
+              "speed_rpm": ch.speed * RPM_PER_RAD_S,
+              "boundary_ab_um_pp": 1e6 * s.boundaries[0], "boundary_bc_um_pp": 1e6 * s.boundaries[1],
+              "boundary_cd_um_pp": 1e6 * s.boundaries[2], "age_s": ch.age}
+    text = (f"zone {s.zone}" + (f", {s.alarm}" if s.alarm else "") +
+            f": {1e6 * ch.overall_pp:.1f} um pk-pk at {ch.speed * RPM_PER_RAD_S:.0f} rpm")
+    if ch.stale:
+        return status(name, DiagnosticStatus.STALE[0], f"no probe data for {ch.age:.1f} s (> {stale_after:g} s); "
+                      f"last {text}", values)
+    return status(name, s.level, text, values)
