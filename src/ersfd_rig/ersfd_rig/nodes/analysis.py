@@ -29,7 +29,7 @@ Publishes
     Also every ``diagnostics_period`` wall s (default 1): a status ``probe <channel>`` per probe
     channel with its overall and 1X levels, speed and ISO 7919 / 20816 zone with the API 670
     alarm (``analysis.probe_monitor``, limits from the rig file's ``monitoring``), STALE when no
-    probe block came for ``stale_after`` wall s (default 2, so within 3 s).
+    probe block came for ``stale_after`` wall s (default 1.5, so STALE within 2.5 s).
     ``order_tracking`` (sensor_msgs/JointState, with ``standard_topics``, default on): the 1X and
     2X amplitude [um pk-pk] and phase lag [deg] of every channel and the speed [rpm] of the last
     completed revolution, as named numbers (``nodes.monitoring``), with each curve update.
@@ -169,7 +169,7 @@ class Analysis(Node):
                                        "(sensor_msgs/JointState) for tools without ersfd_msgs", read_only=True)
         self.diagnostics_period = declare(self, "diagnostics_period", 1.0, "wall time between probe "
                                           "diagnostics, s", 0.05, 60.0, read_only=True)
-        self.stale_after = declare(self, "stale_after", 2.0, "wall time without probe blocks after which a probe "
+        self.stale_after = declare(self, "stale_after", 1.5, "wall time without probe blocks after which a probe "
                                    "is STALE, s", 0.1, 60.0)
         if points and not 0.0 < lo < hi:
             raise ValueError(f"parameters theory_speed_min = {lo:g}, theory_speed_max = {hi:g} rad/s: "
