@@ -468,6 +468,22 @@ class Simulation(BatchSimulation):
                          max_step=max_step)
         self.params = params
 
+    def change_parameters(self, params: RigParameters) -> None:
+        """Go on from :attr:`time` with the rig ``params`` and the present state (q, q_dot, speed):
+        a fault that changes the rig suddenly (unbalance, clearance, oil viscosity). The rotor's
+        structure (mass, inertia, supports) may change too; the state is kept as it is."""
+        if not isinstance(params, RigParameters):
+            raise ParameterError(f"params = {params!r} must be RigParameters (use load_parameters)")
+        st = self._stepper
+        t = self.time
+        if st.st[0, kn.ST_T] > t:   # the last step overshot the chunk end: the state exactly at t
+            kn.restep(st.rp[0], st.fp[0], st.pr[0], st.st[0], st.yold[0], t, st.y[0])
+        rp, _, film = rig_vector(params)
+        st.rp[0], st.fp[0] = rp, film.vector
+        st._restart(0, t)
+        self.params = params
+        self.rigs = (params,)
+
     @property
     def speed(self) -> tuple[float, float, float]:
         """(omega [rad/s], alpha [rad/s^2], phi [rad]) at :attr:`time`."""

@@ -1,0 +1,139 @@
+"""Faults a run can have injected, so a monitoring system's alarms meet a known cause.
+
+A fault is written as ``KIND[:key=value,...][@time=S | @speed=W]``:
+
+``blade_loss:delta=D,angle=A``
+    a piece leaves the rotor: an unbalance ``D`` [kg m] at ``A`` [deg] from the keyphasor mark
+    is added to the rig's (vector sum with ``unbalance.delta`` at ``unbalance.phase``).
+``rub:clearance=C``
+    the damper's radial clearance drops to ``C`` [m] (e.g. a distorted housing): the journal
+    meets the housing, and the rub contact acts, at a smaller orbit.
+``oil_loss:duration=T``
+    the damper's oil drains: its viscosity mu falls linearly from the rig's value to 0 over
+    ``T`` [s] of simulated time (T = 0: at once), leaving the supports without the film.
+``probe:channel=NAME,mode=stuck|out_of_range[,voltage=V]``
+    a probe channel fails: *stuck* holds the reading it had when the fault came; *out_of_range*
+    reads as if the probe output were ``V`` [V] (default 0 V, an open circuit), far outside the
+    probe's linear range.
+``keyphasor_loss[:duration=T]``
+    the once-per-turn reference stops for ``T`` [s] (default: for good): no shaft angle or speed
+    is published, so the order tracking cannot work; the analysis pauses the curve and says so.
+
+``@time=S`` fires the fault ``S`` [s] of simulated time after the run-up's ramp begins,
+``@speed=W`` when the rig first reaches ``W`` [rad/s] during the ramp (either direction); with
+neither, it fires at once (a fault injected on a running rig).
+"""
+from __future__ import annotations
+
+import cmath
+import math
+from dataclasses import dataclass, field
+
+from .parameters import ParameterError, RigParameters
+
+KINDS = ("blade_loss", "rub", "oil_loss", "probe", "keyphasor_loss")
+_KEYS = {"blade_loss": {"delta": ("kg m", 0.0, 10.0), "angle": ("deg", -360.0, 360.0)},
+         "rub": {"clearance": ("m", 0.0, 0.1)},
+         "oil_loss": {"duration": ("s", 0.0, 1e6)},
+         "probe": {"channel": None, "mode": ("stuck", "out_of_range"), "voltage": ("V", -50.0, 50.0)},
+         "keyphasor_loss": {"duration": ("s", 0.0, 1e6)}}
+_REQUIRED = {"blade_loss": ("delta", "angle"), "rub": ("clearance",), "oil_loss": ("duration",),
+             "probe": ("channel", "mode"), "keyphasor_loss": ()}
+_TRIGGERS = {"time": ("s", 0.0, 1e6), "speed": ("rad/s", 0.0, 1e5)}
+
+
+@dataclass(frozen=True)
+class Fault:
+    """One fault: ``kind``, its ``values`` (numbers in the units above, text for channel/mode),
+    its trigger (``trigger`` "time", "speed" or "" = at once, at ``trigger_value`` s or rad/s) and
+    the ``spec`` it was written as."""
+
+    kind: str
+    values: dict = field(default_factory=dict)
+    trigger: str = ""
+    trigger_value: float = 0.0
+    spec: str = ""
+
+    def describe(self) -> str:
+        v = self.values
+        text = {
+            "blade_loss": lambda: f"blade loss: unbalance {v['delta']:g} kg m added at {v['angle']:g} deg",
+            "rub": lambda: f"rub: damper clearance reduced to {v['clearance']:g} m",
+            "oil_loss": lambda: f"damper oil loss: viscosity to 0 over {v['duration']:g} s",
+            "probe": lambda: f"probe fault: {v['channel']} {v['mode'].replace('_', ' ')}"
+                             + (f" ({v.get('voltage', 0.0):g} V)" if v["mode"] == "out_of_range" else ""),
+            "keyphasor_loss": lambda: "keyphasor lost" + (f" for {v['duration']:g} s" if "duration" in v else ""),
+        }[self.kind]()
+        return text
+
+
+def _number(spec: str, key: str, text: str, unit: str, lo: float, hi: float) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise ParameterError(f"fault {spec!r}: {key} = {text!r} {unit}; allowed: a number in [{lo:g}, {hi:g}] {unit}")
+    return value
+
+
+def parse_fault(spec: str, channel_names=()) -> Fault:
+    """``spec`` (module docstring) as a :class:`Fault`; ParameterError naming what is wrong.
+    ``channel_names``: the rig's probe channels, which a probe fault must name one of."""
+    text = spec.strip()
+    body, _, trigger_text = text.partition("@")
+    kind, _, args = body.partition(":")
+    kind = kind.strip()
+    if kind not in KINDS:
+        raise ParameterError(f"fault {spec!r}: kind {kind!r} unknown; allowed: {', '.join(KINDS)}")
+    values: dict = {}
+    for item in filter(None, (a.strip() for a in args.split(","))):
+        key, sep, value = item.partition("=")
+        allowed = _KEYS[kind]
+        if not sep or key not in allowed:
+            raise ParameterError(f"fault {spec!r}: {item!r} is not KEY=VALUE with a key of {kind}: "
+                                 f"{', '.join(allowed) or 'none'}")
+        rule = allowed[key]
+        if rule is None:
+            if channel_names and value not in channel_names:
+                raise ParameterError(f"fault {spec!r}: channel {value!r} is not a probe channel; allowed: "
+                                     f"{', '.join(channel_names)}")
+            values[key] = value
+        elif isinstance(rule[1], str):
+            if value not in rule:
+                raise ParameterError(f"fault {spec!r}: {key} = {value!r}; allowed: {', '.join(rule)}")
+            values[key] = value
+        else:
+            values[key] = _number(spec, key, value, *rule)
+    missing = [k for k in _REQUIRED[kind] if k not in values]
+    if missing:
+        raise ParameterError(f"fault {spec!r}: {kind} needs {', '.join(f'{k}=...' for k in missing)}")
+    if kind == "rub" and values["clearance"] <= 0.0:
+        raise ParameterError(f"fault {spec!r}: clearance must be > 0 m")
+    trigger, trigger_value = "", 0.0
+    if trigger_text:
+        key, sep, value = trigger_text.partition("=")
+        if not sep or key.strip() not in _TRIGGERS:
+            raise ParameterError(f"fault {spec!r}: trigger {trigger_text!r}; allowed: @time=S (s after the "
+                                 f"ramp begins) or @speed=W (rad/s)")
+        trigger = key.strip()
+        trigger_value = _number(spec, trigger, value.strip(), *_TRIGGERS[trigger])
+    return Fault(kind, values, trigger, trigger_value, text)
+
+
+def faulted_parameters(params: RigParameters, fault: Fault, original: RigParameters,
+                       elapsed: float = 0.0) -> RigParameters | None:
+    """The rig after a physical fault ``elapsed`` s after it fired (None: the fault is not a rig
+    change). ``original``: the rig before any fault (oil loss falls from its viscosity)."""
+    v = fault.values
+    if fault.kind == "blade_loss":
+        u = params.unbalance
+        total = u.delta * cmath.exp(1j * u.phase) + v["delta"] * cmath.exp(1j * math.radians(v["angle"]))
+        return params.replace(**{"unbalance.delta": abs(total), "unbalance.phase": cmath.phase(total)})
+    if fault.kind == "rub":
+        return params.replace(**{"damper.clearance": v["clearance"]})
+    if fault.kind == "oil_loss":
+        T = v["duration"]
+        left = 0.0 if T <= 0 else max(0.0, 1.0 - elapsed / T)
+        return params.replace(**{"damper.viscosity": original.damper.viscosity * left})
+    return None
