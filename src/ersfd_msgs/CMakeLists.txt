@@ -17,6 +17,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TheoryCurve.msg"
   "msg/AmplitudeFrequencyCurve.msg"
   "msg/AmplitudeFrequencyCurveUpdate.msg"
+  "msg/FaultEvent.msg"
+  "srv/InjectFault.srv"
   "action/RunUp.action"
   DEPENDENCIES std_msgs builtin_interfaces action_msgs
 )

@@ -46,6 +46,8 @@ monitoring:                 # vibration severity of the probes' shaft displaceme
   min_speed_rpm: 1000.0     # [r/min] below this speed the boundaries are held at their value here (the standard starts at 1000 r/min)
   alert: 2.5e-4             # [m pk-pk] API 670 alert set-point (first-level alarm), any speed
   danger: 4.0e-4            # [m pk-pk] API 670 danger set-point (shutdown level), any speed
+  probe_ok_min: -18.0       # [V] probe output OK band, low end (API 670 transducer OK check; -24 V supplied probe)
+  probe_ok_max: -2.0        # [V] probe output OK band, high end (0 V: open circuit, outside)
 probes:                     # virtual proximity probes, an X/Y pair per station (not in the paper)
   - name: damper            # station name used in topic fields and channel names
     station: damper         # damper | disk | support1 | support2 | support3, or an axial position z [m]

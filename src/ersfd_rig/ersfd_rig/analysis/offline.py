@@ -33,7 +33,7 @@ import yaml
 
 from ersfd_rig.analysis.run_summary import TheoryPeak, margin_range, summarize, summary_record
 from ersfd_rig.analysis.run_up import RunUpResult
-from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData, SetpointSample, stamp_seconds
+from ersfd_rig.analysis.samples import FaultEventSample, ForceSample, ProbeBlockData, SetpointSample, stamp_seconds
 from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import theory_curves
 from ersfd_rig.physics import linear
@@ -45,6 +45,7 @@ from ersfd_rig.recording import BagReader, RecordingError
 PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
 FORCES_TYPE = "ersfd_msgs/msg/BearingForces"
 SETPOINT_TYPE = "ersfd_msgs/msg/SpeedSetpoint"
+FAULT_TYPE = "ersfd_msgs/msg/FaultEvent"
 CURVE_TYPE = "ersfd_msgs/msg/AmplitudeFrequencyCurve"
 PARAMETERS_KEY = "ersfd_rig.parameters"
 DEFAULT_THEORY_POINTS = 121
@@ -179,7 +180,9 @@ class OfflineAnalysis:
             parameters_from=self.parameters_from, damper_type=self.params.damper.type,
             theory=None if self.theory is None else self.theory.to_dict(),
             contacts=self.session.contacts().to_dict(), rrd=None if self.rrd is None else str(self.rrd),
-            live_curve=None if self.live_check is None else self.live_check.to_dict())
+            live_curve=None if self.live_check is None else self.live_check.to_dict(),
+            faults=[e.to_dict() for e in self.session.faults],
+            keyphasor_lost_blocks=self.session.keyphasor_lost_blocks)
 
     def summary(self) -> dict:
         """The run's figures as the text output, the report and ``analyze --json`` print them
@@ -197,19 +200,21 @@ class _Topics:
     probes: str
     forces: str | None
     setpoints: str | None
+    faults: str | None
 
     @classmethod
     def of(cls, reader: BagReader) -> "_Topics":
         topics = cls(_topic_of_type(reader, PROBE_TYPE, required=True),
                      _topic_of_type(reader, FORCES_TYPE, required=False),
-                     _topic_of_type(reader, SETPOINT_TYPE, required=False))
+                     _topic_of_type(reader, SETPOINT_TYPE, required=False),
+                     _topic_of_type(reader, FAULT_TYPE, required=False))
         if reader.topics[topics.probes].message_count == 0:
             raise RecordingError(f"{reader.path}: topic {topics.probes} has no messages")
         return topics
 
     @property
     def names(self) -> list[str]:
-        return [t for t in (self.probes, self.forces, self.setpoints) if t]
+        return [t for t in (self.probes, self.forces, self.setpoints, self.faults) if t]
 
 
 class _Replay:
@@ -220,6 +225,7 @@ class _Replay:
         self.session: RunUpSession | None = None
         self.live_check: LiveCheck | None = None
         self._pending: list[SetpointSample] = []   # set-points logged before the first probe block
+        self._pending_faults: list[FaultEventSample] = []
 
     def _after_until(self, t: float) -> bool:
         return self.until is not None and t > self.until + 1e-9
@@ -235,6 +241,14 @@ class _Replay:
                 self._pending.append(setpoint)
             else:
                 self.session.feed_setpoint(setpoint)
+        elif topic == self.topics.faults:
+            event = FaultEventSample.from_message(msg)
+            if self._after_until(event.t):
+                return
+            if self.session is None:
+                self._pending_faults.append(event)
+            else:
+                self.session.feed_fault(event)
         elif self.session is not None:
             for sample in ForceSample.from_message(msg):
                 self.session.feed_forces(sample)
@@ -248,6 +262,8 @@ class _Replay:
                                         operating_range=margin_range(self.params.operation.speed_range))
             for setpoint in self._pending:
                 self.session.feed_setpoint(setpoint)
+            for event in self._pending_faults:
+                self.session.feed_fault(event)
         self.session.feed_block(block)
         if self.live is not None and self.live_check is None and t_last >= stamp_seconds(self.live.header) - 1e-6:
             self.live_check = compare_with_live(self.session.result(), self.live)

@@ -10,7 +10,11 @@ the probe blocks and the order tracker's revolutions:
   revolution's mean speed [rad/s];
 - zone A..D, API 670 alarm and diagnostic level from :mod:`~ersfd_rig.analysis.vibration_zones`,
   judged on the overall level at the present speed;
-- stale: no block for ``stale_after`` seconds of wall time (the caller's clock).
+- stale: no block for ``stale_after`` seconds of wall time (the caller's clock);
+- probe not OK (an API 670 monitor's transducer check, ERROR whatever the zone): the output
+  voltage gap_voltage - sensitivity x mean(x) of the newest block outside the OK band, or a flat
+  signal (pk-pk exactly 0) while the shaft turns: a stuck or disconnected probe;
+- reference lost: blocks without shaft speeds (keyphasor lost); the speed is then the last known.
 """
 from __future__ import annotations
 
@@ -38,13 +42,24 @@ class ChannelStatus:
     severity: Severity | None         # None until a block arrived
     age: float | None                 # s (wall) since the newest block; None: never
     stale: bool
+    fault: str = ""                   # why the probe itself is not OK ("" = OK)
+    voltage: float | None = None      # V, output of the newest block (mean)
+    reference_lost: bool = False      # the newest block had no shaft speeds (keyphasor lost)
 
 
 class ProbeMonitor:
     """Follows the probe channels block by block; :meth:`status` judges them."""
 
-    def __init__(self, channel_names: Sequence[str], limits: ZoneLimits, window: float = DEFAULT_WINDOW):
+    def __init__(self, channel_names: Sequence[str], limits: ZoneLimits, window: float = DEFAULT_WINDOW,
+                 gap_voltages=None, sensitivities=None, ok_band: tuple[float, float] | None = None):
+        """``gap_voltages`` [V], ``sensitivities`` [V/m] per channel and the OK band (lo, hi) [V]
+        of the probe output enable the out-of-range check."""
         self.channel_names = tuple(channel_names)
+        self._volts = None if gap_voltages is None else (np.asarray(gap_voltages, float),
+                                                         np.asarray(sensitivities, float))
+        self.ok_band = ok_band
+        self._mean = None
+        self._reference_lost = False
         if not (math.isfinite(window) and window > 0):
             raise ValueError(f"window: must be finite and > 0 s, got {window!r}")
         self.limits = limits
@@ -65,7 +80,11 @@ class ProbeMonitor:
         self._blocks.append((t_end, x.max(axis=1), x.min(axis=1)))
         while self._blocks and self._blocks[0][0] <= t_end - self.window:
             self._blocks.popleft()
-        self._speed = float(np.asarray(shaft_speeds)[-1])
+        speeds = np.asarray(shaft_speeds)
+        self._reference_lost = speeds.size == 0
+        if speeds.size:
+            self._speed = float(speeds[-1])
+        self._mean = x.mean(axis=1)
         self._wall = float(wall_time)
 
     def feed_revolution(self, vectors_1x: np.ndarray) -> None:
@@ -92,6 +111,16 @@ class ProbeMonitor:
                 v = self._vectors[c]
                 amp, phase = 2.0 * abs(v), float(np.mod(-np.angle(v), 2 * np.pi))
             level = None if overall is None else float(overall[c])
-            severity = None if level is None else classify(level, self._speed, self.limits)
-            out.append(ChannelStatus(name, level, amp, phase, self._speed, severity, age, stale))
+            speed = 0.0 if self._speed is None else self._speed
+            severity = None if level is None else classify(level, speed, self.limits)
+            voltage, fault = None, ""
+            if self._volts is not None and self._mean is not None:
+                voltage = float(self._volts[0][c] - self._volts[1][c] * self._mean[c])
+                lo, hi = self.ok_band
+                if not lo <= voltage <= hi:
+                    fault = f"probe output {voltage:.2f} V outside its OK band [{lo:g}, {hi:g}] V"
+            if not fault and level == 0.0 and abs(speed) > 0.0:
+                fault = "flat signal while the shaft turns: probe stuck"
+            out.append(ChannelStatus(name, level, amp, phase, self._speed, severity, age, stale, fault, voltage,
+                                     self._reference_lost))
         return out

@@ -155,12 +155,14 @@ def summarize(result: RunUpResult, w1: float, theory: Mapping[str, TheoryPeak] |
 
 def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, parameters_from: str,
                    damper_type: str, theory: dict | None, contacts: dict | None, rrd: str | None = None,
-                   live_curve: dict | None = None) -> dict:
+                   live_curve: dict | None = None, faults: list | None = None,
+                   keyphasor_lost_blocks: int = 0) -> dict:
     """The run's figures in the one schema that ``analyze --json`` (``summary``), the report
     (``summary.json``, report.md/.html) and every command's text print, for ``s`` and the facts
     of where the run came from: ``source`` (recording path, None: the live analysis node),
     ``theory`` (``TheoryCurves.to_dict()``), ``contacts`` (``ContactSummary.to_dict()``; None: not
-    followed), the views' ``rrd`` path and ``live_curve`` (``LiveCheck.to_dict()``)."""
+    followed), the views' ``rrd`` path, ``live_curve`` (``LiveCheck.to_dict()``), the injected
+    ``faults`` (``FaultEventSample.to_dict()`` each) and the ``keyphasor_lost_blocks``."""
     criticals = []
     for row in s.critical_speeds:
         c, sep = row.critical, row.critical.separation
@@ -189,4 +191,5 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
         "theory": theory, "contacts": contacts,
         "revolutions": s.revolutions, "blocks_received": s.blocks_received,
         "blocks_lost": s.blocks_lost, "rrd": rrd, "live_curve": live_curve,
+        "faults": list(faults or []), "keyphasor_lost_blocks": int(keyphasor_lost_blocks),
     }

@@ -177,6 +177,7 @@ class RunUpAnalyzer:
         self.revolutions = 0
         self.blocks_received = 0
         self.blocks_lost = 0
+        self.blocks_paused = 0                   # blocks without a shaft-angle reference (pause)
         self.samples_received = 0
         self.t_end: float | None = None
 
@@ -198,15 +199,7 @@ class RunUpAnalyzer:
             raise ValueError(f"displacements: has {x.shape[0]} channels, the analyzer was built for "
                              f"{len(self.channel_names)} ({', '.join(self.channel_names)})")
         n = x.shape[1]
-        if sequence is not None:
-            sequence = int(sequence)
-            if self.last_sequence is None:
-                self.first_sequence = sequence
-            elif sequence != self.last_sequence + 1:
-                if sequence > self.last_sequence:
-                    self.blocks_lost += sequence - self.last_sequence - 1
-                self._tracker = self._new_tracker()  # never integrate a revolution across a gap
-            self.last_sequence = sequence
+        self._follow_sequence(sequence)
         t = float(t0) + np.arange(n) / fs
         done = self._tracker.update(t, shaft_angles, shaft_speeds, x)
         self.blocks_received += 1
@@ -216,6 +209,31 @@ class RunUpAnalyzer:
         if len(done):
             self._accumulate(done.omega_mean, done.vectors)
         return len(done)
+
+    def _follow_sequence(self, sequence: int | None) -> None:
+        if sequence is None:
+            return
+        sequence = int(sequence)
+        if self.last_sequence is None:
+            self.first_sequence = sequence
+        elif sequence != self.last_sequence + 1:
+            if sequence > self.last_sequence:
+                self.blocks_lost += sequence - self.last_sequence - 1
+            self._tracker = self._new_tracker()  # never integrate a revolution across a gap
+        self.last_sequence = sequence
+
+    def pause(self, t0: float, sample_rate: float, n: int, sequence: int | None = None) -> None:
+        """A block of ``n`` samples from ``t0`` s at ``sample_rate`` Hz that the order tracking
+        cannot use (no shaft-angle reference: the keyphasor is lost). It is counted as received,
+        not lost; no revolution spans it (the tracker restarts), so the curve pauses."""
+        fs = positive("sample_rate", sample_rate, "Hz")
+        self._follow_sequence(sequence)
+        self._tracker = self._new_tracker()
+        self.blocks_received += 1
+        self.samples_received += int(n)
+        self.blocks_paused += 1
+        if n:
+            self.t_end = float(t0) + (int(n) - 1) / fs
 
     def _accumulate(self, omega: np.ndarray, vectors: np.ndarray) -> None:
         cells = np.floor(omega / self.speed_resolution).astype(np.int64)

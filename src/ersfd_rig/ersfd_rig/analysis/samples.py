@@ -180,3 +180,24 @@ class SetpointSample:
     @property
     def is_spin_up(self) -> bool:
         return self.phase == PHASE_SPIN_UP
+
+
+@dataclass(frozen=True)
+class FaultEventSample:
+    """One ``FaultEvent``: a fault that began (``active``) or ended at ``t`` s, at ``speed`` rad/s."""
+
+    t: float
+    kind: str
+    spec: str
+    description: str
+    speed: float
+    active: bool
+
+    @classmethod
+    def from_message(cls, msg) -> "FaultEventSample":
+        return cls(t=stamp_seconds(msg.header), kind=str(msg.kind), spec=str(msg.spec),
+                   description=str(msg.description), speed=float(msg.speed), active=bool(msg.active))
+
+    def to_dict(self) -> dict:
+        return {"t_s": self.t, "kind": self.kind, "spec": self.spec, "description": self.description,
+                "speed_rad_s": self.speed, "active": self.active}

@@ -169,6 +169,7 @@ class RunUpSession:
         self._ramping = False
         self._spinning_up = False   # a SPIN_UP set-point came last: its speed domain is never shown
         self._recent: deque[ProbeBlockData] = deque(maxlen=RECENT_BLOCKS)
+        self.faults: list = []      # FaultEventSample of the run, in arrival order
         self._reset_speed_domain()
 
     def _reset_speed_domain(self) -> None:
@@ -179,6 +180,8 @@ class RunUpSession:
         self.direction = "run_up"
         self._logged_cells = {d: set() for d in DIRECTIONS}
         self._recent_samples = RecentSamples()   # the last revolutions, for orbits
+        self.keyphasor_lost = False              # the newest block had no shaft-angle reference
+        self.keyphasor_lost_blocks = 0
         self._cascade = Segmenter()    # (t, omega, displacements) cut into cascade segments
         # direction -> cells that may hold a curve point not yet logged (see _publish_closed_cells)
         self._cells_pending = {d: set() for d in DIRECTIONS}
@@ -197,14 +200,34 @@ class RunUpSession:
             self.pairs = block.pairs()
             if self.views is not None:
                 self.views.start(self)
-        if block.n and not self.curve_only:
+        if block.n and block.shaft_angles.size:
+            self.keyphasor_lost = False
+        if block.n and not self.curve_only and block.shaft_angles.size:
             kept = self._keep_history(block)
             if self.views is not None and kept is not None:
                 self.views.waveforms(self, *kept)
+        if block.n and block.shaft_angles.size == 0:
+            return self._pause(block)
         self._recent.append(block)
         if self.curve_start is not None and block.t0 < self.curve_start:
             return 0     # before the measured ramp began
         return self._feed_speed_domain(block)
+
+    def _pause(self, block: ProbeBlockData) -> int:
+        """A block without shaft angles and speeds (the keyphasor is lost): no order tracking is
+        possible, so the analyzers count it and restart after it (the curve pauses); orbits and
+        the cascade restart too. ``keyphasor_lost`` says why until a block with angles comes."""
+        self.keyphasor_lost_blocks += 1
+        self.keyphasor_lost = True
+        if self.curve_start is None or block.t0 >= self.curve_start:
+            self.analyzer.pause(block.t0, block.sample_rate, block.n, block.sequence)
+            if not self.curve_only:
+                for analyzer in self.directional.values():
+                    analyzer.pause(block.t0, block.sample_rate, block.n, block.sequence)
+        self._last_sequence = block.sequence
+        self._recent_samples.clear()
+        self._cascade = Segmenter()
+        return 0
 
     @property
     def _show_speed_domain(self) -> bool:
@@ -248,6 +271,12 @@ class RunUpSession:
         if self.views is not None:
             self._publish_closed_cells(block, analyzer.last_revolutions if new else None)
         return done
+
+    def feed_fault(self, event) -> None:
+        """An injected fault began or ended (``samples.FaultEventSample``): kept for the report, logged in the views."""
+        self.faults.append(event)
+        if self.views is not None:
+            self.views.fault(self, event)
 
     def feed_forces(self, sample: ForceSample) -> None:
         """Add one bearing-force sample (kept for the figures; rub events detected)."""

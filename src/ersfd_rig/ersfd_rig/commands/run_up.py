@@ -56,6 +56,11 @@ def register(subparsers) -> None:
                         help="serve the Rerun views live on 127.0.0.1 (connect a viewer to the printed address)")
     parser.add_argument("--port", type=int, default=9876, help="port of the live Rerun server (default 9876)")
     parser.add_argument("--no-report", action="store_true", help="do not write the report from the recording")
+    parser.add_argument("--fault", action="append", default=[], metavar="SPEC", dest="faults",
+                        help="inject a fault (repeatable): KIND[:key=value,...][@time=S|@speed=W], e.g. "
+                             "blade_loss:delta=2e-3,angle=60@speed=120, rub:clearance=1.5e-4@time=5, "
+                             "oil_loss:duration=3@speed=110, probe:channel=damper_x,mode=stuck@time=8, "
+                             "keyphasor_loss:duration=2@time=4 (time: s after the ramp begins)")
     parser.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                         help="also serve the live topics to Foxglove on ws://127.0.0.1:PORT (default port 8765)")
     add_json_flag(parser)
@@ -81,6 +86,7 @@ class RunUpOptions:
     port: int = 9876
     report: bool = True
     foxglove: int | None = None          # port of a live Foxglove server (None: none)
+    faults: list = field(default_factory=list)   # physics.faults specs for the simulator
     progress: bool = False
     node_parameters: dict = field(default_factory=dict)   # node name -> extra ROS parameters
 
@@ -92,7 +98,7 @@ def run(args):
                            start=args.start, end=args.end, rate=args.rate, dwell=args.dwell,
                            real_time_factor=args.real_time_factor, output=args.output,
                            record=not args.no_record, views=not args.no_views, serve=args.serve, port=args.port,
-                           report=not args.no_report, foxglove=args.foxglove, progress=sys.stderr.isatty() and not args.json)
+                           report=not args.no_report, foxglove=args.foxglove, faults=list(args.faults), progress=sys.stderr.isatty() and not args.json)
     return execute(options)
 
 
@@ -262,12 +268,17 @@ def execute(options: RunUpOptions) -> RunUpReport:
 
 
 def _rig_parameters(options: RunUpOptions):
+    """The run's rig (file, --set, --damper), with every --fault spec checked against it."""
+    from ersfd_rig.physics.faults import parse_fault
     from ersfd_rig.physics.parameters import load_parameters, parse_overrides
 
     overrides = parse_overrides(options.overrides)
     if options.damper:
         overrides["damper.type"] = options.damper
-    return load_parameters(options.config, overrides)
+    params = load_parameters(options.config, overrides)
+    for spec in options.faults:   # refused here with the reason rather than by the simulator's log
+        parse_fault(spec, params.probe_channels()[0])
+    return params
 
 
 def _first_critical(params) -> float:
@@ -289,7 +300,8 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
     extra = options.node_parameters
     specs = rig_nodes(
         options.config, options.overrides, options.damper,
-        simulator={"real_time_factor": float(options.real_time_factor), **extra.get("simulator", {})},
+        simulator={"real_time_factor": float(options.real_time_factor), "faults": list(options.faults) or [""],
+                   **extra.get("simulator", {})},
         ramp_controller=extra.get("ramp_controller", {}),
         analysis={"theory_speed_min": max(lo, 1e-3), "theory_speed_max": max(hi, lo + 1e-3),
                   "rrd_path": str(views_path) if views_path else "", "rerun_serve": bool(options.serve),

@@ -27,6 +27,10 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=R
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 """The latest value is kept for late joiners (the curve, the speed set-point)."""
 
+EVENT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""Events (fault_events): the last 100 kept for late joiners, so a recorder has every one."""
+
 
 COALESCE = 0.004
 """s (wall): how long a draining subscription that found its queue empty waits once for more."""

@@ -8,6 +8,9 @@ Subscribes
     ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint): the run's curve starts at the stamp of the first
     PHASE_RAMP set-point after another phase (the spin-up to the start speed is not part of it).
     ``bearing_forces`` (ersfd_msgs/BearingForces): forces, eccentricity and rub events for the views.
+    ``fault_events`` (ersfd_msgs/FaultEvent): injected faults, logged in the views. Probe blocks
+    without shaft angles (keyphasor lost) pause the curve (``RunUpSession``) and say so on
+    ``/diagnostics`` (status ``analysis``: WARN "keyphasor lost: 1X curve paused").
 Publishes
     ``amplitude_frequency_curve`` (ersfd_msgs/AmplitudeFrequencyCurve, reliable, TRANSIENT_LOCAL,
     depth 1): the measured curve with its critical speeds (API 684 half-power AF; separation
@@ -56,16 +59,16 @@ from sensor_msgs.msg import JointState
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, CriticalSpeed,
-                            ProbeBlock, ProbeCurve, SpeedSetpoint, TheoryCurve)
+                            FaultEvent, ProbeBlock, ProbeCurve, SpeedSetpoint, TheoryCurve)
 from ersfd_rig.analysis.order_tracking import compile_kernels
 from ersfd_rig.analysis.probe_monitor import ProbeMonitor
 from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
-from ersfd_rig.analysis.samples import ForceSample, ProbeBlockData, SetpointSample
+from ersfd_rig.analysis.samples import FaultEventSample, ForceSample, ProbeBlockData, SetpointSample
 from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import StationRoots, TheoryCurves, theory_curves
 from ersfd_rig.analysis.vibration_zones import ZoneLimits
 from ersfd_rig.nodes import monitoring
-from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, create_draining_subscription, declare,
+from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, STATE_QOS, create_draining_subscription, declare,
                                      declare_rig, float_array, freeze_startup_objects, run, time_msg)
 from ersfd_rig.physics import linear
 from ersfd_rig.physics.rotor import RotorModel
@@ -139,7 +142,11 @@ class Analysis(Node):
                                     views=self.views,
                                     curve_only=self.views is None)   # nothing here reads orbits or spectra
         self.analyzer = self.session.analyzer
-        self.monitor = ProbeMonitor(self.channel_names, ZoneLimits.from_parameters(self.params.monitoring))
+        m, probes = self.params.monitoring, self.params.probes
+        self.monitor = ProbeMonitor(self.channel_names, ZoneLimits.from_parameters(m),
+                                    gap_voltages=[p.gap_voltage for p in probes for _ in "xy"],
+                                    sensitivities=[p.sensitivity for p in probes for _ in "xy"],
+                                    ok_band=(m.probe_ok_min, m.probe_ok_max))
         self._order_names = monitoring.order_tracking_names(self.channel_names)
         compile_kernels()   # before the probe subscription exists, so no block waits for numba
         self._create_interfaces()
@@ -210,6 +217,7 @@ class Analysis(Node):
                                      on_batch=self._publish_update)
         self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, LATCHED_QOS)
         create_draining_subscription(self, BearingForces, "bearing_forces", self._on_forces, PROBE_QOS)
+        self.create_subscription(FaultEvent, "fault_events", self._on_fault, EVENT_QOS)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATE_QOS)
         self.order_pub = (self.create_publisher(JointState, "order_tracking", STATE_QOS)
                           if self.standard_topics else None)
@@ -267,6 +275,10 @@ class Analysis(Node):
         for sample in samples:
             self.session.feed_forces(sample)
 
+    def _on_fault(self, msg: FaultEvent) -> None:
+        self.session.feed_fault(FaultEventSample.from_message(msg))
+        self.get_logger().warning(f"fault at t = {FaultEventSample.from_message(msg).t:.3f} s: {msg.description}")
+
     def _reject(self, why: str, kind: str = "probe") -> None:
         self._bad_blocks += 1
         self.get_logger().error(f"{kind} block rejected ({self._bad_blocks} so far): {why}",
@@ -297,9 +309,7 @@ class Analysis(Node):
         stale_after = self.stale_after
         statuses = [monitoring.probe_status(ch, stale_after)
                     for ch in self.monitor.status(time.monotonic(), stale_after)]
-        msg = DiagnosticArray(status=statuses)
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_pub.publish(msg)
+        self.diagnostics_pub.publish(self._stamped(DiagnosticArray(status=statuses + [self._data_path_status()])))
 
     def _publish_if_new(self, force: bool = False) -> None:
         now = time.monotonic()
@@ -308,7 +318,7 @@ class Analysis(Node):
         self._dirty = False
         self._publish_update(force=True)   # the updates are never behind the full curve
         result = self.analyzer.result()
-        self.diagnostics_pub.publish(self._diagnostics(result))
+        self.diagnostics_pub.publish(self._diagnostics())
         self.curve_pub.publish(curve_message(result, self.theory))
         self._next_publish = now + COST_FACTOR * (time.monotonic() - now)
         if result.revolutions and not self._warm:
@@ -317,22 +327,32 @@ class Analysis(Node):
             self._warm = True
             freeze_startup_objects()
 
-    def _diagnostics(self, result: RunUpResult) -> DiagnosticArray:
-        a = self.analyzer
-        lost = result.blocks_lost
-        counts = dict(blocks_received=result.blocks_received, blocks_lost=lost,
-                      samples_received=result.samples_received, revolutions=result.revolutions,
-                      first_sequence=-1 if a.first_sequence is None else a.first_sequence,
-                      last_sequence=-1 if a.last_sequence is None else a.last_sequence,
-                      rejected_blocks=self._bad_blocks)
-        status = DiagnosticStatus(
-            level=DiagnosticStatus.WARN if lost or self._bad_blocks else DiagnosticStatus.OK,
-            name="analysis", hardware_id="ersfd_rig",
-            message=f"{lost} probe blocks lost" if lost else "no probe blocks lost",
-            values=[KeyValue(key=k, value=str(v)) for k, v in counts.items()])
-        msg = DiagnosticArray(status=[status])
+    def _diagnostics(self) -> DiagnosticArray:
+        return self._stamped(DiagnosticArray(status=[self._data_path_status()]))
+
+    def _stamped(self, msg: DiagnosticArray) -> DiagnosticArray:
         msg.header.stamp = self.get_clock().now().to_msg()
         return msg
+
+    def _data_path_status(self) -> DiagnosticStatus:
+        """Status ``analysis``: the run's block counts (the analyzer's, equal to its result's)."""
+        a = self.analyzer
+        lost = a.blocks_lost
+        counts = dict(blocks_received=a.blocks_received, blocks_lost=lost,
+                      samples_received=a.samples_received, revolutions=a.revolutions,
+                      first_sequence=-1 if a.first_sequence is None else a.first_sequence,
+                      last_sequence=-1 if a.last_sequence is None else a.last_sequence,
+                      rejected_blocks=self._bad_blocks, blocks_paused=a.blocks_paused,
+                      keyphasor="lost" if self.session.keyphasor_lost else "ok")
+        message = f"{lost} probe blocks lost" if lost else "no probe blocks lost"
+        if self.session.keyphasor_lost:
+            message = f"keyphasor lost: 1X curve paused ({a.blocks_paused} blocks without shaft angles); " + message
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if lost or self._bad_blocks or self.session.keyphasor_lost else DiagnosticStatus.OK,
+            name="analysis", hardware_id="ersfd_rig",
+            message=message,
+            values=[KeyValue(key=k, value=str(v)) for k, v in counts.items()])
+        return status
 
     @property
     def blocks_lost(self) -> int:

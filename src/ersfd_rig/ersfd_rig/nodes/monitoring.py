@@ -86,10 +86,16 @@ def probe_status(ch, stale_after: float) -> DiagnosticStatus:
               "phase_1x_deg": "" if ch.phase_1x is None else math.degrees(ch.phase_1x),
               "speed_rpm": ch.speed * RPM_PER_RAD_S,
               "boundary_ab_um_pp": 1e6 * s.boundaries[0], "boundary_bc_um_pp": 1e6 * s.boundaries[1],
-              "boundary_cd_um_pp": 1e6 * s.boundaries[2], "age_s": ch.age}
+              "boundary_cd_um_pp": 1e6 * s.boundaries[2], "age_s": ch.age,
+              "probe_voltage_v": "" if ch.voltage is None else ch.voltage, "probe_fault": ch.fault or "none",
+              "keyphasor": "lost" if ch.reference_lost else "ok"}
     text = (f"zone {s.zone}" + (f", {s.alarm}" if s.alarm else "") +
             f": {1e6 * ch.overall_pp:.1f} um pk-pk at {ch.speed * RPM_PER_RAD_S:.0f} rpm")
+    if ch.reference_lost:
+        text += "; keyphasor lost: 1X curve paused, speed is the last known"
     if ch.stale:
         return status(name, DiagnosticStatus.STALE[0], f"no probe data for {ch.age:.1f} s (> {stale_after:g} s); "
                       f"last {text}", values)
+    if ch.fault:
+        return status(name, DiagnosticStatus.ERROR[0], f"probe not OK: {ch.fault}", values)
     return status(name, s.level, text, values)

@@ -31,6 +31,13 @@ every ``diagnostics_period`` wall s (default 1): ``simulator`` (integrator statu
 requested real-time factor, lag behind the pace) and ``damper`` (eccentricity ratio, ring contact
 state, rub events; WARN while rubbing or after a new rub event).
 
+Faults (``physics.faults``): the ``faults`` parameter (specs, e.g. from ``run-up --fault``) and
+the ``inject_fault`` service (ersfd_msgs/srv/InjectFault) schedule them; each is applied before
+the block in which its trigger is met and published on ``fault_events`` (ersfd_msgs/FaultEvent,
+reliable, transient local, depth 100, so the recorder has every one). Blade loss, rub and oil
+loss change the integrated rig (``Simulation.change_parameters``); a probe fault changes that
+channel's readings; during a keyphasor loss ``shaft_angles`` and ``shaft_speeds`` are empty.
+
 Subscribes ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint): omega ramps at ``acceleration`` towards
 ``speed`` and holds it. ``acceleration = 0`` (beyond the message's "> 0") means *hold the speed
 the rig has when the set-point arrives* (the ramp controller's cancel). Invalid set-points
@@ -65,13 +72,16 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
-from ersfd_msgs.msg import BearingForces, ProbeBlock, RigState, SpeedSetpoint
+from ersfd_msgs.msg import BearingForces, FaultEvent, ProbeBlock, RigState, SpeedSetpoint
+from ersfd_msgs.srv import InjectFault
 from ersfd_rig.nodes import monitoring
-from ersfd_rig.nodes._common import (LATCHED_QOS, PROBE_QOS, STATE_QOS, declare, declare_rig, duration_msg,
+from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, STATE_QOS, declare, declare_rig, duration_msg,
                                      finite, finite_array, float_array, run, time_msg)
 from ersfd_rig.physics.integrator import (DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation,
                                           station_displacements)
+from ersfd_rig.physics.faults import FaultSchedule
 from ersfd_rig.physics.oil_film import FilmModel
+from ersfd_rig.physics.parameters import ParameterError
 from ersfd_rig.physics.probes import ProbeModel
 
 FRAME_ID = "rig"
@@ -142,6 +152,8 @@ class Simulator(Node):
                                   "probe_voltages (JointState) for tools without ersfd_msgs", read_only=True)
         self.diagnostics_period = declare(self, "diagnostics_period", 1.0, "wall time between diagnostics, s",
                                           0.05, 60.0, read_only=True)
+        self._fault_specs = [f for f in declare(self, "faults", [""], "faults to inject, physics.faults specs, "
+                                                "e.g. blade_loss:delta=2e-3,angle=60@speed=115", read_only=True) if f]
         self.samples_per_block = self._samples_per_block(self.sample_rate, self.block_duration)
         if start not in ("rest", "orbit"):
             raise ValueError(f"parameter start = {start!r}; allowed: rest, orbit")
@@ -154,6 +166,9 @@ class Simulator(Node):
         self.damper_z = self.params.station_z("damper")                # m, z = l2
         self.play = FilmModel.from_parameters(self.params.damper).play  # m, radial play (rub beyond)
         self.sim = Simulation(self.params, start=start, omega0=initial_speed, rtol=rtol)
+        self.faults = FaultSchedule(self.params, self.probe_model.channel_names)
+        for spec in self._fault_specs:
+            self.faults.add(spec)
         self.damper_type = RigState.DAMPER_SFD if self.params.damper.type == "sfd" else RigState.DAMPER_ERSFD
         self._command = (initial_speed, 0.0)   # (target speed rad/s, acceleration rad/s^2)
         self._force_phase = 0                  # samples since the last bearing-force sample
@@ -189,6 +204,8 @@ class Simulator(Node):
                                 for name in WRENCH_TOPICS]
             self.voltage_pub = self.create_publisher(JointState, "probe_voltages", STATE_QOS)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATE_QOS)
+        self.fault_pub = self.create_publisher(FaultEvent, "fault_events", EVENT_QOS)
+        self.create_service(InjectFault, "inject_fault", self._on_inject_fault)
         self._health = dict(status=RigState.STATUS_IDLE, message="", eps=0.0, contact=0, events=0, lag=0.0)
         self._reported_events = 0
         self.create_timer(self.diagnostics_period, self._publish_diagnostics,
@@ -237,6 +254,34 @@ class Simulator(Node):
             self._command = (0.0, 0.0)
         else:
             self._command = (float(msg.speed), float(msg.acceleration))
+        if msg.phase == SpeedSetpoint.PHASE_RAMP:
+            self.faults.ramp_started(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+
+    def _on_inject_fault(self, request, response):
+        try:
+            fault = self.faults.add(request.spec)
+        except ParameterError as exc:
+            response.accepted, response.message = False, str(exc)
+            return response
+        when = {"": "now", "time": f"at {fault.trigger_value:g} s after the ramp begins",
+                "speed": f"at {fault.trigger_value:g} rad/s"}[fault.trigger]
+        response.accepted, response.message = True, f"{fault.describe()}, {when}"
+        self.get_logger().info(f"fault scheduled: {response.message}")
+        return response
+
+    def _apply_faults(self) -> None:
+        """Fire the faults due before the next block: publish their events, switch the rig."""
+        events, params = self.faults.step(self.sim.time, self.sim.speed[0])
+        for event in events:
+            msg = FaultEvent(kind=event.fault.kind, spec=event.fault.spec, speed=finite(event.speed),
+                             active=event.active,
+                             description=event.fault.describe() + ("" if event.active else " (ended)"))
+            msg.header.stamp = time_msg(round(event.t * 1e9))
+            self.fault_pub.publish(msg)
+            self.get_logger().warning(f"fault at t = {event.t:.3f} s, {event.speed:.2f} rad/s: {msg.description}")
+        if params is not None:
+            self.sim.change_parameters(params)
+            self.play = FilmModel.from_parameters(params.damper).play
 
     # --- the integration loop ----------------------------------------------------------------
 
@@ -263,6 +308,7 @@ class Simulator(Node):
                 self._pace_reset.clear()
                 wall0, sim0 = time.monotonic(), self.sim.time
             target, accel = self._command
+            self._apply_faults()
             try:
                 chunk = self.sim.advance(self.samples_per_block / self.sample_rate, target, accel,
                                          self.sample_rate, stations=self.probe_model.stations)
@@ -283,7 +329,8 @@ class Simulator(Node):
                     wall0, sim0 = time.monotonic(), self.sim.time
 
     def _publish_block(self, chunk) -> None:
-        x = self.probe_model.readings(chunk.stations, chunk.phi)
+        pm = self.probe_model
+        x = self.faults.probe_readings(pm.readings(chunk.stations, chunk.phi), pm.gap_voltages, pm.sensitivities)
         if not (np.isfinite(x).all() and np.isfinite(chunk.phi).all() and np.isfinite(chunk.omega).all()):
             self._diverged = f"non-finite probe signal at t = {chunk.t[0]:.6g} s"
             self.get_logger().error(self._diverged)
@@ -293,8 +340,9 @@ class Simulator(Node):
         msg.samples_per_channel = x.shape[1]
         msg.header.stamp = time_msg(round(chunk.t[0] * 1e9))
         msg.displacements = float_array(x)
-        msg.shaft_angles = float_array(chunk.phi)
-        msg.shaft_speeds = float_array(chunk.omega)
+        lost = self.faults.keyphasor_lost   # no once-per-turn reference: no angle, no speed
+        msg.shaft_angles = float_array(() if lost else chunk.phi)
+        msg.shaft_speeds = float_array(() if lost else chunk.omega)
         self.probe_pub.publish(msg)
         self._sequence += 1
         self.blocks_published += 1

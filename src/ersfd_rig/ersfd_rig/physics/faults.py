@@ -137,3 +137,104 @@ def faulted_parameters(params: RigParameters, fault: Fault, original: RigParamet
         left = 0.0 if T <= 0 else max(0.0, 1.0 - elapsed / T)
         return params.replace(**{"damper.viscosity": original.damper.viscosity * left})
     return None
+
+
+OIL_STEP = 0.1
+"""s: the viscosity of an oil-loss fault is updated in steps of this much simulated time."""
+
+
+@dataclass
+class FaultEventRecord:
+    """A fault that began (``active``) or ended at simulated time ``t`` [s], speed ``speed`` [rad/s]."""
+
+    fault: Fault
+    t: float
+    speed: float
+    active: bool
+
+
+class FaultSchedule:
+    """The faults of a run: when each fires, the rig it leaves, its effect on the probe signals.
+
+    Thread-safe enough for one writer of new faults (a service) and one stepping thread: new
+    faults are appended to a list the stepping thread takes at its next :meth:`step`.
+    """
+
+    def __init__(self, params: RigParameters, channel_names=()):
+        self.original = params
+        self.params = params
+        self.channel_names = tuple(channel_names)
+        self._pending: list[Fault] = []
+        self._new: list[Fault] = []
+        self._active: list[tuple[Fault, float]] = []   # (fault, time it fired)
+        self._ramp_start: float | None = None
+        self._last_speed: float | None = None
+        self._oil_updated = -math.inf
+        self._stuck: dict[int, float] = {}             # channel index -> held reading [m]
+        self.keyphasor_lost = False
+
+    def add(self, fault: Fault | str) -> Fault:
+        """Schedule ``fault`` (a :class:`Fault` or its spec); returns the parsed fault."""
+        if isinstance(fault, str):
+            fault = parse_fault(fault, self.channel_names)
+        self._new.append(fault)
+        return fault
+
+    def ramp_started(self, t: float) -> None:
+        """The run-up's ramp began at ``t`` [s]: @time triggers count from here, @speed ones arm."""
+        if self._ramp_start is None:
+            self._ramp_start = float(t)
+
+    def _fires(self, fault: Fault, t: float, speed: float) -> bool:
+        if fault.trigger == "":
+            return True
+        if self._ramp_start is None:
+            return False
+        if fault.trigger == "time":
+            return t - self._ramp_start >= fault.trigger_value
+        last = speed if self._last_speed is None else self._last_speed
+        return (last - fault.trigger_value) * (speed - fault.trigger_value) <= 0.0
+
+    def step(self, t: float, speed: float) -> tuple[list[FaultEventRecord], RigParameters | None]:
+        """At simulated time ``t`` [s] and speed ``speed`` [rad/s] (before the next block): the
+        faults that begin or end now, and the rig to go on with if it changed (else None)."""
+        while self._new:
+            self._pending.append(self._new.pop(0))
+        events, changed = [], False
+        for fault in [f for f in self._pending if self._fires(f, t, speed)]:
+            self._pending.remove(fault)
+            self._active.append((fault, t))
+            events.append(FaultEventRecord(fault, t, speed, True))
+            if fault.kind in ("blade_loss", "rub"):
+                self.params = faulted_parameters(self.params, fault, self.original)
+                changed = True
+            elif fault.kind == "keyphasor_loss":
+                self.keyphasor_lost = True
+        for fault, fired in list(self._active):
+            if fault.kind == "oil_loss" and self.params.damper.viscosity > 0.0 and t - self._oil_updated >= OIL_STEP - 1e-9:
+                self.params = faulted_parameters(self.params, fault, self.original, t - fired)
+                self._oil_updated, changed = t, True
+            if fault.kind == "keyphasor_loss" and "duration" in fault.values and t - fired >= fault.values["duration"]:
+                self._active.remove((fault, fired))
+                self.keyphasor_lost = any(f.kind == "keyphasor_loss" for f, _ in self._active)
+                events.append(FaultEventRecord(fault, t, speed, False))
+        self._last_speed = speed
+        return events, (self.params if changed else None)
+
+    def probe_readings(self, x, gap_voltages, sensitivities):
+        """The probe readings (C, n) [m] as the failed probes give them (a copy if any failed).
+
+        stuck: the reading of the channel's first sample after the fault, held; out_of_range:
+        the displacement at which the output gap_voltage - sensitivity x reaches ``voltage``."""
+        probe_faults = [f for f, _ in self._active if f.kind == "probe"]
+        if not probe_faults:
+            return x
+        x = x.copy()
+        for fault in probe_faults:
+            c = self.channel_names.index(fault.values["channel"])
+            if fault.values["mode"] == "stuck":
+                held = self._stuck.setdefault(c, float(x[c, 0]))
+            else:
+                held = (gap_voltages[c] - fault.values.get("voltage", 0.0)) / sensitivities[c]
+            x[c, :] = held
+        return x

@@ -110,7 +110,8 @@ class MonitoringParameters:
     """Vibration severity limits of the probes' shaft relative displacement (not in the paper).
 
     Zone boundaries S_pp = k / sqrt(n) um pk-pk, n in r/min (ISO 7919-3 Annex A / ISO 20816-3;
-    see ``analysis.vibration_zones``), and API 670 alert/danger set-points.
+    see ``analysis.vibration_zones``), API 670 alert/danger set-points, and the probe output's
+    OK band (a voltage outside it: probe fault).
     """
 
     zone_ab: float = _p("um (r/min)^0.5", 0.0, 1e6, symbol="k_AB", lo_open=True)
@@ -119,6 +120,8 @@ class MonitoringParameters:
     min_speed_rpm: float = _p("r/min", 0.0, 1e6, lo_open=True)
     alert: float = _p("m", 0.0, 1.0, lo_open=True)
     danger: float = _p("m", 0.0, 1.0, lo_open=True)
+    probe_ok_min: float = _p("V", -50.0, 50.0)
+    probe_ok_max: float = _p("V", -50.0, 50.0)
 
 
 @dataclass(frozen=True)
@@ -291,6 +294,9 @@ def _cross_checks(p: RigParameters) -> None:
     if not m.alert < m.danger:
         raise ParameterError(f"parameter monitoring.danger = {m.danger:g} m must exceed monitoring.alert = "
                              f"{m.alert:g} m")
+    if not m.probe_ok_min < m.probe_ok_max:
+        raise ParameterError(f"parameter monitoring.probe_ok_max = {m.probe_ok_max:g} V must exceed "
+                             f"monitoring.probe_ok_min = {m.probe_ok_min:g} V")
     names = [probe.name for probe in p.probes]
     if len(set(names)) != len(names):
         raise ParameterError(f"parameter probes: names must be unique, got {names}")

@@ -69,6 +69,12 @@ def _facts(summary: dict) -> list[str]:
     if c is not None and c["samples"]:
         lines.append("ring state (fraction of samples): "
                      + ", ".join(f"{k} {v:.2f}" for k, v in c["state_fractions"].items()))
+    for f in summary.get("faults", []):
+        lines.append(f"{'fault' if f['active'] else 'fault ended'} at t = {f['t_s']:.3f} s, "
+                     f"{f['speed_rad_s']:.2f} rad/s: {f['description']} ({f['spec']})")
+    if summary.get("keyphasor_lost_blocks"):
+        lines.append(f"keyphasor lost for {summary['keyphasor_lost_blocks']} probe blocks: the 1X curve "
+                     "paused there (no shaft-angle reference)")
     return lines
 
 

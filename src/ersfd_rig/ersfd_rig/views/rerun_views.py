@@ -205,6 +205,15 @@ class RunUpViews:
                 level=rr.TextLogLevel.WARN))
         self._advance(sample.t)
 
+    def fault(self, session, event) -> None:
+        """An injected fault began or ended: a WARN line on the events log at its time."""
+        rec = self.rec
+        rec.set_time(TIME_TIMELINE, duration=event.t)
+        state = "fault" if event.active else "fault ended"
+        rec.log(paths.EVENTS, rr.TextLog(f"{state} at t = {event.t:.3f} s, {event.speed:.2f} rad/s: "
+                                         f"{event.description} [{event.spec}]", level=rr.TextLogLevel.WARN))
+        self._advance(event.t)
+
     def _advance(self, t: float) -> None:
         """Simulated time reached ``t`` (s): send the gathered batches every FLUSH_INTERVAL."""
         self._latest_time = t if self._latest_time is None else max(self._latest_time, t)

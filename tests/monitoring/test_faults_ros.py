@@ -1,0 +1,107 @@
+"""Faults over ROS: a real run-up with every kind of fault injected by `run-up --fault`, the
+analysis surviving all of them, each recorded as an event in the MCAP and shown by the offline
+analysis and the report; a stuck probe goes to ERROR on /diagnostics and a keyphasor loss pauses
+the curve and says why. And the simulator's inject_fault service."""
+import numpy as np
+import pytest
+
+from diagnostic_msgs.msg import DiagnosticArray
+from ersfd_msgs.msg import FaultEvent
+from ersfd_msgs.srv import InjectFault
+from ersfd_rig.analysis.offline import analyze_recording
+from ersfd_rig.commands.run_up import RunUpOptions, execute
+from ersfd_rig.launcher import NodeSet, rig_nodes
+from ersfd_rig.nodes._common import EVENT_QOS, STATE_QOS
+from ersfd_rig.views.report import summary_text
+from ros_harness import wait_until
+
+W_START, W_END, RATE = 110.0, 136.0, 1.0     # rad/s, rad/s^2 (through w1 = 122.9 rad/s)
+KEYPHASOR_AT, KEYPHASOR_FOR = 6.0, 3.0       # s after the ramp begins: 116 .. 119 rad/s
+FAULTS = ["oil_loss:duration=1@time=1",
+          "probe:channel=support3_y,mode=stuck@time=2",
+          f"keyphasor_loss:duration={KEYPHASOR_FOR:g}@time={KEYPHASOR_AT:g}",
+          "rub:clearance=2.0e-4@speed=121",
+          "blade_loss:delta=1e-3,angle=45@speed=128"]
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    from ros_harness import RosHarness
+
+    ros = RosHarness()
+    try:
+        node = ros.node("fault_watcher")
+        diagnostics = ros.collect("/diagnostics", DiagnosticArray, qos=STATE_QOS, node=node)
+        report = execute(RunUpOptions(start=W_START, end=W_END, rate=RATE, real_time_factor=5.0,
+                                      output=str(tmp_path_factory.mktemp("faults")), faults=FAULTS,
+                                      views=True, report=True))
+        statuses = [s for m in diagnostics.messages for s in m.status]
+    finally:
+        ros.close()
+    return report, statuses
+
+
+def test_the_run_completes_with_every_node_alive(run):
+    report, _ = run
+    assert report.success, report.message
+    assert set(report.exit_codes.values()) == {0}, report.exit_codes
+    assert report.report_path and report.views_path
+
+
+def test_every_fault_is_an_event_in_the_recording_at_its_trigger(run):
+    report, _ = run
+    offline = analyze_recording(report.recording_paths[0], rrd=False, quiet=True, theory=False)
+    events = offline.summary()["faults"]
+    began = {e["kind"]: e for e in events if e["active"]}
+    assert set(began) == {"oil_loss", "probe", "keyphasor_loss", "rub", "blade_loss"}
+    ramp = offline.session.curve_start
+    block = 0.02   # s: a fault takes effect before the block in which its trigger is met
+    assert began["probe"]["t_s"] - ramp == pytest.approx(2.0, abs=block)
+    assert began["keyphasor_loss"]["t_s"] - ramp == pytest.approx(KEYPHASOR_AT, abs=block)
+    assert began["rub"]["speed_rad_s"] == pytest.approx(121.0, abs=RATE * block)
+    assert began["blade_loss"]["speed_rad_s"] == pytest.approx(128.0, abs=RATE * block)
+    [ended] = [e for e in events if not e["active"]]
+    assert ended["kind"] == "keyphasor_loss"
+    assert ended["t_s"] - began["keyphasor_loss"]["t_s"] == pytest.approx(KEYPHASOR_FOR, abs=block)
+    text = summary_text(offline.summary())
+    assert "fault at" in text and "blade loss: unbalance 0.001 kg m added at 45 deg" in text
+    assert "keyphasor lost for" in text
+    report_md = open(report.report_path).read()
+    assert "probe fault: support3_y stuck" in report_md
+
+
+def test_keyphasor_loss_pauses_the_curve_and_says_why(run):
+    report, statuses = run
+    speeds = np.asarray(report.curve["speeds"])
+    lost_from, lost_to = W_START + RATE * KEYPHASOR_AT, W_START + RATE * (KEYPHASOR_AT + KEYPHASOR_FOR)
+    assert not np.any((speeds > lost_from + 0.2) & (speeds < lost_to - 0.2)), "curve points while the keyphasor was lost"
+    assert np.any(speeds > lost_to + 1.0), "the curve goes on once the keyphasor is back"
+    analysis = [s for s in statuses if s.name == "analysis"]
+    assert any("keyphasor lost: 1X curve paused" in s.message and s.level[0] == 1 for s in analysis)
+
+
+def test_a_stuck_probe_goes_to_error(run):
+    _, statuses = run
+    stuck = [s for s in statuses if s.name == "probe support3_y"]
+    assert any(s.level[0] == 2 and "probe stuck" in s.message for s in stuck), [s.message for s in stuck][-3:]
+    assert not any(s.level[0] == 2 and "probe" in s.message and "not OK" in s.message
+                   for s in statuses if s.name == "probe support3_x")
+
+
+def test_inject_fault_service_accepts_refuses_and_publishes_the_event(ros, tmp_path):
+    nodes = NodeSet(rig_nodes(None, [], simulator={"real_time_factor": 2.0, "initial_speed": 60.0})[:1], tmp_path)
+    nodes.start()
+    try:
+        node = ros.node("fault_client")
+        events = ros.collect("fault_events", FaultEvent, qos=EVENT_QOS, node=node)
+        client = node.create_client(InjectFault, "inject_fault")
+        assert client.wait_for_service(timeout_sec=60.0)
+        bad = ros.wait_future(client.call_async(InjectFault.Request(spec="rub:clearance=-1")), 10.0)
+        assert not bad.accepted and "clearance = '-1' m; allowed: a number in [0, 0.1] m" in bad.message
+        good = ros.wait_future(client.call_async(InjectFault.Request(spec="blade_loss:delta=1e-3,angle=30")), 10.0)
+        assert good.accepted and "now" in good.message
+        [event] = events.wait(1, 20.0)
+        assert (event.kind, event.active) == ("blade_loss", True) and event.speed == pytest.approx(60.0, rel=1e-6)
+        nodes.check()
+    finally:
+        nodes.stop()
