@@ -2,13 +2,15 @@
 analysis surviving all of them, each recorded as an event in the MCAP and shown by the offline
 analysis and the report; a stuck probe goes to ERROR on /diagnostics and a keyphasor loss pauses
 the curve and says why. And the simulator's inject_fault service."""
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from diagnostic_msgs.msg import DiagnosticArray
 from ersfd_msgs.msg import FaultEvent
 from ersfd_msgs.srv import InjectFault
-from ersfd_rig.analysis.offline import analyze_recording
 from ersfd_rig.commands.run_up import RunUpOptions, execute
 from ersfd_rig.launcher import NodeSet, rig_nodes
 from ersfd_rig.nodes._common import EVENT_QOS, STATE_QOS
@@ -49,25 +51,29 @@ def test_the_run_completes_with_every_node_alive(run):
 
 
 def test_every_fault_is_an_event_in_the_recording_at_its_trigger(run):
+    """The report's summary.json is the offline analysis of the run's MCAP (ersfd-rig report)."""
     report, _ = run
-    offline = analyze_recording(report.recording_paths[0], rrd=False, quiet=True, theory=False)
-    events = offline.summary()["faults"]
+    summary = json.loads((Path(report.report_path).parent / "summary.json").read_text())
+    events = summary["faults"]
     began = {e["kind"]: e for e in events if e["active"]}
     assert set(began) == {"oil_loss", "probe", "keyphasor_loss", "rub", "blade_loss"}
-    ramp = offline.session.curve_start
     block = 0.02   # s: a fault takes effect before the block in which its trigger is met
-    assert began["probe"]["t_s"] - ramp == pytest.approx(2.0, abs=block)
-    assert began["keyphasor_loss"]["t_s"] - ramp == pytest.approx(KEYPHASOR_AT, abs=block)
+    # time triggers count from the ramp's set-point: their spacing is exact to a block, and the
+    # speed then is the ramp's, less its start delay: the set-point is stamped on the controller's
+    # sim time (/clock steps of 0.1 s) and reaches the simulator some wall ms later (x5 at this rate)
+    assert began["probe"]["t_s"] - began["oil_loss"]["t_s"] == pytest.approx(1.0, abs=block)
+    assert began["keyphasor_loss"]["t_s"] - began["oil_loss"]["t_s"] == pytest.approx(KEYPHASOR_AT - 1.0, abs=block)
+    assert began["oil_loss"]["speed_rad_s"] == pytest.approx(W_START + RATE * 1.0, abs=RATE * 0.3)
     assert began["rub"]["speed_rad_s"] == pytest.approx(121.0, abs=RATE * block)
     assert began["blade_loss"]["speed_rad_s"] == pytest.approx(128.0, abs=RATE * block)
     [ended] = [e for e in events if not e["active"]]
     assert ended["kind"] == "keyphasor_loss"
     assert ended["t_s"] - began["keyphasor_loss"]["t_s"] == pytest.approx(KEYPHASOR_FOR, abs=block)
-    text = summary_text(offline.summary())
+    assert summary["keyphasor_lost_blocks"] == pytest.approx(KEYPHASOR_FOR / 0.02, abs=1)
+    text = summary_text(summary)
     assert "fault at" in text and "blade loss: unbalance 0.001 kg m added at 45 deg" in text
     assert "keyphasor lost for" in text
-    report_md = open(report.report_path).read()
-    assert "probe fault: support3_y stuck" in report_md
+    assert "probe fault: support3_y stuck" in Path(report.report_path).read_text()
 
 
 def test_keyphasor_loss_pauses_the_curve_and_says_why(run):
