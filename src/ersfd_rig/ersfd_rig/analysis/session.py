@@ -218,6 +218,9 @@ class RunUpSession:
         possible, so the analyzers count it and restart after it (the curve pauses); orbits and
         the cascade restart too. ``keyphasor_lost`` says why until a block with angles comes."""
         self.keyphasor_lost_blocks += 1
+        if not self.keyphasor_lost and self.views is not None:
+            self.views.warning(block.t0, f"keyphasor lost at t = {block.t0:.3f} s: no shaft angle, the 1X curve "
+                                         "pauses until it is back")
         self.keyphasor_lost = True
         if self.curve_start is None or block.t0 >= self.curve_start:
             self.analyzer.pause(block.t0, block.sample_rate, block.n, block.sequence)

@@ -207,12 +207,15 @@ class RunUpViews:
 
     def fault(self, session, event) -> None:
         """An injected fault began or ended: a WARN line on the events log at its time."""
-        rec = self.rec
-        rec.set_time(TIME_TIMELINE, duration=event.t)
         state = "fault" if event.active else "fault ended"
-        rec.log(paths.EVENTS, rr.TextLog(f"{state} at t = {event.t:.3f} s, {event.speed:.2f} rad/s: "
-                                         f"{event.description} [{event.spec}]", level=rr.TextLogLevel.WARN))
-        self._advance(event.t)
+        self.warning(event.t, f"{state} at t = {event.t:.3f} s, {event.speed:.2f} rad/s: {event.description} "
+                              f"[{event.spec}]")
+
+    def warning(self, t: float, text: str) -> None:
+        """A WARN line on the events log at simulated time ``t`` [s]."""
+        self.rec.set_time(TIME_TIMELINE, duration=t)
+        self.rec.log(paths.EVENTS, rr.TextLog(text, level=rr.TextLogLevel.WARN))
+        self._advance(t)
 
     def _advance(self, t: float) -> None:
         """Simulated time reached ``t`` (s): send the gathered batches every FLUSH_INTERVAL."""
