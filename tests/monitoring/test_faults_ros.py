@@ -57,7 +57,7 @@ def test_every_fault_is_an_event_in_the_recording_at_its_trigger(run):
     events = summary["faults"]
     began = {e["kind"]: e for e in events if e["active"]}
     assert set(began) == {"oil_loss", "probe", "keyphasor_loss", "rub", "blade_loss"}
-    block = 0.02   # s: a fault takes effect before the block in which its trigger is met
+    block = 0.02 * (1 + 1e-9)   # s: a fault takes effect before the block in which its trigger is met
     # time triggers count from the ramp's set-point: their spacing is exact to a block, and the
     # speed then is the ramp's, less its start delay: the set-point is stamped on the controller's
     # sim time (/clock steps of 0.1 s) and reaches the simulator some wall ms later (x5 at this rate)

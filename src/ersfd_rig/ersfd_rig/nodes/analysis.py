@@ -276,8 +276,9 @@ class Analysis(Node):
             self.session.feed_forces(sample)
 
     def _on_fault(self, msg: FaultEvent) -> None:
-        self.session.feed_fault(FaultEventSample.from_message(msg))
-        self.get_logger().warning(f"fault at t = {FaultEventSample.from_message(msg).t:.3f} s: {msg.description}")
+        event = FaultEventSample.from_message(msg)
+        self.session.feed_fault(event)
+        self.get_logger().warning(f"fault at t = {event.t:.3f} s: {event.description}")
 
     def _reject(self, why: str, kind: str = "probe") -> None:
         self._bad_blocks += 1
