@@ -344,7 +344,7 @@ class Analysis(Node):
                       first_sequence=-1 if a.first_sequence is None else a.first_sequence,
                       last_sequence=-1 if a.last_sequence is None else a.last_sequence,
                       rejected_blocks=self._bad_blocks, blocks_paused=a.blocks_paused,
-                      keyphasor="lost" if self.session.keyphasor_lost else "ok")
+                      keyphasor_lost=int(self.session.keyphasor_lost))   # counts only: readers parse ints
         message = f"{lost} probe blocks lost" if lost else "no probe blocks lost"
         if self.session.keyphasor_lost:
             message = f"keyphasor lost: 1X curve paused ({a.blocks_paused} blocks without shaft angles); " + message
