@@ -162,7 +162,8 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
     of where the run came from: ``source`` (recording path, None: the live analysis node),
     ``theory`` (``TheoryCurves.to_dict()``), ``contacts`` (``ContactSummary.to_dict()``; None: not
     followed), the views' ``rrd`` path, ``live_curve`` (``LiveCheck.to_dict()``), the injected
-    ``faults`` (``FaultEventSample.to_dict()`` each) and the ``keyphasor_lost_blocks``."""
+    ``faults`` (``FaultEventSample.to_dict()`` each) and the ``keyphasor_lost_blocks``: those two
+    keys only in a run that had any (a run without faults keeps the schema it always had)."""
     criticals = []
     for row in s.critical_speeds:
         c, sep = row.critical, row.critical.separation
@@ -180,7 +181,7 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
               "theory_speed_rad_s": None if p.theory is None else p.theory.speed,
               "theory_omega_1": p.theory_omega_1, "theory_amplitude_pp_um": p.theory_pp_um,
               "amplitude_error_percent": p.amplitude_error_percent} for p in s.peaks]
-    return {
+    record = {
         "source": source, "complete_file": complete_file,
         "parameters_from": parameters_from, "damper_type": damper_type,
         "w1_rad_s": s.w1, "w1_rpm": s.w1_rpm,
@@ -191,5 +192,7 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
         "theory": theory, "contacts": contacts,
         "revolutions": s.revolutions, "blocks_received": s.blocks_received,
         "blocks_lost": s.blocks_lost, "rrd": rrd, "live_curve": live_curve,
-        "faults": list(faults or []), "keyphasor_lost_blocks": int(keyphasor_lost_blocks),
     }
+    if faults or keyphasor_lost_blocks:
+        record.update(faults=list(faults or []), keyphasor_lost_blocks=int(keyphasor_lost_blocks))
+    return record
