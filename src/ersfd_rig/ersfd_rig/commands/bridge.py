@@ -9,10 +9,12 @@ from __future__ import annotations
 
 from ersfd_rig.commands.common import CommandError
 
+DEFAULT_HOST = "127.0.0.1"   # loopback: any other address only when asked
+DEFAULT_PORT = 8765          # Foxglove's default WebSocket port
+
 
 def register(subparsers) -> None:
-    from ersfd_rig.nodes.foxglove_bridge import DEFAULT_HOST, DEFAULT_PORT
-
+    # no ROS import here: every command's --help builds this parser (the node is imported in run)
     parser = subparsers.add_parser(
         "bridge", help="serve the live ROS topics to Foxglove (foxglove.websocket.v1, CDR + ros2msg schemas)",
         description="Serve every ROS topic of the rig, with its ros2msg schema and CDR messages, on a "
