@@ -173,9 +173,11 @@ class RunUpAnalyzer:
         self.first_sequence: int | None = None   # sequence of the first block fed since reset
         self.last_sequence: int | None = None
         self._last_vectors: np.ndarray | None = None
+        self._last_omega: float | None = None
         self.revolutions = 0
         self.blocks_received = 0
         self.blocks_lost = 0
+        self.blocks_paused = 0                   # blocks without a shaft-angle reference (pause)
         self.samples_received = 0
         self.t_end: float | None = None
 
@@ -197,15 +199,7 @@ class RunUpAnalyzer:
             raise ValueError(f"displacements: has {x.shape[0]} channels, the analyzer was built for "
                              f"{len(self.channel_names)} ({', '.join(self.channel_names)})")
         n = x.shape[1]
-        if sequence is not None:
-            sequence = int(sequence)
-            if self.last_sequence is None:
-                self.first_sequence = sequence
-            elif sequence != self.last_sequence + 1:
-                if sequence > self.last_sequence:
-                    self.blocks_lost += sequence - self.last_sequence - 1
-                self._tracker = self._new_tracker()  # never integrate a revolution across a gap
-            self.last_sequence = sequence
+        self._follow_sequence(sequence)
         t = float(t0) + np.arange(n) / fs
         done = self._tracker.update(t, shaft_angles, shaft_speeds, x)
         self.blocks_received += 1
@@ -215,6 +209,31 @@ class RunUpAnalyzer:
         if len(done):
             self._accumulate(done.omega_mean, done.vectors)
         return len(done)
+
+    def _follow_sequence(self, sequence: int | None) -> None:
+        if sequence is None:
+            return
+        sequence = int(sequence)
+        if self.last_sequence is None:
+            self.first_sequence = sequence
+        elif sequence != self.last_sequence + 1:
+            if sequence > self.last_sequence:
+                self.blocks_lost += sequence - self.last_sequence - 1
+            self._tracker = self._new_tracker()  # never integrate a revolution across a gap
+        self.last_sequence = sequence
+
+    def pause(self, t0: float, sample_rate: float, n: int, sequence: int | None = None) -> None:
+        """A block of ``n`` samples from ``t0`` s at ``sample_rate`` Hz that the order tracking
+        cannot use (no shaft-angle reference: the keyphasor is lost). It is counted as received,
+        not lost; no revolution spans it (the tracker restarts), so the curve pauses."""
+        fs = positive("sample_rate", sample_rate, "Hz")
+        self._follow_sequence(sequence)
+        self._tracker = self._new_tracker()
+        self.blocks_received += 1
+        self.samples_received += int(n)
+        self.blocks_paused += 1
+        if n:
+            self.t_end = float(t0) + (int(n) - 1) / fs
 
     def _accumulate(self, omega: np.ndarray, vectors: np.ndarray) -> None:
         cells = np.floor(omega / self.speed_resolution).astype(np.int64)
@@ -229,10 +248,16 @@ class RunUpAnalyzer:
                 acc[2] += v
         self.revolutions += int(omega.size)
         self._last_vectors = vectors[-1]
+        self._last_omega = float(omega[-1])
 
     def latest_1x(self) -> np.ndarray | None:
         """(n_channels,) 1X amplitude, m 0-peak, of the last completed revolution (None: none yet)."""
         return None if self._last_vectors is None else np.abs(self._last_vectors[:, 0])
+
+    def latest_revolution(self) -> tuple[float, np.ndarray] | None:
+        """(mean speed rad/s, complex vectors (n_channels, orders) m 0-peak) of the last completed
+        revolution (None: none yet); vectors[:, 0] is 1X, [:, 1] 2X."""
+        return None if self._last_vectors is None else (self._last_omega, self._last_vectors)
 
     def curve(self) -> tuple[np.ndarray, tuple[ChannelCurve, ...]]:
         """(speeds rad/s ascending, per-channel curves) accumulated so far."""

@@ -56,6 +56,13 @@ def register(subparsers) -> None:
                         help="serve the Rerun views live on 127.0.0.1 (connect a viewer to the printed address)")
     parser.add_argument("--port", type=int, default=9876, help="port of the live Rerun server (default 9876)")
     parser.add_argument("--no-report", action="store_true", help="do not write the report from the recording")
+    parser.add_argument("--fault", action="append", default=[], metavar="SPEC", dest="faults",
+                        help="inject a fault (repeatable): KIND[:key=value,...][@time=S|@speed=W], e.g. "
+                             "blade_loss:delta=2e-3,angle=60@speed=120, rub:clearance=1.5e-4@time=5, "
+                             "oil_loss:duration=3@speed=110, probe:channel=damper_x,mode=stuck@time=8, "
+                             "keyphasor_loss:duration=2@time=4 (time: s after the ramp begins)")
+    parser.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                        help="also serve the live topics to Foxglove on ws://127.0.0.1:PORT (default port 8765)")
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
@@ -78,16 +85,20 @@ class RunUpOptions:
     serve: bool = False
     port: int = 9876
     report: bool = True
+    foxglove: int | None = None          # port of a live Foxglove server (None: none)
+    faults: list = field(default_factory=list)   # physics.faults specs for the simulator
     progress: bool = False
     node_parameters: dict = field(default_factory=dict)   # node name -> extra ROS parameters
 
 
 def run(args):
+    if args.foxglove is not None and not 0 < args.foxglove <= 65535:
+        raise CommandError(f"--foxglove = {args.foxglove}; the port must be in [1, 65535]", exit_code=2)
     options = RunUpOptions(config=args.config, overrides=list(args.overrides), damper=args.damper,
                            start=args.start, end=args.end, rate=args.rate, dwell=args.dwell,
                            real_time_factor=args.real_time_factor, output=args.output,
                            record=not args.no_record, views=not args.no_views, serve=args.serve, port=args.port,
-                           report=not args.no_report, progress=sys.stderr.isatty() and not args.json)
+                           report=not args.no_report, foxglove=args.foxglove, faults=list(args.faults), progress=sys.stderr.isatty() and not args.json)
     return execute(options)
 
 
@@ -257,12 +268,17 @@ def execute(options: RunUpOptions) -> RunUpReport:
 
 
 def _rig_parameters(options: RunUpOptions):
+    """The run's rig (file, --set, --damper), with every --fault spec checked against it."""
+    from ersfd_rig.physics.faults import parse_fault
     from ersfd_rig.physics.parameters import load_parameters, parse_overrides
 
     overrides = parse_overrides(options.overrides)
     if options.damper:
         overrides["damper.type"] = options.damper
-    return load_parameters(options.config, overrides)
+    params = load_parameters(options.config, overrides)
+    for spec in options.faults:   # refused here with the reason rather than by the simulator's log
+        parse_fault(spec, params.probe_channels()[0])
+    return params
 
 
 def _first_critical(params) -> float:
@@ -284,14 +300,16 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
     extra = options.node_parameters
     specs = rig_nodes(
         options.config, options.overrides, options.damper,
-        simulator={"real_time_factor": float(options.real_time_factor), **extra.get("simulator", {})},
+        simulator={"real_time_factor": float(options.real_time_factor), "faults": list(options.faults) or [""],
+                   **extra.get("simulator", {})},
         ramp_controller=extra.get("ramp_controller", {}),
         analysis={"theory_speed_min": max(lo, 1e-3), "theory_speed_max": max(hi, lo + 1e-3),
                   "rrd_path": str(views_path) if views_path else "", "rerun_serve": bool(options.serve),
                   "rerun_port": int(options.port), **extra.get("analysis", {})},
         recorder={"output": str(run_dir / "recording"),
                   "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"],
-                  **extra.get("recorder", {})} if options.record else None)
+                  **extra.get("recorder", {})} if options.record else None,
+        bridge=None if options.foxglove is None else {"port": int(options.foxglove), **extra.get("foxglove_bridge", {})})
     return NodeSet(specs, run_dir / "logs")
 
 
@@ -306,6 +324,9 @@ def _drive(nodes, goal, options: RunUpOptions):
         nodes.start()
         client = RunUpClient()
         client.wait_until_ready(STARTUP_TIMEOUT, recorder=options.record, check=nodes.check)
+        if options.foxglove is not None:
+            print(f"foxglove live at ws://127.0.0.1:{options.foxglove} (Foxglove: Open connection, Foxglove WebSocket; "
+                  f"layout docs/foxglove_layout.json)", file=sys.stderr)
         if options.serve:
             print(f"rerun views live at rerun+http://127.0.0.1:{options.port}/proxy "
                   f"(connect with: rerun --connect rerun+http://127.0.0.1:{options.port}/proxy)", file=sys.stderr)

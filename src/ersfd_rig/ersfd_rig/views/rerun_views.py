@@ -205,6 +205,18 @@ class RunUpViews:
                 level=rr.TextLogLevel.WARN))
         self._advance(sample.t)
 
+    def fault(self, session, event) -> None:
+        """An injected fault began or ended: a WARN line on the events log at its time."""
+        state = "fault" if event.active else "fault ended"
+        self.warning(event.t, f"{state} at t = {event.t:.3f} s, {event.speed:.2f} rad/s: {event.description} "
+                              f"[{event.spec}]")
+
+    def warning(self, t: float, text: str) -> None:
+        """A WARN line on the events log at simulated time ``t`` [s]."""
+        self.rec.set_time(TIME_TIMELINE, duration=t)
+        self.rec.log(paths.EVENTS, rr.TextLog(text, level=rr.TextLogLevel.WARN))
+        self._advance(t)
+
     def _advance(self, t: float) -> None:
         """Simulated time reached ``t`` (s): send the gathered batches every FLUSH_INTERVAL."""
         self._latest_time = t if self._latest_time is None else max(self._latest_time, t)
