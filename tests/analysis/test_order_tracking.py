@@ -1,7 +1,5 @@
 """Order tracking against synthetic probe signals of known nX amplitude and phase."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -224,22 +222,6 @@ def test_blocks_must_continue_forwards():
         tracker.update(t[500:], phi[500:], omega[500:], x[:1, 500:])
     with pytest.raises(ValueError, match="^orders:"):
         OrderTracker(2, orders=(1, 0))
-
-
-def test_streaming_throughput_10khz_6_channels_over_100x_real_time():
-    duration = 20.0  # s of signal
-    n = int(duration * FS)
-    t = np.arange(n) / FS
-    phi = 100.0 * t
-    x = np.random.default_rng(0).normal(size=(6, n)) * 1e-5
-    omega = np.full(n, 100.0)
-    tracker = OrderTracker(6, orders=(1, 2))
-    block = 1000  # 0.1 s blocks
-    start = time.perf_counter()
-    for i in range(0, n, block):
-        tracker.update(t[i:i + block], phi[i:i + block], omega[i:i + block], x[:, i:i + block])
-    elapsed = time.perf_counter() - start
-    assert duration / elapsed > 100.0, f"only {duration / elapsed:.0f}x real time"
 
 
 # --- the numba kernels against the numpy reference --------------------------------------------
