@@ -226,3 +226,21 @@ def test_all_stations_at_once_equal_the_one_station_formula():
         np.testing.assert_array_equal(out[..., s, :], station_displacement(q, z))
     np.testing.assert_array_equal(out[..., 0, 0], q[..., 0] + 0.25 * q[..., 3])
     assert station_displacements(q, ()).shape == (3, 40, 0, 2)
+
+
+def test_chunk_carries_eccentricity_whirl_rate_and_rub_force():
+    """film_e, film_whirl and film_rub_force against the damper-station kinematics of the samples
+    (e = |(x_d, y_d)|, phidot = (x_d y_d' - y_d x_d') / e^2) and the rub law k (e - c_s) beyond c_s."""
+    heavy = BASE.replace(**{"unbalance.delta": 10.0})
+    c = ig.Simulation(heavy, omega0=150.0).advance(0.05, 150.0, 0.0, 20000)
+    l2 = heavy.station_z("damper")
+    u = ig.station_displacement(c.q, l2)
+    v = ig.station_displacement(c.q_dot, l2)
+    e = np.hypot(u[:, 0], u[:, 1])
+    np.testing.assert_allclose(c.film_e, e, rtol=1e-14)
+    np.testing.assert_allclose(c.film_whirl, (u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]) / e ** 2, rtol=1e-12)
+    clearance = heavy.damper.clearance
+    expected = np.where(e > clearance, heavy.damper.contact_stiffness * (e - clearance), 0.0)
+    assert c.contact.any() and not c.contact.all()
+    np.testing.assert_allclose(c.film_rub_force, expected, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(c.film_eps, e / clearance, rtol=1e-14)

@@ -174,3 +174,26 @@ def test_curve_command_json_and_bad_speeds(capsys):
     assert cli.main(["curve", "--points", "1"]) == 2
     assert cli.main(["curve", "--set", "damper.clearance=-1"]) == 2
     assert "damper.clearance = -1" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("ring_state", ["reduced", "inner_bosses", "outer_bosses"])
+def test_theory_eps_is_the_films_eps_at_the_same_orbit(ring_state):
+    """eps means e over the squeezed clearance in the theory as in the film kernel: the film's own
+    eps at each steady orbit's radius equals the orbit's eps (inner_bosses squeezes c_out = h00, so
+    e / damper.clearance would be 6 times smaller for Table 1)."""
+    from ersfd_rig.physics import oil_film
+
+    rotor, film = _rig({"damper.ring_state": ring_state})
+    w = 0.9 * W1
+    orbits = ss.harmonic_balance(rotor, w, film, stability=False).orbits
+    assert orbits
+    model = oil_film.FilmModel.from_parameters(rotor.params.damper)
+    for o in orbits:
+        f = oil_film.film_force(model, o.e, 0.0, 0.0, o.e * w)
+        assert o.eps == pytest.approx(float(f.eps), rel=1e-12)
+    curve = ss.harmonic_balance_curve(rotor, [0.8 * W1, w], film, stability=False)
+    peak = curve.peak()
+    assert peak["eps"] == pytest.approx(float(oil_film.film_force(model, peak["e"], 0.0, 0.0, 0.0).eps), rel=1e-12)
+    if ring_state == "inner_bosses":
+        d = rotor.params.damper
+        assert curve.squeezed_clearance == d.boss_height and curve.clearance == d.clearance

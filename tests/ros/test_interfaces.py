@@ -158,3 +158,12 @@ def test_probe_block_channel_major_layout_round_trips():
     y_channel = copy.displacements[1 * n:2 * n]
     assert list(y_channel) == [1e-5 * math.sin(a) for a in angles]
     assert copy.channel_names[1] == 'disk_y'
+
+
+def test_contact_state_constants_are_the_ring_state_table():
+    """BearingForces' contact-state constants are physics.ring_states' codes, name for name."""
+    from ersfd_rig.physics import ring_states
+
+    for code, name in enumerate(ring_states.CONTACT_STATES):
+        assert getattr(BearingForces, name.upper()) == code
+    assert set(ring_states.CONTACT_STATES) <= set(ring_states.RING_STATE_CHOICES)

@@ -37,11 +37,11 @@ float64[] damper_force_x            # N, film force on the journal along x (pape
 float64[] damper_force_y            # N, film force on the journal along y (paper eq. 12)
 
 float64[] eccentricity              # m, journal eccentricity e at the damper station
-float64[] eccentricity_ratio        # 1, e / c
+float64[] eccentricity_ratio        # 1, eps = e / c_s, over the clearance the journal squeezes in the ring state (c_s = damper.clearance c except in a forced inner_bosses/outer_bosses state)
 float64[] whirl_rate                # rad/s, journal precession rate phidot (negative = backward)
 float64 seepage_velocity            # m/s, v_d, positive = outflow (a rig constant)
 
 uint8[] contact_state               # 1, one of SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES
-bool[] rub                          # 1, true while the journal touches the damper housing (e >= c)
-float64[] rub_force                 # N, radial contact force while rub is true, else 0
+bool[] rub                          # 1, true while the journal has taken up its play (eps > 1: e > c_s)
+float64[] rub_force                 # N, radial contact force on the journal while rub is true, else 0
 uint64[] contact_event_count        # 1, cumulative number of rub events since the run started

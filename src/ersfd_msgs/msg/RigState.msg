@@ -23,7 +23,7 @@ float64 real_time_factor            # 1, simulated seconds per wall-clock second
 
 uint8 damper_type                   # 1, one of DAMPER_*
 uint8 contact_state                 # 1, BearingForces.SUSPENSION .. BOTH_BOSSES
-float64 eccentricity_ratio          # 1, e / c at the damper station
+float64 eccentricity_ratio          # 1, eps = e / c_s at the damper station (see BearingForces.eccentricity_ratio)
 uint64 contact_event_count          # 1, cumulative rub events
 
 uint8 status                        # 1, one of STATUS_*

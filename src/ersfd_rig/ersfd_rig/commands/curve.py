@@ -61,7 +61,7 @@ class CurveReport:
             f"w1 = {f.w1:.3f} rad/s = {f.w1_rpm:.0f} rpm (first forward synchronous critical, no film)",
             f"U = delta/(m c) = {f.U:.5f}   B = mu R L^3/(m c^3 omega_0) = {f.B:.5f}   eta = Jp/Jd = {f.eta:g}",
             "",
-            "eps = e/c at the damper; S stable, U unstable (rotating-frame eigenvalues); R rub (e > c)",
+            "eps = e/c_s at the damper (c_s: the clearance the film squeezes); S stable, U unstable (rotating-frame eigenvalues); R rub (e > c)",
             f"{'omega':>9} {'Omega_1':>8} {'rpm':>7}  {'harmonic balance':<34} {'averaging':<34}",
             f"{'[rad/s]':>9} {'[-]':>8} {'':>7}",
         ]
@@ -76,7 +76,7 @@ class CurveReport:
             for j in curve.jumps:
                 d = j.to_dict()
                 lines.append(f"  {j.direction} jump: Omega_1 {d['omega_1_from']:.4f} -> {d['omega_1_to']:.4f}, "
-                             f"eps {j.e_from / curve.clearance:.4f} -> {j.e_to / curve.clearance:.4f}")
+                             f"eps {j.e_from / curve.squeezed_clearance:.4f} -> {j.e_to / curve.squeezed_clearance:.4f}")
         return "\n".join(lines)
 
 

@@ -163,8 +163,6 @@ class Simulator(Node):
                    state_period: float, clock_period: float) -> None:
         """The simulation, the probes and the per-run state of the published streams."""
         self.probe_model = ProbeModel(self.params, seed)
-        self.damper_z = self.params.station_z("damper")                # m, z = l2
-        self.play = FilmModel.from_parameters(self.params.damper).play  # m, radial play (rub beyond)
         self.sim = Simulation(self.params, start=start, omega0=initial_speed, rtol=rtol)
         self.faults = FaultSchedule(self.params, self.probe_model.channel_names)
         for spec in self._fault_specs:
@@ -370,20 +368,12 @@ class Simulator(Node):
         self._last_contact = bool(chunk.contact[-1])
         if first < n:
             k = np.arange(first, n, stride)
-            u = station_displacements(chunk.q[k], (self.damper_z,))[:, 0]       # m, journal at z = l2
-            v = station_displacements(chunk.q_dot[k], (self.damper_z,))[:, 0]   # m/s
-            e2 = u[:, 0] ** 2 + u[:, 1] ** 2
-            moving = e2 > 1e-30                                        # e > 1e-15 m: a whirl rate exists
-            whirl = np.where(moving, (u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]) / np.where(moving, e2, 1.0), 0.0)
-            e = np.sqrt(e2)
-            rub = chunk.contact[k]
             # forces on the shaft: the negated support reactions and film force
             self._forces.append(dict(
                 t=chunk.t[k], support=-chunk.support_force[k], fr=chunk.film_fr[k], ft=chunk.film_ft[k],
-                fx=-chunk.film_fx[k], fy=-chunk.film_fy[k], e=e, eps=chunk.film_eps[k], whirl=whirl,
-                state=chunk.film_state[k], rub=rub,
-                rub_force=np.where(rub, self.params.damper.contact_stiffness * (e - self.play), 0.0),
-                events=events[k]))
+                fx=-chunk.film_fx[k], fy=-chunk.film_fy[k], e=chunk.film_e[k], eps=chunk.film_eps[k],
+                whirl=chunk.film_whirl[k], state=chunk.film_state[k], rub=chunk.contact[k],
+                rub_force=chunk.film_rub_force[k], events=events[k]))
         self._contact_events = int(events[-1])
         if self._forces and self._force_cadence.due(t_end):
             self.force_pub.publish(self._force_message())

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ersfd_rig.physics.oil_film import FP_PLAY, film_xy
+from ersfd_rig.physics.oil_film import FP_C_S, film_xy
 from ersfd_rig.physics.rolling_bearing import BP_CAGE, BP_SIZE, support_force
 
 N_STATE = 8
@@ -34,6 +34,10 @@ RP_BEAR = 78
 RP_SIZE = RP_BEAR + 3 * BP_SIZE
 SUP_LINEAR, SUP_ROLLING = 0, 1
 
+OF_FX, OF_FY, OF_FR, OF_FT, OF_EPS, OF_E, OF_WHIRL, OF_RUB = range(8)
+OF_SIZE = 8        # film columns of a sample
+WHIRL_E2_MIN = 1e-30  # m^2: below e = 1e-15 m the whirl rate is reported as 0 (no direction)
+
 PR_TA, PR_WA, PR_PHIA, PR_ACC, PR_TR, PR_TARGET = range(6)
 PR_SIZE = 6
 
@@ -41,7 +45,7 @@ ST_T, ST_H, ST_SEG, ST_TOLD, ST_HOLD, ST_SEGOLD, ST_HAVEOLD, ST_NACC, ST_NREJ = 
 ST_SIZE = 9
 
 OK, NONFINITE, UNDERFLOW, RUNAWAY, TOO_MANY_STEPS, BAD_SAMPLE = 0, 1, 2, 3, 4, 5
-RUNAWAY_PLAY = 50.0   # divergence: damper eccentricity beyond this many radial plays
+RUNAWAY_PLAY = 50.0   # divergence: damper eccentricity beyond this many squeezed clearances c_s
 STABILITY = 2.5       # step cap: h <= STABILITY / (d_r/m + sqrt(k_r/m)) (DP5 real-axis limit ~3.3)
 H_MIN_REL = 1e-13
 
@@ -118,7 +122,7 @@ def rhs(rp, fp, pr, seg, t, y, dy):
             g2 += z * fy
             g3 -= z * fx
     l2 = rp[RP_L2]
-    fx, fy, fr, ft, eps, state, contact, d_r, k_r = film_xy(
+    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub = film_xy(
         fp, y[0] + l2 * y[3], y[1] - l2 * y[2],
         y[4] + l2 * y[7], y[5] - l2 * y[6])
     g0 -= fx
@@ -195,7 +199,8 @@ def _dense(yold, Q, h, theta, out):
 
 @njit(cache=True, error_model="numpy")
 def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
-    """Write sample k at time t of state y: y, (phi, omega, alpha), support and film forces."""
+    """Write sample k at time t of state y: y, (phi, omega, alpha), support forces and the film's
+    (fx, fy, fr, ft, eps, e [m], whirl rate [rad/s], rub force [N]) (``OF_*``)."""
     seg = 0 if t < pr[PR_TR] else 1
     w, acc, phi = profile(pr, t, seg)
     for i in range(N_STATE):
@@ -211,9 +216,12 @@ def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
         oS[k, 2 * i] = fx + rp[RP_CS + i] * vx
         oS[k, 2 * i + 1] = fy + rp[RP_CS + i] * vy
     l2 = rp[RP_L2]
-    fx, fy, fr, ft, eps, state, contact, d_r, k_r = film_xy(
-        fp, y[0] + l2 * y[3], y[1] - l2 * y[2], y[4] + l2 * y[7], y[5] - l2 * y[6])
-    oF[k, 0], oF[k, 1], oF[k, 2], oF[k, 3], oF[k, 4] = fx, fy, fr, ft, eps
+    xd, yd, vxd, vyd = y[0] + l2 * y[3], y[1] - l2 * y[2], y[4] + l2 * y[7], y[5] - l2 * y[6]
+    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub = film_xy(fp, xd, yd, vxd, vyd)
+    e2 = xd * xd + yd * yd
+    whirl = (xd * vyd - yd * vxd) / e2 if e2 > WHIRL_E2_MIN else 0.0
+    oF[k, OF_FX], oF[k, OF_FY], oF[k, OF_FR], oF[k, OF_FT], oF[k, OF_EPS] = fx, fy, fr, ft, eps
+    oF[k, OF_E], oF[k, OF_WHIRL], oF[k, OF_RUB] = math.sqrt(e2), whirl, rub
     oState[k] = state
     oContact[k] = contact
 
@@ -299,7 +307,7 @@ def run(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
             d_new, k_new = rhs(rp, fp, pr, seg, t, y, f)
         d_r, k_r = d_new, k_new
         e = math.hypot(y[0] + l2 * y[3], y[1] - l2 * y[2])
-        if e > RUNAWAY_PLAY * fp[FP_PLAY]:
+        if e > RUNAWAY_PLAY * fp[FP_C_S]:
             status = RUNAWAY
             break
         while k < n and ts[k] <= t:

@@ -24,15 +24,15 @@ Numerics
 --------
 Dormand-Prince 5(4) (numba, :mod:`_integrator_kernels`) with local extrapolation, Shampine's
 quartic dense output for the samples, error control on ``atol_i + rtol |y_i|`` with
-``atol = rtol * scale`` (scale: the damper clearance c for x, y, c / l2 for the tilts, times
+``atol = rtol * scale`` (scale: the squeezed clearance c_s for x, y, c_s / l2 for the tilts, times
 omega_0 = sqrt(K11/m) for the rates), and a stiffness cap (model.md Numerics): each step is at
 most ``2.5 / (d_r/m_d + sqrt(k_r/m_d))`` with d_r, k_r the film's local radial squeeze damping
 and radial stiffness (rub included) at the step's start and m_d the rotor's effective mass at
 the damper station (about 9 kg for Table 1), inside DP5's stability region as e/c -> 1.
 
-A non-finite state, a step-size underflow, a damper eccentricity beyond 50 times the play or
+A non-finite state, a step-size underflow, a damper eccentricity beyond 50 squeezed clearances c_s or
 too many steps raise :class:`DivergenceError` with the time and the reason; nothing returns NaN.
-A rub (e beyond the play) is not an error: it is reported by the ``contact`` samples and counted
+A rub (e beyond c_s) is not an error: it is reported by the ``contact`` samples and counted
 as contact events.
 
 Chunks
@@ -77,7 +77,7 @@ DEFAULT_MAX_STEP = 0.01            # s
 
 _REASONS = {kn.NONFINITE: "the state became non-finite",
             kn.UNDERFLOW: "the step size underflowed (the equations became too stiff or singular)",
-            kn.RUNAWAY: f"the damper eccentricity exceeded {kn.RUNAWAY_PLAY:g} times the radial play",
+            kn.RUNAWAY: f"the damper eccentricity exceeded {kn.RUNAWAY_PLAY:g} times the squeezed clearance c_s",
             kn.TOO_MANY_STEPS: "too many steps for the chunk (the solution is too stiff or oscillating)",
             kn.BAD_SAMPLE: "internal error: a sample time before the stored step"}
 
@@ -100,7 +100,10 @@ class Chunk:
     displacements at the requested axial positions ``station_z`` [m]; ``support_force``
     (n, 3, 2) [N] the reaction of supports 1, 2, 3 (k_i u + c_i u' or the bearing model's,
     the load the rotor puts on them); film (eq. 10-12): ``film_fx, film_fy, film_fr, film_ft``
-    [N], ``film_eps`` [-], ``film_state`` (int codes of :mod:`oil_film`), ``contact`` (bool);
+    [N], ``film_eps`` = e / c_s [-] (over the squeezed clearance, :mod:`oil_film`),
+    ``film_e`` the damper-station eccentricity e [m], ``film_whirl`` its whirl rate phidot
+    [rad/s] (0 at e < 1e-15 m), ``film_rub_force`` [N] the contact part of F_r while it rubs,
+    ``film_state`` (int codes of :mod:`ring_states`), ``contact`` (bool, the rub);
     ``contact_events``: rub onsets among the samples; ``steps``/``rejected``: integrator steps.
     """
 
@@ -118,6 +121,9 @@ class Chunk:
     film_fr: np.ndarray
     film_ft: np.ndarray
     film_eps: np.ndarray
+    film_e: np.ndarray
+    film_whirl: np.ndarray
+    film_rub_force: np.ndarray
     film_state: np.ndarray
     contact: np.ndarray
     contact_events: np.ndarray | int
@@ -180,8 +186,8 @@ def rig_vector(params: RigParameters) -> tuple[np.ndarray, RotorModel, FilmModel
 
 
 def tolerance_scale(rotor: RotorModel, film: FilmModel) -> np.ndarray:
-    """(8,) state scales: c [m] for x, y, c / l2 [rad] for tilts, times omega_0 for the rates."""
-    c, l2 = film.play, rotor.damper_z
+    """(8,) state scales: c_s [m] for x, y, c_s / l2 [rad] for tilts, times omega_0 for the rates."""
+    c, l2 = film.squeezed_clearance, rotor.damper_z
     w0 = math.sqrt(rotor.K[0, 0] / rotor.M[0, 0])
     pos = np.array([c, c, c / l2, c / l2])
     return np.concatenate([pos, pos * w0])
@@ -294,7 +300,7 @@ class _Stepper:
     def run(self, ts: np.ndarray, max_steps: int) -> dict:
         n_rig, n = self.rp.shape[0], ts.size
         out = dict(Y=np.empty((n_rig, n, kn.N_STATE)), P=np.empty((n_rig, n, 3)),
-                   S=np.empty((n_rig, n, 6)), F=np.empty((n_rig, n, 5)),
+                   S=np.empty((n_rig, n, 6)), F=np.empty((n_rig, n, kn.OF_SIZE)),
                    state=np.empty((n_rig, n), dtype=np.int64), contact=np.empty((n_rig, n), dtype=np.bool_))
         acc0, rej0 = self.st[:, kn.ST_NACC].copy(), self.st[:, kn.ST_NREJ].copy()
         status = np.zeros(n_rig, dtype=np.int64)
@@ -316,7 +322,7 @@ class _Stepper:
 
 
 _PER_RIG = ("q", "q_dot", "phi", "omega", "alpha", "stations", "support_force", "film_fx", "film_fy",
-            "film_fr", "film_ft", "film_eps", "film_state", "contact")
+            "film_fr", "film_ft", "film_eps", "film_e", "film_whirl", "film_rub_force", "film_state", "contact")
 
 
 def _chunk(ts, out, station_z, prev_contact) -> Chunk:
@@ -330,8 +336,10 @@ def _chunk(ts, out, station_z, prev_contact) -> Chunk:
     return Chunk(t=ts, q=q, q_dot=qd, phi=out["P"][..., 0], omega=out["P"][..., 1], alpha=out["P"][..., 2],
                  station_z=station_z, stations=stations,
                  support_force=out["S"].reshape(out["S"].shape[:-1] + (3, 2)),
-                 film_fx=F[..., 0], film_fy=F[..., 1], film_fr=F[..., 2], film_ft=F[..., 3],
-                 film_eps=F[..., 4], film_state=out["state"], contact=contact,
+                 film_fx=F[..., kn.OF_FX], film_fy=F[..., kn.OF_FY], film_fr=F[..., kn.OF_FR],
+                 film_ft=F[..., kn.OF_FT], film_eps=F[..., kn.OF_EPS], film_e=F[..., kn.OF_E],
+                 film_whirl=F[..., kn.OF_WHIRL], film_rub_force=F[..., kn.OF_RUB],
+                 film_state=out["state"], contact=contact,
                  contact_events=np.sum(contact & ~before, axis=1), steps=out["steps"],
                  rejected=out["rejected"])
 

@@ -76,9 +76,12 @@ ignored); its reported state is 0 (there is no ring).
 Fig. 5d walks the state by lowering c from 3.5e-4 m to 0.35e-4 m at h00 = 0.5e-4 m: c_in goes
 from 3.0e-4 m to zero and below, where ``auto`` turns into the clamped ring.
 
-``eps`` reports e over the radial play of the configuration (c, or c_out / c_in for the forced
-inner/outer states). ``contact`` is the rub: for a single film ``eps > 1``; for the series films
-both boss rows bottomed (which implies e > c).
+Names: ``damper.clearance`` is always the paper's c (eq. 8-9); the clearance the journal's film
+squeezes in a configuration is :attr:`FilmModel.squeezed_clearance` c_s (c for sfd, reduced,
+both_bosses and the series films, whose clearances add up to c; c_out for inner_bosses; c_in for
+outer_bosses). ``eps = e / c_s`` everywhere (kernel, messages, theory, figures). ``contact`` is
+the rub: for a single film ``eps > 1``; for the series films both boss rows bottomed (which
+implies e > c); ``rub_force`` [N] is the contact part of F_r on the journal while it rubs.
 """
 from __future__ import annotations
 
@@ -90,14 +93,10 @@ import numpy as np
 from numba import njit
 
 from ersfd_rig.physics.parameters import DamperParameters, ParameterError
-
-SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES = 0, 1, 2, 3
-"""Ring contact-state codes reported with every film sample."""
-STATE_NAMES = ("suspension", "inner_bosses", "outer_bosses", "both_bosses")
-
+from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION
 # --- film parameter vector used by the numba kernels (one row per rig) ----------------------
-FP_MODE, FP_A, FP_C, FP_C_IN, FP_C_OUT, FP_VD, FP_EPS_MAX, FP_K, FP_STATE, FP_PLAY = range(10)
-FP_SIZE = 10
+FP_MODE, FP_A, FP_C_S, FP_C_IN, FP_C_OUT, FP_VD, FP_EPS_MAX, FP_K, FP_STATE = range(9)
+FP_SIZE = 9
 MODE_SINGLE, MODE_SERIES = 0, 1
 STATE_FROM_E = -1      # FP_STATE: classify from e against c_in and c (reduced ERSFD)
 STATE_FROM_SPLIT = -2  # FP_STATE: from the series split (auto)
@@ -106,13 +105,13 @@ _BISECTIONS = 48
 
 @njit(cache=True, error_model="numpy")
 def film_rt(a, c, e, edot, vt, vd, eps_max, k_contact):
-    """One pi-film: (F_r, F_t, d_r, k_r) [N, N, N s/m, N/m] at eccentricity e [m] (eq. 10-11).
+    """One pi-film: (F_r, F_t, d_r, k_r, F_rub) [N, N, N s/m, N/m, N] at eccentricity e [m] (eq. 10-11).
 
     ``a = mu R L^3`` [N s m^2], ``c`` clearance [m], ``edot`` radial rate [m/s], ``vt = e phidot``
     tangential (whirl) velocity [m/s], ``vd`` seepage velocity [m/s] (positive = outflow).
     The film is evaluated at ``min(e, eps_max c)``; beyond c a rub ``k_contact (e - c)`` adds to
-    F_r. ``d_r`` and ``k_r`` are the local radial squeeze damping and radial stiffness (film plus
-    rub), used to cap the integrator's step.
+    F_r (``F_rub``, 0 inside c). ``d_r`` and ``k_r`` are the local radial squeeze damping and
+    radial stiffness (film plus rub), used to cap the integrator's step.
     """
     ef = min(e, eps_max * c)
     if e > 0.0 and ef < e:
@@ -130,34 +129,36 @@ def film_rt(a, c, e, edot, vt, vd, eps_max, k_contact):
     if e < eps_max * c:
         k_r = a * (4.0 * abs(vt) * (c * c + ef * ef) * ig2 * ig1
                    + math.pi * abs(edot) * ef * (2.0 * g + 2.5 * (c * c + 2.0 * ef * ef)) * ig25 * ig1)
+    rub = 0.0
     if e > c:
-        fr += k_contact * (e - c)
+        rub = k_contact * (e - c)
+        fr += rub
         k_r += k_contact
-    return fr, ft, d_r, k_r
+    return fr, ft, d_r, k_r, rub
 
 
 @njit(cache=True, error_model="numpy")
 def _series_rt(fp, e, edot, vt):
     """Inner and outer films in series through the massless ring (see module docstring).
 
-    Returns (F_r, F_t, d_r, k_r, lam) of the chain as seen by the journal.
+    Returns (F_r, F_t, d_r, k_r, F_rub, lam) of the chain as seen by the journal.
     """
     a, cin, cout = fp[FP_A], fp[FP_C_IN], fp[FP_C_OUT]
     vd, em, k = fp[FP_VD], fp[FP_EPS_MAX], fp[FP_K]
     lo, hi = 0.0, 1.0
-    fr_i, ft_i, d_i, k_i = film_rt(a, cin, 0.0, 0.0, 0.0, vd, em, k)
-    fr_o, ft_o, d_o, k_o = film_rt(a, cout, e, edot, vt, vd, em, k)
+    fr_i, ft_i, d_i, k_i, rub_i = film_rt(a, cin, 0.0, 0.0, 0.0, vd, em, k)
+    fr_o, ft_o, d_o, k_o, rub_o = film_rt(a, cout, e, edot, vt, vd, em, k)
     g_lo = math.hypot(fr_i, ft_i) - math.hypot(fr_o, ft_o)
-    fr_i, ft_i, d_i, k_i = film_rt(a, cin, e, edot, vt, vd, em, k)
-    fr_o, ft_o, d_o, k_o = film_rt(a, cout, 0.0, 0.0, 0.0, vd, em, k)
+    fr_i, ft_i, d_i, k_i, rub_i = film_rt(a, cin, e, edot, vt, vd, em, k)
+    fr_o, ft_o, d_o, k_o, rub_o = film_rt(a, cout, 0.0, 0.0, 0.0, vd, em, k)
     g_hi = math.hypot(fr_i, ft_i) - math.hypot(fr_o, ft_o)
     if g_lo * g_hi > 0.0:  # no balance inside [0, 1]: the endpoint closest to it
         lam = 0.0 if abs(g_lo) < abs(g_hi) else 1.0
     else:
         for _ in range(_BISECTIONS):
             mid = 0.5 * (lo + hi)
-            fr_i, ft_i, d_i, k_i = film_rt(a, cin, mid * e, mid * edot, mid * vt, vd, em, k)
-            fr_o, ft_o, d_o, k_o = film_rt(a, cout, (1.0 - mid) * e, (1.0 - mid) * edot,
+            fr_i, ft_i, d_i, k_i, rub_i = film_rt(a, cin, mid * e, mid * edot, mid * vt, vd, em, k)
+            fr_o, ft_o, d_o, k_o, rub_o = film_rt(a, cout, (1.0 - mid) * e, (1.0 - mid) * edot,
                                            (1.0 - mid) * vt, vd, em, k)
             g_mid = math.hypot(fr_i, ft_i) - math.hypot(fr_o, ft_o)
             if (g_mid <= 0.0) == (g_lo <= 0.0):
@@ -166,19 +167,20 @@ def _series_rt(fp, e, edot, vt):
                 hi = mid
         lam = 0.5 * (lo + hi)
     m = 1.0 - lam
-    fr_i, ft_i, d_i, k_i = film_rt(a, cin, lam * e, lam * edot, lam * vt, vd, em, k)
-    fr_o, ft_o, d_o, k_o = film_rt(a, cout, m * e, m * edot, m * vt, vd, em, k)
+    fr_i, ft_i, d_i, k_i, rub_i = film_rt(a, cin, lam * e, lam * edot, lam * vt, vd, em, k)
+    fr_o, ft_o, d_o, k_o, rub_o = film_rt(a, cout, m * e, m * edot, m * vt, vd, em, k)
     d_r = d_i * d_o / (d_i + d_o)
     k_r = k_i * k_o / (k_i + k_o) if k_i + k_o > 0.0 else 0.0
-    return fr_i, ft_i, d_r, k_r, lam
+    return fr_i, ft_i, d_r, k_r, rub_i, lam
 
 
 @njit(cache=True, error_model="numpy")
 def film_xy(fp, xd, yd, vxd, vyd):
-    """The film at the damper station: (fx, fy, fr, ft, eps, state, contact, d_r, k_r).
+    """The film at the damper station: (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub).
 
     ``fp``: film parameter vector (:attr:`FilmModel.vector`); ``xd, yd`` [m], ``vxd, vyd`` [m/s]
-    the damper-station displacement and velocity. fx, fy [N] enter the left-hand side (eq. 12).
+    the damper-station displacement and velocity. fx, fy [N] enter the left-hand side (eq. 12);
+    ``eps = e / c_s``; ``rub`` [N] the contact part of F_r while ``contact``, else 0.
     """
     e = math.sqrt(xd * xd + yd * yd)
     if e > 0.0:
@@ -187,23 +189,25 @@ def film_xy(fp, xd, yd, vxd, vyd):
         ux, uy = 1.0, 0.0
     edot = ux * vxd + uy * vyd
     vt = ux * vyd - uy * vxd
-    play = fp[FP_PLAY]
+    c_s = fp[FP_C_S]
     state = int(fp[FP_STATE])
     if fp[FP_MODE] == MODE_SINGLE:
-        fr, ft, d_r, k_r = film_rt(fp[FP_A], fp[FP_C], e, edot, vt, fp[FP_VD], fp[FP_EPS_MAX], fp[FP_K])
-        contact = e > play
+        fr, ft, d_r, k_r, rub = film_rt(fp[FP_A], c_s, e, edot, vt, fp[FP_VD], fp[FP_EPS_MAX], fp[FP_K])
+        contact = e > c_s
         if state == STATE_FROM_E:
-            if e > play:
+            if e > c_s:
                 state = BOTH_BOSSES
             elif e > fp[FP_C_IN]:
                 state = INNER_BOSSES
             else:
                 state = SUSPENSION
     else:
-        fr, ft, d_r, k_r, lam = _series_rt(fp, e, edot, vt)
+        fr, ft, d_r, k_r, rub, lam = _series_rt(fp, e, edot, vt)
         inner = lam * e > fp[FP_C_IN]
         outer = (1.0 - lam) * e > fp[FP_C_OUT]
         contact = inner and outer
+        if not contact:
+            rub = 0.0
         if state == STATE_FROM_SPLIT:
             if contact:
                 state = BOTH_BOSSES
@@ -215,14 +219,14 @@ def film_xy(fp, xd, yd, vxd, vyd):
                 state = SUSPENSION
     fx = fr * ux - ft * uy
     fy = fr * uy + ft * ux
-    return fx, fy, fr, ft, e / play, state, contact, d_r, k_r
+    return fx, fy, fr, ft, e / c_s, state, contact, d_r, k_r, rub
 
 
 @njit(cache=True, error_model="numpy")
 def _film_many(fp, xd, yd, vxd, vyd, out, state, contact):
     for i in range(xd.size):
-        fx, fy, fr, ft, eps, st, ct, d_r, k_r = film_xy(fp, xd[i], yd[i], vxd[i], vyd[i])
-        out[0, i], out[1, i], out[2, i], out[3, i], out[4, i] = fx, fy, fr, ft, eps
+        fx, fy, fr, ft, eps, st, ct, d_r, k_r, rub = film_xy(fp, xd[i], yd[i], vxd[i], vyd[i])
+        out[0, i], out[1, i], out[2, i], out[3, i], out[4, i], out[5, i] = fx, fy, fr, ft, eps, rub
         state[i] = st
         contact[i] = ct
 
@@ -234,33 +238,30 @@ class FilmForce(NamedTuple):
     fy: np.ndarray       # [N] film reaction on the left-hand side, y (eq. 12)
     fr: np.ndarray       # [N] radial force, positive restoring (eq. 10), incl. rub
     ft: np.ndarray       # [N] tangential force, positive opposing forward whirl (eq. 11)
-    eps: np.ndarray      # [-] e over the configuration's radial play
-    state: np.ndarray    # int: SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES
-    contact: np.ndarray  # bool: rub (e beyond the play)
-
-
-_FORCED = {"suspension": SUSPENSION, "inner_bosses": INNER_BOSSES, "outer_bosses": OUTER_BOSSES,
-           "both_bosses": BOTH_BOSSES}
+    eps: np.ndarray      # [-] e / c_s, over the squeezed clearance (FilmModel.squeezed_clearance)
+    state: np.ndarray    # int: SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES (ring_states)
+    contact: np.ndarray  # bool: rub (e beyond c_s)
+    rub_force: np.ndarray  # [N] the contact part of fr while contact, else 0
 
 
 @dataclass(frozen=True)
 class FilmModel:
     """Everything the film force needs (SI units), derived from :class:`DamperParameters`.
 
-    ``a = mu R L^3`` [N s m^2]; ``clearance`` c [m] of the squeezing single film; ``inner_clearance``
-    c_in = c - h00 and ``outer_clearance`` c_out = h00 [m] (eq. 8-9); ``play`` [m] the journal's
-    radial play in this configuration (rub beyond it); ``seepage_velocity`` v_d [m/s] (0 for an
-    SFD); ``series``: the two ring films in series (suspension/auto); ``state``: the forced state
-    code, or STATE_FROM_E / STATE_FROM_SPLIT.
+    ``a = mu R L^3`` [N s m^2]; ``squeezed_clearance`` c_s [m]: the clearance of the film the
+    journal squeezes in this configuration (the single film's; c for the series films), the
+    journal's radial play (rub beyond it) and the reference of ``eps = e / c_s``; ``inner_clearance``
+    c_in = c - h00 and ``outer_clearance`` c_out = h00 [m] (eq. 8-9, c = ``damper.clearance``);
+    ``seepage_velocity`` v_d [m/s] (0 for an SFD); ``series``: the two ring films in series
+    (suspension/auto); ``state``: the forced state code, or STATE_FROM_E / STATE_FROM_SPLIT.
     """
 
     damper_type: str
     ring_state: str
     a: float
-    clearance: float
+    squeezed_clearance: float
     inner_clearance: float
     outer_clearance: float
-    play: float
     seepage_velocity: float
     eps_max: float
     contact_stiffness: float
@@ -277,7 +278,7 @@ class FilmModel:
         common = dict(damper_type=d.type, ring_state=d.ring_state, a=a, eps_max=d.eps_max,
                       contact_stiffness=d.contact_stiffness)
         if d.type == "sfd":
-            return cls(**common, clearance=c, inner_clearance=c, outer_clearance=0.0, play=c,
+            return cls(**common, squeezed_clearance=c, inner_clearance=c, outer_clearance=0.0,
                        seepage_velocity=0.0, series=False, state=SUSPENSION)
         vd = d.seepage_velocity
         common.update(inner_clearance=max(c_in, 0.0), outer_clearance=c_out, seepage_velocity=vd)
@@ -289,39 +290,39 @@ class FilmModel:
                     f"= {c:g} m must exceed damper.boss_height = {h00:g} m (c_in = c - h00 > 0, eq. 9)")
             rs = "both_bosses"  # auto with no free play: the clamped ring
         if rs == "reduced":
-            return cls(**common, clearance=c, play=c, series=False, state=STATE_FROM_E)
+            return cls(**common, squeezed_clearance=c, series=False, state=STATE_FROM_E)
         if rs in ("suspension", "auto"):
-            return cls(**common, clearance=c, play=c, series=True,
+            return cls(**common, squeezed_clearance=c, series=True,
                        state=SUSPENSION if rs == "suspension" else STATE_FROM_SPLIT)
         if rs == "inner_bosses":
-            return cls(**common, clearance=c_out, play=c_out, series=False, state=INNER_BOSSES)
+            return cls(**common, squeezed_clearance=c_out, series=False, state=INNER_BOSSES)
         if rs == "outer_bosses":
             if c_in <= 0.0:
                 raise ParameterError(
                     f"parameter damper.ring_state = 'outer_bosses' needs a free inner film: damper.clearance "
                     f"= {c:g} m must exceed damper.boss_height = {h00:g} m (c_in = c - h00 > 0, eq. 9)")
-            return cls(**common, clearance=c_in, play=c_in, series=False, state=OUTER_BOSSES)
-        return cls(**common, clearance=c, play=c, series=False, state=BOTH_BOSSES)
+            return cls(**common, squeezed_clearance=c_in, series=False, state=OUTER_BOSSES)
+        return cls(**common, squeezed_clearance=c, series=False, state=BOTH_BOSSES)
 
     @property
     def vector(self) -> np.ndarray:
         """The float64 parameter vector the numba kernels take (layout ``FP_*``)."""
         v = np.zeros(FP_SIZE)
         v[FP_MODE] = MODE_SERIES if self.series else MODE_SINGLE
-        v[FP_A], v[FP_C] = self.a, self.clearance
+        v[FP_A], v[FP_C_S] = self.a, self.squeezed_clearance
         v[FP_C_IN], v[FP_C_OUT] = self.inner_clearance, self.outer_clearance
         v[FP_VD], v[FP_EPS_MAX], v[FP_K] = self.seepage_velocity, self.eps_max, self.contact_stiffness
-        v[FP_STATE], v[FP_PLAY] = self.state, self.play
+        v[FP_STATE] = self.state
         return v
 
     @property
     def centred_damping(self) -> float:
-        """Film damping at e = 0 [N s/m]: ``pi A / (2 c^3)`` (series films: in series)."""
+        """Film damping at e = 0 [N s/m]: ``pi A / (2 c_s^3)`` (series films: in series)."""
         if self.series:
             d_in = math.pi * self.a / (2.0 * self.inner_clearance ** 3)
             d_out = math.pi * self.a / (2.0 * self.outer_clearance ** 3)
             return d_in * d_out / (d_in + d_out)
-        return math.pi * self.a / (2.0 * self.clearance ** 3)
+        return math.pi * self.a / (2.0 * self.squeezed_clearance ** 3)
 
 
 def _as_float_array(name: str, value) -> np.ndarray:
@@ -342,11 +343,12 @@ def film_force(model: FilmModel, xd, yd, vxd, vyd) -> FilmForce:
     shape = arrays[0].shape
     flat = [np.ascontiguousarray(a).ravel() for a in arrays]
     n = flat[0].size
-    out = np.empty((5, n))
+    out = np.empty((6, n))
     state = np.empty(n, dtype=np.int64)
     contact = np.empty(n, dtype=np.bool_)
     _film_many(model.vector, *flat, out, state, contact)
-    return FilmForce(*(o.reshape(shape) for o in out), state.reshape(shape), contact.reshape(shape))
+    fx, fy, fr, ft, eps, rub = (o.reshape(shape) for o in out)
+    return FilmForce(fx, fy, fr, ft, eps, state.reshape(shape), contact.reshape(shape), rub)
 
 
 def radial_tangential(model: FilmModel, e, e_dot, whirl_rate) -> tuple[np.ndarray, np.ndarray]:

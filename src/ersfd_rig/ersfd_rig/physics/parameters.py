@@ -19,6 +19,8 @@ from typing import Any, Mapping
 
 import yaml
 
+from ersfd_rig.physics.ring_states import RING_STATE_CHOICES
+
 DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "config" / "paper_table1.yaml"
 """The paper's Table 1 rig as shipped in the source tree (also installed to share/ersfd_rig/config)."""
 
@@ -84,8 +86,7 @@ class DamperParameters:
     boss_height: float = _p("m", 0.0, 0.1, symbol="h_00")
     ring_thickness: float = _p("m", 0.0, 0.1, symbol="h_01")
     seepage_velocity: float = _p("m/s", -10.0, 10.0, symbol="v_d")
-    ring_state: str = _p("", choices=("reduced", "auto", "suspension", "inner_bosses", "outer_bosses",
-                                      "both_bosses"))
+    ring_state: str = _p("", choices=RING_STATE_CHOICES)
     eps_max: float = _p("-", 0.5, 0.9999)
     contact_stiffness: float = _p("N/m", 0.0, 1e13, lo_open=True)
 

@@ -23,7 +23,11 @@ damper's modal displacement; the averaged amplitude equation is Duffing-like::
 (phi scaled to a unit damper-station displacement, so e = a). It is the same scalar equation
 with the one-mode receptance, solved by the same root finder, so the two curves compare directly.
 
-Contact: a root with e >= c sits in the rub region, where the film force function supplies the
+Clearances: ``clearance`` is always ``damper.clearance`` (the paper's c); ``eps = e / c_s`` with
+c_s the clearance the journal's film squeezes in the ring state (:func:`squeezed_clearance`,
+``oil_film.FilmModel.squeezed_clearance``), as in the time-domain film samples.
+
+Contact: a root with e >= c_s sits in the rub region, where the film force function supplies the
 contact (rub) force; nothing here returns NaN. The film is evaluated through a force function
 ``f(xd, yd, vxd, vyd) -> FilmForce`` (fields fx, fy, state, contact; model.md's sign: the film's
 reaction on the left-hand side), by default :func:`ersfd_rig.physics.oil_film.film_force`.
@@ -48,6 +52,13 @@ FilmForceFunction = Callable[..., object]
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
 _J4 = scipy.linalg.block_diag(_J, _J)   # rotation generator of (x, y) and (theta_x, theta_y)
 _J4_SQ = _J4 @ _J4
+
+
+def squeezed_clearance(rotor: RotorModel) -> float:
+    """c_s [m]: the clearance the journal's film squeezes in the rig's ring state (eps = e / c_s)."""
+    from ersfd_rig.physics import oil_film
+
+    return oil_film.FilmModel.from_parameters(rotor.params.damper).squeezed_clearance
 
 
 def default_film(rotor: RotorModel) -> FilmForceFunction:
@@ -147,8 +158,8 @@ def amplitude_roots(kf: Callable, H: complex, G: complex, clearance: float,
                     grid_points: int = 400) -> np.ndarray:
     """All roots e [m] of ``e |1 + k_f(e) H| = |G|`` on (0, e_max), ascending.
 
-    ``kf``: vectorised k_f(e) [N/m]; ``clearance`` c [m] scales the grid (denser towards e = c);
-    e_max grows beyond c into the rub region until the residual is positive.
+    ``kf``: vectorised k_f(e) [N/m]; ``clearance`` [m], the squeezed clearance c_s, scales the grid
+    (denser towards e = c_s); e_max grows beyond c_s into the rub region until the residual is positive.
     """
     c = clearance
     eps, extension = _root_grid(grid_points)
@@ -195,10 +206,10 @@ def amplitude_roots(kf: Callable, H: complex, G: complex, clearance: float,
 class SteadyOrbit:
     """One steady circular synchronous orbit at speed ``omega`` [rad/s].
 
-    ``e``: damper-station orbit radius [m]; ``eps`` = e / c [-]; ``phase_lag``: angle [rad] by
+    ``e``: damper-station orbit radius [m]; ``eps`` = e / c_s [-] (squeezed clearance); ``phase_lag``: angle [rad] by
     which the damper orbit lags the unbalance (in (-pi, pi]); ``disk_amplitude`` [m];
     ``station_amplitudes``: probe name -> radius [m]; ``fr``, ``ft``: film forces [N] (eq. 10-11);
-    ``state``: ring state code (oil_film); ``contact``: rub (e > c); ``stable``: all rotating-frame
+    ``state``: ring state code (ring_states); ``contact``: rub (e > c_s); ``stable``: all rotating-frame
     eigenvalues have negative real part; ``max_growth_rate``: their largest real part [1/s];
     ``q``: the orbit's complex amplitudes [q1, q2] [m] (eq. 18).
     """
@@ -274,11 +285,15 @@ class TrackedBranch:
 
 @dataclass(frozen=True)
 class AmplitudeFrequencyCurve:
-    """Steady orbits over a speed range: ``method`` is harmonic_balance or single_mode_averaging."""
+    """Steady orbits over a speed range: ``method`` is harmonic_balance or single_mode_averaging.
+
+    ``clearance``: the damper clearance c [m]; ``squeezed_clearance``: c_s [m], the reference of eps.
+    """
 
     method: str
     w1: float
     clearance: float
+    squeezed_clearance: float
     solutions: tuple
     run_up: TrackedBranch
     run_down: TrackedBranch
@@ -295,10 +310,11 @@ class AmplitudeFrequencyCurve:
     def peak(self) -> dict:
         """Largest run-up amplitude: omega [rad/s], Omega_1, e [m], eps."""
         w, e = self.run_up.peak(self.speeds)
-        return dict(omega=w, omega_1=w / self.w1, e=e, eps=e / self.clearance)
+        return dict(omega=w, omega_1=w / self.w1, e=e, eps=e / self.squeezed_clearance)
 
     def to_dict(self) -> dict:
-        out = dict(method=self.method, w1=self.w1, clearance=self.clearance, peak=self.peak(),
+        out = dict(method=self.method, w1=self.w1, clearance=self.clearance,
+                   squeezed_clearance=self.squeezed_clearance, peak=self.peak(),
                    jumps=[j.to_dict() for j in self.jumps],
                    run_up_e=self.run_up.e, run_down_e=self.run_down.e,
                    solutions=[s.to_dict() for s in self.solutions])
@@ -417,9 +433,9 @@ def rotating_jacobian(rotor: RotorModel, film: FilmForceFunction, omega: float, 
 def _steady_orbit(rotor: RotorModel, omega: float, ud: complex, q: np.ndarray, force, probes: dict,
                   growth: float | None) -> SteadyOrbit:
     """The SteadyOrbit of damper amplitude ``ud`` [m] and coordinates ``q``; ``growth`` [1/s] or None."""
-    c = rotor.params.damper.clearance
+    c_s = squeezed_clearance(rotor)
     return SteadyOrbit(
-        omega=float(omega), e=float(abs(ud)), eps=float(abs(ud) / c),
+        omega=float(omega), e=float(abs(ud)), eps=float(abs(ud) / c_s),
         phase_lag=float(-np.angle(ud * np.exp(-1j * rotor.params.unbalance.phase))),
         disk_amplitude=float(abs(q[0])),
         station_amplitudes={n: float(abs(linear.station_vector(rotor, z) @ q)) for n, z in probes.items()},
@@ -442,7 +458,7 @@ def harmonic_balance(rotor: RotorModel, omega: float, film: FilmForceFunction | 
     film = default_film(rotor) if film is None else film
     w1 = linear.first_critical_speed(rotor) if w1 is None else w1
     system = linear.complex_system(rotor, 0.0) if system is None else system
-    c = rotor.params.damper.clearance
+    c = squeezed_clearance(rotor)
     circ = _Circular(film, omega)
     b = linear.station_vector(rotor, rotor.damper_z)
     # the same operations as linear.synchronous_dynamic_stiffness, receptance and unbalance_response
@@ -492,6 +508,7 @@ def _track(direction: str, solutions: Sequence[SpeedSolution], w1: float) -> Tra
 
 def _curve(method, rotor, solutions, w1, modal=None) -> AmplitudeFrequencyCurve:
     return AmplitudeFrequencyCurve(method=method, w1=w1, clearance=rotor.params.damper.clearance,
+                                   squeezed_clearance=squeezed_clearance(rotor),
                                    solutions=tuple(solutions), run_up=_track("run_up", solutions, w1),
                                    run_down=_track("run_down", solutions, w1), modal=modal)
 
@@ -558,7 +575,7 @@ def single_mode_averaging(rotor: RotorModel, omega: float, film: FilmForceFuncti
     film = default_film(rotor) if film is None else film
     mode = first_forward_mode(rotor) if mode is None else mode
     w1 = linear.first_critical_speed(rotor) if w1 is None else w1
-    c = rotor.params.damper.clearance
+    c = squeezed_clearance(rotor)
     circ = _Circular(film, omega)
     lin = mode.stiffness - omega ** 2 * mode.mass + 1j * omega * mode.damping
     f_n = mode.disk * complex(linear.unbalance_vector(rotor, omega)[0])
