@@ -31,7 +31,9 @@ damper:
   boss_height: 0.5e-4       # h_00 [m], height of the ring's inner and outer bosses (Table 1)
   ring_thickness: 3.5e-4    # h_01 [m], thickness of the elastic ring (Table 1)
   seepage_velocity: 0.0     # v_d [m/s], oil velocity through the ring's seepage holes, positive = outflow, lowers the film pressure (eq. 1-2, 10-11)
-  ring_state: reduced       # reduced (paper's numerics, e1 = e2 = e3) | auto | suspension | inner_bosses | outer_bosses | both_bosses
+  ring_state: reduced       # reduced (paper's numerics, e1 = e2 = e3) | dynamic (the ring as its own body) | auto | suspension | inner_bosses | outer_bosses | both_bosses
+  boss_count: 12            # n_b [-], bosses per row (inner and outer rows staggered), sets the ring's bending span between bosses (not in the paper)
+  ring_modulus: 2.1e11      # E [Pa], Young's modulus of the elastic ring (steel; not in the paper)
   eps_max: 0.995            # [-] the film is evaluated at min(e, eps_max c); beyond e = c a rub contact acts (not in the paper)
   contact_stiffness: 1.0e9  # [N/m] radial stiffness of the rub contact beyond e = c (not in the paper)
 unbalance:

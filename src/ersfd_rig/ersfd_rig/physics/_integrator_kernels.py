@@ -3,9 +3,11 @@ Dormand-Prince 5(4) stepper with Shampine's dense output, error control and a st
 
 Layouts (float64 vectors, one row per rig):
 
+- state ``y``: ``[q, q']`` (8) and, for the dynamic ring, its centre (x_r, y_r) (10: ``RP_NSTATE``;
+  arrays are ``N_MAX`` long, the rest unused);
 - rig vector ``rp`` (``RP_*``): M^-1, K (linear supports), C, G (4x4 each, row major), l2,
-  z_i, k_i, c_i, delta, phase, support model, damper-station effective mass and three bearing
-  rows; the film vector ``fp`` (:attr:`ersfd_rig.physics.oil_film.FilmModel.vector`) is a
+  z_i, k_i, c_i, delta, phase, support model, damper-station effective mass, three bearing
+  rows and the state length; the film vector ``fp`` (:attr:`ersfd_rig.physics.oil_film.FilmModel.vector`) is a
   separate argument (slicing it out of rp on every call costs more than the film itself).
 - speed profile ``pr`` (``PR_*``): anchor time t_a [s], speed w_a [rad/s], angle phi_a [rad],
   signed acceleration [rad/s^2], time the target is reached t_r [s] (inf: never), target
@@ -20,10 +22,12 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ersfd_rig.physics.oil_film import FP_C_S, film_xy
+from ersfd_rig.physics.oil_film import FP_C_S, FP_MODE, MODE_DYNAMIC, film_xy
+from ersfd_rig.physics.ring import ring_xy
 from ersfd_rig.physics.rolling_bearing import BP_CAGE, BP_SIZE, support_force
 
-N_STATE = 8
+N_STATE = 8        # the rotor's [q, q']
+N_MAX = 10         # with the dynamic ring's centre (x_r, y_r)
 RP_MINV, RP_K, RP_C, RP_G = 0, 16, 32, 48
 RP_L2 = 64
 RP_Z = 65          # 3 support positions z_i [m]
@@ -31,7 +35,8 @@ RP_KS = 68         # 3 support stiffnesses k_i [N/m]
 RP_CS = 71         # 3 support dampings c_i [N s/m]
 RP_DELTA, RP_PHASE, RP_SUPMODEL, RP_MEFF = 74, 75, 76, 77
 RP_BEAR = 78
-RP_SIZE = RP_BEAR + 3 * BP_SIZE
+RP_NSTATE = RP_BEAR + 3 * BP_SIZE   # state length: N_STATE, or N_MAX with the dynamic ring
+RP_SIZE = RP_NSTATE + 1
 SUP_LINEAR, SUP_ROLLING = 0, 1
 
 OF_FX, OF_FY, OF_FR, OF_FT, OF_EPS, OF_E, OF_WHIRL, OF_RUB = range(8)
@@ -100,8 +105,26 @@ def _row(rp, r, w, y, linear):
 
 
 @njit(cache=True, error_model="numpy")
+def damper(rp, fp, y):
+    """The damper at state y: (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy).
+
+    The film of :func:`oil_film.film_xy`, or with the dynamic ring :func:`ring.ring_xy` (then
+    (wx, wy) [m/s] is the ring's velocity, and d_r carries the ring's relaxation rate as
+    ``d_r + m_d rate``, so the step cap sees both)."""
+    l2 = rp[RP_L2]
+    xd, yd, vxd, vyd = y[0] + l2 * y[3], y[1] - l2 * y[2], y[4] + l2 * y[7], y[5] - l2 * y[6]
+    if fp[FP_MODE] == MODE_DYNAMIC:
+        fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, rate = ring_xy(
+            fp, xd, yd, vxd, vyd, y[8], y[9])
+        return fx, fy, fr, ft, eps, state, contact, d_r + rp[RP_MEFF] * rate, k_r, rub, wx, wy
+    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub = film_xy(fp, xd, yd, vxd, vyd)
+    return fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy")
 def rhs(rp, fp, pr, seg, t, y, dy):
-    """dy/dt of the rig's state y = [q, q'] at time t [s]; returns the film's (d_r, k_r).
+    """dy/dt of the rig's state y = [q, q'] (+ the ring's centre) at time t [s]; returns the
+    damper's (d_r, k_r).
 
     ``M q'' + (C + omega G) q' + K q + T_d^T F_film (+ bearings) = f_unbalance`` (eq. 15, model.md).
     """
@@ -122,9 +145,9 @@ def rhs(rp, fp, pr, seg, t, y, dy):
             g2 += z * fy
             g3 -= z * fx
     l2 = rp[RP_L2]
-    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub = film_xy(
-        fp, y[0] + l2 * y[3], y[1] - l2 * y[2],
-        y[4] + l2 * y[7], y[5] - l2 * y[6])
+    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy = damper(rp, fp, y)
+    if rp[RP_NSTATE] > N_STATE:
+        dy[8], dy[9] = wx, wy
     g0 -= fx
     g1 -= fy
     g2 += l2 * fy
@@ -140,7 +163,7 @@ def rhs(rp, fp, pr, seg, t, y, dy):
 def _step(rp, fp, pr, seg, t, y, f, h, K, ynew):
     """One DP5 step of size h from (t, y) with f = y'(t): fills the stages K (7, 8) and ynew;
     returns the film's (d_r, k_r) at the new point (from the FSAL stage)."""
-    n = N_STATE
+    n = int(rp[RP_NSTATE])
     tmp = np.empty(n)
     for i in range(n):
         K[0, i] = f[i]
@@ -166,15 +189,15 @@ def _step(rp, fp, pr, seg, t, y, f, h, K, ynew):
 
 
 @njit(cache=True, error_model="numpy")
-def _error(K, y, ynew, h, rtol, atol):
+def _error(K, y, ynew, h, rtol, atol, n):
     s = 0.0
-    for i in range(N_STATE):
+    for i in range(n):
         e = 0.0
         for j in range(7):
             e += _E[j] * K[j, i]
         sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
         s += (h * e / sc) ** 2
-    return math.sqrt(s / N_STATE)
+    return math.sqrt(s / n)
 
 
 @njit(cache=True, error_model="numpy")
@@ -187,13 +210,13 @@ def _cap(rp, d_r, k_r, max_step):
 
 
 @njit(cache=True, error_model="numpy")
-def _dense(yold, Q, h, theta, out):
-    """Shampine's quartic dense output of the stored step at fraction theta of it."""
+def _dense(yold, Q, h, theta, out, n):
+    """Shampine's quartic dense output of the first n states of the stored step at fraction theta."""
     p1 = theta
     p2 = p1 * theta
     p3 = p2 * theta
     p4 = p3 * theta
-    for i in range(N_STATE):
+    for i in range(n):
         out[i] = yold[i] + h * (Q[i, 0] * p1 + Q[i, 1] * p2 + Q[i, 2] * p3 + Q[i, 3] * p4)
 
 
@@ -203,7 +226,7 @@ def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
     (fx, fy, fr, ft, eps, e [m], whirl rate [rad/s], rub force [N]) (``OF_*``)."""
     seg = 0 if t < pr[PR_TR] else 1
     w, acc, phi = profile(pr, t, seg)
-    for i in range(N_STATE):
+    for i in range(int(rp[RP_NSTATE])):
         oY[k, i] = y[i]
     oP[k, 0], oP[k, 1], oP[k, 2] = phi, w, acc
     for i in range(3):
@@ -217,7 +240,7 @@ def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
         oS[k, 2 * i + 1] = fy + rp[RP_CS + i] * vy
     l2 = rp[RP_L2]
     xd, yd, vxd, vyd = y[0] + l2 * y[3], y[1] - l2 * y[2], y[4] + l2 * y[7], y[5] - l2 * y[6]
-    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub = film_xy(fp, xd, yd, vxd, vyd)
+    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy = damper(rp, fp, y)
     e2 = xd * xd + yd * yd
     whirl = (xd * vyd - yd * vxd) / e2 if e2 > WHIRL_E2_MIN else 0.0
     oF[k, OF_FX], oF[k, OF_FY], oF[k, OF_FR], oF[k, OF_FT], oF[k, OF_EPS] = fx, fy, fr, ft, eps
@@ -227,8 +250,8 @@ def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
 
 
 @njit(cache=True, error_model="numpy")
-def _store_dense(K, Q):
-    for i in range(N_STATE):
+def _store_dense(K, Q, n):
+    for i in range(n):
         for c in range(4):
             s = 0.0
             for j in range(7):
@@ -245,22 +268,23 @@ def run(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
     Returns a status code (OK or the failure) and leaves st[ST_T] at the failure time.
     """
     n = ts.size
+    m = int(rp[RP_NSTATE])
     k = 0
     t, h, seg = st[ST_T], st[ST_H], int(st[ST_SEG])
     while k < n and ts[k] <= t:
         if st[ST_HAVEOLD] == 0.0 or ts[k] < st[ST_TOLD]:
             return BAD_SAMPLE
-        ys = np.empty(N_STATE)
-        _dense(yold, Q, st[ST_HOLD], (ts[k] - st[ST_TOLD]) / st[ST_HOLD], ys)
+        ys = np.zeros(N_MAX)
+        _dense(yold, Q, st[ST_HOLD], (ts[k] - st[ST_TOLD]) / st[ST_HOLD], ys, m)
         _sample(rp, fp, pr, ts[k], ys, k, oY, oP, oS, oF, oState, oContact)
         k += 1
-    K = np.empty((7, N_STATE))
-    ynew = np.empty(N_STATE)
-    ys = np.empty(N_STATE)
+    K = np.zeros((7, N_MAX))
+    ynew = np.zeros(N_MAX)
+    ys = np.zeros(N_MAX)
     l2 = rp[RP_L2]
     d_r = k_r = 0.0
     if k < n:
-        r0 = film_xy(fp, y[0] + l2 * y[3], y[1] - l2 * y[2], y[4] + l2 * y[7], y[5] - l2 * y[6])
+        r0 = damper(rp, fp, y)
         d_r, k_r = r0[7], r0[8]
     steps = 0
     status = OK
@@ -279,7 +303,7 @@ def run(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
             status = TOO_MANY_STEPS
             break
         d_new, k_new = _step(rp, fp, pr, seg, t, y, f, h, K, ynew)
-        err = _error(K, y, ynew, h, rtol, atol)
+        err = _error(K, y, ynew, h, rtol, atol, m)
         if not (err <= 1.0):  # also catches NaN
             if not math.isfinite(err):
                 err = 1e10
@@ -287,14 +311,14 @@ def run(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
             st[ST_NREJ] += 1
             continue
         finite = True
-        for i in range(N_STATE):
+        for i in range(m):
             if not math.isfinite(ynew[i]):
                 finite = False
         if not finite:
             status = NONFINITE
             break
-        _store_dense(K, Q)
-        for i in range(N_STATE):
+        _store_dense(K, Q, m)
+        for i in range(m):
             yold[i] = y[i]
             y[i] = ynew[i]
             f[i] = K[6, i]
@@ -311,7 +335,7 @@ def run(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
             status = RUNAWAY
             break
         while k < n and ts[k] <= t:
-            _dense(yold, Q, st[ST_HOLD], (ts[k] - st[ST_TOLD]) / st[ST_HOLD], ys)
+            _dense(yold, Q, st[ST_HOLD], (ts[k] - st[ST_TOLD]) / st[ST_HOLD], ys, m)
             _sample(rp, fp, pr, ts[k], ys, k, oY, oP, oS, oF, oState, oContact)
             k += 1
         fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.2))
@@ -327,13 +351,13 @@ def restep(rp, fp, pr, st, yold, t_to, y):
     t0 = st[ST_TOLD]
     h = t_to - t0
     if h <= 0.0:
-        for i in range(N_STATE):
+        for i in range(int(rp[RP_NSTATE])):
             y[i] = yold[i]
         return
-    f = np.empty(N_STATE)
+    f = np.zeros(N_MAX)
     seg = int(st[ST_SEGOLD])
     rhs(rp, fp, pr, seg, t0, yold, f)
-    K = np.empty((7, N_STATE))
+    K = np.zeros((7, N_MAX))
     _step(rp, fp, pr, seg, t0, yold, f, h, K, y)
 
 

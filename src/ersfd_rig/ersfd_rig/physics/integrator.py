@@ -95,7 +95,8 @@ class DivergenceError(RuntimeError):
 class Chunk:
     """Samples of one :meth:`Simulation.advance` (or a batch: a leading rig axis on every array).
 
-    ``t`` (n,) [s]; ``q`` (n, 4) [m, m, rad, rad]; ``q_dot`` (n, 4) [m/s, rad/s]; ``phi`` [rad],
+    ``t`` (n,) [s]; ``q`` (n, 4) [m, m, rad, rad]; ``q_dot`` (n, 4) [m/s, rad/s]; ``ring`` (n, 2)
+    [m] the dynamic ring's centre (x_r, y_r) (0 for the other ring models); ``phi`` [rad],
     ``omega`` [rad/s], ``alpha`` [rad/s^2] (n,); ``stations`` (n, len(station_z), 2) [m]
     displacements at the requested axial positions ``station_z`` [m]; ``support_force``
     (n, 3, 2) [N] the reaction of supports 1, 2, 3 (k_i u + c_i u' or the bearing model's,
@@ -110,6 +111,7 @@ class Chunk:
     t: np.ndarray
     q: np.ndarray
     q_dot: np.ndarray
+    ring: np.ndarray
     phi: np.ndarray
     omega: np.ndarray
     alpha: np.ndarray
@@ -178,6 +180,7 @@ def rig_vector(params: RigParameters) -> tuple[np.ndarray, RotorModel, FilmModel
     rp[kn.RP_DELTA], rp[kn.RP_PHASE] = params.unbalance.delta, params.unbalance.phase
     Td = rotor.damper_matrix
     rp[kn.RP_MEFF] = 1.0 / float(Td[0] @ Minv @ Td[0])
+    rp[kn.RP_NSTATE] = kn.N_MAX if film.dynamic else kn.N_STATE
     if params.supports.model == "rolling_element":
         rp[kn.RP_SUPMODEL] = kn.SUP_ROLLING
         bearings = RollingBearingSupports.from_parameters(params.bearing, rotor.support_stiffness)
@@ -186,11 +189,20 @@ def rig_vector(params: RigParameters) -> tuple[np.ndarray, RotorModel, FilmModel
 
 
 def tolerance_scale(rotor: RotorModel, film: FilmModel) -> np.ndarray:
-    """(8,) state scales: c_s [m] for x, y, c_s / l2 [rad] for tilts, times omega_0 for the rates."""
+    """(10,) state scales: c_s [m] for x, y, c_s / l2 [rad] for tilts, times omega_0 for the rates,
+    and c_out [m] for the dynamic ring's centre (unused by the other models)."""
     c, l2 = film.squeezed_clearance, rotor.damper_z
     w0 = math.sqrt(rotor.K[0, 0] / rotor.M[0, 0])
     pos = np.array([c, c, c / l2, c / l2])
-    return np.concatenate([pos, pos * w0])
+    ring = np.full(kn.N_MAX - kn.N_STATE, film.outer_clearance if film.dynamic else c)
+    return np.concatenate([pos, pos * w0, ring])
+
+
+def ring_split(film: FilmModel) -> float:
+    """The dynamic ring's share of the journal's small motion [-]: centred films in series carry
+    one force, ``d_in (v_j - w) = d_out w``, so ``u_r = u_j d_in / (d_in + d_out)`` (d = pi A / (2 c^3))."""
+    d_in, d_out = (1.0 / film.inner_clearance ** 3, 1.0 / film.outer_clearance ** 3)
+    return d_in / (d_in + d_out)
 
 
 def linear_orbit(params: RigParameters, omega: float, phi: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -232,7 +244,17 @@ class _Profile:
         return kn.profile(pr, t, 0 if t < pr[kn.PR_TR] else 1)
 
 
-def _initial_state(params, start, omega0, phi0):
+def _initial_state(params, start, omega0, phi0, film: FilmModel) -> np.ndarray:
+    """The (N_MAX,) start state: q, q_dot and the dynamic ring's centre (its linear share of the
+    damper station's displacement, :func:`ring_split`; centred at rest)."""
+    q, qd = _initial_motion(params, start, omega0, phi0)
+    ring = np.zeros(kn.N_MAX - kn.N_STATE)
+    if film.dynamic:
+        ring = ring_split(film) * station_displacement(q, params.station_z("damper"))
+    return np.concatenate([q, qd, ring])
+
+
+def _initial_motion(params, start, omega0, phi0):
     if isinstance(start, str):
         if start == "rest":
             return np.zeros(4), np.zeros(4)
@@ -260,9 +282,9 @@ class _Stepper:
         self.rtol, self.max_step = float(rtol), float(max_step)
         self.pr = np.stack([_Profile.make(t0, w, ph, w, 0.0) for w, ph in zip(omega0, phi0)])
         self.y = np.ascontiguousarray(ys, dtype=float)
-        self.f = np.zeros((n, kn.N_STATE))
-        self.yold = np.zeros((n, kn.N_STATE))
-        self.Q = np.zeros((n, kn.N_STATE, 4))
+        self.f = np.zeros((n, kn.N_MAX))
+        self.yold = np.zeros((n, kn.N_MAX))
+        self.Q = np.zeros((n, kn.N_MAX, 4))
         self.st = np.zeros((n, kn.ST_SIZE))
         self.commands: list = [None] * n
         for r in range(n):
@@ -289,17 +311,18 @@ class _Stepper:
         self.commands[r] = (target, accel)
 
     def state_at(self, r: int, t: float) -> np.ndarray:
-        """(8,) state at time t, where t is the last sample time (dense output of the last step)."""
+        """(N_MAX,) state at time t, where t is the last sample time (dense output of the last step)."""
         st = self.st[r]
         if st[kn.ST_HAVEOLD] == 0.0 or t >= st[kn.ST_T]:
             return self.y[r].copy()
-        out = np.empty(kn.N_STATE)
-        kn._dense(self.yold[r], self.Q[r], st[kn.ST_HOLD], (t - st[kn.ST_TOLD]) / st[kn.ST_HOLD], out)
+        out = np.zeros(kn.N_MAX)
+        kn._dense(self.yold[r], self.Q[r], st[kn.ST_HOLD], (t - st[kn.ST_TOLD]) / st[kn.ST_HOLD], out,
+                  int(self.rp[r, kn.RP_NSTATE]))
         return out
 
     def run(self, ts: np.ndarray, max_steps: int) -> dict:
         n_rig, n = self.rp.shape[0], ts.size
-        out = dict(Y=np.empty((n_rig, n, kn.N_STATE)), P=np.empty((n_rig, n, 3)),
+        out = dict(Y=np.zeros((n_rig, n, kn.N_MAX)), P=np.empty((n_rig, n, 3)),
                    S=np.empty((n_rig, n, 6)), F=np.empty((n_rig, n, kn.OF_SIZE)),
                    state=np.empty((n_rig, n), dtype=np.int64), contact=np.empty((n_rig, n), dtype=np.bool_))
         acc0, rej0 = self.st[:, kn.ST_NACC].copy(), self.st[:, kn.ST_NREJ].copy()
@@ -321,19 +344,19 @@ class _Stepper:
         return out
 
 
-_PER_RIG = ("q", "q_dot", "phi", "omega", "alpha", "stations", "support_force", "film_fx", "film_fy",
+_PER_RIG = ("q", "q_dot", "ring", "phi", "omega", "alpha", "stations", "support_force", "film_fx", "film_fy",
             "film_fr", "film_ft", "film_eps", "film_e", "film_whirl", "film_rub_force", "film_state", "contact")
 
 
 def _chunk(ts, out, station_z, prev_contact) -> Chunk:
     """The batch :class:`Chunk` of a run's raw output arrays (rig axis first)."""
     Y = out["Y"]
-    q, qd = Y[..., :4], Y[..., 4:]
+    q, qd = Y[..., :4], Y[..., 4:8]
     stations = station_displacements(q, station_z)
     contact = out["contact"]
     before = np.concatenate([prev_contact[:, None], contact[:, :-1]], axis=1)
     F = out["F"]
-    return Chunk(t=ts, q=q, q_dot=qd, phi=out["P"][..., 0], omega=out["P"][..., 1], alpha=out["P"][..., 2],
+    return Chunk(t=ts, q=q, q_dot=qd, ring=Y[..., 8:10], phi=out["P"][..., 0], omega=out["P"][..., 1], alpha=out["P"][..., 2],
                  station_z=station_z, stations=stations,
                  support_force=out["S"].reshape(out["S"].shape[:-1] + (3, 2)),
                  film_fx=F[..., kn.OF_FX], film_fy=F[..., kn.OF_FY], film_fr=F[..., kn.OF_FR],
@@ -406,11 +429,10 @@ class BatchSimulation:
         rps, fps, scales, ys = [], [], [], []
         for p, w, ph in zip(rigs, w0, ph0):
             rp, rotor, film = rig_vector(p)
-            q, qd = _initial_state(p, start, w, ph)
             rps.append(rp)
             fps.append(film.vector)
             scales.append(tolerance_scale(rotor, film))
-            ys.append(np.concatenate([q, qd]))
+            ys.append(_initial_state(p, start, w, ph, film))
         self._stepper = _Stepper(rps, fps, scales, ys, t0, w0, ph0, rtol, max_step)
         self._clock = _Clock(t0)
         self._contact = np.zeros(n, dtype=bool)
@@ -427,7 +449,7 @@ class BatchSimulation:
 
     @property
     def states(self) -> np.ndarray:
-        """(N, 8) states [q, q_dot] at :attr:`time`."""
+        """(N, 10) states [q, q_dot, ring centre (0 unless dynamic)] at :attr:`time`."""
         return np.array([self._stepper.state_at(r, self.time) for r in range(len(self.rigs))])
 
     def _advance(self, duration, target_speed, acceleration, sample_rate, stations) -> Chunk:
@@ -501,7 +523,7 @@ class Simulation(BatchSimulation):
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q_dot) at :attr:`time`."""
         y = self.states[0]
-        return y[:4], y[4:]
+        return y[:4], y[4:8]
 
     def advance(self, duration: float, target_speed: float, acceleration: float, sample_rate: float,
                 stations: Sequence = ("damper", "disk")) -> Chunk:

@@ -46,6 +46,9 @@ ignored); its reported state is 0 (there is no ring).
 
 ``damper.type = ersfd`` with ``damper.ring_state``:
 
+- ``dynamic``: the ring as its own body between the inner and outer films with elastic boss
+  contacts (:mod:`ersfd_rig.physics.ring`; its kernel needs the ring's position, so
+  :func:`film_force` does not evaluate it). ``squeezed_clearance`` is c (the journal's whole play).
 - ``reduced`` (default, the paper's numerics): e1 = e2 = e3 = e, one pi-film of clearance c with
   the seepage term. Its state is reported from e against the boss geometry: e <= c_in
   SUSPENSION (the journal has not taken up the inner-boss gap), c_in < e <= c INNER_BOSSES (it
@@ -95,11 +98,12 @@ from numba import njit
 from ersfd_rig.physics.parameters import DamperParameters, ParameterError
 from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION
 # --- film parameter vector used by the numba kernels (one row per rig) ----------------------
-FP_MODE, FP_A, FP_C_S, FP_C_IN, FP_C_OUT, FP_VD, FP_EPS_MAX, FP_K, FP_STATE = range(9)
-FP_SIZE = 9
-MODE_SINGLE, MODE_SERIES = 0, 1
+FP_MODE, FP_A, FP_C_S, FP_C_IN, FP_C_OUT, FP_VD, FP_EPS_MAX, FP_K, FP_STATE, FP_K_BOSS = range(10)
+FP_SIZE = 10
+MODE_SINGLE, MODE_SERIES, MODE_DYNAMIC = 0, 1, 2
 STATE_FROM_E = -1      # FP_STATE: classify from e against c_in and c (reduced ERSFD)
 STATE_FROM_SPLIT = -2  # FP_STATE: from the series split (auto)
+STATE_FROM_RING = -3   # FP_STATE: from the ring's own position (dynamic, :mod:`ring`)
 _BISECTIONS = 48
 
 
@@ -253,7 +257,9 @@ class FilmModel:
     journal's radial play (rub beyond it) and the reference of ``eps = e / c_s``; ``inner_clearance``
     c_in = c - h00 and ``outer_clearance`` c_out = h00 [m] (eq. 8-9, c = ``damper.clearance``);
     ``seepage_velocity`` v_d [m/s] (0 for an SFD); ``series``: the two ring films in series
-    (suspension/auto); ``state``: the forced state code, or STATE_FROM_E / STATE_FROM_SPLIT.
+    (suspension/auto; dynamic: the centred films are in series too); ``state``: the forced state
+    code, or STATE_FROM_E / STATE_FROM_SPLIT / STATE_FROM_RING; ``boss_stiffness`` k_b [N/m] of a
+    boss row (dynamic ring, :func:`ring.boss_stiffness`).
     """
 
     damper_type: str
@@ -267,6 +273,7 @@ class FilmModel:
     contact_stiffness: float
     series: bool
     state: int
+    boss_stiffness: float = 0.0
 
     @classmethod
     def from_parameters(cls, damper: DamperParameters) -> "FilmModel":
@@ -289,6 +296,8 @@ class FilmModel:
                     f"parameter damper.ring_state = 'suspension' needs a free inner film: damper.clearance "
                     f"= {c:g} m must exceed damper.boss_height = {h00:g} m (c_in = c - h00 > 0, eq. 9)")
             rs = "both_bosses"  # auto with no free play: the clamped ring
+        if rs == "dynamic":
+            return cls._dynamic(d, common)
         if rs == "reduced":
             return cls(**common, squeezed_clearance=c, series=False, state=STATE_FROM_E)
         if rs in ("suspension", "auto"):
@@ -304,15 +313,36 @@ class FilmModel:
             return cls(**common, squeezed_clearance=c_in, series=False, state=OUTER_BOSSES)
         return cls(**common, squeezed_clearance=c, series=False, state=BOTH_BOSSES)
 
+    @classmethod
+    def _dynamic(cls, d: DamperParameters, common: dict) -> "FilmModel":
+        from ersfd_rig.physics.ring import boss_stiffness
+
+        c, h00 = d.clearance, d.boss_height
+        if not (0.0 < h00 < c) or d.viscosity <= 0.0:
+            raise ParameterError(
+                f"parameter damper.ring_state = 'dynamic' needs two films: damper.boss_height = {h00:g} m must lie "
+                f"in (0, damper.clearance = {c:g} m) (c_out = h00 > 0, c_in = c - h00 > 0, eq. 8-9) and "
+                f"damper.viscosity = {d.viscosity:g} Pa s must be > 0 (the massless ring's balance)")
+        if d.ring_thickness <= 0.0:
+            raise ParameterError(f"parameter damper.ring_thickness = {d.ring_thickness:g} m must be > 0 for "
+                                 "damper.ring_state = 'dynamic' (the ring's bending stiffness between bosses)")
+        k_b = boss_stiffness(d.radius, d.length, d.ring_thickness, d.ring_modulus, d.boss_count)
+        return cls(**common, squeezed_clearance=c, series=True, state=STATE_FROM_RING, boss_stiffness=k_b)
+
+    @property
+    def dynamic(self) -> bool:
+        """True for the ring as its own body (:mod:`ring`)."""
+        return self.state == STATE_FROM_RING
+
     @property
     def vector(self) -> np.ndarray:
         """The float64 parameter vector the numba kernels take (layout ``FP_*``)."""
         v = np.zeros(FP_SIZE)
-        v[FP_MODE] = MODE_SERIES if self.series else MODE_SINGLE
+        v[FP_MODE] = MODE_DYNAMIC if self.dynamic else MODE_SERIES if self.series else MODE_SINGLE
         v[FP_A], v[FP_C_S] = self.a, self.squeezed_clearance
         v[FP_C_IN], v[FP_C_OUT] = self.inner_clearance, self.outer_clearance
         v[FP_VD], v[FP_EPS_MAX], v[FP_K] = self.seepage_velocity, self.eps_max, self.contact_stiffness
-        v[FP_STATE] = self.state
+        v[FP_STATE], v[FP_K_BOSS] = self.state, self.boss_stiffness
         return v
 
     @property
@@ -336,8 +366,12 @@ def film_force(model: FilmModel, xd, yd, vxd, vyd) -> FilmForce:
     """Film force at damper-station displacement (xd, yd) [m] and velocity (vxd, vyd) [m/s].
 
     Arrays or scalars, broadcast together (many rigs or samples at once); returns
-    :class:`FilmForce` arrays of the broadcast shape.
+    :class:`FilmForce` arrays of the broadcast shape. Not for the dynamic ring (its force needs
+    the ring's position: :mod:`ersfd_rig.physics.ring`).
     """
+    if model.dynamic:
+        raise ParameterError("film_force: damper.ring_state = 'dynamic' has no film force of the journal alone; "
+                             "use ersfd_rig.physics.ring (the ring's position is a state of its own)")
     arrays = np.broadcast_arrays(*(_as_float_array(n, v) for n, v in
                                    (("xd", xd), ("yd", yd), ("vxd", vxd), ("vyd", vyd))))
     shape = arrays[0].shape

@@ -33,10 +33,14 @@ class ParameterError(ValueError):
 
 
 def _p(unit: str, lo: float | None = None, hi: float | None = None, *, choices: tuple = (),
-       symbol: str = "", lo_open: bool = False, optional: bool = False):
-    """Field metadata: unit, allowed range [lo, hi] (open at lo if ``lo_open``) or choices."""
+       symbol: str = "", lo_open: bool = False, optional: bool = False, absent: Any = None):
+    """Field metadata: unit, allowed range [lo, hi] (open at lo if ``lo_open``) or choices.
+
+    ``absent``: for a key added after rig files were written (an older recording stores its rig),
+    the value a file without the key means (the shipped default); None: the key is required.
+    """
     return field(metadata=dict(unit=unit, lo=lo, hi=hi, choices=choices, symbol=symbol,
-                               lo_open=lo_open, optional=optional))
+                               lo_open=lo_open, optional=optional, absent=absent))
 
 
 @dataclass(frozen=True)
@@ -87,6 +91,8 @@ class DamperParameters:
     ring_thickness: float = _p("m", 0.0, 0.1, symbol="h_01")
     seepage_velocity: float = _p("m/s", -10.0, 10.0, symbol="v_d")
     ring_state: str = _p("", choices=RING_STATE_CHOICES)
+    boss_count: int = _p("-", 2, 1000, symbol="n_b", absent=12)
+    ring_modulus: float = _p("Pa", 0.0, 1e13, symbol="E", lo_open=True, absent=2.1e11)
     eps_max: float = _p("-", 0.5, 0.9999)
     contact_stiffness: float = _p("N/m", 0.0, 1e13, lo_open=True)
 
@@ -272,6 +278,9 @@ def _build(cls, data: Any, prefix: str, section: str):
     values = {}
     for f in dataclasses.fields(cls):
         key = f"{prefix}.{f.name}"
+        if f.name not in data and f.metadata["absent"] is not None:
+            values[f.name] = f.metadata["absent"]
+            continue
         if f.name not in data:
             raise ParameterError(f"parameter {key} is missing ({f.metadata['unit'] or 'text'}, allowed: "
                                  f"{_range_text(f.metadata)}); start from {DEFAULT_CONFIG.name}")

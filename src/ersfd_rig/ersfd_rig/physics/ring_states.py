@@ -10,15 +10,15 @@ are ersfd_msgs/BearingForces' ``contact_state`` constants (tests/ros checks that
   (eq. 4-5).
 
 ``damper.ring_state`` takes one of the ring models (how the state is decided: ``reduced``, the
-paper's e1 = e2 = e3 reduction, or ``auto``, the series films' split) or a contact state forced
-for the whole run.
+paper's e1 = e2 = e3 reduction; ``dynamic``, the ring as its own body, :mod:`ring`; ``auto``, the
+series films' split) or a contact state forced for the whole run.
 """
 from __future__ import annotations
 
 SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES = 0, 1, 2, 3
 CONTACT_STATES = ("suspension", "inner_bosses", "outer_bosses", "both_bosses")
 """Contact-state names, indexed by their code."""
-RING_MODELS = ("reduced", "auto")
+RING_MODELS = ("reduced", "dynamic", "auto")
 """``damper.ring_state`` values whose contact state follows from the motion."""
 RING_STATE_CHOICES = RING_MODELS + CONTACT_STATES
 """Every allowed ``damper.ring_state``."""

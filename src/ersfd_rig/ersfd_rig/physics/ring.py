@@ -1,0 +1,175 @@
+"""The elastic ring as its own body (``damper.ring_state = dynamic``): two films, boss contacts.
+
+Beyond the paper's reduction (e1 = e2 = e3), the ring is a body between two short-bearing
+pi-films (eq. 1-5, 10-12; each evaluated by :func:`oil_film.film_rt`, the one film kernel):
+
+- the inner film between the journal (the bearing's outer race) and the ring, eccentricity e3 =
+  |u_j - u_r|, clearance c_in = c - h00 (eq. 1 and 9: the journal to the tips of the inner bosses);
+- the outer film between the ring and the housing, eccentricity e2 = |u_r|, clearance
+  c_out = h00 (eq. 2, 8-9), so that c_in + c_out = c = ``damper.clearance``.
+
+The ring is held against rotation by its pin (eq. 8-9 text) and translates: u_r = (x_r, y_r).
+Neither film surface spins, so each film's "omega" of eq. 10-11 is the precession rate of its own
+relative eccentricity vector (model.md).
+
+Massless, quasi-static ring
+---------------------------
+The ring's mass (``2 pi R h01 L`` times a steel density, 0.07 kg for Table 1) against its films'
+squeeze damping (``pi mu R L^3 / (2 c_out^3)`` = 7.6e4 N s/m) gives a time constant of about
+1 us, far below every rotor time scale, so the ring is taken massless: its velocity w = u_r'
+makes the two film forces balance exactly, ``F_in(u_j - u_r, v_j - w) = F_out(u_r, w)``.
+
+Each pi-film force is affine in its velocities at a given position: in its radial/tangential
+frame ``F = f0_s + D_s (e_dot, v_t)`` with s = sign(v_t) (backward whirl mirrors the film,
+model.md: ``F_s(e_dot, v_t) = diag(1, -1) F_+(e_dot, -v_t)``). f0 and D come from three
+evaluations of the film kernel (velocities (0, 0), (1, 0), (0, 1) m/s, all forward), so the
+balance is a 2x2 linear solve ``(B_in + B_out) w = g_in - g_out + B_in v_j`` (B = R D R^T, g the
+velocity-free forces in x, y), repeated with the other whirl sign of a film until the signs
+agree (at most four tries; D is positive definite, so B_in + B_out is invertible). The state
+grows by (x_r, y_r) only.
+
+Boss contacts
+-------------
+Unilateral elastic contacts: the inner bosses touch the race when e3 > c_in, the outer bosses the
+housing when e2 > c_out, each with the ring's bending between bosses as the contact stiffness
+(it enters :func:`oil_film.film_rt` as that film's contact stiffness, the film being held at
+eps_max beyond its clearance). The rows are staggered, so a boss of one row loads the ring midway
+between two bosses of the other row, span ``l = 2 pi R / n_b``; by the symmetry of the periodic
+pattern the ring's slope is zero at those supports, and for l << R (2 pi / n_b = 0.52 rad at
+n_b = 12) the curvature changes the stiffness little, so the span is a straight beam fixed at
+both ends with a central load (Roark's Formulas for Stress and Strain, Young & Budynas, 7th ed.,
+Table 8.1, both ends fixed, concentrated load at midspan: ``y = W l^3 / (192 E I)``)::
+
+    k_b = 192 E I / l^3,    I = L h01^3 / 12
+
+(E ``damper.ring_modulus``, h01 ``damper.ring_thickness``, L ``damper.length``, n_b
+``damper.boss_count``). The film model is axisymmetric, so the row acts as one boss under the
+load. With both rows bearing the journal has taken up its whole play c: beyond |u_j| = c the
+ring is pressed flat between race and housing and the journal rubs with ``damper.contact_stiffness``
+(the rub of the single-film models).
+
+States (:mod:`ring_states`): SUSPENSION (no row bearing), INNER_BOSSES (e3 > c_in),
+OUTER_BOSSES (e2 > c_out), BOTH_BOSSES (both). ``eps = e / c`` of the journal (its whole play),
+``contact`` the rub (|u_j| > c).
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from ersfd_rig.physics.oil_film import (FP_A, FP_C_IN, FP_C_OUT, FP_C_S, FP_EPS_MAX, FP_K, FP_K_BOSS, FP_VD,
+                                        film_rt)
+from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION
+
+_SIGN_TRIES = 4
+
+
+def boss_stiffness(radius: float, length: float, thickness: float, modulus: float, bosses: int) -> float:
+    """k_b = 192 E I / l^3 [N/m] with I = L h01^3 / 12 [m^4], l = 2 pi R / n_b [m] (module docstring)."""
+    span = 2.0 * math.pi * radius / bosses
+    inertia = length * thickness ** 3 / 12.0
+    return 192.0 * modulus * inertia / span ** 3
+
+
+@njit(cache=True, error_model="numpy")
+def _affine(a, c, e, vd, em, k):
+    """One film at eccentricity e as ``F = f0 + D (e_dot, v_t)`` for forward whirl (s = +1).
+
+    Returns (fr0, ft0, drr, drt, dtr, dtt, k_r, rub): from the kernel at velocities (0, 0),
+    (1, 0) and (0, 1) m/s (F is affine in them for a fixed whirl sign)."""
+    fr0, ft0, d0, k_r, rub = film_rt(a, c, e, 0.0, 0.0, vd, em, k)
+    fr1, ft1, d1, k1, r1 = film_rt(a, c, e, 1.0, 0.0, vd, em, k)
+    fr2, ft2, d2, k2, r2 = film_rt(a, c, e, 0.0, 1.0, vd, em, k)
+    return fr0, ft0, fr1 - fr0, fr2 - fr0, ft1 - ft0, ft2 - ft0, k_r, rub
+
+
+@njit(cache=True, error_model="numpy")
+def _frame(px, py):
+    """Radial unit vector of (px, py) (+x at the centre) and the length."""
+    e = math.sqrt(px * px + py * py)
+    if e > 0.0:
+        return px / e, py / e, e
+    return 1.0, 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _xy(ux, uy, fr0, ft0, drr, drt, dtr, dtt, s):
+    """(g_x, g_y, B_xx, B_xy, B_yx, B_yy): the film's force ``g + B v`` in x, y for whirl sign s."""
+    tx, ty = -uy, ux
+    ft0 = s * ft0
+    drt, dtr = s * drt, s * dtr
+    gx = fr0 * ux + ft0 * tx
+    gy = fr0 * uy + ft0 * ty
+    # B = [u t] D [u t]^T
+    bxx = ux * (drr * ux + drt * tx) + tx * (dtr * ux + dtt * tx)
+    bxy = ux * (drr * uy + drt * ty) + tx * (dtr * uy + dtt * ty)
+    byx = uy * (drr * ux + drt * tx) + ty * (dtr * ux + dtt * tx)
+    byy = uy * (drr * uy + drt * ty) + ty * (dtr * uy + dtt * ty)
+    return gx, gy, bxx, bxy, byx, byy
+
+
+@njit(cache=True, error_model="numpy")
+def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
+    """The damper with the ring as its own body at journal (xd, yd) [m], (vxd, vyd) [m/s] and ring
+    centre (xr, yr) [m].
+
+    Returns (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, ring_rate): the force on
+    the journal's left-hand side [N] (eq. 12) and its radial/tangential parts about the journal's
+    eccentricity, eps = e / c, the ring state, the rub flag, the inner film's radial damping and
+    stiffness [N s/m, N/m], the rub force [N], the ring's velocity (wx, wy) [m/s] from the massless
+    ring's force balance, and the ring's relaxation rate [1/s] (for the step cap).
+    """
+    a, cin, cout, vd = fp[FP_A], fp[FP_C_IN], fp[FP_C_OUT], fp[FP_VD]
+    em, kb = fp[FP_EPS_MAX], fp[FP_K_BOSS]
+    uix, uiy, e3 = _frame(xd - xr, yd - yr)
+    uox, uoy, e2 = _frame(xr, yr)
+    fi = _affine(a, cin, e3, vd, em, kb)
+    fo = _affine(a, cout, e2, vd, em, kb)
+    # whirl-sign guesses: the journal's precession relative to each film's radial direction
+    si = 1.0 if uix * vyd - uiy * vxd >= 0.0 else -1.0
+    so = 1.0 if uox * vyd - uoy * vxd >= 0.0 else -1.0
+    wx = wy = 0.0
+    gix = giy = bixx = bixy = biyx = biyy = 0.0
+    for _ in range(_SIGN_TRIES):
+        gix, giy, bixx, bixy, biyx, biyy = _xy(uix, uiy, fi[0], fi[1], fi[2], fi[3], fi[4], fi[5], si)
+        gox, goy, boxx, boxy, boyx, boyy = _xy(uox, uoy, fo[0], fo[1], fo[2], fo[3], fo[4], fo[5], so)
+        mxx, mxy, myx, myy = bixx + boxx, bixy + boxy, biyx + boyx, biyy + boyy
+        rx = gix - gox + bixx * vxd + bixy * vyd
+        ry = giy - goy + biyx * vxd + biyy * vyd
+        det = mxx * myy - mxy * myx
+        if det == 0.0:
+            wx = wy = 0.0
+            break
+        wx = (myy * rx - mxy * ry) / det
+        wy = (mxx * ry - myx * rx) / det
+        si_new = 1.0 if uix * (vyd - wy) - uiy * (vxd - wx) >= 0.0 else -1.0
+        so_new = 1.0 if uox * wy - uoy * wx >= 0.0 else -1.0
+        if si_new == si and so_new == so:
+            break
+        si, so = si_new, so_new
+    fx = gix + bixx * (vxd - wx) + bixy * (vyd - wy)
+    fy = giy + biyx * (vxd - wx) + biyy * (vyd - wy)
+    ujx, ujy, e = _frame(xd, yd)
+    c = fp[FP_C_S]
+    rub = 0.0
+    contact = e > c
+    if contact:
+        rub = fp[FP_K] * (e - c)
+        fx += rub * ujx
+        fy += rub * ujy
+    fr = fx * ujx + fy * ujy
+    ft = fy * ujx - fx * ujy
+    inner = e3 > cin
+    outer = e2 > cout
+    if inner and outer:
+        state = BOTH_BOSSES
+    elif inner:
+        state = INNER_BOSSES
+    elif outer:
+        state = OUTER_BOSSES
+    else:
+        state = SUSPENSION
+    k_r = fi[6] + (fp[FP_K] if contact else 0.0)
+    ring_rate = (fi[6] + fo[6]) / (fi[2] + fo[2]) if fi[2] + fo[2] > 0.0 else 0.0
+    return fx, fy, fr, ft, e / c, state, contact, fi[2], k_r, rub, wx, wy, ring_rate
