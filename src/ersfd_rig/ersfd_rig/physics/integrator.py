@@ -200,8 +200,10 @@ def tolerance_scale(rotor: RotorModel, film: FilmModel) -> np.ndarray:
 
 def ring_split(film: FilmModel) -> float:
     """The dynamic ring's share of the journal's small motion [-]: centred films in series carry
-    one force, ``d_in (v_j - w) = d_out w``, so ``u_r = u_j d_in / (d_in + d_out)`` (d = pi A / (2 c^3))."""
-    d_in, d_out = (1.0 / film.inner_clearance ** 3, 1.0 / film.outer_clearance ** 3)
+    one force, ``d_in (v_j - w) = d_out w``, so ``u_r = u_j d_in / (d_in + d_out)`` (d = pi A / (2 c^3),
+    c the films' clearances between the bosses, c_in + h00 and c_out + h00)."""
+    h00 = film.boss_height
+    d_in, d_out = (1.0 / (film.inner_clearance + h00) ** 3, 1.0 / (film.outer_clearance + h00) ** 3)
     return d_in / (d_in + d_out)
 
 

@@ -98,8 +98,8 @@ from numba import njit
 from ersfd_rig.physics.parameters import DamperParameters, ParameterError
 from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION
 # --- film parameter vector used by the numba kernels (one row per rig) ----------------------
-FP_MODE, FP_A, FP_C_S, FP_C_IN, FP_C_OUT, FP_VD, FP_EPS_MAX, FP_K, FP_STATE, FP_K_BOSS = range(10)
-FP_SIZE = 10
+FP_MODE, FP_A, FP_C_S, FP_C_IN, FP_C_OUT, FP_VD, FP_EPS_MAX, FP_K, FP_STATE, FP_K_BOSS, FP_H00 = range(11)
+FP_SIZE = 11
 MODE_SINGLE, MODE_SERIES, MODE_DYNAMIC = 0, 1, 2
 STATE_FROM_E = -1      # FP_STATE: classify from e against c_in and c (reduced ERSFD)
 STATE_FROM_SPLIT = -2  # FP_STATE: from the series split (auto)
@@ -258,8 +258,9 @@ class FilmModel:
     c_in = c - h00 and ``outer_clearance`` c_out = h00 [m] (eq. 8-9, c = ``damper.clearance``);
     ``seepage_velocity`` v_d [m/s] (0 for an SFD); ``series``: the two ring films in series
     (suspension/auto; dynamic: the centred films are in series too); ``state``: the forced state
-    code, or STATE_FROM_E / STATE_FROM_SPLIT / STATE_FROM_RING; ``boss_stiffness`` k_b [N/m] of a
-    boss row (dynamic ring, :func:`ring.boss_stiffness`).
+    code, or STATE_FROM_E / STATE_FROM_SPLIT / STATE_FROM_RING; dynamic ring only (:mod:`ring`):
+    ``boss_stiffness`` k_b [N/m] of a boss row (:func:`ring.boss_stiffness`), ``boss_height`` h00
+    [m] (the films between the bosses are h00 thicker than the boss gaps c_in, c_out).
     """
 
     damper_type: str
@@ -274,6 +275,7 @@ class FilmModel:
     series: bool
     state: int
     boss_stiffness: float = 0.0
+    boss_height: float = 0.0
 
     @classmethod
     def from_parameters(cls, damper: DamperParameters) -> "FilmModel":
@@ -327,7 +329,8 @@ class FilmModel:
             raise ParameterError(f"parameter damper.ring_thickness = {d.ring_thickness:g} m must be > 0 for "
                                  "damper.ring_state = 'dynamic' (the ring's bending stiffness between bosses)")
         k_b = boss_stiffness(d.radius, d.length, d.ring_thickness, d.ring_modulus, d.boss_count)
-        return cls(**common, squeezed_clearance=c, series=True, state=STATE_FROM_RING, boss_stiffness=k_b)
+        return cls(**common, squeezed_clearance=c, series=True, state=STATE_FROM_RING, boss_stiffness=k_b,
+                   boss_height=h00)
 
     @property
     def dynamic(self) -> bool:
@@ -342,15 +345,16 @@ class FilmModel:
         v[FP_A], v[FP_C_S] = self.a, self.squeezed_clearance
         v[FP_C_IN], v[FP_C_OUT] = self.inner_clearance, self.outer_clearance
         v[FP_VD], v[FP_EPS_MAX], v[FP_K] = self.seepage_velocity, self.eps_max, self.contact_stiffness
-        v[FP_STATE], v[FP_K_BOSS] = self.state, self.boss_stiffness
+        v[FP_STATE], v[FP_K_BOSS], v[FP_H00] = self.state, self.boss_stiffness, self.boss_height
         return v
 
     @property
     def centred_damping(self) -> float:
-        """Film damping at e = 0 [N s/m]: ``pi A / (2 c_s^3)`` (series films: in series)."""
+        """Film damping at e = 0 [N s/m]: ``pi A / (2 c_s^3)`` (series films: in series, the dynamic
+        ring's films with their clearances between the bosses)."""
         if self.series:
-            d_in = math.pi * self.a / (2.0 * self.inner_clearance ** 3)
-            d_out = math.pi * self.a / (2.0 * self.outer_clearance ** 3)
+            d_in = math.pi * self.a / (2.0 * (self.inner_clearance + self.boss_height) ** 3)
+            d_out = math.pi * self.a / (2.0 * (self.outer_clearance + self.boss_height) ** 3)
             return d_in * d_out / (d_in + d_out)
         return math.pi * self.a / (2.0 * self.squeezed_clearance ** 3)
 

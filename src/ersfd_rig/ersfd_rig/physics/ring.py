@@ -4,9 +4,17 @@ Beyond the paper's reduction (e1 = e2 = e3), the ring is a body between two shor
 pi-films (eq. 1-5, 10-12; each evaluated by :func:`oil_film.film_rt`, the one film kernel):
 
 - the inner film between the journal (the bearing's outer race) and the ring, eccentricity e3 =
-  |u_j - u_r|, clearance c_in = c - h00 (eq. 1 and 9: the journal to the tips of the inner bosses);
-- the outer film between the ring and the housing, eccentricity e2 = |u_r|, clearance
-  c_out = h00 (eq. 2, 8-9), so that c_in + c_out = c = ``damper.clearance``.
+  |u_j - u_r|; its bosses touch the race at e3 = c_in = c - h00 (eq. 1 and 9 with delta_0 = 1:
+  the gap to the tips of the inner bosses);
+- the outer film between the ring and the housing, eccentricity e2 = |u_r|; its bosses touch
+  the housing at e2 = c_out = h00 (eq. 2, 8-9), so that c_in + c_out = c = ``damper.clearance``,
+  the journal's play (both rows bearing: the rub of the single-film models).
+
+The oil fills the space between the bosses, so each film's thickness is that of eq. 1-2 with
+delta_0 = 0 (``h = c_f + e cos theta`` with c_f = gap + h00: c_in + h00 = c inner, 2 h00 outer),
+and a boss contact begins while the film is still open (at e3 / c_f = 1 - h00 / c = 0.83 for
+Table 1), as a run's state sequence needs; the film's own guard and rub (``contact_stiffness``)
+act only where the ring's surface itself would meet the race or housing.
 
 The ring is held against rotation by its pin (eq. 8-9 text) and translates: u_r = (x_r, y_r).
 Neither film surface spins, so each film's "omega" of eq. 10-11 is the precession rate of its own
@@ -22,7 +30,8 @@ makes the two film forces balance exactly, ``F_in(u_j - u_r, v_j - w) = F_out(u_
 Each pi-film force is affine in its velocities at a given position: in its radial/tangential
 frame ``F = f0_s + D_s (e_dot, v_t)`` with s = sign(v_t) (backward whirl mirrors the film,
 model.md: ``F_s(e_dot, v_t) = diag(1, -1) F_+(e_dot, -v_t)``). f0 and D come from three
-evaluations of the film kernel (velocities (0, 0), (1, 0), (0, 1) m/s, all forward), so the
+evaluations of the film kernel (velocities (0, 0), (1, 0), (0, 1) m/s, all forward; the boss
+contact is a position force and joins f0), so the
 balance is a 2x2 linear solve ``(B_in + B_out) w = g_in - g_out + B_in v_j`` (B = R D R^T, g the
 velocity-free forces in x, y), repeated with the other whirl sign of a film until the signs
 agree (at most four tries; D is positive definite, so B_in + B_out is invertible). The state
@@ -30,10 +39,9 @@ grows by (x_r, y_r) only.
 
 Boss contacts
 -------------
-Unilateral elastic contacts: the inner bosses touch the race when e3 > c_in, the outer bosses the
-housing when e2 > c_out, each with the ring's bending between bosses as the contact stiffness
-(it enters :func:`oil_film.film_rt` as that film's contact stiffness, the film being held at
-eps_max beyond its clearance). The rows are staggered, so a boss of one row loads the ring midway
+Unilateral elastic contacts, radial force ``k_b (e3 - c_in)`` while e3 > c_in (inner bosses on
+the race) and ``k_b (e2 - c_out)`` while e2 > c_out (outer bosses on the housing), k_b the ring's
+bending between bosses. The rows are staggered, so a boss of one row loads the ring midway
 between two bosses of the other row, span ``l = 2 pi R / n_b``; by the symmetry of the periodic
 pattern the ring's slope is zero at those supports, and for l << R (2 pi / n_b = 0.52 rad at
 n_b = 12) the curvature changes the stiffness little, so the span is a straight beam fixed at
@@ -44,13 +52,12 @@ Table 8.1, both ends fixed, concentrated load at midspan: ``y = W l^3 / (192 E I
 
 (E ``damper.ring_modulus``, h01 ``damper.ring_thickness``, L ``damper.length``, n_b
 ``damper.boss_count``). The film model is axisymmetric, so the row acts as one boss under the
-load. With both rows bearing the journal has taken up its whole play c: beyond |u_j| = c the
-ring is pressed flat between race and housing and the journal rubs with ``damper.contact_stiffness``
-(the rub of the single-film models).
+load.
 
 States (:mod:`ring_states`): SUSPENSION (no row bearing), INNER_BOSSES (e3 > c_in),
-OUTER_BOSSES (e2 > c_out), BOTH_BOSSES (both). ``eps = e / c`` of the journal (its whole play),
-``contact`` the rub (|u_j| > c).
+OUTER_BOSSES (e2 > c_out), BOTH_BOSSES (both). ``eps = e / c`` of the journal (its play),
+``contact`` (the rub flag) is BOTH_BOSSES: the journal has taken up its play c, and ``rub`` the
+radial contact force on the journal then (inner bosses plus any ring-surface rub).
 """
 from __future__ import annotations
 
@@ -58,8 +65,8 @@ import math
 
 from numba import njit
 
-from ersfd_rig.physics.oil_film import (FP_A, FP_C_IN, FP_C_OUT, FP_C_S, FP_EPS_MAX, FP_K, FP_K_BOSS, FP_VD,
-                                        film_rt)
+from ersfd_rig.physics.oil_film import (FP_A, FP_C_IN, FP_C_OUT, FP_C_S, FP_EPS_MAX, FP_H00, FP_K, FP_K_BOSS,
+                                        FP_VD, film_rt)
 from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION
 
 _SIGN_TRIES = 4
@@ -73,14 +80,20 @@ def boss_stiffness(radius: float, length: float, thickness: float, modulus: floa
 
 
 @njit(cache=True, error_model="numpy")
-def _affine(a, c, e, vd, em, k):
-    """One film at eccentricity e as ``F = f0 + D (e_dot, v_t)`` for forward whirl (s = +1).
+def _affine(a, c, e, vd, em, k, gap, kb):
+    """One film of clearance c at eccentricity e, with its boss row (gap [m], stiffness kb [N/m]),
+    as ``F = f0 + D (e_dot, v_t)`` for forward whirl (s = +1).
 
-    Returns (fr0, ft0, drr, drt, dtr, dtt, k_r, rub): from the kernel at velocities (0, 0),
-    (1, 0) and (0, 1) m/s (F is affine in them for a fixed whirl sign)."""
+    Returns (fr0, ft0, drr, drt, dtr, dtt, k_r, contact force): from the kernel at velocities
+    (0, 0), (1, 0) and (0, 1) m/s (F is affine in them for a fixed whirl sign)."""
     fr0, ft0, d0, k_r, rub = film_rt(a, c, e, 0.0, 0.0, vd, em, k)
     fr1, ft1, d1, k1, r1 = film_rt(a, c, e, 1.0, 0.0, vd, em, k)
     fr2, ft2, d2, k2, r2 = film_rt(a, c, e, 0.0, 1.0, vd, em, k)
+    if e > gap:
+        boss = kb * (e - gap)
+        rub += boss
+        k_r += kb
+        return fr0 + boss, ft0, fr1 - fr0, fr2 - fr0, ft1 - ft0, ft2 - ft0, k_r, rub
     return fr0, ft0, fr1 - fr0, fr2 - fr0, ft1 - ft0, ft2 - ft0, k_r, rub
 
 
@@ -121,11 +134,11 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
     ring's force balance, and the ring's relaxation rate [1/s] (for the step cap).
     """
     a, cin, cout, vd = fp[FP_A], fp[FP_C_IN], fp[FP_C_OUT], fp[FP_VD]
-    em, kb = fp[FP_EPS_MAX], fp[FP_K_BOSS]
+    em, k, kb, h00 = fp[FP_EPS_MAX], fp[FP_K], fp[FP_K_BOSS], fp[FP_H00]
     uix, uiy, e3 = _frame(xd - xr, yd - yr)
     uox, uoy, e2 = _frame(xr, yr)
-    fi = _affine(a, cin, e3, vd, em, kb)
-    fo = _affine(a, cout, e2, vd, em, kb)
+    fi = _affine(a, cin + h00, e3, vd, em, k, cin, kb)
+    fo = _affine(a, cout + h00, e2, vd, em, k, cout, kb)
     # whirl-sign guesses: the journal's precession relative to each film's radial direction
     si = 1.0 if uix * vyd - uiy * vxd >= 0.0 else -1.0
     so = 1.0 if uox * vyd - uoy * vxd >= 0.0 else -1.0
@@ -151,17 +164,12 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
     fx = gix + bixx * (vxd - wx) + bixy * (vyd - wy)
     fy = giy + biyx * (vxd - wx) + biyy * (vyd - wy)
     ujx, ujy, e = _frame(xd, yd)
-    c = fp[FP_C_S]
-    rub = 0.0
-    contact = e > c
-    if contact:
-        rub = fp[FP_K] * (e - c)
-        fx += rub * ujx
-        fy += rub * ujy
     fr = fx * ujx + fy * ujy
     ft = fy * ujx - fx * ujy
     inner = e3 > cin
     outer = e2 > cout
+    contact = inner and outer
+    rub = fi[7] if contact else 0.0
     if inner and outer:
         state = BOTH_BOSSES
     elif inner:
@@ -170,6 +178,24 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
         state = OUTER_BOSSES
     else:
         state = SUSPENSION
-    k_r = fi[6] + (fp[FP_K] if contact else 0.0)
     ring_rate = (fi[6] + fo[6]) / (fi[2] + fo[2]) if fi[2] + fo[2] > 0.0 else 0.0
-    return fx, fy, fr, ft, e / c, state, contact, fi[2], k_r, rub, wx, wy, ring_rate
+    return fx, fy, fr, ft, e / fp[FP_C_S], state, contact, fi[2], fi[6], rub, wx, wy, ring_rate
+
+
+def ring_films(model):
+    """(inner, outer): the dynamic ring's two films as single :class:`oil_film.FilmModel` s of
+    their clearances between the bosses (c_in + h00, c_out + h00), for :func:`oil_film.film_force`
+    on circular orbits (the steady state; the boss rows are added there: :func:`boss_force`)."""
+    import dataclasses
+
+    single = dict(ring_state="both_bosses", series=False, state=BOTH_BOSSES, boss_stiffness=0.0, boss_height=0.0)
+    inner = dataclasses.replace(model, squeezed_clearance=model.inner_clearance + model.boss_height, **single)
+    outer = dataclasses.replace(model, squeezed_clearance=model.outer_clearance + model.boss_height, **single)
+    return inner, outer
+
+
+def boss_force(e, gap: float, stiffness: float):
+    """Radial force [N] of a boss row at relative eccentricity e [m]: ``k_b (e - gap)`` beyond the gap."""
+    import numpy as np
+
+    return stiffness * np.maximum(np.asarray(e, float) - gap, 0.0)

@@ -23,6 +23,19 @@ damper's modal displacement; the averaged amplitude equation is Duffing-like::
 (phi scaled to a unit damper-station displacement, so e = a). It is the same scalar equation
 with the one-mode receptance, solved by the same root finder, so the two curves compare directly.
 
+**The dynamic ring (``damper.ring_state = dynamic``, :mod:`ring`).** On a circular synchronous
+orbit the journal (complex amplitude U) and the massless ring (V) whirl together; each film's
+relative vector is a circle, so ``F_in = k_in(a) (U - V)`` and ``F_out = k_out(b) V`` with
+a = |U - V|, b = |V| (k of each film as above). The two coupled complex equations are the ring's
+balance ``k_in(a) (U - V) = k_out(b) V`` and the rotor's ``U = G_u - H k_in(a) (U - V)``. The
+balance gives ``V = U k_in / (k_in + k_out)``, so the journal sees the films in series,
+``k_s = k_in k_out / (k_in + k_out)``, and, since |F_out(b)| grows
+monotonically with b, b is the one root of ``|F_out(b)| = |F_in(a)|`` (bisection). What remains is
+one real equation in a, ``E(a) |1 + k_s H| = |G_u|`` with ``E = a |k_in + k_out| / |k_out|``,
+solved for every root as above (the boss rows' forces join each film's k); stability from the rotating-frame Jacobian of the integrator's own
+10-state right-hand side (rotor and ring centre). The boss rows are axisymmetric contacts, so the
+circular orbit stays an exact solution through every contact state.
+
 Clearances: ``clearance`` is always ``damper.clearance`` (the paper's c); ``eps = e / c_s`` with
 c_s the clearance the journal's film squeezes in the ring state (:func:`squeezed_clearance`,
 ``oil_film.FilmModel.squeezed_clearance``), as in the time-domain film samples.
@@ -161,20 +174,29 @@ def amplitude_roots(kf: Callable, H: complex, G: complex, clearance: float,
     ``kf``: vectorised k_f(e) [N/m]; ``clearance`` [m], the squeezed clearance c_s, scales the grid
     (denser towards e = c_s); e_max grows beyond c_s into the rub region until the residual is positive.
     """
+    return residual_roots(lambda e: _residual(kf, H, G, e), abs(G), clearance, grid_points,
+                          scalar=_scalar_residual(kf, H, G))
+
+
+def residual_roots(residual: Callable, response: float, clearance: float, grid_points: int = 400,
+                   scalar: Callable[[float], float] | None = None) -> np.ndarray:
+    """All roots x [m] of a vectorised amplitude residual r(x) [m] on (0, x_max), ascending
+    (:func:`amplitude_roots`' grid and bracketing; ``response`` |G| [m] only names the error;
+    ``scalar``: r for one x, if faster than the vectorised one)."""
     c = clearance
     eps, extension = _root_grid(grid_points)
     e = eps * c
-    r = _residual(kf, H, G, e)
+    r = residual(e)
     factor = 1.0
     while r[-1] <= 0.0:
         if factor > 1e4:
             raise ValueError(f"no steady orbit below e = {e[-1]:.3g} m: the unbalance response "
-                             f"|G_u| = {abs(G):.3g} m is beyond the rub model's reach")
+                             f"|G_u| = {response:.3g} m is beyond the rub model's reach")
         e_new = c * factor * extension
         e = np.concatenate([e, e_new])
-        r = np.concatenate([r, _residual(kf, H, G, e_new)])
+        r = np.concatenate([r, residual(e_new)])
         factor *= 2.0
-    f = _scalar_residual(kf, H, G)
+    f = scalar if scalar is not None else (lambda v: float(residual(np.asarray(v))))
     brackets = []
     negative = r <= 0.0
     # sign changes between grid points, and (where the sign does not change) interior local
@@ -211,7 +233,8 @@ class SteadyOrbit:
     ``station_amplitudes``: probe name -> radius [m]; ``fr``, ``ft``: film forces [N] (eq. 10-11);
     ``state``: ring state code (ring_states); ``contact``: rub (e > c_s); ``stable``: all rotating-frame
     eigenvalues have negative real part; ``max_growth_rate``: their largest real part [1/s];
-    ``q``: the orbit's complex amplitudes [q1, q2] [m] (eq. 18).
+    ``q``: the orbit's complex amplitudes [q1, q2] [m] (eq. 18); ``ring``: the dynamic ring
+    centre's complex amplitude V [m] (None for the other ring models).
     """
 
     omega: float
@@ -227,12 +250,16 @@ class SteadyOrbit:
     stable: bool | None
     max_growth_rate: float | None
     q: np.ndarray = field(repr=False)
+    ring: complex | None = None
 
     def to_dict(self) -> dict:
-        return dict(omega=self.omega, e=self.e, eps=self.eps, phase_lag=self.phase_lag,
-                    disk_amplitude=self.disk_amplitude, station_amplitudes=dict(self.station_amplitudes),
-                    fr=self.fr, ft=self.ft, state=self.state, contact=self.contact, stable=self.stable,
-                    max_growth_rate=self.max_growth_rate)
+        out = dict(omega=self.omega, e=self.e, eps=self.eps, phase_lag=self.phase_lag,
+                   disk_amplitude=self.disk_amplitude, station_amplitudes=dict(self.station_amplitudes),
+                   fr=self.fr, ft=self.ft, state=self.state, contact=self.contact, stable=self.stable,
+                   max_growth_rate=self.max_growth_rate)
+        if self.ring is not None:
+            out["ring_amplitude"] = abs(self.ring)
+        return out
 
 
 @dataclass(frozen=True)
@@ -450,11 +477,14 @@ def _probe_z(rotor: RotorModel) -> dict:
 def harmonic_balance(rotor: RotorModel, omega: float, film: FilmForceFunction | None = None,
                      stability: bool = True, w1: float | None = None,
                      system: linear.ComplexSystem | None = None) -> SpeedSolution:
-    """Every steady circular orbit at speed ``omega`` [rad/s] with its stability.
+    """Every steady circular orbit at speed ``omega`` [rad/s] with its stability (the rig's own
+    damper when ``film`` is None, the dynamic ring included).
 
     ``system``: the rotor's ``linear.complex_system(rotor, 0.0)`` if already built (its matrices
     do not depend on the speed; a curve builds it once).
     """
+    if film is None and _film_model(rotor).dynamic:
+        return ring_harmonic_balance(rotor, omega, stability, w1)
     film = default_film(rotor) if film is None else film
     w1 = linear.first_critical_speed(rotor) if w1 is None else w1
     system = linear.complex_system(rotor, 0.0) if system is None else system
@@ -516,12 +546,156 @@ def _curve(method, rotor, solutions, w1, modal=None) -> AmplitudeFrequencyCurve:
 def harmonic_balance_curve(rotor: RotorModel, speeds, film: FilmForceFunction | None = None,
                            stability: bool = True) -> AmplitudeFrequencyCurve:
     """The harmonic-balance amplitude-frequency curve over ``speeds`` [rad/s], with jumps."""
-    film = default_film(rotor) if film is None else film
+    if film is None and not _film_model(rotor).dynamic:
+        film = default_film(rotor)
     w1 = linear.first_critical_speed(rotor)
     speeds = np.sort(np.asarray(speeds, float))
     system = linear.complex_system(rotor, 0.0)
     sols = [harmonic_balance(rotor, w, film, stability, w1, system) for w in speeds]
     return _curve("harmonic_balance", rotor, sols, w1)
+
+
+# --- the dynamic ring's harmonic balance ------------------------------------------------------
+
+def _film_model(rotor: RotorModel):
+    from ersfd_rig.physics import oil_film
+
+    return oil_film.FilmModel.from_parameters(rotor.params.damper)
+
+
+@dataclass(frozen=True)
+class _RingCircular:
+    """The dynamic ring on circular orbits whirling at ``omega``, in terms of the inner film's
+    relative amplitude a [m] (module docstring): the journal's amplitude E [m], its total film
+    stiffness k [N/m] (series films plus rub), the ring's amplitude b [m] and V / U."""
+
+    inner: object
+    outer: object
+    omega: float
+    gaps: tuple           # m, (c_in, c_out): where the boss rows begin to bear
+    boss_stiffness: float
+
+    @classmethod
+    def of(cls, rotor: RotorModel, omega: float) -> "_RingCircular":
+        from ersfd_rig.physics.ring import ring_films
+
+        model = _film_model(rotor)
+        inner, outer = ring_films(model)
+        return cls(inner, outer, float(omega), (model.inner_clearance, model.outer_clearance),
+                   model.boss_stiffness)
+
+    def _k(self, model, e):
+        from ersfd_rig.physics import oil_film
+        from ersfd_rig.physics.ring import boss_force
+
+        f = oil_film.film_force(model, e, 0.0 * e, 0.0 * e, e * self.omega)
+        gap = self.gaps[0] if model is self.inner else self.gaps[1]
+        return (np.asarray(f.fx) + boss_force(e, gap, self.boss_stiffness) + 1j * np.asarray(f.fy)) / e
+
+    def _outer_amplitude(self, force):
+        """b with |F_out(b)| = force [N] (monotonic in b: bisection to 2^-60 of the bracket)."""
+        hi = np.full(force.shape, self.gaps[1])
+        for _ in range(200):
+            low = np.abs(self._k(self.outer, hi)) * hi < force
+            if not low.any():
+                break
+            hi = np.where(low, 2.0 * hi, hi)
+        lo = np.zeros_like(hi)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            below = np.abs(self._k(self.outer, mid)) * mid < force
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        return 0.5 * (lo + hi)
+
+    def solve(self, a):
+        """(E, k, b, V/U) at inner relative amplitudes a [m] (arrays)."""
+        a = np.asarray(a, float)
+        k_in = self._k(self.inner, a)
+        b = self._outer_amplitude(np.abs(k_in) * a)
+        k_out = self._k(self.outer, b)
+        E = a * np.abs(k_in + k_out) / np.abs(k_out)
+        return E, k_in * k_out / (k_in + k_out), b, k_in / (k_in + k_out)
+
+    def residual(self, H: complex, G: complex) -> Callable:
+        def r(a):
+            E, k, _, _ = self.solve(a)
+            return E * np.abs(1.0 + k * H) - abs(G)
+        return r
+
+
+def ring_rotating_rhs(rotor: RotorModel, omega: float) -> Callable:
+    """The integrator's own 10-state right-hand side (rotor and ring centre) in the frame rotating
+    at w, at constant speed (see :func:`rotating_rhs`; the ring's centre rotates with the frame)."""
+    from ersfd_rig.physics import _integrator_kernels as kn
+    from ersfd_rig.physics.integrator import rig_vector
+
+    rp, _, film = rig_vector(rotor.params)
+    fp = film.vector
+    pr = np.zeros(kn.PR_SIZE)
+    pr[kn.PR_WA], pr[kn.PR_TARGET], pr[kn.PR_TR] = omega, omega, np.inf
+    J2 = _J
+
+    def rhs(s):
+        qr, vr, rr = s[:4], s[4:8], s[8:10]
+        y = np.concatenate([qr, vr + omega * (_J4 @ qr), rr])
+        dy = np.zeros(kn.N_MAX)
+        kn.rhs(rp, fp, pr, 0, 0.0, y, dy)
+        acc = dy[4:8] - 2 * omega * (_J4 @ vr) - omega ** 2 * (_J4 @ _J4 @ qr)
+        return np.concatenate([vr, acc, dy[8:10] - omega * (J2 @ rr)])
+
+    return rhs
+
+
+def ring_orbit_state(rotor: RotorModel, q: np.ndarray, ring: complex) -> np.ndarray:
+    """10-state fixed point in the rotating frame: :func:`orbit_state` and the ring centre (Re V, Im V)."""
+    return np.concatenate([orbit_state(rotor, q), [ring.real, ring.imag]])
+
+
+class _RingForce:
+    """fx, fy (= F_r, F_t on the x-axis), state and rub of a steady ring orbit (SteadyOrbit's force)."""
+
+    def __init__(self, k: complex, E: float, a: float, b: float, inner_clearance: float,
+                 outer_clearance: float, clearance: float):
+        from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION
+
+        self.fx, self.fy = (k * E).real, (k * E).imag
+        inner, outer = a > inner_clearance, b > outer_clearance
+        self.state = BOTH_BOSSES if inner and outer else INNER_BOSSES if inner else \
+            OUTER_BOSSES if outer else SUSPENSION
+        self.contact = inner and outer
+
+
+def ring_harmonic_balance(rotor: RotorModel, omega: float, stability: bool = True,
+                          w1: float | None = None) -> SpeedSolution:
+    """Every steady circular orbit of the rig with the dynamic ring at ``omega`` [rad/s], each with
+    the ring centre's complex amplitude V [m] (``SteadyOrbit.ring``)."""
+    w1 = linear.first_critical_speed(rotor) if w1 is None else w1
+    circ = _RingCircular.of(rotor, omega)
+    H = linear.receptance(rotor, omega)
+    G = linear.unbalance_response(rotor, omega)
+    D = linear.synchronous_dynamic_stiffness(rotor, omega)
+    Fu = linear.unbalance_vector(rotor, omega)
+    bvec = linear.station_vector(rotor, rotor.damper_z)
+    probes = _probe_z(rotor)
+    model = _film_model(rotor)
+    l2 = rotor.damper_z
+    orbits = []
+    for a in residual_roots(circ.residual(H, G), abs(G), model.inner_clearance + model.boss_height):
+        E, k, b, share = (v.item() for v in circ.solve(np.array([a])))
+        ud = G / (1.0 + k * H)
+        q = np.linalg.solve(D, Fu - k * bvec * ud)
+        V = share * ud
+        growth = None
+        if stability:
+            fun = ring_rotating_rhs(rotor, omega)
+            x = ring_orbit_state(rotor, q, V)
+            c = rotor.params.damper.clearance
+            scale = 1e-7 * c * np.array([1, 1, 1 / l2, 1 / l2, omega, omega, omega / l2, omega / l2, 1, 1])
+            growth = float(np.linalg.eigvals(jacobian(fun, x, scale)).real.max())
+        force = _RingForce(k, abs(ud), float(a), float(b), model.inner_clearance, model.outer_clearance,
+                           model.squeezed_clearance)
+        orbits.append(dataclasses.replace(_steady_orbit(rotor, omega, ud, q, force, probes, growth), ring=V))
+    return SpeedSolution(omega=float(omega), omega_1=float(omega / w1), orbits=tuple(orbits))
 
 
 # --- single-mode averaging (eq. 29-38, corrected) -------------------------------------------------
