@@ -13,7 +13,11 @@ Measured side by side in one run, wall time per simulated second of a run-up fro
    from Python), 10 kHz ``t_eval`` output, on the run-up's first 2 s only (they are slow; the
    rig integrator is timed on the same 2 s for the ratio);
 3. batches of N = 1, 16, 256 rigs (unbalance spread +-10 %) over the whole run-up, 1 kHz output,
-   advanced in 1 s chunks: simulated seconds per wall second per rig.
+   advanced in 1 s chunks: simulated seconds per wall second per rig;
+4. ``damper.ring_state = dynamic`` (the ring as its own body, a 10-state right-hand side with the
+   massless ring's balance) against ``reduced``: the right-hand side's cost per call (a numba loop
+   over the states of a reduced run-up, the ring placed at its linear share; target <= 3x) and
+   the whole run-up (steps, wall time).
 
 numba compile (or cache load) time is excluded from the ratios and printed. The machine may be
 shared: the load average is printed, each timing is the best of a few, and the batch lines give
@@ -27,6 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "ersfd_rig"))
@@ -83,6 +88,57 @@ def scipy_run(method, rtol, fs, duration):
     if not sol.success:
         raise RuntimeError(f"{method}: {sol.message}")
     return sol, wall
+
+
+@njit(cache=True)
+def _rhs_loop(rp, fp, pr, ys, repeat):
+    """``repeat`` passes of kn.rhs over the states ys (n, N_MAX); returns a checksum."""
+    dy = np.zeros(kn.N_MAX)
+    s = 0.0
+    for _ in range(repeat):
+        for i in range(ys.shape[0]):
+            d_r, k_r = kn.rhs(rp, fp, pr, 0, 0.0, ys[i], dy)
+            s += dy[4] + d_r
+    return s
+
+
+def ring_cost():
+    """Right-hand side cost and run-up of the dynamic ring against the reduced film, side by side."""
+    dynamic = PARAMS.replace(**{"damper.ring_state": "dynamic"})
+    c, _ = rig_run(RTOL, 2000)
+    per_call = {}
+    for name, params in (("reduced", PARAMS), ("dynamic", dynamic)):
+        rp, _, film = ig.rig_vector(params)
+        fp = film.vector
+        pr = ig._Profile.make(0.0, W1, 0.0, W1, 0.0)
+        ys = np.zeros((c.t.size, kn.N_MAX))
+        ys[:, :4], ys[:, 4:8] = c.q, c.q_dot
+        if film.dynamic:
+            ys[:, 8:10] = ig.ring_split(film) * ig.station_displacement(c.q, PARAMS.rotor.l2)
+        _rhs_loop(rp, fp, pr, ys[:2], 1)
+        best = min(_timed(_rhs_loop, rp, fp, pr, ys, 20) for _ in range(5))
+        per_call[name] = best / (20 * ys.shape[0])
+    print(f"\nright-hand side per call, over the {c.t.size} states of the reduced run-up: reduced "
+          f"{per_call['reduced'] * 1e9:.0f} ns, dynamic ring {per_call['dynamic'] * 1e9:.0f} ns "
+          f"= {per_call['dynamic'] / per_call['reduced']:.2f}x (target <= 3x)")
+    for name, params in (("reduced", PARAMS), ("dynamic", dynamic)):
+        best = None
+        for _ in range(3):
+            sim = ig.Simulation(params, start="orbit", omega0=W_START, rtol=RTOL)
+            t0 = time.perf_counter()
+            run = sim.advance(DURATION, W_END, ALPHA, 10000, stations=("damper",))
+            wall = time.perf_counter() - t0
+            best = (wall, run) if best is None or wall < best[0] else best
+        wall, run = best
+        states = np.bincount(run.film_state, minlength=4) / run.t.size
+        print(f"  run-up, {name:8s}: {DURATION / wall:5.0f}x real time, {run.steps} steps, peak eps "
+              f"{run.film_eps.max():.3f}, suspension {100 * states[0]:.0f} % of the samples")
+
+
+def _timed(fun, *args) -> float:
+    t0 = time.perf_counter()
+    fun(*args)
+    return time.perf_counter() - t0
 
 
 def damper(q):
@@ -151,6 +207,7 @@ def main():
         base = base or per_rig
         print(f"  N = {n:3d}: {wall:6.2f} s wall ({cpu:6.2f} s CPU), {per_rig:7.0f}x real time per rig "
               f"({per_rig / base:.1f}x N = 1)")
+    ring_cost()
     print(f"\ntotal bench time {time.perf_counter() - start:.0f} s")
 
 
