@@ -39,6 +39,10 @@ float64[] damper_force_y            # N, film force on the journal along y (pape
 float64[] eccentricity              # m, journal eccentricity e at the damper station
 float64[] eccentricity_ratio        # 1, eps = e / c_s, over the clearance the journal squeezes in the ring state (c_s = damper.clearance c except in a forced inner_bosses/outer_bosses state)
 float64[] whirl_rate                # rad/s, journal precession rate phidot (negative = backward)
+float64[] damper_displacement_x     # m, journal displacement x_d at the damper station (z = l2)
+float64[] damper_displacement_y     # m, journal displacement y_d at the damper station
+float64[] ring_displacement_x       # m, elastic ring centre x_r (damper.ring_state dynamic; else 0)
+float64[] ring_displacement_y       # m, elastic ring centre y_r (damper.ring_state dynamic; else 0)
 float64 seepage_velocity            # m/s, v_d, positive = outflow (a rig constant)
 
 uint8[] contact_state               # 1, one of SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES

@@ -184,6 +184,28 @@ class OfflineAnalysis:
             faults=[e.to_dict() for e in self.session.faults],
             keyphasor_lost_blocks=self.session.keyphasor_lost_blocks)
 
+    def force_speeds(self) -> np.ndarray:
+        """Shaft speed [rad/s] at each BearingForces sample (from the probe blocks' speeds)."""
+        from ersfd_rig.analysis.contact_states import sample_speeds
+
+        t, w, _ = self.session.history.waveforms()
+        times = np.array([f.t for f in self.session.history.forces])
+        return sample_speeds(times, t, w) if t.size else np.zeros(times.size)
+
+    def state_sequence(self):
+        """The ring's contact-state fractions against speed (:mod:`contact_states`)."""
+        from ersfd_rig.analysis.contact_states import state_sequence
+
+        states = np.array([f.contact_state for f in self.session.history.forces], dtype=int)
+        return state_sequence(states, self.force_speeds())
+
+    @property
+    def squeezed_clearance(self) -> float:
+        """c_s [m]: the clearance the journal's film squeezes in the rig's ring state (eps = e / c_s)."""
+        from ersfd_rig.physics.oil_film import FilmModel
+
+        return FilmModel.from_parameters(self.params.damper).squeezed_clearance
+
     def summary(self) -> dict:
         """The run's figures as the text output, the report and ``analyze --json`` print them
         (from :attr:`summary_figures`; built once, a fresh copy each call)."""

@@ -12,8 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# BearingForces contact_state codes (ersfd_msgs/msg/BearingForces.msg)
-CONTACT_STATE_NAMES = ("suspension", "inner bosses", "outer bosses", "both bosses")
+from ersfd_rig.physics.ring_states import CONTACT_STATE_LABELS, contact_state_label  # noqa: F401 (views use them)
+
+# BearingForces contact_state codes (ersfd_msgs/msg/BearingForces.msg): the ring-state table's labels
+CONTACT_STATE_NAMES = CONTACT_STATE_LABELS
 # SpeedSetpoint phase codes (ersfd_msgs/msg/SpeedSetpoint.msg; tests/views check they agree)
 SETPOINT_PHASES = ("hold", "spin_up", "ramp", "dwell")
 PHASE_SPIN_UP = 1
@@ -110,7 +112,8 @@ class ProbeBlockData:
 
 @dataclass(frozen=True)
 class ForceSample:
-    """One ``BearingForces`` sample (N, m, rad/s; contact_state a BearingForces code)."""
+    """One ``BearingForces`` sample (N, m, rad/s; contact_state a BearingForces code). The journal's
+    and the ring's displacements (m) are 0 in recordings made before BearingForces carried them."""
 
     t: float
     support_force_x: tuple[float, float, float]
@@ -124,6 +127,10 @@ class ForceSample:
     rub: bool
     rub_force: float
     contact_event_count: int
+    damper_x: float = 0.0
+    damper_y: float = 0.0
+    ring_x: float = 0.0
+    ring_y: float = 0.0
 
     @classmethod
     def from_message(cls, msg) -> list["ForceSample"]:
@@ -142,6 +149,10 @@ class ForceSample:
         fields = {name: list(getattr(msg, name)) for name in (
             "damper_force_radial", "damper_force_tangential", "eccentricity", "eccentricity_ratio", "whirl_rate",
             "contact_state", "rub", "rub_force", "contact_event_count")}
+        for name in _DISPLACEMENTS:   # newer fields: an older schema has none, a foreign publisher may leave them empty
+            values = list(getattr(msg, name, ()))
+            if values:
+                fields[name] = values
         fx, fy = list(msg.support_force_x), list(msg.support_force_y)
         short = [name for name, v in fields.items() if len(v) != n]
         short += [name for name, v in (("support_force_x", fx), ("support_force_y", fy)) if len(v) != 3 * n]
@@ -155,8 +166,13 @@ class ForceSample:
                     eccentricity=fields["eccentricity"][k], eccentricity_ratio=fields["eccentricity_ratio"][k],
                     whirl_rate=fields["whirl_rate"][k], contact_state=int(fields["contact_state"][k]),
                     rub=bool(fields["rub"][k]), rub_force=fields["rub_force"][k],
-                    contact_event_count=int(fields["contact_event_count"][k]))
+                    contact_event_count=int(fields["contact_event_count"][k]),
+                    **{key: fields[name][k] for name, key in _DISPLACEMENTS.items() if name in fields})
                 for k in range(n)]
+
+
+_DISPLACEMENTS = {"damper_displacement_x": "damper_x", "damper_displacement_y": "damper_y",
+                  "ring_displacement_x": "ring_x", "ring_displacement_y": "ring_y"}
 
 
 @dataclass(frozen=True)

@@ -108,7 +108,6 @@ def run(args) -> CurveReport:
     rotor = RotorModel.from_parameters(params)
     figures = linear.linear_figures(rotor)
     speeds = _speeds(args, figures.w1)
-    film = steady_state.default_film(rotor)
-    return CurveReport(damper=params.damper.type, figures=figures,
-                       harmonic_balance=steady_state.harmonic_balance_curve(rotor, speeds, film),
-                       averaging=steady_state.single_mode_curve(rotor, speeds, film))
+    return CurveReport(damper=params.damper.type, figures=figures,   # the rig's own damper, dynamic ring too
+                       harmonic_balance=steady_state.harmonic_balance_curve(rotor, speeds),
+                       averaging=steady_state.single_mode_curve(rotor, speeds))

@@ -372,7 +372,8 @@ class Simulator(Node):
             self._forces.append(dict(
                 t=chunk.t[k], support=-chunk.support_force[k], fr=chunk.film_fr[k], ft=chunk.film_ft[k],
                 fx=-chunk.film_fx[k], fy=-chunk.film_fy[k], e=chunk.film_e[k], eps=chunk.film_eps[k],
-                whirl=chunk.film_whirl[k], state=chunk.film_state[k], rub=chunk.contact[k],
+                whirl=chunk.film_whirl[k], journal=chunk.journal[k], ring=chunk.ring[k],
+                state=chunk.film_state[k], rub=chunk.contact[k],
                 rub_force=chunk.film_rub_force[k], events=events[k]))
         self._contact_events = int(events[-1])
         if self._forces and self._force_cadence.due(t_end):
@@ -402,6 +403,10 @@ class Simulator(Node):
             eccentricity=float_array(finite_array(cat["e"])),
             eccentricity_ratio=float_array(finite_array(cat["eps"])),
             whirl_rate=float_array(finite_array(cat["whirl"])),
+            damper_displacement_x=float_array(finite_array(cat["journal"][:, 0])),
+            damper_displacement_y=float_array(finite_array(cat["journal"][:, 1])),
+            ring_displacement_x=float_array(finite_array(cat["ring"][:, 0])),
+            ring_displacement_y=float_array(finite_array(cat["ring"][:, 1])),
             seepage_velocity=self.params.damper.seepage_velocity,
             contact_state=array.array("B", cat["state"].astype(np.uint8).tobytes()),
             rub=cat["rub"].tolist(), rub_force=float_array(finite_array(cat["rub_force"])),

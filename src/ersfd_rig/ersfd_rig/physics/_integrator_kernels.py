@@ -39,8 +39,8 @@ RP_NSTATE = RP_BEAR + 3 * BP_SIZE   # state length: N_STATE, or N_MAX with the d
 RP_SIZE = RP_NSTATE + 1
 SUP_LINEAR, SUP_ROLLING = 0, 1
 
-OF_FX, OF_FY, OF_FR, OF_FT, OF_EPS, OF_E, OF_WHIRL, OF_RUB = range(8)
-OF_SIZE = 8        # film columns of a sample
+OF_FX, OF_FY, OF_FR, OF_FT, OF_EPS, OF_E, OF_WHIRL, OF_RUB, OF_XD, OF_YD = range(10)
+OF_SIZE = 10       # film columns of a sample
 WHIRL_E2_MIN = 1e-30  # m^2: below e = 1e-15 m the whirl rate is reported as 0 (no direction)
 
 PR_TA, PR_WA, PR_PHIA, PR_ACC, PR_TR, PR_TARGET = range(6)
@@ -223,7 +223,7 @@ def _dense(yold, Q, h, theta, out, n):
 @njit(cache=True, error_model="numpy")
 def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
     """Write sample k at time t of state y: y, (phi, omega, alpha), support forces and the film's
-    (fx, fy, fr, ft, eps, e [m], whirl rate [rad/s], rub force [N]) (``OF_*``)."""
+    (fx, fy, fr, ft, eps, e [m], whirl rate [rad/s], rub force [N], x_d, y_d [m]) (``OF_*``)."""
     seg = 0 if t < pr[PR_TR] else 1
     w, acc, phi = profile(pr, t, seg)
     for i in range(int(rp[RP_NSTATE])):
@@ -245,6 +245,7 @@ def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
     whirl = (xd * vyd - yd * vxd) / e2 if e2 > WHIRL_E2_MIN else 0.0
     oF[k, OF_FX], oF[k, OF_FY], oF[k, OF_FR], oF[k, OF_FT], oF[k, OF_EPS] = fx, fy, fr, ft, eps
     oF[k, OF_E], oF[k, OF_WHIRL], oF[k, OF_RUB] = math.sqrt(e2), whirl, rub
+    oF[k, OF_XD], oF[k, OF_YD] = xd, yd
     oState[k] = state
     oContact[k] = contact
 

@@ -96,7 +96,8 @@ class Chunk:
     """Samples of one :meth:`Simulation.advance` (or a batch: a leading rig axis on every array).
 
     ``t`` (n,) [s]; ``q`` (n, 4) [m, m, rad, rad]; ``q_dot`` (n, 4) [m/s, rad/s]; ``ring`` (n, 2)
-    [m] the dynamic ring's centre (x_r, y_r) (0 for the other ring models); ``phi`` [rad],
+    [m] the dynamic ring's centre (x_r, y_r) (0 for the other ring models); ``journal`` (n, 2) [m]
+    the damper station's displacement (x_d, y_d) the film sees; ``phi`` [rad],
     ``omega`` [rad/s], ``alpha`` [rad/s^2] (n,); ``stations`` (n, len(station_z), 2) [m]
     displacements at the requested axial positions ``station_z`` [m]; ``support_force``
     (n, 3, 2) [N] the reaction of supports 1, 2, 3 (k_i u + c_i u' or the bearing model's,
@@ -112,6 +113,7 @@ class Chunk:
     q: np.ndarray
     q_dot: np.ndarray
     ring: np.ndarray
+    journal: np.ndarray
     phi: np.ndarray
     omega: np.ndarray
     alpha: np.ndarray
@@ -346,7 +348,7 @@ class _Stepper:
         return out
 
 
-_PER_RIG = ("q", "q_dot", "ring", "phi", "omega", "alpha", "stations", "support_force", "film_fx", "film_fy",
+_PER_RIG = ("q", "q_dot", "ring", "journal", "phi", "omega", "alpha", "stations", "support_force", "film_fx", "film_fy",
             "film_fr", "film_ft", "film_eps", "film_e", "film_whirl", "film_rub_force", "film_state", "contact")
 
 
@@ -358,7 +360,8 @@ def _chunk(ts, out, station_z, prev_contact) -> Chunk:
     contact = out["contact"]
     before = np.concatenate([prev_contact[:, None], contact[:, :-1]], axis=1)
     F = out["F"]
-    return Chunk(t=ts, q=q, q_dot=qd, ring=Y[..., 8:10], phi=out["P"][..., 0], omega=out["P"][..., 1], alpha=out["P"][..., 2],
+    return Chunk(t=ts, q=q, q_dot=qd, ring=Y[..., 8:10], journal=F[..., kn.OF_XD:kn.OF_YD + 1],
+                 phi=out["P"][..., 0], omega=out["P"][..., 1], alpha=out["P"][..., 2],
                  station_z=station_z, stations=stations,
                  support_force=out["S"].reshape(out["S"].shape[:-1] + (3, 2)),
                  film_fx=F[..., kn.OF_FX], film_fy=F[..., kn.OF_FY], film_fr=F[..., kn.OF_FR],

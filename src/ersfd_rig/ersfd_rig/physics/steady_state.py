@@ -593,19 +593,37 @@ class _RingCircular:
         return (np.asarray(f.fx) + boss_force(e, gap, self.boss_stiffness) + 1j * np.asarray(f.fy)) / e
 
     def _outer_amplitude(self, force):
-        """b with |F_out(b)| = force [N] (monotonic in b: bisection to 2^-60 of the bracket)."""
+        """b with |F_out(b)| = force [N], |F_out| growing monotonically with b: a bracket from
+        doubling, then the Illinois variant of regula falsi on log |F_out| - log force (bracketed,
+        superlinear; to 1e-14 relative in b)."""
+        g = lambda b: np.log(np.abs(self._k(self.outer, b)) * b) - np.log(force)
         hi = np.full(force.shape, self.gaps[1])
+        g_hi = g(hi)
         for _ in range(200):
-            low = np.abs(self._k(self.outer, hi)) * hi < force
+            low = g_hi < 0.0
             if not low.any():
                 break
             hi = np.where(low, 2.0 * hi, hi)
-        lo = np.zeros_like(hi)
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            below = np.abs(self._k(self.outer, mid)) * mid < force
-            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-        return 0.5 * (lo + hi)
+            g_hi = np.where(low, g(hi), g_hi)
+        lo = hi * 1e-9
+        g_lo = g(lo)
+        side = np.zeros(force.shape)
+        b = hi
+        for _ in range(100):
+            b = np.where(g_hi != g_lo, hi - g_hi * (hi - lo) / (g_hi - g_lo), 0.5 * (lo + hi))
+            b = np.clip(b, lo, hi)
+            g_b = g(b)
+            done = (np.abs(g_b) < 1e-14) | (hi - lo < 1e-14 * hi)
+            if done.all():
+                break
+            up = g_b < 0.0
+            lo, g_lo = np.where(up, b, lo), np.where(up, g_b, g_lo)
+            hi, g_hi = np.where(up, hi, b), np.where(up, g_hi, g_b)
+            # Illinois: halve the stale end's value when the same side moves twice
+            g_hi = np.where(up & (side > 0), 0.5 * g_hi, g_hi)
+            g_lo = np.where(~up & (side < 0), 0.5 * g_lo, g_lo)
+            side = np.where(up, 1.0, -1.0)
+        return b
 
     def solve(self, a):
         """(E, k, b, V/U) at inner relative amplitudes a [m] (arrays)."""
@@ -745,7 +763,10 @@ def single_mode_averaging(rotor: RotorModel, omega: float, film: FilmForceFuncti
     Stability from the averaged (slow-flow) equation of the complex modal amplitude A
     (``z = phi A exp(i w t)``, A'' neglected): ``mu A' = f_n - Lambda(|A|) A`` with
     ``mu = phi^T (2 i w M + C + w G) phi`` and ``Lambda = k_n - w^2 m_n + i w c_n + k_f(|A|)``.
+    The dynamic ring: the same with the ring's series films (:func:`ring_single_mode_averaging`).
     """
+    if film is None and _film_model(rotor).dynamic:
+        return ring_single_mode_averaging(rotor, omega, mode, w1)
     film = default_film(rotor) if film is None else film
     mode = first_forward_mode(rotor) if mode is None else mode
     w1 = linear.first_critical_speed(rotor) if w1 is None else w1
@@ -776,9 +797,49 @@ def single_mode_averaging(rotor: RotorModel, omega: float, film: FilmForceFuncti
     return SpeedSolution(omega=float(omega), omega_1=float(omega / w1), orbits=tuple(orbits))
 
 
+def ring_single_mode_averaging(rotor: RotorModel, omega: float, mode: ModalModel | None = None,
+                               w1: float | None = None) -> SpeedSolution:
+    """:func:`single_mode_averaging` with the dynamic ring: the journal's film stiffness is the
+    ring's series k(a) of :class:`_RingCircular`, roots in the inner film's amplitude a; the slow
+    flow's k_f(|A|) near each root follows a through the local slope of E(a)."""
+    mode = first_forward_mode(rotor) if mode is None else mode
+    w1 = linear.first_critical_speed(rotor) if w1 is None else w1
+    model = _film_model(rotor)
+    c_f = model.inner_clearance + model.boss_height
+    circ = _RingCircular.of(rotor, omega)
+    lin = mode.stiffness - omega ** 2 * mode.mass + 1j * omega * mode.damping
+    f_n = mode.disk * complex(linear.unbalance_vector(rotor, omega)[0])
+    sysw = linear.complex_system(rotor, omega)
+    phi = mode.shape
+    mu = phi @ (2j * omega * sysw.Mc + sysw.Cc + omega * sysw.Gc) @ phi
+    probes = _probe_z(rotor)
+    orbits = []
+    for a in residual_roots(circ.residual(1.0 / lin, f_n / lin), abs(f_n / lin), c_f):
+        da = 1e-6 * a
+        (E0, E1), (k0, _), (b, _), _ = circ.solve(np.array([a, a + da]))
+        slope = (E1 - E0) / da
+        k = complex(k0)
+        A = f_n / (lin + k)
+
+        def slow_flow(v, a=a, E0=E0, slope=slope):
+            amp = abs(v[0] + 1j * v[1])
+            kk = complex(circ.solve(np.array([a + (amp - E0) / slope]))[1][0])
+            dA = (f_n - (lin + kk) * (v[0] + 1j * v[1])) / mu
+            return np.array([dA.real, dA.imag])
+
+        lam = np.linalg.eigvals(jacobian(slow_flow, np.array([A.real, A.imag]), np.full(2, 1e-7 * c_f)))
+        force = _RingForce(k, abs(A), float(a), float(b), model.inner_clearance, model.outer_clearance,
+                           model.squeezed_clearance)
+        V = complex(circ.solve(np.array([a]))[3][0]) * A
+        orbits.append(dataclasses.replace(_steady_orbit(rotor, omega, A, phi * A, force, probes,
+                                                        float(lam.real.max())), ring=V))
+    return SpeedSolution(omega=float(omega), omega_1=float(omega / w1), orbits=tuple(orbits))
+
+
 def single_mode_curve(rotor: RotorModel, speeds, film: FilmForceFunction | None = None) -> AmplitudeFrequencyCurve:
     """The single-mode averaging amplitude-frequency curve over ``speeds`` [rad/s]."""
-    film = default_film(rotor) if film is None else film
+    if film is None and not _film_model(rotor).dynamic:
+        film = default_film(rotor)
     mode = first_forward_mode(rotor)
     w1 = linear.first_critical_speed(rotor)
     speeds = np.sort(np.asarray(speeds, float))

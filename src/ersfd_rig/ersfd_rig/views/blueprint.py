@@ -52,7 +52,7 @@ def run_up_blueprint(channel_names: Sequence[str], pair_names: Sequence[str]) ->
         rrb.TimeSeriesView(origin=paths.WAVEFORMS, name="Probe waveforms [um]"),
         rrb.Horizontal(rrb.TimeSeriesView(origin=paths.SUPPORT_FORCES, name="Support forces [N]"),
                        rrb.TimeSeriesView(origin=paths.FILM_FORCES, name="Film forces F_r, F_t [N]")),
-        rrb.Horizontal(rrb.TimeSeriesView(origin=paths.ECCENTRICITY, name="Eccentricity ratio e/c [-]"),
+        rrb.Horizontal(rrb.TimeSeriesView(origin=paths.ECCENTRICITY, name="Eccentricity ratio e/c_s [-]"),
                        rrb.TimeSeriesView(origin=paths.CONTACT, name="Ring contact state / rub")),
         rrb.TextLogView(origin=paths.EVENTS, name="Events"),
         name="Time")

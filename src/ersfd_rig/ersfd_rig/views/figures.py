@@ -4,7 +4,9 @@
 Bode (1X amplitude um pk-pk and phase lag deg vs rpm, run-up / run-down / theory, critical
 speeds marked) and polar plots per probe pair, orbits (unfiltered, 1X, keyphasor dot; the
 damper clearance circle where the pair looks at the damper), the cascade (full spectrum vs
-speed), waveforms, bearing forces, and eccentricity ratio with ring contact and rub events.
+speed), waveforms, bearing forces, eccentricity ratio with ring contact and rub events, and the
+ring's state sequence (fraction of time per contact state against speed) with the ring's orbit
+beside the journal's (damper station, from the BearingForces samples).
 Returns {title: path}.
 """
 from __future__ import annotations
@@ -116,7 +118,7 @@ def orbits_figure(analysis, pair, path: Path) -> Path:
     cols = 3
     rows = max(1, int(np.ceil(len(snaps) / cols)))
     fig, axes = plt.subplots(rows, cols, figsize=(12, 4.8 * rows), constrained_layout=True, squeeze=False)
-    clearance = analysis.params.damper.clearance if pair.station == "damper" else None
+    clearance = analysis.squeezed_clearance if pair.station == "damper" else None
     for ax, snap in zip(axes.ravel(), snaps):
         ax.plot(UM * snap.x, UM * snap.y, color="tab:gray", lw=3.0, alpha=0.5, label="unfiltered")
         ax.plot(UM * snap.x_1x, UM * snap.y_1x, color="tab:green", lw=1.2, label="1X filtered")
@@ -127,11 +129,11 @@ def orbits_figure(analysis, pair, path: Path) -> Path:
         if clearance is not None:
             a = np.linspace(0, 2 * np.pi, 200)
             ax.plot(UM * clearance * np.cos(a), UM * clearance * np.sin(a), color="tab:red", lw=0.8, ls=":",
-                    label="damper clearance c")
+                    label="squeezed clearance c_s")
         ax.set_xlim(-reach, reach)
         ax.set_ylim(-reach, reach)
         ax.set_aspect("equal")
-        ratio = "" if clearance is None else f", e/c up to {np.hypot(snap.x, snap.y).max() / clearance:.2f}"
+        ratio = "" if clearance is None else f", eps = e/c_s up to {np.hypot(snap.x, snap.y).max() / clearance:.2f}"
         ax.set_title(f"{pair.name} {snap.direction.replace('_', '-')} {rad_s_to_rpm(snap.speed):.0f} rpm\n"
                      f"(Omega_1 {snap.speed / analysis.w1:.2f}{ratio})", fontsize=10)
         ax.set_xlabel("x [um]")
@@ -242,7 +244,7 @@ def contact_figure(analysis, path: Path) -> Path:
     t = np.array([f.t for f in forces])
     eps = np.array([f.eccentricity_ratio for f in forces])
     rub = np.array([f.rub for f in forces], dtype=bool)
-    axes[0].plot(t, eps, color="tab:blue", lw=1.0, label="e / c")
+    axes[0].plot(t, eps, color="tab:blue", lw=1.0, label="eps = e / c_s")
     if rub.any():
         axes[0].fill_between(t, 0, 1, where=rub, color="tab:red", alpha=0.2, transform=axes[0].get_xaxis_transform(),
                              label="rub (journal on housing)")
@@ -250,7 +252,7 @@ def contact_figure(analysis, path: Path) -> Path:
         start = np.flatnonzero(np.diff(np.concatenate(([0], counts))) > 0)
         axes[0].plot(t[start], eps[start], "x", color="tab:red", ms=9, mew=2, label="rub event")
     axes[0].axhline(1.0, color="black", lw=0.8, ls=":")
-    axes[0].set_ylabel("eccentricity ratio e/c [-]")
+    axes[0].set_ylabel("eccentricity ratio e/c_s [-]")
     axes[0].set_title(f"damper eccentricity and contact ({analysis.session.contacts().events} rub events)")
     axes[0].legend(fontsize=8, loc="upper left")
     axes[1].step(t, [f.contact_state for f in forces], where="post", color="tab:purple")
@@ -260,6 +262,48 @@ def contact_figure(analysis, path: Path) -> Path:
     axes[1].set_xlabel("time [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+STATE_COLORS = ("tab:green", "tab:orange", "tab:blue", "tab:red")
+
+
+def ring_figure(analysis, path: Path) -> Path:
+    """Contact-state fractions against speed; journal and ring centre positions (colour = speed)."""
+    forces = analysis.session.history.forces
+    seq = analysis.state_sequence()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), constrained_layout=True,
+                             gridspec_kw={"width_ratios": [2.2, 1, 1]})
+    ax = axes[0]
+    rpm = rad_s_to_rpm(seq.centres)
+    width = np.diff(rad_s_to_rpm(seq.edges)) if seq.edges.size > 1 else np.ones(0)
+    bottom = np.zeros(seq.counts.size)
+    for code, label in enumerate(seq.labels):
+        ax.bar(rpm, seq.fractions[code], width=width, bottom=bottom, color=STATE_COLORS[code], label=label,
+               align="center")
+        bottom += seq.fractions[code]
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("speed [rpm]")
+    ax.set_ylabel("fraction of time [-]")
+    ax.set_title("ring contact state against speed")
+    ax.legend(fontsize=8, loc="lower left")
+    speeds = analysis.force_speeds()
+    reach = 1e-12
+    for ax, (name, xy) in zip(axes[1:], (("journal (damper station)", [(f.damper_x, f.damper_y) for f in forces]),
+                                         ("ring centre", [(f.ring_x, f.ring_y) for f in forces]))):
+        xy = np.array(xy).reshape(-1, 2)
+        reach = max(reach, np.abs(xy).max(initial=0.0))
+        ax.scatter(UM * xy[:, 0], UM * xy[:, 1], c=rad_s_to_rpm(speeds), s=4, cmap="viridis")
+        ax.set_title(name)
+        ax.set_xlabel("x [um]")
+        ax.set_ylabel("y [um]")
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+    for ax in axes[1:]:
+        ax.set_xlim(-1.1 * UM * reach, 1.1 * UM * reach)
+        ax.set_ylim(-1.1 * UM * reach, 1.1 * UM * reach)
+    if not forces:
+        axes[0].text(0.5, 0.5, "no BearingForces recorded", ha="center", transform=axes[0].transAxes)
     return _save(fig, path)
 
 
@@ -275,7 +319,8 @@ def write_figures(analysis, out_dir: Path, progress=None) -> dict[str, Path]:
                  (f"Cascade {pair.name}", cascade_figure, (analysis, pair, out_dir / f"cascade_{pair.name}.png"))]
     jobs += [("Waveforms", waveforms_figure, (analysis, out_dir / "waveforms.png")),
              ("Bearing forces", forces_figure, (analysis, out_dir / "forces.png")),
-             ("Eccentricity and contact", contact_figure, (analysis, out_dir / "contact.png"))]
+             ("Eccentricity and contact", contact_figure, (analysis, out_dir / "contact.png")),
+             ("Ring state and orbit", ring_figure, (analysis, out_dir / "ring.png"))]
     if progress is not None:
         progress.total = float(len(jobs))
     out = {}

@@ -40,7 +40,7 @@ import numpy as np
 import rerun as rr
 
 from ersfd_rig.analysis.curve_features import rad_s_to_rpm
-from ersfd_rig.analysis.samples import CONTACT_STATE_NAMES
+from ersfd_rig.analysis.samples import contact_state_label
 from ersfd_rig.analysis.session import DIRECTIONS
 
 from . import paths
@@ -199,9 +199,9 @@ class RunUpViews:
             rec.set_time(TIME_TIMELINE, duration=sample.t)
             rec.log(f"{paths.CONTACT}/rub_events", rr.Scalars(1.0))
             rec.log(paths.EVENTS, rr.TextLog(
-                f"rub event {sample.contact_event_count} at t = {sample.t:.3f} s: e/c = "
+                f"rub event {sample.contact_event_count} at t = {sample.t:.3f} s: eps = e/c_s = "
                 f"{sample.eccentricity_ratio:.3f}, rub force {sample.rub_force:.1f} N, ring state "
-                f"{CONTACT_STATE_NAMES[sample.contact_state] if sample.contact_state < 4 else sample.contact_state}",
+                f"{contact_state_label(sample.contact_state)}",
                 level=rr.TextLogLevel.WARN))
         self._advance(sample.t)
 
