@@ -77,10 +77,8 @@ from ersfd_msgs.srv import InjectFault
 from ersfd_rig.nodes import monitoring
 from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, STATE_QOS, declare, declare_rig, duration_msg,
                                      finite, finite_array, float_array, run, time_msg)
-from ersfd_rig.physics.integrator import (DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation,
-                                          station_displacements)
+from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation
 from ersfd_rig.physics.faults import FaultSchedule
-from ersfd_rig.physics.oil_film import FilmModel
 from ersfd_rig.physics.parameters import ParameterError
 from ersfd_rig.physics.probes import ProbeModel
 
@@ -279,7 +277,6 @@ class Simulator(Node):
             self.get_logger().warning(f"fault at t = {event.t:.3f} s, {event.speed:.2f} rad/s: {msg.description}")
         if params is not None:
             self.sim.change_parameters(params)
-            self.play = FilmModel.from_parameters(params.damper).play
 
     # --- the integration loop ----------------------------------------------------------------
 
