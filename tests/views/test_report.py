@@ -7,7 +7,7 @@ import pytest
 from conftest import THEORY_POINTS, run_cli
 
 FIGURES = ["bode_damper", "polar_damper", "orbits_damper", "cascade_damper", "bode_disk", "polar_disk",
-           "orbits_disk", "cascade_disk", "waveforms", "forces", "contact", "ring"]
+           "orbits_disk", "cascade_disk", "waveforms", "forces", "contact"]
 
 
 @pytest.fixture(scope="module")

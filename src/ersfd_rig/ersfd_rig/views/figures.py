@@ -6,7 +6,8 @@ speeds marked) and polar plots per probe pair, orbits (unfiltered, 1X, keyphasor
 damper clearance circle where the pair looks at the damper), the cascade (full spectrum vs
 speed), waveforms, bearing forces, eccentricity ratio with ring contact and rub events, and the
 ring's state sequence (fraction of time per contact state against speed) with the ring's orbit
-beside the journal's (damper station, from the BearingForces samples).
+beside the journal's (damper station, from the BearingForces samples; only when the ring left
+suspension or moved: a run in suspension throughout has nothing to show there).
 Returns {title: path}.
 """
 from __future__ import annotations
@@ -268,6 +269,12 @@ def contact_figure(analysis, path: Path) -> Path:
 STATE_COLORS = ("tab:green", "tab:orange", "tab:blue", "tab:red")
 
 
+def _ring_matters(forces) -> bool:
+    """The ring figure has something to show: a contact state other than suspension, or a ring
+    centre that moved (damper.ring_state dynamic); a run in suspension throughout gets none."""
+    return any(f.contact_state != 0 or f.ring_x != 0.0 or f.ring_y != 0.0 for f in forces)
+
+
 def ring_figure(analysis, path: Path) -> Path:
     """Contact-state fractions against speed; journal and ring centre positions (colour = speed)."""
     forces = analysis.session.history.forces
@@ -292,6 +299,9 @@ def ring_figure(analysis, path: Path) -> Path:
     for ax, (name, xy) in zip(axes[1:], (("journal (damper station)", [(f.damper_x, f.damper_y) for f in forces]),
                                          ("ring centre", [(f.ring_x, f.ring_y) for f in forces]))):
         xy = np.array(xy).reshape(-1, 2)
+        if not xy.any():
+            ax.text(0.5, 0.5, "not modelled here\n(damper.ring_state = dynamic models it)", ha="center",
+                    va="center", transform=ax.transAxes, fontsize=9)
         reach = max(reach, np.abs(xy).max(initial=0.0))
         ax.scatter(UM * xy[:, 0], UM * xy[:, 1], c=rad_s_to_rpm(speeds), s=4, cmap="viridis")
         ax.set_title(name)
@@ -319,8 +329,9 @@ def write_figures(analysis, out_dir: Path, progress=None) -> dict[str, Path]:
                  (f"Cascade {pair.name}", cascade_figure, (analysis, pair, out_dir / f"cascade_{pair.name}.png"))]
     jobs += [("Waveforms", waveforms_figure, (analysis, out_dir / "waveforms.png")),
              ("Bearing forces", forces_figure, (analysis, out_dir / "forces.png")),
-             ("Eccentricity and contact", contact_figure, (analysis, out_dir / "contact.png")),
-             ("Ring state and orbit", ring_figure, (analysis, out_dir / "ring.png"))]
+             ("Eccentricity and contact", contact_figure, (analysis, out_dir / "contact.png"))]
+    if _ring_matters(analysis.session.history.forces):
+        jobs.append(("Ring state and orbit", ring_figure, (analysis, out_dir / "ring.png")))
     if progress is not None:
         progress.total = float(len(jobs))
     out = {}
