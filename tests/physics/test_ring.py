@@ -218,3 +218,13 @@ def test_energy_balance_over_a_steady_orbit():
         p_films.append(fi[0] * rel[0] + fi[1] * rel[1] + fo[0] * wr[k, 0] + fo[1] * wr[k, 1])
     assert p_unbalance > 0
     assert np.mean(p_films) == pytest.approx(p_unbalance - p_supports, rel=1e-3)
+
+
+def test_a_batch_mixing_reduced_and_dynamic_rigs_equals_their_single_runs():
+    """State lengths 8 and 10 side by side: each row steps exactly as it does alone."""
+    reduced = load_parameters()
+    batch = ig.BatchSimulation([reduced, DYNAMIC], start="orbit", omega0=110.0).advance(0.5, 130.0, 10.0, 1000.0)
+    for row, rig in enumerate((reduced, DYNAMIC)):
+        alone = ig.Simulation(rig, start="orbit", omega0=110.0).advance(0.5, 130.0, 10.0, 1000.0)
+        assert np.array_equal(batch.q[row], alone.q) and np.array_equal(batch.ring[row], alone.ring)
+    assert not batch.ring[0].any() and batch.ring[1].any()
