@@ -592,21 +592,28 @@ class _RingCircular:
         gap = self.gaps[0] if model is self.inner else self.gaps[1]
         return (np.asarray(f.fx) + boss_force(e, gap, self.boss_stiffness) + 1j * np.asarray(f.fy)) / e
 
+    @functools.cached_property
+    def _outer_table(self):
+        """(b, log |F_out(b)|) on a geometric grid of b [m] (|F_out| grows monotonically with b)."""
+        b = self.gaps[1] * np.geomspace(1e-9, 1e3, 3000)
+        return b, np.log(np.abs(self._k(self.outer, b)) * b)
+
     def _outer_amplitude(self, force):
-        """b with |F_out(b)| = force [N], |F_out| growing monotonically with b: a bracket from
-        doubling, then the Illinois variant of regula falsi on log |F_out| - log force (bracketed,
-        superlinear; to 1e-14 relative in b)."""
-        g = lambda b: np.log(np.abs(self._k(self.outer, b)) * b) - np.log(force)
-        hi = np.full(force.shape, self.gaps[1])
-        g_hi = g(hi)
+        """b with |F_out(b)| = force [N], |F_out| growing monotonically with b: bracketed by the
+        neighbours in :attr:`_outer_table` (beyond it, by doubling), then the Illinois variant of
+        regula falsi on log |F_out| - log force (superlinear; to 1e-14 relative in b)."""
+        target = np.log(force)
+        g = lambda b: np.log(np.abs(self._k(self.outer, b)) * b) - target
+        grid, table = self._outer_table
+        i = np.clip(np.searchsorted(table, target), 1, grid.size - 1)
+        lo, hi = grid[i - 1], grid[i]
+        g_lo, g_hi = table[i - 1] - target, table[i] - target
         for _ in range(200):
             low = g_hi < 0.0
             if not low.any():
                 break
             hi = np.where(low, 2.0 * hi, hi)
             g_hi = np.where(low, g(hi), g_hi)
-        lo = hi * 1e-9
-        g_lo = g(lo)
         side = np.zeros(force.shape)
         b = hi
         for _ in range(100):
