@@ -1,17 +1,18 @@
 """Benchmark of the time integrator on a Table 1 run-up (not a timed test: prints ratios).
 
-Run: ``.venv/bin/python bench/bench_integrator.py`` (about a minute on 2 cores).
+Run: ``.venv/bin/python bench/bench_integrator.py`` (a few minutes on 2 cores: scipy is slow).
 
-Measured side by side in one run, wall time per simulated second of a run-up from 0.5 w1 to
-1.5 w1 (w1 = 122.914 rad/s) at 10 rad/s^2 (12.3 s simulated), started on the linearised orbit:
+Measured side by side in one run, over the whole of one run-up from 0.5 w1 to 1.5 w1
+(w1 = 122.914 rad/s) at 10 rad/s^2 (12.3 s simulated, through the critical speed), started on the
+linearised orbit, with 10 kHz output:
 
-1. the rig integrator (numba DP5, rtol 1e-6: the 1X accuracy asked is 1e-4; the library's
-   default is a more careful 1e-7) with 10 kHz output, its 1X damper amplitude
-   against a tight reference (the same integrator at rtol 1e-11; cross-checked with scipy DOP853
-   at rtol 1e-11 on the first second);
-2. scipy ``solve_ivp`` LSODA and DOP853 at rtol 1e-8 on the same numba right-hand side (called
-   from Python), 10 kHz ``t_eval`` output, on the run-up's first 2 s only (they are slow; the
-   rig integrator is timed on the same 2 s for the ratio);
+1. a tight reference: the rig integrator at rtol 1e-11, cross-checked with scipy DOP853 at
+   rtol 1e-11 on the first second;
+2. at equal accuracy: the rig integrator (numba DP5) and scipy ``solve_ivp`` LSODA and DOP853 on
+   the same numba right-hand side (called from Python), each at the loosest tolerance of the
+   ladder 1e-3, 3e-4, 1e-4, ... 1e-10 (atol = rtol x the state scale, as the rig uses) that keeps
+   the 1X damper amplitude within 1e-4 of the reference's peak at every revolution of the run;
+   wall time per simulated second and the ratio to the rig integrator;
 3. batches of N = 1, 16, 256 rigs (unbalance spread +-10 %) over the whole run-up, 1 kHz output,
    advanced in 1 s chunks: simulated seconds per wall second per rig;
 4. ``damper.ring_state = dynamic`` (the ring as its own body, a 10-state right-hand side with the
@@ -20,8 +21,9 @@ Measured side by side in one run, wall time per simulated second of a run-up fro
    the whole run-up (steps, wall time).
 
 numba compile (or cache load) time is excluded from the ratios and printed. The machine may be
-shared: the load average is printed, each timing is the best of a few, and the batch lines give
-the CPU time too (wall-clock factors drop under load, the side-by-side ratios much less).
+shared: the load average is printed beside the figures, each timing is the best of a few, and
+the batch lines give the CPU time too (wall-clock factors drop under load, the side-by-side
+ratios much less).
 """
 from __future__ import annotations
 
@@ -43,8 +45,9 @@ from ersfd_rig.physics.parameters import load_parameters  # noqa: E402
 W1 = 122.914
 W_START, W_END, ALPHA = 0.5 * W1, 1.5 * W1, 10.0
 DURATION = (W_END - W_START) / ALPHA
-SCIPY_SEGMENT = 2.0
-RTOL = 1e-6   # the rig integrator's tolerance here: the loosest decade that keeps the 1X error < 1e-4
+ACCURACY = 1e-4   # the 1X accuracy asked: max |1X - reference 1X| / reference peak
+LADDER = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10)
+FS = 10000
 PARAMS = load_parameters()
 
 
@@ -146,54 +149,70 @@ def damper(q):
     return q[..., 0] + l2 * q[..., 3], q[..., 1] - l2 * q[..., 2]
 
 
+def rig_error_and_wall(rtol, ref_1x, peak):
+    c, wall = rig_run(rtol, FS)
+    return np.max(np.abs(one_x(c.t, c.phi, c.stations[:, 0, 0], c.stations[:, 0, 1]) - ref_1x)) / peak, wall
+
+
+def scipy_error_and_wall(method, rtol, ref, ref_1x, peak):
+    sol, wall = scipy_run(method, rtol, FS, DURATION)
+    if sol.t.size != ref.t.size or not np.allclose(sol.t, ref.t, rtol=0, atol=1e-9):
+        raise RuntimeError(f"{method}: output times differ from the reference's")
+    xd, yd = damper(sol.y[:4].T)
+    return np.max(np.abs(one_x(ref.t, ref.phi, xd, yd) - ref_1x)) / peak, wall
+
+
+def loosest(run, repeats):
+    """(rtol, 1X error, best wall) at the loosest LADDER tolerance meeting ACCURACY, or None."""
+    for rtol in LADDER:
+        err, wall = run(rtol)
+        if err <= ACCURACY:
+            walls = [wall] + [run(rtol)[1] for _ in range(repeats - 1)]
+            return rtol, err, min(walls)
+    return None
+
+
 def main():
     start = t0 = time.perf_counter()
     ig.Simulation(PARAMS).advance(0.01, 10.0, 10.0, 1000)
     ig.BatchSimulation([PARAMS, PARAMS]).advance(0.01, 10.0, 10.0, 1000)
     print(f"numba compile / cache load: {time.perf_counter() - t0:.2f} s (excluded below)")
-    print(f"run-up 0.5 -> 1.5 w1 at {ALPHA:g} rad/s^2: {DURATION:.2f} s simulated; load average "
-          f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores\n")
+    print(f"run-up 0.5 -> 1.5 w1 at {ALPHA:g} rad/s^2: {DURATION:.2f} s simulated, {FS} Hz output; "
+          f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores\n")
 
-    ref, ref_wall = rig_run(1e-11, 10000)
+    ref, ref_wall = rig_run(1e-11, FS)
     ref_1x = one_x(ref.t, ref.phi, ref.stations[:, 0, 0], ref.stations[:, 0, 1])
     peak = ref_1x.max()
+    check, _ = scipy_run("DOP853", 1e-11, FS, 1.0)
+    n_check = check.t.size
+    scale = np.max(np.abs(ref.q[:n_check, :2]))
+    cross = np.max(np.abs(check.y[:2].T - ref.q[:n_check, :2])) / scale
+    print(f"reference: rig integrator rtol 1e-11 ({DURATION / ref_wall:.0f}x real time, {ref_1x.size} "
+          f"revolutions, 1X peak {peak * 1e6:.2f} um); vs scipy DOP853 rtol 1e-11 on the first 1 s: "
+          f"max x, y difference {cross:.1e} of the amplitude")
 
-    c, wall = min((rig_run(RTOL, 10000) for _ in range(3)), key=lambda r: r[1])
-    err = np.max(np.abs(one_x(c.t, c.phi, c.stations[:, 0, 0], c.stations[:, 0, 1]) - ref_1x)) / peak
-    print(f"rig integrator, rtol {RTOL:g}, 10 kHz output: {wall * 1e3 / DURATION:.2f} ms per "
-          f"simulated s = {DURATION / wall:.0f}x real time; {c.steps} steps; 1X error vs reference "
-          f"{err:.1e} (peak {peak * 1e6:.2f} um); reference (rtol 1e-11): {DURATION / ref_wall:.0f}x real time")
-
-    # scipy on the first seconds, and the rig integrator on the same segment
-    seg, seg_wall = min((rig_run(RTOL, 10000, SCIPY_SEGMENT) for _ in range(3)), key=lambda r: r[1])
-    n_seg = seg.t.size
-    ref_seg = np.concatenate([ref.q[:n_seg], ref.q_dot[:n_seg]], axis=1)
-    scale = np.max(np.abs(ref_seg[:, :2]))
-    check, _ = scipy_run("DOP853", 1e-11, 10000, 1.0)
-    cross = np.max(np.abs(check.y[:2].T - ref_seg[:check.t.size, :2])) / scale
-    print(f"reference cross-check vs scipy DOP853 rtol 1e-11 (first 1 s): max x, y difference {cross:.1e} "
-          "of the amplitude")
-    per_s = {"rig DP5": seg_wall / SCIPY_SEGMENT}
-    errs = {"rig DP5": np.max(np.abs(seg.q[:, :2] - ref_seg[:, :2])) / scale}
+    print(f"\nequal accuracy, whole run-up: each at the loosest rtol with 1X error <= {ACCURACY:g} of the peak "
+          f"(load average {os.getloadavg()[0]:.2f}):")
+    results = {"rig DP5": loosest(lambda r: rig_error_and_wall(r, ref_1x, peak), 3)}
     for method in ("LSODA", "DOP853"):
-        sol, w = min((scipy_run(method, 1e-8, 10000, SCIPY_SEGMENT) for _ in range(2)), key=lambda r: r[1])
-        per_s[method] = w / SCIPY_SEGMENT
-        errs[method] = np.max(np.abs(sol.y[:2].T - ref_seg[:, :2])) / scale
-    print(f"\nfirst {SCIPY_SEGMENT:g} s of the run-up, 10 kHz output (state error: max |x, y - ref| / amplitude):")
-    for name, v in per_s.items():
-        ratio = v / per_s["rig DP5"]
-        rtol = RTOL if name == "rig DP5" else 1e-8
-        print(f"  {name:8s} rtol {rtol:g}: {v * 1e3:8.2f} ms per simulated s  ({ratio:6.1f}x the rig "
-              f"integrator's time)  error {errs[name]:.1e}")
+        results[method] = loosest(lambda r, m=method: scipy_error_and_wall(m, r, ref, ref_1x, peak), 1)
+    base = results["rig DP5"][2]
+    for name, found in results.items():
+        if found is None:
+            print(f"  {name:8s}: no tolerance down to {LADDER[-1]:g} met the accuracy")
+            continue
+        rtol, err, wall = found
+        print(f"  {name:8s} rtol {rtol:7.0e}: 1X error {err:.1e}, {wall * 1e3 / DURATION:8.2f} ms per simulated s "
+              f"= {DURATION / wall:6.0f}x real time  ({wall / base:6.1f}x the rig integrator's time)")
 
-    print("\nbatch, whole run-up, 1 kHz output, 1 s chunks:")
+    print(f"\nbatch, whole run-up, 1 kHz output, 1 s chunks, rtol {results['rig DP5'][0]:g}:")
     base = None
     for n in (1, 16, 256):
         rigs = [PARAMS.replace(**{"unbalance.delta": PARAMS.unbalance.delta * f})
                 for f in np.linspace(0.9, 1.1, n)]
         best = None
         for _ in range(2 if n > 16 else 3):
-            sim = ig.BatchSimulation(rigs, start="orbit", omega0=W_START, rtol=RTOL)
+            sim = ig.BatchSimulation(rigs, start="orbit", omega0=W_START, rtol=results["rig DP5"][0])
             t0, c0 = time.perf_counter(), time.process_time()
             left = DURATION
             while left > 1e-9:

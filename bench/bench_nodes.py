@@ -1,35 +1,29 @@
-"""The node set under load, printed: the largest real-time factor it sustains and the analysis latency.
+"""The node set on the real run-up, printed: the real-time factor it achieves with nothing lost.
 
-The whole node set of ``ersfd-rig run-up`` (simulator, ramp controller, analysis, recorder) runs as
-processes at 10 kHz probes (6 channels, 20 ms blocks) with the rotor held at w1, where the order
-tracker closes a revolution every 51 ms. The real-time factor is raised step by step (live,
-through the simulator's parameter service); each step runs ``--window`` wall seconds and counts:
+Each step runs the main job exactly as ``ersfd-rig run-up`` does (simulator, ramp controller,
+analysis node with its Rerun views, recorder; the default ramp 0.5 -> 1.5 w1 at 1 rad/s^2 through
+the critical speed, 10 kHz probes, 6 channels, 20 ms blocks) at one requested real-time factor
+(``max`` = as fast as the required consumers allow), and prints side by side:
 
-- achieved factor: simulated / wall time between the bench's first and last RigState of the step;
-- lost probe blocks: gaps in ProbeBlock.sequence seen by the analysis node (its diagnostics);
-- analysis latency per probe block: from the wall time its RigState reaches the bench
-  (published right after the block) to the wall time the first curve update
-  (AmplitudeFrequencyCurveUpdate, the changed cells) whose stamp covers the block reaches the
-  bench, p50 / p99; and the same to the first full curve (AmplitudeFrequencyCurve, published
-  every ``curve_period``, so p50 is about half of it), p99. A block that completes no revolution
-  is covered by the update of the block that does (at w1 a revolution is 2.6 blocks).
+- achieved factor over the run-up (simulated / wall time of the goal) and which consumer held
+  the simulator back (``run-up``'s pace line);
+- probe blocks published, received and lost at the analysis node (gaps in ProbeBlock.sequence)
+  and in the recorded file (its ProbeBlocks' sequences, read back, gaps counted);
+- probe-to-curve-update latency, p50 / p99: from the wall time a block's RigState reaches the
+  bench (published right after the block) to the wall time the first
+  AmplitudeFrequencyCurveUpdate whose stamp covers it does, over the ramp;
+- the CPU everything else on the machine used meanwhile ("other", % of one core): on a shared
+  machine a step with a busy "other" column measured the neighbours, not the rig.
 
-A step is sustained when no block is lost and the achieved factor is within 5 % of the request.
-Per step it also prints each node process's CPU use (user + system time over wall time, % of one
-core, from /proc), so the node that runs out of CPU first is named, and the CPU everything else
-on the machine used meanwhile ("other"): on a shared machine a step with a busy "other" column
-measured the neighbours, not the rig.
+The bench claims its ROS domain the way the tests do (tests/conftest.py: a lock file per domain
+and a free discovery port), so it never talks to a test session's nodes.
 
-    source scripts/env.sh && python bench/bench_nodes.py [--views] [--window 4] [--warmup 3]
-        [--factors 10 20 30 40 60 80] [--param NODE.NAME=VALUE]
-
-``--views`` adds the analysis node's Rerun views (an .rrd file), which ``ersfd-rig run-up`` writes.
+    source scripts/env.sh && python bench/bench_nodes.py [--factors 20 max] [--no-views]
 """
 from __future__ import annotations
 
 import argparse
 import os
-import random
 import sys
 import tempfile
 import threading
@@ -38,11 +32,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src" / "ersfd_rig"))
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 101)))
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-
-
-TARGET_FACTOR = 20.0   # issue 4: >= 20x real time, zero lost blocks, p99 latency < 50 ms
+sys.path.insert(0, str(REPO / "tests"))
+import conftest  # noqa: E402,F401  (claims a ROS domain as the tests do, before rclpy loads)
 
 
 def cpu_seconds(pid: int) -> float:
@@ -75,147 +66,86 @@ def latencies(window, arrivals):
     return np.array(out) if out else np.array([np.nan])
 
 
+def machine_other_cpu(t0, all0, own0):
+    """% of one core the rest of the machine used since (t0, all0, own0)."""
+    own = os.times()
+    used = (own.user + own.system + own.children_user + own.children_system) - own0
+    return max(0.0, 100.0 * ((machine_cpu_seconds() - all0) - used) / (time.monotonic() - t0))
+
+
 def main() -> int:
     import numpy as np
     import rclpy
-    import yaml
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-    from rcl_interfaces.srv import SetParameters
     from rclpy.executors import SingleThreadedExecutor
 
-    from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, RigState, SpeedSetpoint
-    from ersfd_rig.launcher import NodeSet, rig_nodes
-    from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS, create_draining_subscription, seconds, time_msg
+    from ersfd_msgs.msg import AmplitudeFrequencyCurveUpdate, RigState
+    from ersfd_rig.commands.run_up import RunUpOptions, execute, real_time_factor_arg
+    from ersfd_rig.nodes._common import STATE_QOS, create_draining_subscription, seconds
     from ersfd_rig.nodes.analysis import UPDATE_QOS
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--window", type=float, default=4.0, help="wall seconds per step (default 4)")
-    ap.add_argument("--factors", type=float, nargs="+", default=[10, 20, 30, 40, 60, 80])
-    ap.add_argument("--views", action="store_true",
-                    help="the analysis node also writes the Rerun views (.rrd), as in ersfd-rig run-up")
-    ap.add_argument("--warmup", type=float, default=3.0, help="wall seconds before the first step (default 3)")
-    ap.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
-                    help="a node parameter (YAML value), e.g. simulator.force_rate=10; repeatable")
+    ap.add_argument("--factors", nargs="+", default=["20", "max"],
+                    help="requested real-time factors, a number or max (default: 20 max)")
+    ap.add_argument("--no-views", action="store_true", help="without the analysis node's Rerun views")
     opts = ap.parse_args()
-    extra = {"simulator": {}, "ramp_controller": {}, "analysis": {}, "recorder": {}}
-    for item in opts.param:
-        key, sep, value = item.partition("=")
-        node_name, dot, name = key.partition(".")
-        if not (sep and dot and name) or node_name not in extra:
-            ap.error(f"--param {item!r}: expected NODE.NAME=VALUE with NODE one of {', '.join(extra)}")
-        extra[node_name][name] = yaml.safe_load(value)
+    factors = [(f, real_time_factor_arg(f)) for f in opts.factors]
 
-    out = Path(tempfile.mkdtemp(prefix="bench_nodes_"))
-    specs = rig_nodes(None, [], simulator={"real_time_factor": opts.factors[0], "initial_speed": 122.9,
-                                           **extra["simulator"]},
-                      ramp_controller=extra["ramp_controller"], analysis={"theory_points": 0, **({"rrd_path": str(out / "run_up.rrd")} if opts.views else {}),
-                                **extra["analysis"]},
-                      recorder={"output": str(out / "recording"), **extra["recorder"]})
-    lock = threading.Lock()
-    states, curves, updates, diag = [], [], [], {}
-
-    rclpy.init()
-    node = rclpy.create_node("bench_nodes")
-    # the bench shares the 2 cores with the node set: its own subscriptions drain like the nodes'
+    states, updates = [], []
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("bench_nodes", context=context)
     create_draining_subscription(node, RigState, "rig_state",
                                  lambda m: states.append((seconds(m.sim_time), time.monotonic())), STATE_QOS)
-    node.create_subscription(AmplitudeFrequencyCurve, "amplitude_frequency_curve",
-                             lambda m: curves.append((seconds(m.header.stamp), time.monotonic())), LATCHED_QOS)
     create_draining_subscription(node, AmplitudeFrequencyCurveUpdate, "amplitude_frequency_curve_updates",
                                  lambda m: updates.append((seconds(m.header.stamp), time.monotonic())),
                                  UPDATE_QOS)
-
-    def on_diag(msg):
-        for s in msg.status:
-            if s.name == "analysis":
-                with lock:
-                    diag.update({kv.key: int(kv.value) for kv in s.values})
-
-    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, STATE_QOS)
-    setpoint = node.create_publisher(SpeedSetpoint, "speed_setpoint", LATCHED_QOS)
-    params = node.create_client(SetParameters, "simulator/set_parameters")
-    executor = SingleThreadedExecutor()
+    executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    done = threading.Event()
 
-    def call(client, request):
-        future = client.call_async(request)
-        deadline = time.monotonic() + 10.0
-        while not future.done() and time.monotonic() < deadline:
-            time.sleep(0.01)
-        return future.result()
+    def spin():
+        while not done.is_set():
+            executor.spin_once(timeout_sec=0.05)
 
-    def begin_curve():
-        """A new curve from now: a SPIN_UP then a RAMP set-point to the speed the rig holds, stamped
-        with the newest sim time (the analysis starts a curve at the first RAMP after another phase;
-        the pause lets the depth-1 latched topic deliver both)."""
-        for phase in (SpeedSetpoint.PHASE_SPIN_UP, SpeedSetpoint.PHASE_RAMP):
-            msg = SpeedSetpoint(speed=122.9, acceleration=50.0, phase=phase)
-            msg.header.stamp = time_msg(round(states[-1][0] * 1e9))
-            setpoint.publish(msg)
-            time.sleep(0.2)
+    spinner = threading.Thread(target=spin)
+    spinner.start()
 
-    print(f"node set: simulator + ramp_controller + analysis{' (with Rerun views)' if opts.views else ''} + "
-          f"recorder, 10 kHz x 6 channels, 20 ms blocks, rotor at w1; {opts.window:g} s per step; "
-          f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}")
-    names = [spec.name for spec in specs]
-    print(f"{'':37} {'update latency ms':>17} {'curve ms':>8}")
-    print(f"{'requested':>9} {'achieved':>9} {'blocks':>7} {'lost':>5} {'p50':>8} {'p99':>8} {'p99':>8} "
-          f"{'sustained':>9}  CPU % of a core: " + " ".join(f"{n[:10]:>10}" for n in names) + "      bench      other")
-    best, steps = 0.0, {}
-    with NodeSet(specs, out / "logs") as nodes:
-        spinner.start()
-        deadline = time.monotonic() + 90.0
-        while not (states and params.service_is_ready()):
-            nodes.check()
-            if time.monotonic() > deadline:
-                raise SystemExit("the node set did not come up in 90 s")
-            time.sleep(0.05)
-        setpoint.publish(SpeedSetpoint(speed=122.9, acceleration=50.0))
-        # warm-up, not measured: the first curve runs the lazy paths (numba dispatch, curve
-        # features) and the analysis node's one-off garbage-collector freeze after them
-        time.sleep(1.0)
-        begin_curve()
-        time.sleep(opts.warmup)
-        for factor in opts.factors:
-            value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(factor))
-            result = call(params, SetParameters.Request(parameters=[Parameter(name="real_time_factor", value=value)]))
-            if not result.results[0].successful:
-                print(f"{factor:9g} rejected: {result.results[0].reason}")
-                continue
-            time.sleep(0.5)
-            begin_curve()
-            pids = [nodes.process(n).popen.pid for n in names] + [os.getpid()]
-            cpu0, all0, t0 = [cpu_seconds(pid) for pid in pids], machine_cpu_seconds(), time.monotonic()
-            time.sleep(opts.window)
-            cpu1, all1, t1 = [cpu_seconds(pid) for pid in pids], machine_cpu_seconds(), time.monotonic()
-            cpu = [100.0 * (b - a) / (t1 - t0) for a, b in zip(cpu0, cpu1)]
-            cpu.append(max(0.0, 100.0 * (all1 - all0) / (t1 - t0) - sum(cpu)))   # everything else
-            time.sleep(0.3)   # let the last curve of the window arrive
-            with lock:
-                d = dict(diag)
-            window = [(s, w) for s, w in states if t0 <= w <= t1]
-            achieved = (window[-1][0] - window[0][0]) / (window[-1][1] - window[0][1]) if len(window) > 1 else 0.0
-            lat = latencies(window, [u for u in updates if u[1] >= t0])
-            curve_lat = latencies(window, [c for c in curves if c[1] >= t0])
-            lost = d.get("blocks_lost", -1)
-            ok = lost == 0 and achieved >= 0.95 * factor
-            best = max(best, factor) if ok else best
-            steps[factor] = (ok, float(np.percentile(lat, 99)))
-            print(f"{factor:9g} {achieved:9.1f} {d.get('blocks_received', 0):7d} {lost:5d} "
-                  f"{np.percentile(lat, 50):8.1f} {np.percentile(lat, 99):8.1f} {np.percentile(curve_lat, 99):8.1f} "
-                  f"{'yes' if ok else 'no':>9}  "
-                  f"                 " + " ".join(f"{c:10.0f}" for c in cpu), flush=True)
-            nodes.check()
-        executor.shutdown(timeout_sec=2.0)
+    print(f"the default run-up (0.5 -> 1.5 w1 at 1 rad/s^2, 10 kHz x 6 channels, 20 ms blocks), recorded, "
+          f"views {'off' if opts.no_views else 'on'}; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} (locked)")
+    print(f"{'requested':>9} {'achieved':>8} {'held back by':>12} {'published':>9} {'received':>8} {'lost':>5} "
+          f"{'recorded':>8} {'lost':>5} {'update p50 ms':>13} {'p99 ms':>7} {'other CPU %':>11}")
+    rows = {}
+    out = Path(tempfile.mkdtemp(prefix="bench_nodes_"))
+    for text, factor in factors:
+        del states[:], updates[:]
+        own = os.times()
+        t0, all0 = time.monotonic(), machine_cpu_seconds()
+        own0 = own.user + own.system + own.children_user + own.children_system
+        report = execute(RunUpOptions(real_time_factor=factor, output=str(out), record=True,
+                                      views=not opts.no_views, report=False))
+        other = machine_other_cpu(t0, all0, own0)
+        if not report.success or "recording" not in report.blocks:
+            print(f"{text:>9} run-up failed: {report.message} (logs in {report.output_dir})", flush=True)
+            continue
+        b, r, pace = report.blocks, report.blocks["recording"], report.pace
+        first = min((u[0] for u in updates), default=float("inf"))   # the curve starts with the ramp
+        ramp = [(s, w) for s, w in states if s >= first]
+        lat = latencies(ramp, list(updates))
+        rows[text] = (pace["achieved"], b["blocks_lost"], r["blocks_lost"], float(np.nanpercentile(lat, 99)))
+        print(f"{text:>9} {pace['achieved']:8.1f} {pace['held_back_by'] or '-':>12} {b['blocks_published']:9d} "
+              f"{b['blocks_received']:8d} {b['blocks_lost']:5d} {r['probe_blocks']:8d} {r['blocks_lost']:5d} "
+              f"{np.nanpercentile(lat, 50):13.1f} {np.nanpercentile(lat, 99):7.1f} {other:11.0f}", flush=True)
+    done.set()
+    spinner.join()
+    executor.shutdown(timeout_sec=2.0)
     node.destroy_node()
-    rclpy.try_shutdown()
-    print(f"largest sustained real-time factor: {best:g} (target >= 20); logs and recording in {out}")
-    if TARGET_FACTOR in steps:
-        ok, p99 = steps[TARGET_FACTOR]
-        print(f"at {TARGET_FACTOR:g}x: {'sustained' if ok else 'NOT sustained'}, update latency p99 {p99:.1f} ms "
-              f"(target < 50): {'met' if ok and p99 < 50.0 else 'NOT met'}")
+    rclpy.try_shutdown(context=context)
+    base = rows.get(opts.factors[0])
+    for text, (achieved, lost, rec_lost, p99) in rows.items():
+        if base and text != opts.factors[0]:
+            print(f"{text} / {opts.factors[0]}: {achieved / base[0]:.2f}x the achieved factor")
+    print(f"targets: >= 50x with zero lost blocks at the analysis node and in the recording; update p99 "
+          f"< 50 ms at 20x. Runs in {out}")
     return 0
 
 

@@ -19,6 +19,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/AmplitudeFrequencyCurveUpdate.msg"
   "msg/FaultEvent.msg"
   "srv/InjectFault.srv"
+  "msg/ConsumerProgress.msg"
   "action/RunUp.action"
   DEPENDENCIES std_msgs builtin_interfaces action_msgs
 )

@@ -12,7 +12,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 
 from ersfd_msgs.msg import AmplitudeFrequencyCurve
@@ -20,7 +19,7 @@ from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
 from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
 from ersfd_rig.analysis.offline import analyze_recording
 from ersfd_rig.recording import BagReader
-from ros_harness import analysis_status, wait_until
+from ros_harness import CpuBurner, analysis_status, wait_until
 
 # The Table 1 ERSFD sample: the rig the node loads by default.
 SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "table1_ersfd_run_up.mcap"
@@ -41,14 +40,11 @@ def _seen(nodes, statuses, curves) -> str:
 # node processes on this domain, in 1.5-2.7 s (measured): the first announcements are lost and the
 # next periodic one (Fast DDS: every 3 s) finds the node. With 1 s the replay once began, and
 # ended, before anything matched (the player's JSON now says: subscribers_at_start 0 per topic).
-# Under CPU load this test was flaky, for a measured reason: `ersfd-rig play` offered the probes
-# rosbag2's default history (keep_last 10), 10 ms of blocks at this replay's 1000 blocks/s, so a
-# node starved of CPU for longer lost blocks it had not acknowledged (with two CPU-bound processes
-# beside the test: 53 and 205 of 942 lost). The player now offers a deep queue (recording/qos.py,
-# playback_profile): none lost in the same runs, except once in three with both burners, when the
-# node had 40 % of a core for 1000 blocks/s and fell more than 1000 blocks behind: real overload,
-# which the node reports as lost blocks. The rerun after a pause stays for that case only.
-@pytest.mark.flaky(reruns=2, reruns_delay=5)
+# A node starved of CPU used to lose blocks when it fell further behind than its queue (1000
+# blocks, 1 s of this replay): with two CPU burners beside it, once in three runs. The player now
+# waits for the node's progress (--paced-by analysis, ersfd_rig.back_pressure): never more than a
+# window of blocks ahead of what the node has taken, so no queue can overflow; a starved node
+# makes the replay slower, not lossy. The test runs with a CPU burner beside it.
 def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
     offline = analyze_recording(SAMPLE, rrd=False, theory=False, quiet=True).result
     assert offline.revolutions > 0 and offline.blocks_lost == 0
@@ -64,10 +60,11 @@ def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
         wait_until(up, 60.0, "the analysis node's first (empty) curve", poll=0.05)
         assert not len(curves.messages[-1].speeds)
 
-        player = subprocess.run(
-            [sys.executable, "-m", "ersfd_rig.cli", "play", str(SAMPLE), "--topics", *TOPICS, "--rate", str(RATE),
-             "--delay", str(DISCOVERY_DELAY), "--json"],
-            env=child_environment(), capture_output=True, text=True, timeout=60)
+        with CpuBurner(60.0):
+            player = subprocess.run(
+                [sys.executable, "-m", "ersfd_rig.cli", "play", str(SAMPLE), "--topics", *TOPICS, "--rate",
+                 str(RATE), "--delay", str(DISCOVERY_DELAY), "--paced-by", "analysis", "--json"],
+                env=child_environment(), capture_output=True, text=True, timeout=90)
         assert player.returncode == 0, player.stderr
         played = json.loads(player.stdout)
         assert played["published"] == recorded and sorted(played["replayed_topics"]) == sorted(TOPICS)

@@ -48,9 +48,10 @@ def test_measured_peak_amplitude_is_near_the_theory_curve(report):
 def test_zero_lost_probe_blocks_at_10_khz(report):
     b = report.blocks
     assert b["blocks_lost"] == 0 and b["samples_lost"] == 0
-    # the ramp alone is 22 s of simulated time: 1100 blocks of 200 samples per channel at 10 kHz
-    assert b["blocks_received"] >= (W_END - W_START) / RATE / 0.02
-    assert b["samples_received"] == 200 * b["blocks_received"]
+    # the ramp alone is 22 s of simulated time: 220,000 samples per channel at 10 kHz, in blocks of
+    # whole 20 ms (200 samples) that grow with the pace (0.1 s at 10x)
+    assert b["samples_received"] >= (W_END - W_START) / RATE * 10_000
+    assert b["samples_received"] % 200 == 0 and b["blocks_received"] < b["samples_received"] / 200
 
 
 def test_nodes_exit_cleanly_and_the_run_is_recorded(report):
@@ -74,3 +75,45 @@ def test_the_output_directory_is_the_golden_one(report):
 
     differences = compare_run(Path(report.output_dir))
     assert not differences, "\n".join(differences)
+
+
+@pytest.fixture(scope="module")
+def report_max(tmp_path_factory, report):
+    """The same run-up as fast as the consumers allow, with a CPU burner taking one of the cores."""
+    from ros_harness import CpuBurner
+
+    out = tmp_path_factory.mktemp("run_up_max")
+    with CpuBurner(240.0):
+        return execute(RunUpOptions(start=W_START, end=W_END, rate=RATE, real_time_factor=0.0, output=str(out),
+                                    record=True, report=False))
+
+
+def test_as_fast_as_possible_beside_a_cpu_burner_loses_nothing(report_max):
+    assert report_max.success, report_max.message
+    b = report_max.blocks
+    assert b["blocks_lost"] == 0 and b["samples_lost"] == 0
+    assert b["samples_received"] >= (W_END - W_START) / RATE * 10_000
+    recorded = b["recording"]
+    assert recorded["blocks_lost"] == 0 and recorded["corrupt_chunks"] == 0
+    assert recorded["first_sequence"] == 0 and recorded["probe_blocks"] == recorded["last_sequence"] + 1
+    pace = report_max.pace
+    assert pace["target"] == 0.0 and pace["achieved"] > 0 and pace["held_back_by"]
+    assert set(pace["waited_s"]) == {"analysis", "recorder"}
+
+
+def test_the_fast_curve_is_its_recording_s_and_the_10x_run_s(report_max, report):
+    """Every block the node used is in the recording: ``analyze`` of it rebuilds the node's curve
+    exactly. Against the 10x run (the same rig; the ramp set-point lands at a slightly different
+    simulated instant, so the samples are not bit-equal): the same critical speeds to one 0.1 rad/s
+    grid cell and peaks to 0.5 %."""
+    from ersfd_rig.analysis.offline import analyze_recording
+
+    offline = analyze_recording(report_max.recording_paths[0], rrd=False, theory=False, quiet=True)
+    assert offline.live_check is not None and offline.live_check.equal, offline.live_check
+    assert offline.result.blocks_lost == 0
+    fast = {c["channel"]: c for c in report_max.critical_speeds}
+    slow = {c["channel"]: c for c in report.critical_speeds}
+    assert set(fast) == set(slow)
+    for name, c in slow.items():
+        assert fast[name]["speed"] == pytest.approx(c["speed"], abs=0.1 + 1e-9), name
+        assert fast[name]["peak_amplitude"] == pytest.approx(c["peak_amplitude"], rel=5e-3), name

@@ -113,3 +113,23 @@ def analysis_status(msg):
         if status.name == "analysis":
             return {kv.key: kv.value for kv in status.values}
     return None
+
+
+class CpuBurner:
+    """A child process spinning on one core for at most ``seconds`` (a user's other job beside the
+    rig); ``with CpuBurner(60): ...`` stops it on exit."""
+
+    def __init__(self, seconds: float):
+        import subprocess
+        import sys
+
+        self.process = subprocess.Popen(
+            [sys.executable, "-c", f"import time\nend = time.monotonic() + {float(seconds)!r}\n"
+                                   "while time.monotonic() < end:\n    pass\n"])
+
+    def __enter__(self) -> "CpuBurner":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.process.kill()
+        self.process.wait(timeout=10)

@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
             sys.stdout.flush()
         except BrokenPipeError:  # e.g. `ersfd-rig curve --json | head`: the reader left, not an error
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-    return 0
+    return int(getattr(result, "exit_code", 0))   # a partial result (e.g. a node died) prints, then fails
 
 
 if __name__ == "__main__":

@@ -28,7 +28,13 @@ KILL_GRACE = 3.0        # s, from SIGTERM to SIGKILL
 
 
 class NodeFailed(RuntimeError):
-    """A node process exited (or never came up); the message holds the tail of its log."""
+    """A node process exited (or never came up); the message holds the tail of its log,
+    ``node`` its name and ``exit_code`` its return code (negative: the signal that killed it)."""
+
+    def __init__(self, message: str, node: str = "", exit_code: int | None = None):
+        super().__init__(message)
+        self.node = node
+        self.exit_code = exit_code
 
 
 @dataclass
@@ -141,8 +147,9 @@ class NodeSet:
         """Raise NodeFailed naming the first node process that has exited, with its log's tail."""
         for p in self.processes:
             if not p.alive():
-                raise NodeFailed(f"node {p.name} exited with code {p.popen.returncode}; "
-                                 f"log {p.log_path}:\n{p.log_tail()}")
+                code = p.popen.returncode
+                how = f"was killed by signal {-code}" if code < 0 else f"exited with code {code}"
+                raise NodeFailed(f"node {p.name} {how}; log {p.log_path}:\n{p.log_tail()}", p.name, code)
 
     def stop(self, grace: float = SHUTDOWN_GRACE) -> dict[str, int]:
         """SIGINT every node, wait up to ``grace`` s, then SIGTERM, then SIGKILL; exit codes by name."""

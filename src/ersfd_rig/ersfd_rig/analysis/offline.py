@@ -8,7 +8,9 @@ through the same :class:`~ersfd_rig.analysis.run_up.RunUpAnalyzer` the analysis 
 the live ones. Topics are found by type: ``ersfd_msgs/msg/ProbeBlock`` (required),
 ``ersfd_msgs/msg/BearingForces`` and ``ersfd_msgs/msg/SpeedSetpoint`` (optional; the set-points'
 RAMP phase marks where the run's curve starts, as in the node). ``until`` stops at a simulated
-time, so a curve the node published mid-run can be reproduced. When the recording holds the
+time, so a curve the node published mid-run can be reproduced. Corrupt chunks (CRC) are skipped by the reader,
+named in the summary with the messages they held; their probe blocks count as lost (sequence
+gaps). When the recording holds the
 analysis node's own ``AmplitudeFrequencyCurve``, the last one is compared with the offline curve
 at the same simulated time (:class:`LiveCheck`): equal unless the live node lost blocks.
 
@@ -165,6 +167,7 @@ class OfflineAnalysis:
     complete_file: bool
     result: RunUpResult           # the run's curve (both directions: the analysis node's result)
     direction_results: dict       # direction -> its own RunUpResult (RunUpSession.finish)
+    corrupt_chunks: tuple[dict, ...] = ()   # CorruptChunk.to_dict() of each chunk the reader skipped
     views: object | None = None   # the views the analysis fed, still open (the caller closes them)
     live_check: LiveCheck | None = None
 
@@ -182,7 +185,8 @@ class OfflineAnalysis:
             contacts=self.session.contacts().to_dict(), rrd=None if self.rrd is None else str(self.rrd),
             live_curve=None if self.live_check is None else self.live_check.to_dict(),
             faults=[e.to_dict() for e in self.session.faults],
-            keyphasor_lost_blocks=self.session.keyphasor_lost_blocks)
+            keyphasor_lost_blocks=self.session.keyphasor_lost_blocks,
+            corrupt_chunks=list(self.corrupt_chunks))
 
     def force_speeds(self) -> np.ndarray:
         """Shaft speed [rad/s] at each BearingForces sample (from the probe blocks' speeds)."""
@@ -340,7 +344,8 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
         raise
     return OfflineAnalysis(source=source, session=session, params=params, parameters_from=parameters_from,
                            w1=w1, theory=theory_overlay, rrd=Path(rrd) if rrd else None, complete_file=reader.complete,
-                           result=result, direction_results=directions, views=opened, live_check=replay.live_check)
+                           result=result, direction_results=directions, views=opened, live_check=replay.live_check,
+                           corrupt_chunks=tuple(c.to_dict() for c in reader.corrupt_chunks))
 
 
 def _theory(params, session: RunUpSession, result: RunUpResult, points: int, solved):

@@ -156,14 +156,15 @@ def summarize(result: RunUpResult, w1: float, theory: Mapping[str, TheoryPeak] |
 def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, parameters_from: str,
                    damper_type: str, theory: dict | None, contacts: dict | None, rrd: str | None = None,
                    live_curve: dict | None = None, faults: list | None = None,
-                   keyphasor_lost_blocks: int = 0) -> dict:
+                   keyphasor_lost_blocks: int = 0, corrupt_chunks: list | None = None) -> dict:
     """The run's figures in the one schema that ``analyze --json`` (``summary``), the report
     (``summary.json``, report.md/.html) and every command's text print, for ``s`` and the facts
     of where the run came from: ``source`` (recording path, None: the live analysis node),
     ``theory`` (``TheoryCurves.to_dict()``), ``contacts`` (``ContactSummary.to_dict()``; None: not
     followed), the views' ``rrd`` path, ``live_curve`` (``LiveCheck.to_dict()``), the injected
-    ``faults`` (``FaultEventSample.to_dict()`` each) and the ``keyphasor_lost_blocks``: those two
-    keys only in a run that had any (a run without faults keeps the schema it always had)."""
+    ``faults`` (``FaultEventSample.to_dict()`` each) and the ``keyphasor_lost_blocks``, and the
+    recording's ``corrupt_chunks`` (``CorruptChunk.to_dict()`` each: skipped, their messages lost):
+    those keys only in a run that had any (a run without keeps the schema it always had)."""
     criticals = []
     for row in s.critical_speeds:
         c, sep = row.critical, row.critical.separation
@@ -195,4 +196,7 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
     }
     if faults or keyphasor_lost_blocks:
         record.update(faults=list(faults or []), keyphasor_lost_blocks=int(keyphasor_lost_blocks))
+    if corrupt_chunks:
+        record.update(corrupt_chunks=list(corrupt_chunks),
+                      messages_lost_in_corrupt_chunks=sum(c["messages_lost"] or 0 for c in corrupt_chunks))
     return record

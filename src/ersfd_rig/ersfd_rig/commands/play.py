@@ -7,6 +7,7 @@ from ersfd_rig.commands.common import CommandError, add_json_flag
 
 
 def register(subparsers) -> None:
+    from ersfd_rig.back_pressure import DEFAULT_WINDOW
     from ersfd_rig.recording.ros_player import DEFAULT_CLOCK_HZ
 
     parser = subparsers.add_parser(
@@ -23,6 +24,11 @@ def register(subparsers) -> None:
     parser.add_argument("--clock", type=float, nargs="?", const=DEFAULT_CLOCK_HZ, default=None,
                         metavar="HZ", help=f"publish /clock at HZ (default {DEFAULT_CLOCK_HZ:g} Hz) "
                                            "for nodes with use_sim_time")
+    parser.add_argument("--paced-by", nargs="+", metavar="CONSUMER", default=(),
+                        help="wait for these consumers' progress (probe_progress, e.g. analysis): never more "
+                             "than --window probe blocks ahead of the slowest, so none is lost")
+    parser.add_argument("--window", type=int, default=DEFAULT_WINDOW, metavar="N",
+                        help=f"probe blocks ahead of the slowest --paced-by consumer (default {DEFAULT_WINDOW})")
     parser.add_argument("--delay", type=float, default=0.0, metavar="S",
                         help="wait S seconds after creating publishers, for discovery (default 0)")
     add_json_flag(parser)
@@ -38,6 +44,8 @@ class PlayResult:
     replayed_topics: list
     skipped_topics: dict
     subscribers_at_start: dict   # topic -> subscriptions matched when the replay began
+    corrupt_chunks: list         # CorruptChunk.to_dict() of each chunk skipped (its messages not sent)
+    waited_s: dict               # --paced-by consumer -> wall s the replay waited for it
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -46,11 +54,18 @@ class PlayResult:
         lines = [f"published {self.published} messages from {self.path} in {self.wall_time_s:.3f} s"
                  f" ({self.loops} loops completed)"]
         lines += [f"skipped {topic}: {reason}" for topic, reason in self.skipped_topics.items()]
+        lines += [f"skipped corrupt {chunk['description']}" for chunk in self.corrupt_chunks]
+        lines += [f"waited {w:.2f} s for consumer {name}" for name, w in self.waited_s.items()]
         unheard = sorted(t for t, n in self.subscribers_at_start.items() if n == 0)
         if unheard:
             lines.append(f"no subscriber was matched when the replay began on: {', '.join(unheard)} "
                          "(their first messages reached no one; --delay gives discovery more time)")
         return "\n".join(lines)
+
+
+def _spin(executor, stop, done) -> None:
+    while not (stop.is_set() or done.is_set()) and executor.context.ok():
+        executor.spin_once(timeout_sec=0.05)
 
 
 def _check(name: str, value: float, ok: bool, allowed: str) -> None:
@@ -65,6 +80,7 @@ def run(args):
     _check("rate", args.rate, args.rate > 0, "> 0")
     _check("start", args.start, args.start >= 0, ">= 0 s")
     _check("delay", args.delay, args.delay >= 0, ">= 0 s")
+    _check("window", args.window, args.window >= 1, ">= 1 block")
     if args.clock is not None:
         _check("clock", args.clock, args.clock > 0, "> 0 Hz")
     try:
@@ -87,11 +103,21 @@ def run(args):
         signal.signal(signum, lambda *_: stop.set())
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = Node("ersfd_rig_player")
+    done = threading.Event()   # set once the replay is over: the spin thread then ends
+    spinner = None
     try:
         try:
-            player = RosPlayer(node, reader, topics=args.topics, clock_hz=args.clock)
+            player = RosPlayer(node, reader, topics=args.topics, clock_hz=args.clock,
+                               paced_by=args.paced_by, window=args.window, stop=stop)
         except ValueError as exc:
             raise CommandError(str(exc), exit_code=2) from exc
+        if args.paced_by:   # the consumers' progress arrives through this node
+            from rclpy.executors import SingleThreadedExecutor
+
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+            spinner = threading.Thread(target=_spin, args=(executor, stop, done), daemon=True)
+            spinner.start()
         stop.wait(args.delay)
         matched = {name: pub.get_subscription_count() for name, pub in player.publishers.items()}
         try:
@@ -100,8 +126,13 @@ def run(args):
         except RecordingError as exc:
             raise CommandError(str(exc)) from exc
     finally:
+        done.set()
+        if spinner is not None:
+            spinner.join(timeout=2.0)
         node.destroy_node()
         rclpy.try_shutdown()
     return PlayResult(path=str(reader.path), published=stats.published, loops=stats.loops,
                       wall_time_s=stats.wall_time, replayed_topics=sorted(player.publishers),
-                      skipped_topics=player.skipped, subscribers_at_start=matched)
+                      skipped_topics=player.skipped, subscribers_at_start=matched,
+                      corrupt_chunks=[c.to_dict() for c in reader.corrupt_chunks],
+                      waited_s={c.name: round(c.waited, 3) for c in player.gate.consumers.values()})

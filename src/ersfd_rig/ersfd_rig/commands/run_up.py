@@ -26,12 +26,30 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options
+from ersfd_rig.launcher import NodeFailed
 
 DEFAULT_SPAN = (0.5, 1.5)        # x w1: the default run goes through the first critical speed
 DEFAULT_RAMP_RATE = 1.0          # rad/s^2: slow enough for the steady-state peak within ~2 %
 DEFAULT_REAL_TIME_FACTOR = 10.0  # sustained with zero lost blocks on 2 shared cores (bench_nodes.py)
 STARTUP_TIMEOUT = 90.0           # s (wall) for the nodes to come up
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+BLOCK_WALL_PERIOD = 0.01         # s: probe blocks span about this wall time (0.02 s blocks up to 0.5x, 0.2 s from 20x)
+PACE_TOLERANCE = 0.05            # achieved within 5 % of the asked factor: nothing held the run back
+
+
+def real_time_factor_arg(text: str) -> float:
+    """``--real-time-factor``: a number in [0, 10000] or ``max`` (= 0: as fast as the consumers allow)."""
+    import argparse
+
+    if text.strip().lower() == "max":
+        return 0.0
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a number in [0, 10000] or 'max'") from None
+    if not (math.isfinite(value) and 0.0 <= value <= 10_000.0):
+        raise argparse.ArgumentTypeError(f"{text}: allowed [0, 10000] or 'max'")
+    return value
 
 
 def register(subparsers) -> None:
@@ -47,8 +65,9 @@ def register(subparsers) -> None:
                         help=f"ramp rate, rad/s^2 (default {DEFAULT_RAMP_RATE:g})")
     parser.add_argument("--dwell", type=float, default=0.0, metavar="S", help="hold at the end speed, s (default 0)")
     parser.add_argument("--damper", choices=("ersfd", "sfd"), default="", help="damper model (default: the rig file's)")
-    parser.add_argument("--real-time-factor", type=float, default=DEFAULT_REAL_TIME_FACTOR, metavar="R",
-                        help=f"simulated s per wall s, 0 = as fast as possible (default {DEFAULT_REAL_TIME_FACTOR:g})")
+    parser.add_argument("--real-time-factor", type=real_time_factor_arg, default=DEFAULT_REAL_TIME_FACTOR,
+                        metavar="R", help="at most R simulated s per wall s; max (or 0) = as fast as the analysis "
+                                          f"node and the recorder allow (default {DEFAULT_REAL_TIME_FACTOR:g})")
     parser.add_argument("--output", default="recordings", metavar="DIR", help="output directory (default recordings/)")
     parser.add_argument("--no-record", action="store_true", help="do not record the run to MCAP")
     parser.add_argument("--no-views", action="store_true", help="do not write the Rerun views (run_up.rrd)")
@@ -117,15 +136,22 @@ class RunUpReport:
     peaks: list
     theory: list
     blocks: dict
-    real_time_factor: float
+    real_time_factor: float          # achieved over the ramp: simulated s / wall s
     wall_time: float
+    pace: dict                       # target, achieved, held_back_by, waited_s per required consumer
     output_dir: str
     recording_paths: list
     views_path: str | None
     report_path: str | None
     exit_codes: dict
+    failed_node: str | None = None   # the node that died during the run (the result is then partial)
     curve: dict = field(repr=False, default_factory=dict)
     summary: dict = field(repr=False, default_factory=dict)   # summary_record: what the text prints
+
+    @property
+    def exit_code(self) -> int:
+        """The command's exit code: 1 when a node died (the partial result is still printed)."""
+        return 0 if self.failed_node is None else 1
 
     def to_dict(self, with_curve: bool = False) -> dict:
         out = {k: v for k, v in self.__dict__.items() if k not in ("curve", "summary")}
@@ -142,10 +168,20 @@ class RunUpReport:
         lines = [status if self.message == status else f"{status}: {self.message}",
                  f"ramp {g['start_speed']:.2f} -> {g['end_speed']:.2f} rad/s at {g['ramp_rate']:g} rad/s^2, "
                  f"real-time factor {self.real_time_factor:.1f} ({self.wall_time:.1f} s wall)"]
+        p = self.pace
+        target = "max" if not p["target"] else f"<= {p['target']:g}"
+        waits = ", ".join(f"{name} {w:.1f} s" for name, w in p["waited_s"].items()) or "none required"
+        held = f"held back by {p['held_back_by']}" if p["held_back_by"] else "held back by nothing"
+        lines.append(f"pace: real-time factor {target} asked, {p['achieved']:.1f} achieved; {held} "
+                     f"(simulator waited: {waits})")
         lines.append(summary_text(self.summary))
         b = self.blocks
         lines.append(f"samples per channel: published {b['samples_published']}, received {b['samples_received']}, "
                      f"lost {b['samples_lost']} ({b['blocks_lost']} of {b['blocks_published']} blocks)")
+        r = b.get("recording")
+        if r is not None:
+            lines.append(f"recording: {r['probe_blocks']} probe blocks (sequences {r['first_sequence']}..{r['last_sequence']}), "
+                         f"lost {r['blocks_lost']}" + (f", corrupt chunks {r['corrupt_chunks']}" if r["corrupt_chunks"] else ""))
         lines.append(f"output: {self.output_dir}" + "".join(f"\nrecording: {p}" for p in self.recording_paths))
         if self.views_path:
             lines.append(f"rerun views: {self.views_path}  (open with: rerun {self.views_path})")
@@ -256,9 +292,9 @@ def execute(options: RunUpOptions) -> RunUpReport:
     run_dir = Path(options.output) / f"run_up_{datetime.now(timezone.utc):%Y_%m_%d-%H_%M_%S_%f}"
     views_path = run_dir / "run_up.rrd" if options.views else None
     nodes = _node_set(options, params, goal, run_dir, views_path)
-    result, wall, rtf, diagnostics, exit_codes = _drive(nodes, goal, options)
-    report = _report(options, params, w1, goal, result, diagnostics, run_dir, views_path,
-                     wall=wall, rtf=rtf, exit_codes=exit_codes)
+    run = _drive(nodes, goal, options)
+    report = _report(options, params, w1, goal, run, run_dir, views_path)
+    exit_codes = run.exit_codes
     (run_dir / "result.json").write_text(json.dumps(_jsonable(report.to_dict(with_curve=True)), indent=1,
                                                     allow_nan=False))
     if any(code != 0 for code in exit_codes.values()):
@@ -301,6 +337,8 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
     specs = rig_nodes(
         options.config, options.overrides, options.damper,
         simulator={"real_time_factor": float(options.real_time_factor), "faults": list(options.faults) or [""],
+                   "block_wall_period": BLOCK_WALL_PERIOD,
+                   "required_consumers": ["analysis"] + (["recorder"] if options.record else []),
                    **extra.get("simulator", {})},
         ramp_controller=extra.get("ramp_controller", {}),
         analysis={"theory_speed_min": max(lo, 1e-3), "theory_speed_max": max(hi, lo + 1e-3),
@@ -314,9 +352,7 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
 
 
 def _drive(nodes, goal, options: RunUpOptions):
-    """Start the nodes, run the goal through a RunUpClient, stop them: (RunUp.Result, ramp wall s,
-    achieved real-time factor, the analysis node's last diagnostics, node exit codes)."""
-    from ersfd_rig.launcher import NodeFailed
+    """Start the nodes, run the goal through a RunUpClient, stop them: the :class:`_Run`."""
     from ersfd_rig.nodes.run_up_client import RunUpClient
 
     client = None
@@ -330,10 +366,13 @@ def _drive(nodes, goal, options: RunUpOptions):
         if options.serve:
             print(f"rerun views live at rerun+http://127.0.0.1:{options.port}/proxy "
                   f"(connect with: rerun --connect rerun+http://127.0.0.1:{options.port}/proxy)", file=sys.stderr)
-        result, wall = _run_goal(client, goal, nodes, options.progress)
-        rtf = client.state.real_time_factor if client.state is not None else 0.0
+        result, wall, achieved, failure = _run_goal(client, goal, nodes, options.progress)
+        curve = result.curve if result is not None else client.curve   # a node died: the last curve heard
         diagnostics = dict(client.diagnostics)
-    except (NodeFailed, TimeoutError) as exc:
+        pace = _pace(options.real_time_factor, achieved, dict(client.simulator_diagnostics))
+    except NodeFailed as exc:   # before the run-up started: nothing to report
+        raise CommandError(str(exc)) from None
+    except TimeoutError as exc:
         raise CommandError(str(exc)) from None
     finally:
         try:
@@ -341,38 +380,65 @@ def _drive(nodes, goal, options: RunUpOptions):
                 client.close()
         finally:   # the nodes run in their own sessions: stop them even if closing the client fails
             exit_codes = nodes.stop()
-    return result, wall, rtf, diagnostics, exit_codes
+    return _Run(result, curve, wall, achieved, failure, diagnostics, pace, exit_codes)
 
 
-def _report(options: RunUpOptions, params, w1: float, goal, result, diagnostics: dict, run_dir: Path,
-            views_path: Path | None, *, wall: float, rtf: float, exit_codes: dict) -> RunUpReport:
+@dataclass
+class _Run:
+    """What driving the node set gave: the RunUp.Result (None if a node died), the curve to report,
+    the ramp's wall s, the achieved factor, the NodeFailed (or None), the analysis node's last
+    diagnostics, the pace and the nodes' exit codes."""
+
+    result: object
+    curve: object
+    wall: float
+    achieved: float
+    failure: NodeFailed | None
+    diagnostics: dict
+    pace: dict
+    exit_codes: dict
+
+
+def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: Path,
+            views_path: Path | None) -> RunUpReport:
     """The run's figures from the node's final curve (theory solved once, also for the report
-    written from the recording) as a RunUpReport."""
+    written from the recording) as a RunUpReport; after a node died, from the last curve heard."""
     from ersfd_rig.analysis.offline import measured_range_theory, theory_peaks
     from ersfd_rig.analysis.run_summary import summarize, summary_record
 
+    if run.failure is not None:
+        recordings = _partial_recordings(run_dir / "recording") if options.record else []
+        success = False
+        message = f"node {run.failure.node} died (exit code {run.failure.exit_code}) during the run-up"
+    else:
+        recordings = list(run.result.recording_paths)
+        success, message = run.result.success, run.result.message
     min_prominence = options.node_parameters.get("analysis", {}).get("min_prominence")
-    live = live_result(result.curve, diagnostics, params, min_prominence)
-    if _differs_from_node(result.curve, live):
+    live = live_result(run.curve, run.diagnostics, params, min_prominence)
+    if _differs_from_node(run.curve, live):
         print("ersfd-rig run-up: warning: the critical speeds recomputed from the node's curve differ from "
               "the node's own; the summary uses the recomputed ones", file=sys.stderr)
     theory = measured_range_theory(params, live.speeds, *params.probe_channels())
     figures = summarize(live, w1, theory_peaks(theory))
     report_dir = None
-    if options.report and result.recording_paths:
-        report_dir = _write_report(result.recording_paths[0], run_dir / "report", theory, options.progress)
+    if options.report and recordings:
+        report_dir = _write_report(recordings[0], run_dir / "report", theory, options.progress)
     record = summary_record(figures, source=None, complete_file=True, parameters_from="command line",
                             damper_type=params.damper.type, theory=None if theory is None else theory.to_dict(),
                             contacts=None)
-    return RunUpReport(success=result.success, message=result.message, damper=params.damper.type, w1=w1,
+    summary = _summary(figures, params, theory)
+    if recordings:
+        summary["blocks"]["recording"] = recorded_blocks(recordings[0])
+    return RunUpReport(success=success, message=message, damper=params.damper.type, w1=w1,
                        goal=dict(start_speed=goal.start_speed, end_speed=goal.end_speed,
                                  ramp_rate=goal.ramp_rate, dwell=goal.dwell, record=goal.record,
                                  real_time_factor=options.real_time_factor),
-                       real_time_factor=rtf, wall_time=wall, output_dir=str(run_dir),
-                       recording_paths=list(result.recording_paths), exit_codes=exit_codes,
+                       real_time_factor=run.achieved, wall_time=run.wall, pace=run.pace, output_dir=str(run_dir),
+                       recording_paths=recordings, exit_codes=run.exit_codes,
+                       failed_node=None if run.failure is None else run.failure.node,
                        views_path=str(views_path) if views_path and views_path.exists() else None,
                        report_path=str(report_dir / "report.md") if report_dir else None,
-                       curve=_curve_dict(result.curve), summary=record, **_summary(figures, params, theory))
+                       curve=_curve_dict(run.curve), summary=record, **summary)
 
 
 def _write_report(recording: str, out: Path, theory, progress: bool) -> Path | None:
@@ -398,14 +464,70 @@ def _run_goal(client, goal, nodes, progress: bool):
     on_feedback = (lambda fb: print(_progress_line(fb), end="", file=sys.stderr, flush=True)) if progress else None
     if not client.run_up(goal.start_speed, goal.end_speed, goal.ramp_rate, goal.dwell, goal.record,
                          feedback_callback=on_feedback, check=nodes.check):
-        raise CommandError("the ramp controller rejected the goal (see its log in the output directory)")
+        raise CommandError(f"the ramp controller rejected the goal: {client.rejection or 'no reason given'}")
     started = time.monotonic()
+    sim_started = client.sim_time()
+    failure = None
     try:
-        client.wait_for(client.is_task_complete, math.inf, "the run-up result", nodes.check)
-    except KeyboardInterrupt:
-        print("\ncancelling the run-up (speed held) ...", file=sys.stderr)
-        client.cancel()
-        client.wait_for(client.is_task_complete, 60.0, "the cancelled run-up's partial result", nodes.check)
+        try:
+            client.wait_for(client.is_task_complete, math.inf, "the run-up result", nodes.check)
+        except KeyboardInterrupt:
+            print("\ncancelling the run-up (speed held) ...", file=sys.stderr)
+            client.cancel()
+            client.wait_for(client.is_task_complete, 60.0, "the cancelled run-up's partial result", nodes.check)
+    except NodeFailed as exc:   # NodeSet.check, every POLL_PERIOD: named at once, before the others stop
+        failure = exc
+        print(f"\nersfd-rig run-up: error: {str(exc).splitlines()[0]} during the run-up; stopping the other "
+              f"nodes; the result will be the partial one", file=sys.stderr, flush=True)
     if progress:
         print(file=sys.stderr)
-    return client.get_result(), time.monotonic() - started
+    wall = time.monotonic() - started
+    achieved = (client.sim_time() - sim_started) / wall if wall > 0 else 0.0
+    return (client.get_result() if failure is None else None), wall, achieved, failure
+
+
+def _partial_recordings(bag_dir: Path) -> list[str]:
+    """The recording of a run whose node set failed: the bag directory if whole, else each cut
+    file rewritten whole beside it (``recover``), so ``info``, ``analyze`` and ``report`` read it."""
+    from ersfd_rig.recording import BagReader, RecordingError
+    from ersfd_rig.recording.recover import recover_file
+
+    try:
+        reader = BagReader(bag_dir)
+    except RecordingError as exc:
+        print(f"ersfd-rig run-up: warning: no readable recording: {exc}", file=sys.stderr)
+        return []
+    if reader.complete and not reader.corrupt_chunks:
+        return [str(bag_dir)]
+    out = []
+    for file in reader.files:
+        target = bag_dir.parent / f"{bag_dir.name}_{file.path.stem}.recovered.mcap"
+        report = recover_file(file.path, target)
+        print(f"ersfd-rig run-up: the recording was cut; recovered {report.messages_kept} messages to {target}",
+              file=sys.stderr)
+        out.append(str(target))
+    return out
+
+
+def _pace(target: float, achieved: float, simulator: dict) -> dict:
+    """What the run asked and got, and whom the simulator waited for (its /diagnostics status)."""
+    waited = {key.split(".", 1)[1]: float(value) for key, value in simulator.items() if key.startswith("waited_s.")}
+    if target > 0 and achieved >= (1.0 - PACE_TOLERANCE) * target:
+        held = ""                               # the asked factor was the limit
+    else:
+        held = simulator.get("held_back_by", "") or "simulator"   # no consumer waited for: its own CPU
+    return dict(target=float(target), achieved=float(achieved), held_back_by=held, waited_s=waited)
+
+
+def recorded_blocks(recording: str) -> dict:
+    """Probe blocks in the recording: count, first and last sequence, gaps (lost), corrupt chunks."""
+    from ersfd_rig.back_pressure import probe_sequence
+    from ersfd_rig.recording import BagReader
+
+    reader = BagReader(recording)
+    topics = [t.name for t in reader.topics.values() if t.type == "ersfd_msgs/msg/ProbeBlock"]
+    sequences = sorted(probe_sequence(m.data) for m in reader.messages(topics))
+    gaps = sum(b - a - 1 for a, b in zip(sequences, sequences[1:]) if b > a + 1)
+    return dict(probe_blocks=len(sequences), first_sequence=sequences[0] if sequences else None,
+                last_sequence=sequences[-1] if sequences else None, blocks_lost=gaps,
+                corrupt_chunks=len(reader.corrupt_chunks))

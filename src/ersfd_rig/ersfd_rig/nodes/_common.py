@@ -31,6 +31,12 @@ EVENT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=R
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 """Events (fault_events): the last 100 kept for late joiners, so a recorder has every one."""
 
+SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""A subscriber that needs every speed set-point, not only the latest (the analysis node: its curve
+starts at the RAMP one). With depth 1, a node busy with a backlog of probe blocks at full speed
+found only the DWELL set-point that had overwritten the RAMP one, and never started the curve."""
+
 
 COALESCE = 0.004
 """s (wall): how long a draining subscription that found its queue empty waits once for more."""
@@ -249,3 +255,66 @@ def declare_rig(node):
             raise ParameterError(f"parameter damper_type = {damper!r}; allowed: ersfd, sfd (or empty)")
         items["damper.type"] = damper
     return load_parameters(rig_file or None, items)
+
+
+# --- back-pressure (ersfd_rig.back_pressure) ----------------------------------------------------
+
+PROGRESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""``probe_progress`` as a consumer publishes it: its latest report, also for a producer that starts later."""
+
+PROGRESS_SUBSCRIPTION_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                                       reliability=ReliabilityPolicy.RELIABLE,
+                                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""``probe_progress`` as a producer takes it. The topic has no key, so a reader's keep_last depth
+holds the newest reports of all consumers together: with depth 1 the analysis node's report
+overwrote the recorder's before the simulator took it, and the simulator waited for ever for a
+recorder that had long caught up (measured: stalled at 18 blocks)."""
+
+PROGRESS_HEARTBEAT = 0.5
+"""s (wall): a consumer repeats its latest report this often even without progress, so no report
+lost on the way can leave a producer waiting."""
+
+PROGRESS_PERIOD = 0.01
+"""s (wall): a consumer reports its progress at most this often (and this long after its last block)."""
+
+
+class ProgressReporter:
+    """A required consumer's side of the back-pressure: call :meth:`taken` with each probe
+    block's sequence; the progress goes out on ``probe_progress`` at most every PROGRESS_PERIOD
+    and once more after the last block. Before the first block it announces itself (next
+    sequence 0) once the watched probes ``subscription`` has matched a publisher, so a producer
+    waiting for it starts only when its blocks reach it."""
+
+    def __init__(self, node, consumer: str, subscription=None):
+        from ersfd_msgs.msg import ConsumerProgress
+
+        self._node = node
+        self._msg = ConsumerProgress(consumer=consumer)
+        self._publisher = node.create_publisher(ConsumerProgress, "probe_progress", PROGRESS_QOS)
+        self.subscription = subscription   # the probes subscription (set later by a recorder)
+        self._announced = False
+        self._dirty = False
+        self._last = 0.0
+        node.create_timer(PROGRESS_PERIOD, self._tick)
+
+    def taken(self, sequence: int) -> None:
+        msg = self._msg
+        msg.next_sequence = max(msg.next_sequence, int(sequence) + 1)
+        msg.blocks_taken += 1
+        self._dirty = self._announced = True
+        if time.monotonic() - self._last >= PROGRESS_PERIOD:
+            self._publish()
+
+    def _tick(self) -> None:
+        if not self._announced and self.subscription is not None and self.subscription.get_publisher_count() > 0:
+            self._announced = True
+            self._dirty = True
+        if self._announced and (self._dirty or time.monotonic() - self._last >= PROGRESS_HEARTBEAT):
+            self._publish()
+
+    def _publish(self) -> None:
+        self._dirty = False
+        self._last = time.monotonic()
+        self._msg.stamp = time_msg(time.time_ns())
+        self._publisher.publish(self._msg)

@@ -25,6 +25,8 @@ Publishes
     completed them are taken (at most every ``update_period`` wall s, default 0.01, and just
     before every full curve), as map_updates is to /map: the fast path for a client that follows
     the curve live. Merging the updates up to a full curve's stamp gives that curve exactly.
+    ``probe_progress`` (ersfd_msgs/ConsumerProgress): how far it has taken the probe blocks, for
+    the simulator's back-pressure (``ersfd_rig.back_pressure``), as consumer ``analysis``.
     ``/diagnostics`` (diagnostic_msgs/DiagnosticArray), with every curve: status ``analysis`` with
     the run's block counts (``blocks_received``, ``blocks_lost``, ``samples_received``,
     ``first_sequence``, ``last_sequence``, ``revolutions``) since the curve started, and
@@ -68,7 +70,8 @@ from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import StationRoots, TheoryCurves, theory_curves
 from ersfd_rig.analysis.vibration_zones import ZoneLimits
 from ersfd_rig.nodes import monitoring
-from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, STATE_QOS, create_draining_subscription, declare,
+from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, SETPOINT_QOS, STATE_QOS, ProgressReporter,
+                                     create_draining_subscription, declare,
                                      declare_rig, float_array, freeze_startup_objects, run, time_msg)
 from ersfd_rig.physics import linear
 from ersfd_rig.physics.rotor import RotorModel
@@ -213,9 +216,10 @@ class Analysis(Node):
         self.curve_pub = self.create_publisher(AmplitudeFrequencyCurve, "amplitude_frequency_curve", LATCHED_QOS)
         self.update_pub = self.create_publisher(AmplitudeFrequencyCurveUpdate, "amplitude_frequency_curve_updates",
                                                 UPDATE_QOS)
-        create_draining_subscription(self, ProbeBlock, "probes", self._on_probes, PROBE_QOS,
-                                     on_batch=self._publish_update)
-        self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, LATCHED_QOS)
+        probes = create_draining_subscription(self, ProbeBlock, "probes", self._on_probes, PROBE_QOS,
+                                              on_batch=self._publish_update)
+        self.progress = ProgressReporter(self, "analysis", probes)
+        self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, SETPOINT_QOS)
         create_draining_subscription(self, BearingForces, "bearing_forces", self._on_forces, PROBE_QOS)
         self.create_subscription(FaultEvent, "fault_events", self._on_fault, EVENT_QOS)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATE_QOS)
@@ -244,6 +248,7 @@ class Analysis(Node):
         return SetParametersResult(successful=True)
 
     def _on_probes(self, msg: ProbeBlock) -> None:
+        self.progress.taken(msg.sequence)   # taken off the queue: the producer may send one more
         try:
             block = ProbeBlockData.from_message(msg)
             done = self.session.feed_block(block)

@@ -18,6 +18,10 @@ Parameters
     ``custom_data`` (str[]): ``KEY=VALUE`` pairs stored in the bag metadata's ``custom_data``
         (rosbag2 ``--custom-data``); the run-up stores the rig parameters there.
 
+The first ProbeBlock topic is the one whose progress the recorder reports on ``probe_progress``
+(ersfd_msgs/ConsumerProgress, consumer = the node's name), for the simulator's back-pressure: a
+block counts as taken once the writer thread has written it.
+
 Each subscription takes the serialized CDR bytes (``raw=True``) and only enqueues them with
 ``log_time`` = the middleware's receive timestamp and ``publish_time`` = the publisher's
 source timestamp, from rclpy's message info, exactly as rosbag2 Jazzy does (with
@@ -31,6 +35,7 @@ import signal
 import sys
 import threading
 import time
+from collections import deque
 from datetime import datetime, timezone
 from functools import partial
 
@@ -39,7 +44,9 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from ersfd_rig.nodes._common import create_draining_subscription, freeze_startup_objects
+from ersfd_rig.back_pressure import probe_sequence
+from ersfd_rig.nodes._common import (PROGRESS_PERIOD, ProgressReporter, create_draining_subscription,
+                                     freeze_startup_objects)
 from ersfd_rig.recording.definitions import DefinitionSource
 from ersfd_rig.recording.metadata import TopicMetadata
 from ersfd_rig.recording.qos import subscription_profile
@@ -48,6 +55,7 @@ from ersfd_rig.recording.ros_types import from_rclpy, message_class, to_rclpy
 from ersfd_rig.recording.writer import DEFAULT_CHUNK_INTERVAL, DEFAULT_CHUNK_SIZE, BagWriter
 
 
+PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
 DRAIN_QUIET = 0.3
 """At shutdown, stop taking messages once none arrived for this long (s)."""
 DRAIN_LIMIT = 5.0
@@ -96,6 +104,9 @@ class Recorder(Node):
         self._warned: set[str] = set()
         self._closed = False
         self._discovery = self.create_timer(float(p("discovery_period", 0.1).value), self.discover)
+        self.progress = ProgressReporter(self, self.get_name())
+        self._unwritten = deque()   # (enqueued count after it, sequence) of probe blocks not yet on disk
+        self.create_timer(PROGRESS_PERIOD, self._report_written)
         self.get_logger().info(f"recording to {bag.uri} "
                                f"({'topics ' + ', '.join(sorted(self._wanted)) if self._wanted else 'all topics'})")
         self.discover()
@@ -128,10 +139,29 @@ class Recorder(Node):
         offers = tuple(from_rclpy(e.qos_profile) for e in endpoints)
         topic = TopicMetadata(name, type_name, "cdr", offers, _type_hash(endpoints))
         self.writer.create_topic(topic, self._definitions.definition(type_name))
+        probes = type_name == PROBE_TYPE and self.progress.subscription is None
+        callback = self._on_probes if probes else partial(self._on_message, name)
         self._subscriptions_by_topic[name] = create_draining_subscription(
-            self, cls, name, partial(self._on_message, name),
-            to_rclpy(subscription_profile(offers, self._depth)), raw=True, with_info=True)
+            self, cls, name, callback, to_rclpy(subscription_profile(offers, self._depth)),
+            raw=True, with_info=True)
+        if probes:
+            self._probe_topic = name
+            self.progress.subscription = self._subscriptions_by_topic[name]
         self.get_logger().info(f"subscribed to {name} ({type_name})")
+
+    def _on_probes(self, data: bytes, info: dict) -> None:
+        self._on_message(self._probe_topic, data, info)
+        try:
+            self._unwritten.append((self.writer.enqueued, probe_sequence(data)))
+        except ValueError as exc:
+            self.get_logger().warning(f"{self._probe_topic}: {exc}", throttle_duration_sec=5.0)
+
+    def _report_written(self) -> None:
+        """Progress counts blocks the writer thread has written, so the back-pressure also bounds
+        the recorder's queue to the disk (and the time its shutdown takes to write it)."""
+        written = self.writer.written
+        while self._unwritten and self._unwritten[0][0] <= written:
+            self.progress.taken(self._unwritten.popleft()[1])
 
     def _on_message(self, topic: str, data: bytes, info: dict) -> None:
         if self._use_sim_time():

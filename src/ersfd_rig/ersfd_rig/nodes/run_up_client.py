@@ -17,6 +17,8 @@ user's script, with the rig running (``ros2 launch ersfd_rig rig.launch.py`` or
             result = rig.get_result()          # RunUp.Result: success, message, the curve
 
 ``cancel()`` stops the ramp (the rig holds its speed) and the result is then the partial one.
+A rejected goal (``run_up`` returns False, e.g. another run-up is running) leaves the controller's
+reason in ``rejection``, read from its /rosout line.
 Speeds rad/s, ramp rate rad/s^2, dwell and timeouts s.
 """
 from __future__ import annotations
@@ -27,6 +29,7 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import Log
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 
@@ -36,6 +39,8 @@ from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
 
 SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn
 POLL_PERIOD = 0.02   # s (wall) between checks while waiting for a condition
+REJECTION_WAIT = 2.0  # s (wall) a rejected goal waits for the controller's logged reason
+REJECTED = "run_up goal rejected: "   # the ramp controller's log line of a rejection
 
 
 class RunUpClient:
@@ -49,10 +54,13 @@ class RunUpClient:
         self.state: RigState | None = None       # the last rig_state
         self.curve: AmplitudeFrequencyCurve | None = None   # the last amplitude_frequency_curve
         self.diagnostics: dict = {}              # the analysis node's last status values (str)
+        self.simulator_diagnostics: dict = {}    # the simulator's last status values (str): pace, waits
         self.node.create_subscription(RigState, "rig_state", self._on_state, STATE_QOS)
         self.node.create_subscription(AmplitudeFrequencyCurve, "amplitude_frequency_curve",
                                       self._on_curve, LATCHED_QOS)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, STATE_QOS)
+        self.rejection: str | None = None        # why the ramp controller rejected the last goal (its /rosout)
+        self.node.create_subscription(Log, "/rosout", self._on_log, STATE_QOS)
         self._goal_handle = None
         self._result_future = None
         self._feedback: RunUp.Feedback | None = None
@@ -86,6 +94,10 @@ class RunUpClient:
                 raise TimeoutError(f"timed out after {timeout:g} s waiting for {what}")
             time.sleep(POLL_PERIOD)
 
+    def sim_time(self) -> float:
+        """Simulated time of the last rig_state (s; 0 before the first)."""
+        return 0.0 if self.state is None else self.state.sim_time.sec + self.state.sim_time.nanosec * 1e-9
+
     # --- a run-up --------------------------------------------------------------------------
 
     def run_up(self, start_speed: float, end_speed: float, ramp_rate: float, dwell: float = 0.0,
@@ -98,13 +110,16 @@ class RunUpClient:
         """
         goal = RunUp.Goal(start_speed=float(start_speed), end_speed=float(end_speed),
                           ramp_rate=float(ramp_rate), dwell=float(dwell), record=bool(record))
-        self._feedback, self._feedback_callback = None, feedback_callback
-        self._goal_handle = self._result_future = None
+        self.rejection = None
         sent = self.action.send_goal_async(goal, feedback_callback=self._on_feedback)
         self.wait_for(sent.done, timeout, "the ramp controller to answer the goal", check)
         handle = sent.result()
-        if not handle.accepted:
-            return False
+        if not handle.accepted:   # actions carry no reason: the controller logs it on /rosout
+            deadline = time.monotonic() + REJECTION_WAIT
+            while self.rejection is None and time.monotonic() < deadline:
+                time.sleep(POLL_PERIOD)
+            return False   # a run-up already under way stays the current one
+        self._feedback, self._feedback_callback = None, feedback_callback
         self._goal_handle = handle
         self._result_future = handle.get_result_async()
         return True
@@ -161,6 +176,12 @@ class RunUpClient:
         for status in msg.status:
             if status.name == "analysis":
                 self.diagnostics = {kv.key: kv.value for kv in status.values}
+            elif status.name == "simulator":
+                self.simulator_diagnostics = {kv.key: kv.value for kv in status.values}
+
+    def _on_log(self, msg: Log) -> None:
+        if msg.name.endswith("ramp_controller") and REJECTED in msg.msg:
+            self.rejection = msg.msg.split(REJECTED, 1)[1]
 
     def _on_feedback(self, feedback) -> None:
         self._feedback = feedback.feedback

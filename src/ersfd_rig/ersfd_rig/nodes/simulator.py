@@ -1,6 +1,8 @@
 """The simulator node: the rig integrated in simulated time (``physics.integrator.Simulation``).
 
-Publishes, per block of ``block_duration`` simulated seconds:
+Publishes, per block of ``block_duration`` simulated seconds (with ``block_wall_period`` > 0, of
+a whole number of them that spans about that wall time at the pace the rig runs, so fast runs
+send fewer, longer blocks):
     ``probes`` (ersfd_msgs/ProbeBlock): an X/Y proximity-probe pair at each ``probes:`` station of
     the rig file, sampled at ``sample_rate``: reading = projection of the station displacement on
     the probe axis (``angle_x_deg``/``angle_y_deg`` from +x towards +y) + slow-roll runout
@@ -43,8 +45,15 @@ Subscribes ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint): omega ramps at ``accel
 the rig has when the set-point arrives* (the ramp controller's cancel). Invalid set-points
 (non-finite or negative) are ignored with a warning.
 
-Pacing: simulated time runs ``real_time_factor`` times faster than the wall clock (0: as fast as
-the integrator goes). A simulator starved of CPU for more than 0.1 s runs on from where it is
+Back-pressure (``ersfd_rig.back_pressure``): with ``required_consumers`` set (the run-up sets the
+analysis node and, when recording, the recorder), the simulator starts when each of them has
+reported on ``probe_progress`` and never integrates block ``s`` before each has taken every block
+before ``s - window_blocks``: no block is lost on the way to them, at any pace. Other subscribers
+are not waited for. ``/diagnostics`` status ``simulator`` (every 0.5 s wall) says the pace asked
+and achieved and how long it waited for each required consumer (``held_back_by``: the longest).
+
+Pacing: simulated time runs at most ``real_time_factor`` times faster than the wall clock (0: as
+fast as the integrator and the required consumers go). A simulator starved of CPU for more than 0.1 s runs on from where it is
 rather than bursting to catch up (which would flood the subscribers). RigState.real_time_factor reports the factor achieved over the last second.
 
 On a DivergenceError the node stops publishing probes, publishes RigState STATUS_DIVERGED with
@@ -72,11 +81,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
-from ersfd_msgs.msg import BearingForces, FaultEvent, ProbeBlock, RigState, SpeedSetpoint
+from ersfd_msgs.msg import BearingForces, ConsumerProgress, FaultEvent, ProbeBlock, RigState, SpeedSetpoint
 from ersfd_msgs.srv import InjectFault
+from ersfd_rig.back_pressure import DEFAULT_WINDOW, ConsumerWindow
 from ersfd_rig.nodes import monitoring
-from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, STATE_QOS, declare, declare_rig, duration_msg,
-                                     finite, finite_array, float_array, run, time_msg)
+from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS,
+                                     declare, declare_rig, duration_msg, finite, finite_array, float_array, run,
+                                     time_msg)
 from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation
 from ersfd_rig.physics.faults import FaultSchedule
 from ersfd_rig.physics.parameters import ParameterError
@@ -89,6 +100,8 @@ STATE_MAX_WALL = 0.1  # s (wall): below real time RigState still comes this ofte
 WRENCH_TOPICS = ("support1", "support2", "support3", "damper_film")   # forces/<name>
 WRENCH_FRAMES = ("support1", "support2", "support3", "damper")
 RTF_WARN = 0.9       # achieved / requested real-time factor below this: simulator WARN
+MAX_WINDOW = 900     # blocks: below the probes' queue depth (PROBE_QOS, 1000), so no block in flight is overwritten
+MIN_WINDOW = 2       # blocks in flight at least, however long they are (one taken while the next is sent)
 
 
 class Cadence:
@@ -139,8 +152,21 @@ class Simulator(Node):
                                  0.0, 10.0)
                    for name, what in (("force_period", "BearingForces blocks"), ("state_period", "RigState messages"),
                                       ("clock_period", "/clock messages"))}
-        self.real_time_factor = declare(self, "real_time_factor", 1.0, "simulated seconds per wall second; "
-                                        "0 = as fast as possible", 0.0, 10_000.0)
+        self.real_time_factor = declare(self, "real_time_factor", 1.0, "simulated seconds per wall second, "
+                                        "at most; 0 = as fast as the required consumers allow", 0.0, 10_000.0)
+        required = declare(self, "required_consumers", [""], "consumers (ConsumerProgress.consumer) the "
+                           "simulator waits for, never more than window_blocks ahead; empty: none", read_only=True)
+        window = declare(self, "window_blocks", DEFAULT_WINDOW, "probe blocks of block_duration the simulator "
+                         "may run ahead of the slowest required consumer (longer blocks: fewer, same span)",
+                         1, MAX_WINDOW, read_only=True)
+        self.gate = ConsumerWindow(tuple(required), window)
+        self.window_blocks = window
+        self.block_wall_period = declare(self, "block_wall_period", 0.0, "wall time one probe block should "
+                                         "span, s: the block grows with the pace (whole block_durations, at most "
+                                         "max_block_factor of them); 0: always block_duration", 0.0, 1.0)
+        self.max_block_factor = declare(self, "max_block_factor", 10, "longest probe block, in block_durations",
+                                        1, 100, read_only=True)
+        self._pace_estimate = 0.0   # simulated s per wall s over the last blocks (for the block length)
         initial_speed = declare(self, "initial_speed", 0.0, "spin speed at start, rad/s", 0.0, 1e5, read_only=True)
         start = declare(self, "start", "orbit", "initial state: rest | orbit (steady linear orbit at "
                         "initial_speed)", read_only=True)
@@ -207,6 +233,8 @@ class Simulator(Node):
         self.create_timer(self.diagnostics_period, self._publish_diagnostics,
                           clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, LATCHED_QOS)
+        self.create_subscription(ConsumerProgress, "probe_progress", self._on_progress,
+                                 PROGRESS_SUBSCRIPTION_QOS)
         self._stop = threading.Event()
         self._pace_reset = threading.Event()
         self._worker = threading.Thread(target=self._loop, name="simulator", daemon=True)
@@ -235,10 +263,39 @@ class Simulator(Node):
                 self._state_cadence.period = float(p.value)
             elif p.name == "clock_period":
                 self._clock_cadence.period = float(p.value)
+            elif p.name == "block_wall_period":
+                self.block_wall_period = float(p.value)
             elif p.name == "real_time_factor":
                 self.real_time_factor = float(p.value)
                 self._pace_reset.set()
         return SetParametersResult(successful=True)
+
+    def _on_progress(self, msg: ConsumerProgress) -> None:
+        self.gate.update(msg.consumer, msg.next_sequence, msg.blocks_taken)
+
+    def _pace_values(self) -> dict:
+        """The back-pressure's part of status ``simulator``: whom it waits for and how long it did."""
+        values = {"required_consumers": ",".join(self.gate.required), "held_back_by": self.gate.most_waited_for()}
+        for state in self.gate.consumers.values():
+            values[f"waited_s.{state.name}"] = round(state.waited, 3)
+            values[f"next_sequence.{state.name}"] = -1 if state.next_sequence is None else state.next_sequence
+        return values
+
+    def _wait_for_consumers(self) -> bool:
+        """Hold the next block until the required consumers allow it (False: the node is stopping)."""
+        if not self.gate.required:
+            return True
+        if self._sequence == 0:   # the first block: every required consumer there and matched
+            self.get_logger().info(f"waiting for the required consumers: {', '.join(self.gate.required)}")
+            while not (self.gate.all_heard() and
+                       self.probe_pub.get_subscription_count() >= len(self.gate.required)):
+                if self._stop.wait(0.02) or not self.context.ok():
+                    return False
+            self.get_logger().info("required consumers ready; the simulation starts")
+        held = self.gate.wait_for(self._sequence, self._stop)
+        if held is not None:
+            self._pace_reset.set()   # the wait is not lag to catch up on
+        return not self._stop.is_set()
 
     def _on_setpoint(self, msg: SpeedSetpoint) -> None:
         if not (math.isfinite(msg.speed) and msg.speed >= 0 and math.isfinite(msg.acceleration)
@@ -293,19 +350,25 @@ class Simulator(Node):
 
     def _integrate(self) -> None:
         wall0, sim0 = time.monotonic(), self.sim.time
+        last_turn = None
         while not self._stop.is_set():
             if self._diverged is not None:
                 self._stop.wait(0.5)
                 if self.context.ok():
                     self._publish_state(RigState.STATUS_DIVERGED, self._diverged)
                 continue
+            samples = self._block_samples()
+            # the window spans window_blocks x block_duration of simulated time, whatever the block length
+            self.gate.window = max(MIN_WINDOW, self.window_blocks * self.samples_per_block // samples)
+            if not self._wait_for_consumers():
+                return
             if self._pace_reset.is_set():
                 self._pace_reset.clear()
                 wall0, sim0 = time.monotonic(), self.sim.time
             target, accel = self._command
             self._apply_faults()
             try:
-                chunk = self.sim.advance(self.samples_per_block / self.sample_rate, target, accel,
+                chunk = self.sim.advance(samples / self.sample_rate, target, accel,
                                          self.sample_rate, stations=self.probe_model.stations)
             except DivergenceError as exc:
                 self._diverged = str(exc)
@@ -322,6 +385,22 @@ class Simulator(Node):
                     self._stop.wait(delay)
                 elif delay < -MAX_LAG:   # starved: run on from here instead of flooding to catch up
                     wall0, sim0 = time.monotonic(), self.sim.time
+            now = time.monotonic()   # a whole turn, waits for the consumers included
+            if last_turn is not None and now > last_turn:
+                rate = samples / self.sample_rate / (now - last_turn)
+                self._pace_estimate = rate if not self._pace_estimate else 0.8 * self._pace_estimate + 0.2 * rate
+            last_turn = now
+
+    def _block_samples(self) -> int:
+        """Samples per channel of the next block: ``block_wall_period`` of wall time at the pace the
+        simulator runs (at most the asked factor), in whole block_durations, within
+        1..max_block_factor of them; one block_duration when the period is 0. At 50x real time
+        and 0.01 s this is 0.2 s blocks, 250 messages per wall second instead of 2500."""
+        if self.block_wall_period <= 0 or not self._pace_estimate:
+            return self.samples_per_block
+        pace = self._pace_estimate if self.real_time_factor <= 0 else min(self._pace_estimate, self.real_time_factor)
+        k = int(pace * self.block_wall_period / self.block_duration)
+        return self.samples_per_block * min(max(k, 1), self.max_block_factor)
 
     def _publish_block(self, chunk) -> None:
         pm = self.probe_model
@@ -450,7 +529,7 @@ class Simulator(Node):
         simulator = monitoring.status("simulator", level, text, {
             "status": names.get(h["status"], h["status"]), "sim_time_s": float(h.get("sim_time", 0.0)),
             "real_time_factor": float(achieved), "real_time_factor_requested": float(requested),
-            "lag_s": float(h["lag"]), "blocks_published": self.blocks_published})
+            "lag_s": float(h["lag"]), "blocks_published": self.blocks_published, **self._pace_values()})
         new_events = h["events"] - self._reported_events
         self._reported_events = h["events"]
         contact = monitoring.CONTACT_STATES[h["contact"]] if h["contact"] < 4 else str(h["contact"])

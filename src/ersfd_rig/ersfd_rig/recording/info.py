@@ -39,12 +39,15 @@ class BagInfo:
     message_count: int
     compression: list[str]
     topics: list[dict]
+    corrupt_chunks: list[dict]    # CorruptChunk.to_dict() of every chunk skipped
+    messages_lost: int            # messages those chunks held (not in the topic counts)
 
     @classmethod
     def of(cls, reader: BagReader) -> "BagInfo":
         from .ros_types import message_class
         start, end = reader.start_time, reader.end_time
         topics = [{"name": t.name, "type": t.type, "count": t.message_count,
+                   "lost_in_corrupt_chunks": t.lost_in_corrupt_chunks,
                    "serialization_format": t.serialization_format,
                    "type_installed": message_class(t.type) is not None,
                    "offered_qos_profiles": [p.to_node() for p in t.offered_qos_profiles],
@@ -53,14 +56,16 @@ class BagInfo:
         return cls(
             path=str(reader.path),
             files=[{"path": str(f.path), "size": f.size, "complete": f.complete, "messages": f.message_count,
-                    "chunks": f.chunk_count, "library": f.library, "truncation": f.truncation}
+                    "chunks": f.chunk_count, "library": f.library, "truncation": f.truncation,
+                    "summary_problem": f.summary_problem}
                    for f in reader.files],
             bag_size=sum(f.size for f in reader.files), storage_id="mcap", ros_distro=reader.ros_distro,
             complete=reader.complete,
             duration_s=(end - start) / 1e9 if start is not None else 0.0,
             start_ns=start, end_ns=end, message_count=reader.message_count,
             compression=sorted(set().union(*(f.compressions for f in reader.files))),
-            topics=topics)
+            topics=topics, corrupt_chunks=[c.to_dict() for c in reader.corrupt_chunks],
+            messages_lost=reader.messages_lost)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -81,9 +86,17 @@ class BagInfo:
             f"{'Messages:':<{width}}{self.message_count}",
             f"{'Chunk compression:':<{width}}{', '.join(self.compression) or '-'}",
         ]
+        lines += [f"{'Summary:':<{width}}not used, {f['summary_problem']}; read record by record"
+                  for f in self.files if f["summary_problem"]]
+        label = "Corrupt chunks:"
+        for chunk in self.corrupt_chunks:
+            lines.append(f"{label:<{width}}{chunk['description']}")
+            label = ""
         label = "Topic information:"
         for topic in self.topics:
             note = "" if topic["type_installed"] else " | type not installed (skipped by play)"
+            if topic["lost_in_corrupt_chunks"]:
+                note += f" | Lost: {topic['lost_in_corrupt_chunks']} (corrupt chunks)"
             lines.append(f"{label:<{width}}Topic: {topic['name']} | Type: {topic['type']} | "
                          f"Count: {topic['count']} | Serialization Format: {topic['serialization_format']}{note}")
             label = ""

@@ -4,7 +4,10 @@
 raises :class:`RecordingError` naming the file and why. Whole files are read through their
 summary (messages in log-time order); a file cut short (no summary: crash, SIGKILL, power
 loss) is read record by record up to the cut, in file order (see :mod:`.scan`); ``complete``
-tells which. Iterate :class:`RawMessage` (topic, type, log_time, publish_time, CDR bytes) with
+tells which. Every chunk's CRC is checked when the file is opened (:mod:`.integrity`): a corrupt
+chunk is skipped whole, named in ``corrupt_chunks`` with the messages per topic it held, which
+the topic counts leave out; a summary failing its CRC is ignored and the file read record by
+record. Iterate :class:`RawMessage` (topic, type, log_time, publish_time, CDR bytes) with
 :meth:`BagReader.messages`, or decoded messages with :meth:`BagReader.decoded`: with the
 installed Python type (``rclpy.serialization.deserialize_message``) when it is importable and
 its definition is the one stored in the file, otherwise from the stored schema (``mcap_ros2``'s
@@ -12,15 +15,19 @@ dynamic decoder, for ``ros2msg``): a recording made before a message changed sta
 """
 from __future__ import annotations
 
+import mmap
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from mcap.reader import make_reader
+from mcap.exceptions import McapError
+from mcap.reader import SeekingReader, make_reader
+from mcap.summary import Summary
 from mcap.records import Channel, Header, Message, Metadata, Schema
 
 from .errors import RecordingError
+from .integrity import CorruptChunk, summary_crc_mismatch, verify_chunks
 from .metadata import METADATA_FILENAME, METADATA_RECORD_KEY, METADATA_RECORD_NAME, BagMetadata, read_metadata_file
 from .qos import QosProfile, parse_profiles
 from .scan import MAGIC, TolerantScan
@@ -55,12 +62,16 @@ class TopicInfo:
     type_description_hash: str
     schema_encoding: str
     schema_text: str
-    message_count: int = 0
+    message_count: int = 0        # readable messages
+    lost_in_corrupt_chunks: int = 0
 
 
 @dataclass
 class FileSummary:
-    """One MCAP file: whole or cut, counts, times (ns since the epoch), chunk compressions."""
+    """One MCAP file: whole or cut, counts, times (ns since the epoch), chunk compressions.
+
+    ``indexed``: read through its (CRC-checked) summary; ``corrupt_chunks``: chunks skipped;
+    ``summary_problem``: why a footer's summary was not used ('' if it was or there is none)."""
 
     path: Path
     size: int
@@ -73,6 +84,14 @@ class FileSummary:
     compressions: set[str] = field(default_factory=set)
     rosbag2_metadata: BagMetadata | None = None
     truncation: str = ""
+    indexed: bool = False
+    corrupt_chunks: list[CorruptChunk] = field(default_factory=list)
+    summary_problem: str = ""
+
+    @property
+    def messages_lost(self) -> int:
+        """Messages the corrupt chunks held, as far as their message indexes tell."""
+        return sum(c.messages_lost or 0 for c in self.corrupt_chunks)
 
 
 def _file_index(path: Path):
@@ -140,6 +159,31 @@ def _topic_info(channel: Channel, schema: Schema | None) -> TopicInfo:
     )
 
 
+def _has_footer(data) -> bool:
+    return len(data) >= 2 * len(MAGIC) and data[-len(MAGIC):] == MAGIC
+
+
+def _without_chunks(summary: Summary, offsets: set[int]) -> Summary:
+    """A copy of ``summary`` whose chunk indexes leave out the chunks starting at ``offsets``."""
+    copy = Summary()
+    copy.statistics, copy.schemas, copy.channels = summary.statistics, summary.schemas, summary.channels
+    copy.attachment_indexes, copy.metadata_indexes = summary.attachment_indexes, summary.metadata_indexes
+    copy.chunk_indexes = [c for c in summary.chunk_indexes if c.chunk_start_offset not in offsets]
+    return copy
+
+
+class _CheckedReader(SeekingReader):
+    """mcap's seeking reader over a summary already checked (corrupt chunks left out), checking
+    each chunk's CRC again as it reads it."""
+
+    def __init__(self, stream, summary: Summary):
+        super().__init__(stream, validate_crcs=True)
+        self._checked = summary
+
+    def get_summary(self) -> Summary:
+        return self._checked
+
+
 class BagReader:
     """A recording opened for reading; see the module docstring."""
 
@@ -150,6 +194,7 @@ class BagReader:
         else:
             paths = [self.path]
         self.topics: dict[str, TopicInfo] = {}
+        self._readable_summaries: dict[Path, Summary] = {}   # indexed files: summary without corrupt chunks
         self.files = [self._summarize(p) for p in paths]
 
     # -- opening -------------------------------------------------------------------------------
@@ -162,32 +207,51 @@ class BagReader:
             except Exception as exc:
                 raise RecordingError(f"{path}: MCAP header unreadable ({exc})") from exc
             check_profile(path, header)
-            try:
-                summary = reader.get_summary()
-            except Exception:
+            with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as data:
+                problem = summary_crc_mismatch(data)
                 summary = None
-            if summary is not None and summary.statistics is not None:
-                return self._from_summary(path, size, header, reader, summary)
-        return self._from_scan(path, size, header)
+                if not problem:
+                    try:
+                        summary = reader.get_summary()
+                    except Exception as exc:
+                        problem = f"summary unreadable ({exc})" if _has_footer(data) else ""
+                if summary is not None and summary.statistics is not None:
+                    corrupt = verify_chunks(path, data, summary)
+                    return self._from_summary(path, size, header, reader, summary, corrupt)
+        result = self._from_scan(path, size, header)
+        result.summary_problem = problem
+        return result
 
-    def _from_summary(self, path, size, header, reader, summary) -> FileSummary:
+    def _from_summary(self, path, size, header, reader, summary, corrupt) -> FileSummary:
         stats = summary.statistics
+        lost: dict[str, int] = {}
+        for chunk in corrupt:
+            for topic, n in chunk.lost.items():
+                lost[topic] = lost.get(topic, 0) + n
         for channel_id, channel in summary.channels.items():
             info = self.topics.setdefault(channel.topic, _topic_info(channel, summary.schemas.get(channel.schema_id)))
             info.message_count += stats.channel_message_counts.get(channel_id, 0)
+        for topic, n in lost.items():
+            self.topics[topic].message_count -= n
+            self.topics[topic].lost_in_corrupt_chunks += n
         try:
             records = list(reader.iter_metadata())
         except Exception as exc:
             raise RecordingError(f"{path}: metadata records unreadable ({exc})") from exc
         metadata = _rosbag2_metadata(path, records)
-        return FileSummary(
+        result = FileSummary(
             path=path, size=size, library=header.library, complete=True,
-            message_count=stats.message_count,
             start_time=stats.message_start_time if stats.message_count else None,
             end_time=stats.message_end_time if stats.message_count else None,
             chunk_count=stats.chunk_count,
             compressions={c.compression or "none" for c in summary.chunk_indexes},
-            rosbag2_metadata=metadata)
+            rosbag2_metadata=metadata, indexed=True, corrupt_chunks=corrupt)
+        result.message_count = stats.message_count - result.messages_lost
+        if corrupt:
+            self._readable_summaries[path] = _without_chunks(summary, {c.offset for c in corrupt})
+        else:
+            self._readable_summaries[path] = summary
+        return result
 
     def _from_scan(self, path, size, header) -> FileSummary:
         scan = TolerantScan(path)
@@ -213,6 +277,12 @@ class BagReader:
         result.complete = scan.complete
         result.truncation = scan.reason
         result.rosbag2_metadata = _rosbag2_metadata(path, metadata_records)
+        result.corrupt_chunks = scan.corrupt_chunks
+        result.chunk_count = scan.chunks
+        for chunk in scan.corrupt_chunks:
+            for topic, n in chunk.lost.items():
+                if topic in self.topics:
+                    self.topics[topic].lost_in_corrupt_chunks += n
         return result
 
     # -- summary ---------------------------------------------------------------------------------
@@ -233,6 +303,16 @@ class BagReader:
     def end_time(self) -> int | None:
         times = [f.end_time for f in self.files if f.end_time is not None]
         return max(times) if times else None
+
+    @property
+    def corrupt_chunks(self) -> list[CorruptChunk]:
+        """Every chunk skipped as corrupt, file by file."""
+        return [c for f in self.files for c in f.corrupt_chunks]
+
+    @property
+    def messages_lost(self) -> int:
+        """Messages in corrupt chunks (as far as their message indexes tell)."""
+        return sum(f.messages_lost for f in self.files)
 
     @property
     def ros_distro(self) -> str:
@@ -256,14 +336,17 @@ class BagReader:
                     and (start_time is None or log_time >= start_time)
                     and (end_time is None or log_time <= end_time))
 
-        if file.complete:
+        if file.indexed:
             with open(file.path, "rb") as f:
-                reader = make_reader(f)
-                for _, channel, msg in reader.iter_messages(
-                        topics=None if wanted is None else sorted(wanted), log_time_order=True,
-                        starting_at=start_time, ending_at=end_time):
-                    if accept(channel.topic, msg.log_time):
-                        yield channel.topic, msg
+                reader = _CheckedReader(f, self._readable_summaries[file.path])
+                try:
+                    for _, channel, msg in reader.iter_messages(
+                            topics=None if wanted is None else sorted(wanted), log_time_order=True,
+                            starting_at=start_time, ending_at=end_time):
+                        if accept(channel.topic, msg.log_time):
+                            yield channel.topic, msg
+                except (McapError, ValueError) as exc:   # the file changed since it was checked
+                    raise RecordingError(f"{file.path}: unreadable chunk ({exc})") from exc
             return
         channels = {}
         for record in TolerantScan(file.path):

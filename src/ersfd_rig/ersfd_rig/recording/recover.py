@@ -1,7 +1,8 @@
 """Rebuild a whole MCAP file from one cut short (crash, SIGKILL, power loss, partial copy).
 
 Every complete message is kept: those of whole chunks and the complete ones at the start of a
-chunk cut in the middle. They are written, with their original times, bytes, schemas, channel
+chunk cut in the middle. A corrupt chunk (content not decompressing or failing its CRC) is
+dropped whole and listed in the report with the messages it held. They are written, with their original times, bytes, schemas, channel
 metadata (QoS, type hash) and the source's ``custom_data``/``ros_distro``, to a new file with
 a valid summary and final ``rosbag2`` metadata, through the same writer as recordings.
 """
@@ -33,16 +34,20 @@ class RecoverReport:
     source_was_complete: bool
     truncated_at: int | None
     reason: str
+    dropped_chunks: tuple[dict, ...] = ()   # CorruptChunk.to_dict() of each corrupt chunk left out
 
     def to_dict(self) -> dict:
-        return dict(self.__dict__)
+        return {**self.__dict__, "dropped_chunks": list(self.dropped_chunks)}
 
     def format_text(self) -> str:
-        state = ("was complete (rewritten anyway)" if self.source_was_complete
-                 else f"was cut at byte {self.truncated_at}: {self.reason}")
-        return (f"{self.source} {state}\n"
-                f"kept {self.messages_kept} messages on {self.topics} topics "
-                f"({self.salvaged_from_partial_chunk} from the cut chunk) -> {self.output}")
+        state = (f"was cut at byte {self.truncated_at}: {self.reason}" if not self.source_was_complete
+                 else f"was complete but held {len(self.dropped_chunks)} corrupt chunk(s)" if self.dropped_chunks
+                 else "was complete (rewritten anyway)")
+        lines = [f"{self.source} {state}"]
+        lines += [f"dropped {chunk['description']}" for chunk in self.dropped_chunks]
+        lines.append(f"kept {self.messages_kept} messages on {self.topics} topics "
+                     f"({self.salvaged_from_partial_chunk} from the cut chunk) -> {self.output}")
+        return "\n".join(lines)
 
 
 def default_output(source: Path) -> Path:
@@ -107,7 +112,8 @@ def recover_file(source, output=None) -> RecoverReport:
     return RecoverReport(source=str(source), output=str(output), messages_kept=kept,
                          salvaged_from_partial_chunk=scan.salvaged_from_partial_chunk,
                          topics=len(channels), source_was_complete=scan.complete,
-                         truncated_at=scan.truncated_at, reason=scan.reason)
+                         truncated_at=scan.truncated_at, reason=scan.reason,
+                         dropped_chunks=tuple(c.to_dict() for c in scan.corrupt_chunks))
 
 
 def _open_output(output: Path, source_metadata: BagMetadata | None, topics) -> BagWriter:

@@ -9,14 +9,23 @@ bag time so nodes with ``use_sim_time`` follow the recording.
 Topics whose type is not installed cannot get an rclpy publisher (it needs the Python type):
 they are listed in ``skipped`` with the reason, a warning is logged, and they are not
 replayed. ``ersfd-rig info`` still lists them; the reader can decode them from their schema.
+
+With ``paced_by`` consumers (e.g. ``analysis``), the player applies the rig's back-pressure
+(:mod:`ersfd_rig.back_pressure`) to ProbeBlock topics: it waits for each of those consumers to
+report on ``probe_progress`` and never publishes a block more than ``window`` blocks ahead of the
+slowest, so a consumer starved of CPU loses nothing; the replay then runs late rather than
+overflowing its queues. The node must be spun (in another thread) for the reports to arrive.
 """
 from __future__ import annotations
+
+from ersfd_rig.back_pressure import DEFAULT_WINDOW, ConsumerWindow, probe_sequence
 
 from .playback import PlaybackStats, play_messages
 from .qos import playback_profile
 from .reader import BagReader, RawMessage
 from .ros_types import message_class, to_rclpy
 
+PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
 DEFAULT_CLOCK_HZ = 40.0
 """``ros2 bag play --clock`` default publication rate (Hz)."""
 ACK_TIMEOUT = 10.0
@@ -31,7 +40,8 @@ class RosPlayer:
     :param clock_hz: publish ``/clock`` at this rate (Hz, > 0); None = no clock.
     """
 
-    def __init__(self, node, reader: BagReader, topics=None, clock_hz: float | None = None):
+    def __init__(self, node, reader: BagReader, topics=None, clock_hz: float | None = None,
+                 paced_by=(), window: int = DEFAULT_WINDOW, stop=None):
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
 
@@ -55,6 +65,18 @@ class RosPlayer:
                 continue
             self.publishers[name] = node.create_publisher(
                 cls, name, to_rclpy(playback_profile(info.offered_qos_profiles)))
+        self.gate = ConsumerWindow(tuple(paced_by), window)
+        self._stop = stop
+        self._paced_topics = {name for name in self.publishers
+                              if reader.topics[name].type == PROBE_TYPE} if self.gate.required else set()
+        if self.gate.required:
+            from ersfd_msgs.msg import ConsumerProgress
+
+            from ersfd_rig.nodes._common import PROGRESS_SUBSCRIPTION_QOS
+
+            node.create_subscription(ConsumerProgress, "probe_progress",
+                                     lambda m: self.gate.update(m.consumer, m.next_sequence, m.blocks_taken),
+                                     PROGRESS_SUBSCRIPTION_QOS)
         self.clock_hz = clock_hz
         self._clock_type = Clock
         self._clock_publisher = None
@@ -63,6 +85,8 @@ class RosPlayer:
                 Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
 
     def publish(self, message: RawMessage) -> None:
+        if message.topic in self._paced_topics:
+            self.gate.wait_for(probe_sequence(message.data), self._stop)
         self.publishers[message.topic].publish(message.data)
 
     def publish_clock(self, bag_time_ns: int) -> None:

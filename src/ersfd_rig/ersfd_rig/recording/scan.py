@@ -7,23 +7,24 @@ at the start of the chunk's (partially) decompressed content (zstd and uncompres
 decoded up to their last whole compression block, zstd blocks being at most 128 KiB). Afterwards
 ``truncated``, ``truncated_at`` (byte offset) and ``salvaged_from_partial_chunk`` tell what
 happened. A whole file ends in a footer and magic; ``complete`` says it was read to there.
+A whole chunk whose content does not decompress or fails its CRC is skipped and listed in
+``corrupt_chunks`` (:class:`~.integrity.CorruptChunk`, its losses counted from the message
+index records after it); the scan reads on after it.
 """
 from __future__ import annotations
 
 import mmap
-import struct
-import zlib
 from io import BytesIO
 
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Channel, Header, Message, Metadata, Schema
+from mcap.records import Channel, Header, Message, MessageIndex, Metadata, Schema
 
 from .errors import RecordingError
+from .integrity import RECORD_HEAD as _RECORD_HEAD
+from .integrity import FOOTER_SIZE, ChunkError, CorruptChunk, chunk_records
 
 MAGIC = b"\x89MCAP0\r\n"
-_RECORD_HEAD = struct.Struct("<BQ")
-_CHUNK_FIXED = struct.Struct("<QQQI")  # start, end, uncompressed size, uncompressed crc
 
 
 def _parse(opcode: int, content: bytes):
@@ -55,50 +56,6 @@ def _chunk_records(buffer: bytes):
         pos = end
 
 
-def _decompress(compression: str, data: bytes, uncompressed_size: int, partial: bool) -> bytes:
-    if compression == "":
-        return data
-    if compression == "zstd":
-        import zstandard
-        if not partial:
-            return zstandard.ZstdDecompressor().decompress(data, max_output_size=uncompressed_size)
-        try:  # yields the content of every whole zstd block received
-            return zstandard.ZstdDecompressor().decompressobj().decompress(data)
-        except zstandard.ZstdError:
-            return b""
-    if compression == "lz4":
-        import lz4.frame
-        if not partial:
-            return lz4.frame.decompress(data)
-        decompressor = lz4.frame.LZ4FrameDecompressor()
-        try:
-            return decompressor.decompress(data)
-        except RuntimeError:
-            return b""
-    raise RecordingError(f"chunk compression '{compression}' not supported (zstd, lz4 or none)")
-
-
-def _chunk_content(content: bytes, partial: bool) -> bytes:
-    """Uncompressed records of a chunk record's content (maybe cut short)."""
-    if len(content) < _CHUNK_FIXED.size + 4:
-        return b""
-    _, _, uncompressed_size, crc = _CHUNK_FIXED.unpack_from(content, 0)
-    pos = _CHUNK_FIXED.size
-    (name_len,) = struct.unpack_from("<I", content, pos)
-    pos += 4
-    compression = content[pos:pos + name_len].decode(errors="replace")
-    pos += name_len
-    if len(content) < pos + 8:
-        return b""
-    (records_len,) = struct.unpack_from("<Q", content, pos)
-    pos += 8
-    data = content[pos:pos + records_len]
-    records = _decompress(compression, data, uncompressed_size, partial)
-    if not partial and crc and zlib.crc32(records) != crc:
-        raise RecordingError(f"chunk CRC mismatch (expected {crc:#010x})")
-    return records
-
-
 class TolerantScan:
     """Iterate the records of ``path`` in file order; see the module docstring."""
 
@@ -109,6 +66,8 @@ class TolerantScan:
         self.complete = False
         self.salvaged_from_partial_chunk = 0
         self.reason = ""
+        self.corrupt_chunks: list[CorruptChunk] = []
+        self.chunks = 0                     # chunk records met (whole or corrupt)
 
     def __iter__(self):
         with open(self.path, "rb") as f:
@@ -121,6 +80,9 @@ class TolerantScan:
         if data[:len(MAGIC)] != MAGIC:
             raise RecordingError(f"{self.path}: not an MCAP file (no MCAP magic at the start)")
         pos = len(MAGIC)
+        topics: dict[int, str] = {}        # channel id -> topic, to name a corrupt chunk's losses
+        self.chunks = 0
+        lost: dict[str, int] | None = None  # the losses of the chunk just skipped, from its indexes
         while True:
             if pos + _RECORD_HEAD.size > len(data):
                 self._cut(pos, "file ends inside a record header")
@@ -130,26 +92,63 @@ class TolerantScan:
             if end > len(data):
                 self._cut(pos, f"file ends inside a record (opcode {opcode:#04x}, {length} B)")
                 if opcode == Opcode.CHUNK:
-                    yield from self._inner(_chunk_content(data[start:], partial=True), partial=True)
+                    yield from self._inner(chunk_records(data[start:], partial=True), partial=True)
                 return
             content = data[start:end]
+            if opcode != Opcode.MESSAGE_INDEX:
+                lost = None
             if opcode == Opcode.CHUNK:
                 try:
-                    records = _chunk_content(content, partial=False)
-                except Exception as exc:  # corrupt chunk: keep what precedes it
-                    self._cut(pos, f"unreadable chunk: {exc}")
-                    return
-                yield from self._inner(records, partial=False)
+                    records = chunk_records(content)
+                except ChunkError as exc:  # skip it whole, read on after it
+                    lost = {}
+                    self.corrupt_chunks.append(CorruptChunk(str(self.path), self.chunks, pos, end - pos,
+                                                            str(exc), lost))
+                else:
+                    for record in self._inner(records, partial=False):
+                        if isinstance(record, Channel):
+                            topics[record.id] = record.topic
+                        yield record
+                self.chunks += 1
+            elif opcode == Opcode.MESSAGE_INDEX:
+                if lost is not None:
+                    self._count_lost(content, topics, lost)
+            elif opcode == Opcode.DATA_END:   # the summary repeats the data section's schemas, channels
+                self._check_footer(data)
+                return
             elif opcode == Opcode.FOOTER:
                 self.complete = data[end:end + len(MAGIC)] == MAGIC
                 if not self.complete:
                     self._cut(end, "no closing magic after the footer")
                 return
             else:
-                record = _parse(opcode, content)
+                try:
+                    record = _parse(opcode, content)
+                except Exception as exc:   # a record outside the chunks (no CRC) is garbled
+                    self._cut(pos, f"unreadable record (opcode {opcode:#04x}, {length} B): {exc}")
+                    return
+                if isinstance(record, Channel):
+                    topics[record.id] = record.topic
                 if record is not None:
                     yield record
             pos = end
+
+    def _check_footer(self, data) -> None:
+        footer = len(data) - len(MAGIC) - FOOTER_SIZE
+        self.complete = (data[-len(MAGIC):] == MAGIC and footer > 0
+                         and _RECORD_HEAD.unpack_from(data, footer)[0] == Opcode.FOOTER)
+        if not self.complete:
+            self._cut(len(data), "no footer and closing magic at the end of the file")
+
+    @staticmethod
+    def _count_lost(content, topics: dict[int, str], lost: dict[str, int]) -> None:
+        try:
+            index = MessageIndex.read(ReadDataStream(BytesIO(bytes(content))))
+        except Exception:
+            return
+        if index.records:
+            topic = topics.get(index.channel_id, f"channel {index.channel_id}")
+            lost[topic] = lost.get(topic, 0) + len(index.records)
 
     def _inner(self, records: bytes, partial: bool):
         for opcode, content in _chunk_records(records):

@@ -66,6 +66,8 @@ def _facts(summary: dict) -> list[str]:
             f"contact: {c['events']} rub event(s), {c['rub_samples']} of {c['samples']} force samples in rub"
             + ("" if c["first_event_time_s"] is None else f", first at t = {c['first_event_time_s']:.3f} s")
             + ("" if c["max_eccentricity_ratio"] is None else f"; max e/c = {c['max_eccentricity_ratio']:.3f}"))
+    for chunk in summary.get("corrupt_chunks", ()):
+        lines.append("corrupt, skipped: " + chunk["description"])
     if c is not None and c["samples"]:
         lines.append("ring state (fraction of samples): "
                      + ", ".join(f"{k} {v:.2f}" for k, v in c["state_fractions"].items()))

@@ -1,0 +1,100 @@
+"""Faults of the node set: SIGKILL of each node in turn during a run-up, and a second goal.
+
+``ersfd-rig run-up`` runs as a user runs it (a child process); once the ramp is under way (the
+analysis node logs the curve start) one node process is SIGKILLed. The command must name that
+node on stderr within 2 s, stop the others, print the partial result (exit code 1) and leave a
+recording that ``info`` and ``analyze`` read, with no process left behind.
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from conftest import _live_children
+from ersfd_rig.launcher import child_environment
+
+NODES = ("simulator", "ramp_controller", "analysis", "recorder")
+ARGS = ("--from", "100", "--to", "116", "--rate", "2", "--real-time-factor", "2", "--no-views", "--no-report")
+NAMED_WITHIN = 2.0   # s
+
+
+def _cli(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "ersfd_rig.cli", *map(str, args)], env=child_environment(),
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def _node_pid(parent: int, module: str):
+    for pid, cmd in _live_children(parent):
+        if f"ersfd_rig.nodes.{module} " in cmd + " ":
+            return pid
+    return None
+
+
+@pytest.mark.parametrize("victim", NODES)
+def test_a_killed_node_is_named_the_others_stop_and_the_recording_reads(victim, tmp_path):
+    run = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", "run-up", *ARGS, "--output", str(tmp_path),
+                            "--json"], env=child_environment(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True)
+    lines = []   # (wall time, stderr line)
+    reader = threading.Thread(target=lambda: lines.extend((time.monotonic(), l) for l in run.stderr), daemon=True)
+    reader.start()
+    try:
+        deadline = time.monotonic() + 150.0
+        while True:   # the ramp is under way once the analysis node logs the curve start
+            logs = list(tmp_path.glob("run_up_*/logs/analysis.log"))
+            if logs and "curve starts at" in logs[0].read_text(errors="replace"):
+                break
+            assert run.poll() is None, f"run-up ended before the ramp: {[l for _, l in lines]}"
+            assert time.monotonic() < deadline, "the ramp did not start"
+            time.sleep(0.1)
+        time.sleep(0.5)
+        pid = _node_pid(run.pid, victim)
+        assert pid is not None
+        os.kill(pid, signal.SIGKILL)
+        killed = time.monotonic()
+        stdout = run.stdout.read()   # stderr is the reader thread's alone: its lines keep their times
+        run.wait(timeout=120)
+        reader.join(timeout=5)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.wait()
+    named = [t for t, line in lines if f"node {victim} was killed by signal 9" in line]
+    assert named and named[0] - killed < NAMED_WITHIN, [l for _, l in lines]
+    assert run.returncode == 1
+    result = json.loads(stdout)
+    assert result["failed_node"] == victim and not result["success"]
+    assert victim in result["message"]
+    assert all(code == 0 for name, code in result["exit_codes"].items() if name != victim), result["exit_codes"]
+    assert result["exit_codes"][victim] == -signal.SIGKILL
+    assert not _live_children(run.pid)
+    [recording] = result["recording_paths"]
+    info = _cli("info", recording, "--json")
+    assert info.returncode == 0, info.stderr
+    assert json.loads(info.stdout)["complete"]
+    analyzed = _cli("analyze", recording, "--json", "--no-rrd", "--no-theory")
+    assert analyzed.returncode == 0, analyzed.stderr
+    assert json.loads(analyzed.stdout)["summary"]["revolutions"] > 0
+    assert result["blocks"]["recording"]["blocks_lost"] == 0
+
+
+def test_a_second_goal_while_one_runs_is_rejected_with_its_reason(tmp_path):
+    from ersfd_rig.launcher import NodeSet, rig_nodes
+    from ersfd_rig.nodes.run_up_client import RunUpClient
+
+    specs = rig_nodes(None, [], simulator={"real_time_factor": 2.0, "initial_speed": 100.0,
+                                           "required_consumers": ["analysis"]},
+                      analysis={"theory_points": 0})
+    with NodeSet(specs, tmp_path / "logs") as nodes, RunUpClient("second_goal_check") as client:
+        client.wait_until_ready(90.0, check=nodes.check)
+        assert client.run_up(100.0, 130.0, 1.0, check=nodes.check)
+        assert not client.run_up(100.0, 120.0, 1.0, check=nodes.check)
+        assert client.rejection == "another run-up is running"
+        assert not client.is_task_complete()     # the first run-up goes on
+        client.cancel()
+        client.wait_for(client.is_task_complete, 30.0, "the cancelled run-up", nodes.check)
