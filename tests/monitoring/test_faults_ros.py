@@ -14,6 +14,7 @@ from ersfd_msgs.srv import InjectFault
 from ersfd_rig.commands.run_up import RunUpOptions, execute
 from ersfd_rig.launcher import NodeSet, rig_nodes
 from ersfd_rig.nodes._common import EVENT_QOS, STATE_QOS
+from ersfd_rig.recording import BagReader
 from ersfd_rig.views.report import summary_text
 from ros_harness import wait_until
 
@@ -50,6 +51,14 @@ def test_the_run_completes_with_every_node_alive(run):
     assert report.report_path and report.views_path
 
 
+def recorded_blocks_between(recording, t_begin: float, t_end: float) -> int:
+    """Probe blocks in ``recording`` whose first sample's stamp (s, sim time) is in [t_begin, t_end)."""
+    reader = BagReader(recording)
+    [topic] = [t for t, info in reader.topics.items() if info.type == "ersfd_msgs/msg/ProbeBlock"]
+    stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _, m in reader.decoded([topic])])
+    return int(np.count_nonzero((stamps >= t_begin - 1e-9) & (stamps < t_end - 1e-9)))
+
+
 def test_every_fault_is_an_event_in_the_recording_at_its_trigger(run):
     """The report's summary.json is the offline analysis of the run's MCAP (ersfd-rig report)."""
     report, _ = run
@@ -69,7 +78,9 @@ def test_every_fault_is_an_event_in_the_recording_at_its_trigger(run):
     [ended] = [e for e in events if not e["active"]]
     assert ended["kind"] == "keyphasor_loss"
     assert ended["t_s"] - began["keyphasor_loss"]["t_s"] == pytest.approx(KEYPHASOR_FOR, abs=block)
-    assert summary["keyphasor_lost_blocks"] == pytest.approx(KEYPHASOR_FOR / 0.02, abs=1)
+    # the probe blocks the recording holds inside the loss window (block lengths follow the pace)
+    window = recorded_blocks_between(report.recording_paths[0], began["keyphasor_loss"]["t_s"], ended["t_s"])
+    assert window > 0 and summary["keyphasor_lost_blocks"] == pytest.approx(window, abs=1)
     text = summary_text(summary)
     assert "fault at" in text and "blade loss: unbalance 0.001 kg m added at 45 deg" in text
     assert "keyphasor lost for" in text
