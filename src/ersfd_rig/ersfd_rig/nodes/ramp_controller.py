@@ -242,6 +242,9 @@ class RampController(Node):
             return lambda s: abs(s.speed - speed) <= self.speed_tolerance
 
         try:
+            # a goal can come before this node's first rig state (the client may hear the
+            # simulator first): wait for it as long as a silent rig is tolerated anyway
+            await self._until(lambda: self._state is not None, self.state_timeout)
             state = self._rig()
             completed = True
             if not reached(goal.start_speed)(state):
