@@ -82,33 +82,9 @@ def pytest_report_header(config):
             f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}")
 
 
+from process_tree import live_children as _live_children  # noqa: E402  (tests/ is on sys.path here)
+
 CHILD_EXIT_GRACE = 10.0   # s a child process still shutting down when a module starts may take to exit
-
-
-def _live_children(pid):
-    """(pid, command line) of the live (not zombie) descendants of process ``pid``, from /proc."""
-    found, todo = [], [pid]
-    while todo:
-        parent = todo.pop()
-        try:
-            tasks = os.listdir(f'/proc/{parent}/task')
-        except OSError:
-            continue
-        for tid in tasks:
-            try:
-                children = Path(f'/proc/{parent}/task/{tid}/children').read_text().split()
-            except OSError:
-                continue
-            for child in map(int, children):
-                todo.append(child)
-                try:
-                    state = Path(f'/proc/{child}/stat').read_text().rsplit(')', 1)[1].split()[0]
-                    cmdline = Path(f'/proc/{child}/cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
-                except OSError:
-                    continue   # gone meanwhile
-                if state != 'Z':
-                    found.append((child, cmdline.strip()))
-    return found
 
 
 @pytest.fixture(autouse=True, scope='module')

@@ -16,37 +16,11 @@ import time
 import pytest
 
 from ersfd_rig.launcher import child_environment
+from process_tree import live_children as _live_children
 
 NODES = ("simulator", "ramp_controller", "analysis", "recorder")
 ARGS = ("--from", "100", "--to", "116", "--rate", "2", "--real-time-factor", "2", "--no-views", "--no-report")
 NAMED_WITHIN = 2.0   # s
-
-
-def _live_children(pid):
-    """(pid, command line) of the live descendants of process ``pid``, from /proc (as tests/conftest.py
-    finds them; not imported from there, since another folder's conftest module may hold the name)."""
-    found, todo = [], [pid]
-    while todo:
-        parent = todo.pop()
-        try:
-            tasks = os.listdir(f"/proc/{parent}/task")
-        except OSError:
-            continue
-        for tid in tasks:
-            try:
-                children = open(f"/proc/{parent}/task/{tid}/children").read().split()
-            except OSError:
-                continue
-            for child in map(int, children):
-                todo.append(child)
-                try:
-                    state = open(f"/proc/{child}/stat").read().rsplit(")", 1)[1].split()[0]
-                    cmdline = open(f"/proc/{child}/cmdline", "rb").read().replace(b"\0", b" ").decode(errors="replace")
-                except OSError:
-                    continue
-                if state != "Z":
-                    found.append((child, cmdline.strip()))
-    return found
 
 
 def _cli(*args, timeout=120):

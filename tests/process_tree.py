@@ -1,0 +1,29 @@
+"""The live descendants of a process, from /proc: one helper for conftest and the tests."""
+import os
+from pathlib import Path
+
+
+def live_children(pid):
+    """(pid, command line) of the live (not zombie) descendants of process ``pid``, from /proc."""
+    found, todo = [], [pid]
+    while todo:
+        parent = todo.pop()
+        try:
+            tasks = os.listdir(f'/proc/{parent}/task')
+        except OSError:
+            continue
+        for tid in tasks:
+            try:
+                children = Path(f'/proc/{parent}/task/{tid}/children').read_text().split()
+            except OSError:
+                continue
+            for child in map(int, children):
+                todo.append(child)
+                try:
+                    state = Path(f'/proc/{child}/stat').read_text().rsplit(')', 1)[1].split()[0]
+                    cmdline = Path(f'/proc/{child}/cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
+                except OSError:
+                    continue   # gone meanwhile
+                if state != 'Z':
+                    found.append((child, cmdline.strip()))
+    return found
