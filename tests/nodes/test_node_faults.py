@@ -93,9 +93,6 @@ def test_a_killed_node_is_named_the_others_stop_and_the_recording_reads(victim, 
     assert json.loads(analyzed.stdout)["summary"]["revolutions"] > 0
     assert result["blocks"]["recording"]["blocks_lost"] == 0
     others = {name: code for name, code in result["exit_codes"].items() if name != victim}
-    if victim == "simulator" and others.get("analysis") == -signal.SIGSEGV:
-        pytest.xfail("known open bug (issue 12): the analysis node sometimes segfaults while it is "
-                     "stopped after the simulator's SIGKILL; cause not found yet")
     assert all(code == 0 for code in others.values()), result["exit_codes"]
 
 

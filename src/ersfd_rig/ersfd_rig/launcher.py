@@ -24,6 +24,13 @@ import yaml
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent   # the directory holding ersfd_rig/
 SHUTDOWN_GRACE = 10.0   # s, from SIGINT to SIGTERM
+DDS_TRANSPORTS = "UDPv4"
+"""Fast DDS builtin transports of the node processes (``FASTDDS_BUILTIN_TRANSPORTS``): UDP on
+loopback, no shared memory. Fast DDS 2.14's shared-memory transport does not survive a peer
+killed mid-run: after the simulator was SIGKILLed, the analysis node sometimes died with SIGSEGV
+while destroying its node (its core: ``SharedMemChannelResource::release`` under
+``rcl_node_fini`` locking a mutex in a port segment already unmapped; 1 in 12 runs of the
+simulator case of tests/nodes/test_node_faults.py). Over UDP a dead peer is only silence."""
 KILL_GRACE = 3.0        # s, from SIGTERM to SIGKILL
 
 
@@ -70,11 +77,13 @@ def rig_nodes(rig_file: str | None, overrides: list[str], damper_type: str = "",
 
 
 def child_environment(base: dict | None = None) -> dict:
-    """The caller's environment, with this ersfd_rig first on PYTHONPATH (same code in the nodes)."""
+    """The caller's environment, with this ersfd_rig first on PYTHONPATH (same code in the nodes)
+    and Fast DDS on :data:`DDS_TRANSPORTS` unless the caller chose its transports."""
     env = dict(os.environ if base is None else base)
     paths = [str(PACKAGE_ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
     env.setdefault("PYTHONUNBUFFERED", "1")
+    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", DDS_TRANSPORTS)
     return env
 
 
