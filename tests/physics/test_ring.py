@@ -228,3 +228,11 @@ def test_a_batch_mixing_reduced_and_dynamic_rigs_equals_their_single_runs():
         alone = ig.Simulation(rig, start="orbit", omega0=110.0).advance(0.5, 130.0, 10.0, 1000.0)
         assert np.array_equal(batch.q[row], alone.q) and np.array_equal(batch.ring[row], alone.ring)
     assert not batch.ring[0].any() and batch.ring[1].any()
+
+
+@pytest.mark.parametrize("inner, outer, name", [(False, False, "suspension"), (True, False, "inner_bosses"),
+                                                (False, True, "outer_bosses"), (True, True, "both_bosses")])
+def test_contact_state_of_the_boss_flags_is_the_named_state(inner, outer, name):
+    from ersfd_rig.physics.ring_states import CONTACT_STATES, contact_state
+
+    assert CONTACT_STATES[contact_state(inner, outer)] == name

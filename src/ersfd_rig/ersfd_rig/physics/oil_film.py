@@ -96,7 +96,7 @@ import numpy as np
 from numba import njit
 
 from ersfd_rig.physics.parameters import DamperParameters, ParameterError
-from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION
+from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION, contact_state
 # --- film parameter vector used by the numba kernels (one row per rig) ----------------------
 FP_MODE, FP_A, FP_C_S, FP_C_IN, FP_C_OUT, FP_VD, FP_EPS_MAX, FP_K, FP_STATE, FP_K_BOSS, FP_H00 = range(11)
 FP_SIZE = 11
@@ -213,14 +213,7 @@ def film_xy(fp, xd, yd, vxd, vyd):
         if not contact:
             rub = 0.0
         if state == STATE_FROM_SPLIT:
-            if contact:
-                state = BOTH_BOSSES
-            elif inner:
-                state = INNER_BOSSES
-            elif outer:
-                state = OUTER_BOSSES
-            else:
-                state = SUSPENSION
+            state = contact_state(inner, outer)
     fx = fr * ux - ft * uy
     fy = fr * uy + ft * ux
     return fx, fy, fr, ft, e / c_s, state, contact, d_r, k_r, rub

@@ -67,7 +67,7 @@ from numba import njit
 
 from ersfd_rig.physics.oil_film import (FP_A, FP_C_IN, FP_C_OUT, FP_C_S, FP_EPS_MAX, FP_H00, FP_K, FP_K_BOSS,
                                         FP_VD, film_rt)
-from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION
+from ersfd_rig.physics.ring_states import BOTH_BOSSES, contact_state
 
 _SIGN_TRIES = 4
 
@@ -170,14 +170,7 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
     outer = e2 > cout
     contact = inner and outer
     rub = fi[7] if contact else 0.0
-    if inner and outer:
-        state = BOTH_BOSSES
-    elif inner:
-        state = INNER_BOSSES
-    elif outer:
-        state = OUTER_BOSSES
-    else:
-        state = SUSPENSION
+    state = contact_state(inner, outer)
     ring_rate = (fi[6] + fo[6]) / (fi[2] + fo[2]) if fi[2] + fo[2] > 0.0 else 0.0
     return fx, fy, fr, ft, e / fp[FP_C_S], state, contact, fi[2], fi[6], rub, wx, wy, ring_rate
 

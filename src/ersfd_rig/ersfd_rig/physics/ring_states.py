@@ -15,6 +15,8 @@ series films' split) or a contact state forced for the whole run.
 """
 from __future__ import annotations
 
+from numba import njit
+
 SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES = 0, 1, 2, 3
 CONTACT_STATES = ("suspension", "inner_bosses", "outer_bosses", "both_bosses")
 """Contact-state names, indexed by their code."""
@@ -22,6 +24,20 @@ RING_MODELS = ("reduced", "dynamic", "auto")
 """``damper.ring_state`` values whose contact state follows from the motion."""
 RING_STATE_CHOICES = RING_MODELS + CONTACT_STATES
 """Every allowed ``damper.ring_state``."""
+
+
+@njit(cache=True)
+def contact_state(inner: bool, outer: bool) -> int:
+    """The contact-state code from which boss rows bear: ``inner`` (the inner bosses on the race),
+    ``outer`` (the outer bosses on the housing); the code is ``INNER_BOSSES * inner + OUTER_BOSSES
+    * outer`` (both: BOTH_BOSSES). numba-callable, so the film kernels share it."""
+    if inner and outer:
+        return BOTH_BOSSES
+    if inner:
+        return INNER_BOSSES
+    if outer:
+        return OUTER_BOSSES
+    return SUSPENSION
 
 
 def contact_state_label(code: int) -> str:
