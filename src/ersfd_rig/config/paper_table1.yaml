@@ -34,6 +34,11 @@ damper:
   ring_state: reduced       # reduced (paper's numerics, e1 = e2 = e3) | dynamic (the ring as its own body) | auto | suspension | inner_bosses | outer_bosses | both_bosses
   boss_count: 12            # n_b [-], bosses per row (inner and outer rows staggered), sets the ring's bending span between bosses (not in the paper)
   ring_modulus: 2.1e11      # E [Pa], Young's modulus of the elastic ring (steel; not in the paper)
+  seepage: given            # given (v_d = seepage_velocity in both films, as printed in eq. 1-2) | holes (dynamic ring: v_d from the pressure difference across the ring's holes, physics/seepage.py)
+  hole_count: 12            # n_h [-], seepage holes through the ring (damper.seepage = holes; not in the paper)
+  hole_diameter: 1.0e-3     # d_h [m], diameter of a seepage hole (damper.seepage = holes; not in the paper)
+  oil_density: 850.0        # rho [kg/m^3], oil density, for the holes' orifice loss (damper.seepage = holes; not in the paper)
+  discharge_coefficient: 0.61  # C_d [-], of a hole as an orifice (sharp-edged; damper.seepage = holes; not in the paper)
   eps_max: 0.995            # [-] the film is evaluated at min(e, eps_max c); beyond e = c a rub contact acts (not in the paper)
   contact_stiffness: 1.0e9  # [N/m] radial stiffness of the rub contact beyond e = c (not in the paper)
 unbalance:

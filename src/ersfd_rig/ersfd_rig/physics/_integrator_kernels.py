@@ -114,7 +114,7 @@ def damper(rp, fp, y):
     l2 = rp[RP_L2]
     xd, yd, vxd, vyd = y[0] + l2 * y[3], y[1] - l2 * y[2], y[4] + l2 * y[7], y[5] - l2 * y[6]
     if fp[FP_MODE] == MODE_DYNAMIC:
-        fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, rate = ring_xy(
+        fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, rate, vd = ring_xy(
             fp, xd, yd, vxd, vyd, y[8], y[9])
         return fx, fy, fr, ft, eps, state, contact, d_r + rp[RP_MEFF] * rate, k_r, rub, wx, wy
     fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub = film_xy(fp, xd, yd, vxd, vyd)

@@ -99,7 +99,8 @@ from ersfd_rig.physics.parameters import DamperParameters, ParameterError
 from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION, contact_state
 # --- film parameter vector used by the numba kernels (one row per rig) ----------------------
 FP_MODE, FP_A, FP_C_S, FP_C_IN, FP_C_OUT, FP_VD, FP_EPS_MAX, FP_K, FP_STATE, FP_K_BOSS, FP_H00 = range(11)
-FP_SIZE = 11
+FP_P_MEAN, FP_HOLE_A, FP_HOLE_B, FP_HOLE_BETA = range(11, 15)   # the ring's holes (:mod:`seepage`)
+FP_SIZE = 15
 MODE_SINGLE, MODE_SERIES, MODE_DYNAMIC = 0, 1, 2
 STATE_FROM_E = -1      # FP_STATE: classify from e against c_in and c (reduced ERSFD)
 STATE_FROM_SPLIT = -2  # FP_STATE: from the series split (auto)
@@ -139,6 +140,28 @@ def film_rt(a, c, e, edot, vt, vd, eps_max, k_contact):
         fr += rub
         k_r += k_contact
     return fr, ft, d_r, k_r, rub
+
+
+@njit(cache=True, error_model="numpy")
+def mean_pressure(kp, c, e, eps_max):
+    """The pi-film's circumferential mean pressure at mid-length (z = 0) per unit velocities, for
+    forward whirl: (p_edot, p_vt, p_vd) [Pa s/m] with ``p_mean = p_edot e_dot + s p_vt v_t + p_vd v_d``
+    (s the whirl sign, as in :func:`film_rt`; the pressure is zero over the cavitated half).
+
+    From the short-bearing pressure of eq. 4 at z = 0, ``p = -(3 mu L^2 / 2) (v_t sin(theta)
+    + e_dot cos(theta) + v_d) / h^3``, averaged over 2 pi with the integrals over [pi, 2 pi] of
+    sin / h^3 = -2 c / g^2, cos / h^3 = -3 pi c e / (2 g^2.5) and 1 / h^3 = pi (2 c^2 + e^2) /
+    (2 g^2.5) (g = c^2 - e^2); ``kp = 3 mu L^2 / (4 pi)`` [Pa s m]. Evaluated at ``min(e, eps_max
+    c)`` with v_t scaled like :func:`film_rt`'s.
+    """
+    ef = min(e, eps_max * c)
+    g = c * c - ef * ef
+    ig2 = 1.0 / (g * g)
+    ig25 = ig2 / math.sqrt(g)
+    p_vt = kp * 2.0 * c * ig2
+    if e > 0.0 and ef < e:
+        p_vt *= ef / e
+    return kp * 1.5 * math.pi * c * ef * ig25, p_vt, -kp * 0.5 * math.pi * (2.0 * c * c + ef * ef) * ig25
 
 
 @njit(cache=True, error_model="numpy")
@@ -253,7 +276,10 @@ class FilmModel:
     (suspension/auto; dynamic: the centred films are in series too); ``state``: the forced state
     code, or STATE_FROM_E / STATE_FROM_SPLIT / STATE_FROM_RING; dynamic ring only (:mod:`ring`):
     ``boss_stiffness`` k_b [N/m] of a boss row (:func:`ring.boss_stiffness`), ``boss_height`` h00
-    [m] (the films between the bosses are h00 thicker than the boss gaps c_in, c_out).
+    [m] (the films between the bosses are h00 thicker than the boss gaps c_in, c_out); with
+    ``damper.seepage = holes`` (:mod:`seepage`): ``pressure_scale`` kp = 3 mu L^2 / (4 pi) [Pa s m]
+    of :func:`mean_pressure`, the hole law's ``hole_viscous`` a_h [Pa s/m] and ``hole_orifice`` b_h
+    [kg/m^3], and ``hole_area_ratio`` beta [-] (all 0: v_d given).
     """
 
     damper_type: str
@@ -269,6 +295,10 @@ class FilmModel:
     state: int
     boss_stiffness: float = 0.0
     boss_height: float = 0.0
+    pressure_scale: float = 0.0
+    hole_viscous: float = 0.0
+    hole_orifice: float = 0.0
+    hole_area_ratio: float = 0.0
 
     @classmethod
     def from_parameters(cls, damper: DamperParameters) -> "FilmModel":
@@ -283,6 +313,12 @@ class FilmModel:
             return cls(**common, squeezed_clearance=c, inner_clearance=c, outer_clearance=0.0,
                        seepage_velocity=0.0, series=False, state=SUSPENSION)
         vd = d.seepage_velocity
+        if d.seepage == "holes":
+            if d.ring_state != "dynamic":
+                raise ParameterError(
+                    f"parameter damper.seepage = 'holes' needs damper.ring_state = 'dynamic' (two films with "
+                    f"their own pressures), not {d.ring_state!r}; allowed: damper.seepage = 'given' for it")
+            vd = 0.0
         common.update(inner_clearance=max(c_in, 0.0), outer_clearance=c_out, seepage_velocity=vd)
         rs = d.ring_state
         if rs in ("suspension", "auto") and c_in <= 0.0:
@@ -322,8 +358,16 @@ class FilmModel:
             raise ParameterError(f"parameter damper.ring_thickness = {d.ring_thickness:g} m must be > 0 for "
                                  "damper.ring_state = 'dynamic' (the ring's bending stiffness between bosses)")
         k_b = boss_stiffness(d.radius, d.length, d.ring_thickness, d.ring_modulus, d.boss_count)
+        holes = {}
+        if d.seepage == "holes":
+            from ersfd_rig.physics.seepage import hole_coefficients
+
+            a_h, b_h, beta = hole_coefficients(d.viscosity, d.ring_thickness, d.radius, d.length, d.hole_count,
+                                               d.hole_diameter, d.oil_density, d.discharge_coefficient)
+            holes = dict(pressure_scale=3.0 * d.viscosity * d.length ** 2 / (4.0 * math.pi), hole_viscous=a_h,
+                         hole_orifice=b_h, hole_area_ratio=beta)
         return cls(**common, squeezed_clearance=c, series=True, state=STATE_FROM_RING, boss_stiffness=k_b,
-                   boss_height=h00)
+                   boss_height=h00, **holes)
 
     @property
     def dynamic(self) -> bool:
@@ -339,6 +383,8 @@ class FilmModel:
         v[FP_C_IN], v[FP_C_OUT] = self.inner_clearance, self.outer_clearance
         v[FP_VD], v[FP_EPS_MAX], v[FP_K] = self.seepage_velocity, self.eps_max, self.contact_stiffness
         v[FP_STATE], v[FP_K_BOSS], v[FP_H00] = self.state, self.boss_stiffness, self.boss_height
+        v[FP_P_MEAN], v[FP_HOLE_A] = self.pressure_scale, self.hole_viscous
+        v[FP_HOLE_B], v[FP_HOLE_BETA] = self.hole_orifice, self.hole_area_ratio
         return v
 
     @property

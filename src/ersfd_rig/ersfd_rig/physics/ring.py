@@ -65,9 +65,11 @@ import math
 
 from numba import njit
 
-from ersfd_rig.physics.oil_film import (FP_A, FP_C_IN, FP_C_OUT, FP_C_S, FP_EPS_MAX, FP_H00, FP_K, FP_K_BOSS,
-                                        FP_VD, film_rt)
+from ersfd_rig.physics.oil_film import (FP_A, FP_C_IN, FP_C_OUT, FP_C_S, FP_EPS_MAX, FP_H00, FP_HOLE_A,
+                                        FP_HOLE_B, FP_HOLE_BETA, FP_K, FP_K_BOSS, FP_P_MEAN, FP_VD, film_rt,
+                                        mean_pressure)
 from ersfd_rig.physics.ring_states import BOTH_BOSSES, contact_state
+from ersfd_rig.physics.seepage import hole_velocity
 
 _SIGN_TRIES = 4
 
@@ -127,23 +129,30 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
     """The damper with the ring as its own body at journal (xd, yd) [m], (vxd, vyd) [m/s] and ring
     centre (xr, yr) [m].
 
-    Returns (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, ring_rate): the force on
-    the journal's left-hand side [N] (eq. 12) and its radial/tangential parts about the journal's
+    Returns (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, ring_rate, v_d): the force
+    on the journal's left-hand side [N] (eq. 12) and its radial/tangential parts about the journal's
     eccentricity, eps = e / c, the ring state, the rub flag, the inner film's radial damping and
     stiffness [N s/m, N/m], the rub force [N], the ring's velocity (wx, wy) [m/s] from the massless
-    ring's force balance, and the ring's relaxation rate [1/s] (for the step cap).
+    ring's force balance, the ring's relaxation rate [1/s] (for the step cap) and the inner film's
+    seepage velocity v_d [m/s] (the given one, or with the holes :mod:`seepage`'s; the outer film's
+    is -v_d then).
     """
     a, cin, cout, vd = fp[FP_A], fp[FP_C_IN], fp[FP_C_OUT], fp[FP_VD]
     em, k, kb, h00 = fp[FP_EPS_MAX], fp[FP_K], fp[FP_K_BOSS], fp[FP_H00]
+    holes = fp[FP_HOLE_A] > 0.0
     uix, uiy, e3 = _frame(xd - xr, yd - yr)
     uox, uoy, e2 = _frame(xr, yr)
     fi = _affine(a, cin + h00, e3, vd, em, k, cin, kb)
     fo = _affine(a, cout + h00, e2, vd, em, k, cout, kb)
+    hi = ho = (0.0, 0.0, 0.0, 0.0, 0.0)
+    if holes:
+        hi = _seepage_terms(fp, cin + h00, e3)
+        ho = _seepage_terms(fp, cout + h00, e2)
     # whirl-sign guesses: the journal's precession relative to each film's radial direction
     si = 1.0 if uix * vyd - uiy * vxd >= 0.0 else -1.0
     so = 1.0 if uox * vyd - uoy * vxd >= 0.0 else -1.0
-    wx = wy = 0.0
-    gix = giy = bixx = bixy = biyx = biyy = 0.0
+    wx = wy = q = 0.0
+    gix = giy = bixx = bixy = biyx = biyy = vix = viy = 0.0
     for _ in range(_SIGN_TRIES):
         gix, giy, bixx, bixy, biyx, biyy = _xy(uix, uiy, fi[0], fi[1], fi[2], fi[3], fi[4], fi[5], si)
         gox, goy, boxx, boxy, boyx, boyy = _xy(uox, uoy, fo[0], fo[1], fo[2], fo[3], fo[4], fo[5], so)
@@ -152,10 +161,13 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
         ry = giy - goy + biyx * vxd + biyy * vyd
         det = mxx * myy - mxy * myx
         if det == 0.0:
-            wx = wy = 0.0
+            wx = wy = q = 0.0
             break
         wx = (myy * rx - mxy * ry) / det
         wy = (mxx * ry - myx * rx) / det
+        if holes:
+            vix, viy, q, wx, wy = _with_holes(fp, uix, uiy, uox, uoy, si, so, hi, ho, mxx, mxy, myx, myy, det,
+                                              vxd, vyd, wx, wy)
         si_new = 1.0 if uix * (vyd - wy) - uiy * (vxd - wx) >= 0.0 else -1.0
         so_new = 1.0 if uox * wy - uoy * wx >= 0.0 else -1.0
         if si_new == si and so_new == so:
@@ -163,6 +175,11 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
         si, so = si_new, so_new
     fx = gix + bixx * (vxd - wx) + bixy * (vyd - wy)
     fy = giy + biyx * (vxd - wx) + biyy * (vyd - wy)
+    if holes:
+        fx += vix * q
+        fy += viy * q
+    else:
+        q = vd
     ujx, ujy, e = _frame(xd, yd)
     fr = fx * ujx + fy * ujy
     ft = fy * ujx - fx * ujy
@@ -172,7 +189,41 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
     rub = fi[7] if contact else 0.0
     state = contact_state(inner, outer)
     ring_rate = (fi[6] + fo[6]) / (fi[2] + fo[2]) if fi[2] + fo[2] > 0.0 else 0.0
-    return fx, fy, fr, ft, e / fp[FP_C_S], state, contact, fi[2], fi[6], rub, wx, wy, ring_rate
+    return fx, fy, fr, ft, e / fp[FP_C_S], state, contact, fi[2], fi[6], rub, wx, wy, ring_rate, q
+
+
+@njit(cache=True, error_model="numpy")
+def _seepage_terms(fp, c, e):
+    """One film's seepage coefficients for forward whirl: (V_r, V_t) [N s/m] its force per unit v_d
+    (from the film kernel, so the v_d terms of eq. 10-11 have one home) and (p_edot, p_vt, p_vd)
+    [Pa s/m] its mean mid-length pressure per unit velocities (:func:`oil_film.mean_pressure`)."""
+    a, em, k = fp[FP_A], fp[FP_EPS_MAX], fp[FP_K]
+    fr0, ft0, d0, k0, r0 = film_rt(a, c, e, 0.0, 0.0, 0.0, em, k)
+    fr1, ft1, d1, k1, r1 = film_rt(a, c, e, 0.0, 0.0, 1.0, em, k)
+    p_edot, p_vt, p_vd = mean_pressure(fp[FP_P_MEAN], c, e, em)
+    return fr1 - fr0, ft1 - ft0, p_edot, p_vt, p_vd
+
+
+@njit(cache=True, error_model="numpy")
+def _with_holes(fp, uix, uiy, uox, uoy, si, so, hi, ho, mxx, mxy, myx, myy, det, vxd, vyd, w0x, w0y):
+    """The balance with the holes' seepage q = v_d,in = -v_d,out [m/s] (:mod:`seepage`):
+    ``(B_in + B_out) w = r0 + (V_in + V_out) q`` gives w = w0 + w1 q; the pressure difference
+    across the ring is then ``A0 + A1 q`` and the hole law fixes q. Returns (V_in,x, V_in,y, q, wx, wy)."""
+    # film forces per unit v_d in x, y (the tangential part mirrors with the whirl sign)
+    vix, viy = hi[0] * uix - si * hi[1] * uiy, hi[0] * uiy + si * hi[1] * uix
+    vox, voy = ho[0] * uox - so * ho[1] * uoy, ho[0] * uoy + so * ho[1] * uox
+    sx, sy = vix + vox, viy + voy
+    w1x = (myy * sx - mxy * sy) / det
+    w1y = (mxx * sy - myx * sx) / det
+    # mean pressures per unit relative velocity, in x, y
+    pix, piy = hi[2] * uix - si * hi[3] * uiy, hi[2] * uiy + si * hi[3] * uix
+    pox, poy = ho[2] * uox - so * ho[3] * uoy, ho[2] * uoy + so * ho[3] * uox
+    psx, psy = pix + pox, piy + poy
+    a0 = pix * vxd + piy * vyd - (psx * w0x + psy * w0y)
+    a1 = hi[4] + ho[4] - (psx * w1x + psy * w1y)
+    beta = fp[FP_HOLE_BETA]
+    q = beta * hole_velocity(fp[FP_HOLE_A] - a1 * beta, fp[FP_HOLE_B], a0)
+    return vix, viy, q, w0x + w1x * q, w0y + w1y * q
 
 
 def ring_films(model):

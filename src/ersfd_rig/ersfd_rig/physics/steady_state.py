@@ -34,7 +34,12 @@ monotonically with b, b is the one root of ``|F_out(b)| = |F_in(a)|`` (bisection
 one real equation in a, ``E(a) |1 + k_s H| = |G_u|`` with ``E = a |k_in + k_out| / |k_out|``,
 solved for every root as above (the boss rows' forces join each film's k); stability from the rotating-frame Jacobian of the integrator's own
 10-state right-hand side (rotor and ring centre). The boss rows are axisymmetric contacts, so the
-circular orbit stays an exact solution through every contact state.
+circular orbit stays an exact solution through every contact state. With the ring's seepage
+holes (``damper.seepage = holes``, :mod:`seepage`) the films' forces depend on both amplitudes
+through the holes' flow, so the orbits are the roots without seepage (v_d = 0), each followed by
+Newton's method (scipy hybr) to the fixed point of that same right-hand side, holes included: the
+holes' flow is small on a massless ring (the pressures on its two faces nearly balance), so the
+roots move a little and none is born or lost; a root that does not converge is left out.
 
 Clearances: ``clearance`` is always ``damper.clearance`` (the paper's c); ``eps = e / c_s`` with
 c_s the clearance the journal's film squeezes in the ring state (:func:`squeezed_clearance`,
@@ -695,6 +700,8 @@ def ring_harmonic_balance(rotor: RotorModel, omega: float, stability: bool = Tru
     """Every steady circular orbit of the rig with the dynamic ring at ``omega`` [rad/s], each with
     the ring centre's complex amplitude V [m] (``SteadyOrbit.ring``)."""
     w1 = linear.first_critical_speed(rotor) if w1 is None else w1
+    if _film_model(rotor).hole_viscous > 0.0:
+        return _ring_with_holes(rotor, omega, stability, w1)
     circ = _RingCircular.of(rotor, omega)
     H = linear.receptance(rotor, omega)
     G = linear.unbalance_response(rotor, omega)
@@ -710,16 +717,63 @@ def ring_harmonic_balance(rotor: RotorModel, omega: float, stability: bool = Tru
         ud = G / (1.0 + k * H)
         q = np.linalg.solve(D, Fu - k * bvec * ud)
         V = share * ud
-        growth = None
-        if stability:
-            fun = ring_rotating_rhs(rotor, omega)
-            x = ring_orbit_state(rotor, q, V)
-            c = rotor.params.damper.clearance
-            scale = 1e-7 * c * np.array([1, 1, 1 / l2, 1 / l2, omega, omega, omega / l2, omega / l2, 1, 1])
-            growth = float(np.linalg.eigvals(jacobian(fun, x, scale)).real.max())
+        growth = _ring_growth(rotor, omega, ring_orbit_state(rotor, q, V)) if stability else None
         force = _RingForce(k, abs(ud), float(a), float(b), model.inner_clearance, model.outer_clearance,
                            model.squeezed_clearance)
         orbits.append(dataclasses.replace(_steady_orbit(rotor, omega, ud, q, force, probes, growth), ring=V))
+    return SpeedSolution(omega=float(omega), omega_1=float(omega / w1), orbits=tuple(orbits))
+
+
+def _ring_growth(rotor: RotorModel, omega: float, x: np.ndarray) -> float:
+    """Largest real part [1/s] of the rotating-frame Jacobian's eigenvalues at the 10-state x."""
+    l2, c = rotor.damper_z, rotor.params.damper.clearance
+    scale = 1e-7 * c * np.array([1, 1, 1 / l2, 1 / l2, omega, omega, omega / l2, omega / l2, 1, 1])
+    return float(np.linalg.eigvals(jacobian(ring_rotating_rhs(rotor, omega), x, scale)).real.max())
+
+
+class _KernelForce:
+    """fx, fy (= F_r, F_t about the journal's displacement), state and rub flag of the integrator's
+    own damper kernel at a rotating-frame fixed point x (10-state)."""
+
+    def __init__(self, rotor: RotorModel, omega: float, x: np.ndarray):
+        from ersfd_rig.physics import _integrator_kernels as kn
+        from ersfd_rig.physics.integrator import rig_vector
+
+        rp, _, film = rig_vector(rotor.params)
+        y = np.concatenate([x[:4], omega * (_J4 @ x[:4]), x[8:10]])
+        _, _, self.fx, self.fy, _, state, contact, *_ = kn.damper(rp, film.vector, y)
+        self.state, self.contact = int(state), bool(contact)
+
+
+def _ring_with_holes(rotor: RotorModel, omega: float, stability: bool, w1: float) -> SpeedSolution:
+    """The dynamic ring's orbits with seepage holes: each root without seepage followed to the
+    fixed point of the integrator's right-hand side with the holes (module docstring)."""
+    dry = RotorModel.from_parameters(rotor.params.replace(**{"damper.seepage": "given", "damper.seepage_velocity": 0.0}))
+    fun = ring_rotating_rhs(rotor, omega)
+    l2, c = rotor.damper_z, rotor.params.damper.clearance
+    free = np.array([0, 1, 2, 3, 8, 9])
+    unit = c * np.array([1, 1, 1 / l2, 1 / l2, 1, 1])
+    res_unit = c * np.array([omega ** 2] * 4 + [omega] * 2)
+    bvec = linear.station_vector(rotor, rotor.damper_z)
+    orbits = []
+    for o in ring_harmonic_balance(dry, omega, stability=False, w1=w1).orbits:
+        x0 = ring_orbit_state(rotor, o.q, o.ring)
+
+        def residual(z, x0=x0):
+            x = x0.copy()
+            x[free] = z * unit
+            return fun(x)[4:10] / res_unit
+
+        sol = scipy.optimize.root(residual, x0[free] / unit, method="hybr", options=dict(xtol=1e-13))
+        if np.abs(residual(sol.x)).max() > 1e-9:
+            continue
+        x = x0.copy()
+        x[free] = sol.x * unit
+        q = np.array([x[0] + 1j * x[1], l2 * (x[3] - 1j * x[2])])
+        growth = _ring_growth(rotor, omega, x) if stability else None
+        orbit = _steady_orbit(rotor, omega, complex(bvec @ q), q, _KernelForce(rotor, omega, x), _probe_z(rotor),
+                              growth)
+        orbits.append(dataclasses.replace(orbit, ring=complex(x[8], x[9])))
     return SpeedSolution(omega=float(omega), omega_1=float(omega / w1), orbits=tuple(orbits))
 
 
