@@ -34,6 +34,7 @@ damper:
   ring_state: reduced       # reduced (paper's numerics, e1 = e2 = e3) | dynamic (the ring as its own body) | auto | suspension | inner_bosses | outer_bosses | both_bosses
   boss_count: 12            # n_b [-], bosses per row (inner and outer rows staggered), sets the ring's bending span between bosses (not in the paper)
   ring_modulus: 2.1e11      # E [Pa], Young's modulus of the elastic ring (steel; not in the paper)
+  ring_density: 0.0         # rho_r [kg/m^3], of the elastic ring (dynamic ring; steel 7850); 0: massless, quasi-static ring (its inertia time constant is ~1 us; not in the paper)
   seepage: given            # given (v_d = seepage_velocity in both films, as printed in eq. 1-2) | holes (dynamic ring: v_d from the pressure difference across the ring's holes, physics/seepage.py)
   hole_count: 12            # n_h [-], seepage holes through the ring (damper.seepage = holes; not in the paper)
   hole_diameter: 1.0e-3     # d_h [m], diameter of a seepage hole (damper.seepage = holes; not in the paper)

@@ -3,8 +3,11 @@ Dormand-Prince 5(4) stepper with Shampine's dense output, error control and a st
 
 Layouts (float64 vectors, one row per rig):
 
-- state ``y``: ``[q, q']`` (8) and, for the dynamic ring, its centre (x_r, y_r) (10: ``RP_NSTATE``;
-  arrays are ``N_MAX`` long, the rest unused);
+- state ``y``: ``[q, q']`` (8) and, for the dynamic ring, its centre (x_r, y_r) (10: ``RP_NSTATE``,
+  the Runge-Kutta states); a ring with mass also carries its velocity and the time of it
+  (``Y_WX, Y_WY, Y_TW``: not integrated, set after each accepted step, :mod:`ring`); arrays are
+  ``N_ALLOC`` long, the rest unused; the right-hand side writes the ring's velocity at the
+  evaluation to ``dy[Y_WX], dy[Y_WY]`` (a ring with mass only);
 - rig vector ``rp`` (``RP_*``): M^-1, K (linear supports), C, G (4x4 each, row major), l2,
   z_i, k_i, c_i, delta, phase, support model, damper-station effective mass, three bearing
   rows and the state length; the film vector ``fp`` (:attr:`ersfd_rig.physics.oil_film.FilmModel.vector`) is a
@@ -22,12 +25,14 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ersfd_rig.physics.oil_film import FP_C_S, FP_MODE, MODE_DYNAMIC, film_xy
+from ersfd_rig.physics.oil_film import FP_C_S, FP_MODE, FP_RING_MASS, MODE_DYNAMIC, film_xy
 from ersfd_rig.physics.ring import ring_xy
 from ersfd_rig.physics.rolling_bearing import BP_CAGE, BP_SIZE, support_force
 
 N_STATE = 8        # the rotor's [q, q']
 N_MAX = 10         # with the dynamic ring's centre (x_r, y_r)
+Y_WX, Y_WY, Y_TW = 10, 11, 12   # a ring with mass: its velocity [m/s] carried from time t_n [s] (NaN: none yet)
+N_ALLOC = 13       # state arrays' length: the integrated states and the carried ring velocity
 RP_MINV, RP_K, RP_C, RP_G = 0, 16, 32, 48
 RP_L2 = 64
 RP_Z = 65          # 3 support positions z_i [m]
@@ -105,17 +110,22 @@ def _row(rp, r, w, y, linear):
 
 
 @njit(cache=True, error_model="numpy")
-def damper(rp, fp, y):
-    """The damper at state y: (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy).
+def damper(rp, fp, t, y):
+    """The damper at state y, time t [s]: (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy).
 
     The film of :func:`oil_film.film_xy`, or with the dynamic ring :func:`ring.ring_xy` (then
     (wx, wy) [m/s] is the ring's velocity, and d_r carries the ring's relaxation rate as
-    ``d_r + m_d rate``, so the step cap sees both)."""
+    ``d_r + m_d rate``, so the step cap sees both; a ring with mass steps its carried velocity
+    to t)."""
     l2 = rp[RP_L2]
     xd, yd, vxd, vyd = y[0] + l2 * y[3], y[1] - l2 * y[2], y[4] + l2 * y[7], y[5] - l2 * y[6]
     if fp[FP_MODE] == MODE_DYNAMIC:
+        if fp[FP_RING_MASS] > 0.0:
+            wxn, wyn, dt = y[Y_WX], y[Y_WY], t - y[Y_TW]
+        else:
+            wxn, wyn, dt = 0.0, 0.0, math.nan
         fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, rate, vd = ring_xy(
-            fp, xd, yd, vxd, vyd, y[8], y[9])
+            fp, xd, yd, vxd, vyd, y[8], y[9], wxn, wyn, dt)
         return fx, fy, fr, ft, eps, state, contact, d_r + rp[RP_MEFF] * rate, k_r, rub, wx, wy
     fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub = film_xy(fp, xd, yd, vxd, vyd)
     return fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, 0.0, 0.0
@@ -145,9 +155,11 @@ def rhs(rp, fp, pr, seg, t, y, dy):
             g2 += z * fy
             g3 -= z * fx
     l2 = rp[RP_L2]
-    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy = damper(rp, fp, y)
+    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy = damper(rp, fp, t, y)
     if rp[RP_NSTATE] > N_STATE:
         dy[8], dy[9] = wx, wy
+        if fp[FP_RING_MASS] > 0.0:
+            dy[Y_WX], dy[Y_WY] = wx, wy
     g0 -= fx
     g1 -= fy
     g2 += l2 * fy
@@ -164,7 +176,10 @@ def _step(rp, fp, pr, seg, t, y, f, h, K, ynew):
     """One DP5 step of size h from (t, y) with f = y'(t): fills the stages K (7, 8) and ynew;
     returns the film's (d_r, k_r) at the new point (from the FSAL stage)."""
     n = int(rp[RP_NSTATE])
-    tmp = np.empty(n)
+    tmp = np.empty(N_ALLOC)
+    if fp[FP_RING_MASS] > 0.0:   # the carried ring velocity is the step's start value in every stage
+        for i in range(N_MAX, N_ALLOC):
+            tmp[i] = ynew[i] = y[i]
     for i in range(n):
         K[0, i] = f[i]
         tmp[i] = y[i] + h * _A21 * f[i]
@@ -240,7 +255,7 @@ def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
         oS[k, 2 * i + 1] = fy + rp[RP_CS + i] * vy
     l2 = rp[RP_L2]
     xd, yd, vxd, vyd = y[0] + l2 * y[3], y[1] - l2 * y[2], y[4] + l2 * y[7], y[5] - l2 * y[6]
-    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy = damper(rp, fp, y)
+    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy = damper(rp, fp, t, y)
     e2 = xd * xd + yd * yd
     whirl = (xd * vyd - yd * vxd) / e2 if e2 > WHIRL_E2_MIN else 0.0
     oF[k, OF_FX], oF[k, OF_FY], oF[k, OF_FR], oF[k, OF_FT], oF[k, OF_EPS] = fx, fy, fr, ft, eps
@@ -248,6 +263,14 @@ def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
     oF[k, OF_XD], oF[k, OF_YD] = xd, yd
     oState[k] = state
     oContact[k] = contact
+
+
+@njit(cache=True, error_model="numpy")
+def _carried(yold, ys):
+    """A dense-output state inside the stored step takes the ring velocity carried at its start
+    (yold, ys: ``N_ALLOC`` long)."""
+    for i in range(N_MAX, N_ALLOC):
+        ys[i] = yold[i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -275,17 +298,19 @@ def run(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
     while k < n and ts[k] <= t:
         if st[ST_HAVEOLD] == 0.0 or ts[k] < st[ST_TOLD]:
             return BAD_SAMPLE
-        ys = np.zeros(N_MAX)
+        ys = np.zeros(N_ALLOC)
         _dense(yold, Q, st[ST_HOLD], (ts[k] - st[ST_TOLD]) / st[ST_HOLD], ys, m)
+        _carried(yold, ys)
         _sample(rp, fp, pr, ts[k], ys, k, oY, oP, oS, oF, oState, oContact)
         k += 1
-    K = np.zeros((7, N_MAX))
-    ynew = np.zeros(N_MAX)
-    ys = np.zeros(N_MAX)
+    K = np.zeros((7, N_ALLOC))
+    ynew = np.zeros(N_ALLOC)
+    ys = np.zeros(N_ALLOC)
     l2 = rp[RP_L2]
+    massive = fp[FP_RING_MASS] > 0.0
     d_r = k_r = 0.0
     if k < n:
-        r0 = damper(rp, fp, y)
+        r0 = damper(rp, fp, t, y)
         d_r, k_r = r0[7], r0[8]
     steps = 0
     status = OK
@@ -319,16 +344,21 @@ def run(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
             status = NONFINITE
             break
         _store_dense(K, Q, m)
-        for i in range(m):
+        for i in range(N_ALLOC):
             yold[i] = y[i]
+        for i in range(m):
             y[i] = ynew[i]
             f[i] = K[6, i]
+        if massive:   # carry the ring's velocity at the step's end (its FSAL evaluation)
+            y[Y_WX], y[Y_WY], y[Y_TW] = K[6, Y_WX], K[6, Y_WY], t + h
         st[ST_TOLD], st[ST_HOLD], st[ST_SEGOLD], st[ST_HAVEOLD] = t, h, seg, 1.0
         st[ST_NACC] += 1
         t = t + h
         if landing:
             t = pr[PR_TR]
             seg = 1
+            if massive:
+                y[Y_TW] = t
             d_new, k_new = rhs(rp, fp, pr, seg, t, y, f)
         d_r, k_r = d_new, k_new
         e = math.hypot(y[0] + l2 * y[3], y[1] - l2 * y[2])
@@ -337,6 +367,7 @@ def run(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
             break
         while k < n and ts[k] <= t:
             _dense(yold, Q, st[ST_HOLD], (ts[k] - st[ST_TOLD]) / st[ST_HOLD], ys, m)
+            _carried(yold, ys)
             _sample(rp, fp, pr, ts[k], ys, k, oY, oP, oS, oF, oState, oContact)
             k += 1
         fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.2))
@@ -352,14 +383,16 @@ def restep(rp, fp, pr, st, yold, t_to, y):
     t0 = st[ST_TOLD]
     h = t_to - t0
     if h <= 0.0:
-        for i in range(int(rp[RP_NSTATE])):
+        for i in range(N_ALLOC):
             y[i] = yold[i]
         return
-    f = np.zeros(N_MAX)
+    f = np.zeros(N_ALLOC)
     seg = int(st[ST_SEGOLD])
     rhs(rp, fp, pr, seg, t0, yold, f)
-    K = np.zeros((7, N_MAX))
+    K = np.zeros((7, N_ALLOC))
     _step(rp, fp, pr, seg, t0, yold, f, h, K, y)
+    if fp[FP_RING_MASS] > 0.0:
+        y[Y_WX], y[Y_WY], y[Y_TW] = K[6, Y_WX], K[6, Y_WY], t_to
 
 
 @njit(parallel=True, cache=True, error_model="numpy")

@@ -63,7 +63,7 @@ from typing import Sequence
 import numpy as np
 
 from ersfd_rig.physics import _integrator_kernels as kn
-from ersfd_rig.physics.oil_film import FilmModel
+from ersfd_rig.physics.oil_film import FP_RING_MASS, FilmModel
 from ersfd_rig.physics.parameters import ParameterError, RigParameters
 from ersfd_rig.physics.rolling_bearing import RollingBearingSupports
 from ersfd_rig.physics.rotor import RotorModel
@@ -249,13 +249,14 @@ class _Profile:
 
 
 def _initial_state(params, start, omega0, phi0, film: FilmModel) -> np.ndarray:
-    """The (N_MAX,) start state: q, q_dot and the dynamic ring's centre (its linear share of the
-    damper station's displacement, :func:`ring_split`; centred at rest)."""
+    """The (N_ALLOC,) start state: q, q_dot and the dynamic ring's centre (its linear share of the
+    damper station's displacement, :func:`ring_split`; centred at rest); no ring velocity carried
+    yet (a ring with mass starts on the massless balance)."""
     q, qd = _initial_motion(params, start, omega0, phi0)
     ring = np.zeros(kn.N_MAX - kn.N_STATE)
     if film.dynamic:
         ring = ring_split(film) * station_displacement(q, params.station_z("damper"))
-    return np.concatenate([q, qd, ring])
+    return np.concatenate([q, qd, ring, [0.0, 0.0, math.nan]])
 
 
 def _initial_motion(params, start, omega0, phi0):
@@ -286,8 +287,8 @@ class _Stepper:
         self.rtol, self.max_step = float(rtol), float(max_step)
         self.pr = np.stack([_Profile.make(t0, w, ph, w, 0.0) for w, ph in zip(omega0, phi0)])
         self.y = np.ascontiguousarray(ys, dtype=float)
-        self.f = np.zeros((n, kn.N_MAX))
-        self.yold = np.zeros((n, kn.N_MAX))
+        self.f = np.zeros((n, kn.N_ALLOC))
+        self.yold = np.zeros((n, kn.N_ALLOC))
         self.Q = np.zeros((n, kn.N_MAX, 4))
         self.st = np.zeros((n, kn.ST_SIZE))
         self.commands: list = [None] * n
@@ -299,6 +300,9 @@ class _Stepper:
         seg = 0 if t < self.pr[r, kn.PR_TR] else 1
         st[kn.ST_T], st[kn.ST_SEG], st[kn.ST_HAVEOLD] = t, seg, 0.0
         d_r, k_r = kn.rhs(self.rp[r], self.fp[r], self.pr[r], seg, t, self.y[r], self.f[r])
+        if self.fp[r, FP_RING_MASS] > 0.0:   # the ring's velocity, carried from t on
+            self.y[r, kn.Y_WX], self.y[r, kn.Y_WY] = self.f[r, kn.Y_WX], self.f[r, kn.Y_WY]
+            self.y[r, kn.Y_TW] = t
         if st[kn.ST_H] <= 0.0:
             st[kn.ST_H] = min(1e-4, kn._cap(self.rp[r], d_r, k_r, self.max_step))
 
@@ -318,7 +322,7 @@ class _Stepper:
         """(N_MAX,) state at time t, where t is the last sample time (dense output of the last step)."""
         st = self.st[r]
         if st[kn.ST_HAVEOLD] == 0.0 or t >= st[kn.ST_T]:
-            return self.y[r].copy()
+            return self.y[r, :kn.N_MAX].copy()
         out = np.zeros(kn.N_MAX)
         kn._dense(self.yold[r], self.Q[r], st[kn.ST_HOLD], (t - st[kn.ST_TOLD]) / st[kn.ST_HOLD], out,
                   int(self.rp[r, kn.RP_NSTATE]))

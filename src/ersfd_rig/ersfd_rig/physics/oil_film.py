@@ -100,7 +100,8 @@ from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSE
 # --- film parameter vector used by the numba kernels (one row per rig) ----------------------
 FP_MODE, FP_A, FP_C_S, FP_C_IN, FP_C_OUT, FP_VD, FP_EPS_MAX, FP_K, FP_STATE, FP_K_BOSS, FP_H00 = range(11)
 FP_P_MEAN, FP_HOLE_A, FP_HOLE_B, FP_HOLE_BETA = range(11, 15)   # the ring's holes (:mod:`seepage`)
-FP_SIZE = 15
+FP_RING_MASS = 15      # the dynamic ring's mass m_r [kg] (0: massless, :mod:`ring`)
+FP_SIZE = 16
 MODE_SINGLE, MODE_SERIES, MODE_DYNAMIC = 0, 1, 2
 STATE_FROM_E = -1      # FP_STATE: classify from e against c_in and c (reduced ERSFD)
 STATE_FROM_SPLIT = -2  # FP_STATE: from the series split (auto)
@@ -279,7 +280,8 @@ class FilmModel:
     [m] (the films between the bosses are h00 thicker than the boss gaps c_in, c_out); with
     ``damper.seepage = holes`` (:mod:`seepage`): ``pressure_scale`` kp = 3 mu L^2 / (4 pi) [Pa s m]
     of :func:`mean_pressure`, the hole law's ``hole_viscous`` a_h [Pa s/m] and ``hole_orifice`` b_h
-    [kg/m^3], and ``hole_area_ratio`` beta [-] (all 0: v_d given).
+    [kg/m^3], and ``hole_area_ratio`` beta [-] (all 0: v_d given); ``ring_mass`` m_r = rho_r 2 pi R
+    h01 L [kg] (0: the massless ring).
     """
 
     damper_type: str
@@ -299,6 +301,7 @@ class FilmModel:
     hole_viscous: float = 0.0
     hole_orifice: float = 0.0
     hole_area_ratio: float = 0.0
+    ring_mass: float = 0.0
 
     @classmethod
     def from_parameters(cls, damper: DamperParameters) -> "FilmModel":
@@ -366,8 +369,9 @@ class FilmModel:
                                                d.hole_diameter, d.oil_density, d.discharge_coefficient)
             holes = dict(pressure_scale=3.0 * d.viscosity * d.length ** 2 / (4.0 * math.pi), hole_viscous=a_h,
                          hole_orifice=b_h, hole_area_ratio=beta)
+        mass = d.ring_density * 2.0 * math.pi * d.radius * d.ring_thickness * d.length
         return cls(**common, squeezed_clearance=c, series=True, state=STATE_FROM_RING, boss_stiffness=k_b,
-                   boss_height=h00, **holes)
+                   boss_height=h00, ring_mass=mass, **holes)
 
     @property
     def dynamic(self) -> bool:
@@ -385,6 +389,7 @@ class FilmModel:
         v[FP_STATE], v[FP_K_BOSS], v[FP_H00] = self.state, self.boss_stiffness, self.boss_height
         v[FP_P_MEAN], v[FP_HOLE_A] = self.pressure_scale, self.hole_viscous
         v[FP_HOLE_B], v[FP_HOLE_BETA] = self.hole_orifice, self.hole_area_ratio
+        v[FP_RING_MASS] = self.ring_mass
         return v
 
     @property

@@ -93,6 +93,7 @@ class DamperParameters:
     ring_state: str = _p("", choices=RING_STATE_CHOICES)
     boss_count: int = _p("-", 2, 1000, symbol="n_b", absent=12)
     ring_modulus: float = _p("Pa", 0.0, 1e13, symbol="E", lo_open=True, absent=2.1e11)
+    ring_density: float = _p("kg/m^3", 0.0, 1e5, symbol="rho_r", absent=0.0)
     seepage: str = _p("", choices=("given", "holes"), absent="given")
     hole_count: int = _p("-", 1, 100000, symbol="n_h", absent=12)
     hole_diameter: float = _p("m", 0.0, 0.1, symbol="d_h", lo_open=True, absent=1.0e-3)

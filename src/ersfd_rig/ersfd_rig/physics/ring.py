@@ -37,6 +37,25 @@ velocity-free forces in x, y), repeated with the other whirl sign of a film unti
 agree (at most four tries; D is positive definite, so B_in + B_out is invertible). The state
 grows by (x_r, y_r) only.
 
+Ring with mass (``damper.ring_density`` > 0)
+--------------------------------------------
+The ring of mass m_r = rho_r 2 pi R h01 L obeys ``m_r w' = F_in - F_out = r - B w`` (r = g_in -
+g_out + B_in v_j, B = B_in + B_out as above, affine in w for fixed whirl signs). Its time constant
+m_r / |B| (1 us for steel at Table 1) is far below the integrator's steps, so w is not an explicit
+state: it is carried from the last accepted step (w_n at t_n, state slots ``Y_WX, Y_WY, Y_TW``
+of :mod:`_integrator_kernels`) and every evaluation at time t takes the linearly implicit (backward)
+Euler step from there, ``m_r (w - w_n) / dt = r - B w`` with dt = t - t_n, i.e. ``(m_r I + dt B) w
+= m_r w_n + dt r`` (the same 2x2 solve). It is L-stable (the fast mode is damped at any dt); as
+m_r -> 0 it is the massless balance, and for m_r / |B| << dt it keeps the slow manifold's lag
+``w = w* - (m_r B^-1) dw*/dt`` to first order; the ring's position stays a Runge-Kutta state, and
+the scheme is first order: on a whirl at omega its lag estimate is a backward difference over
+the step, off by about ``omega h / 2`` of the lag ``omega tau`` (tau = m_r / |B|), i.e. ~1e-5 of
+the ring's orbit at Table 1 with a steel ring (tau ~ 1 us), where the inertia itself is below
+1e-4. Where tau is not small (tests/physics/test_ring_mass.py: thin oil, omega tau = 0.06) it
+resolves a 13 % transient effect to 1.1 % against Radau on the full ODE, and its steady orbit
+lies 0.8 % from the harmonic balance's (whose inertia term is exact). A run starts on the
+massless balance.
+
 Boss contacts
 -------------
 Unilateral elastic contacts, radial force ``k_b (e3 - c_in)`` while e3 > c_in (inner bosses on
@@ -66,8 +85,8 @@ import math
 from numba import njit
 
 from ersfd_rig.physics.oil_film import (FP_A, FP_C_IN, FP_C_OUT, FP_C_S, FP_EPS_MAX, FP_H00, FP_HOLE_A,
-                                        FP_HOLE_B, FP_HOLE_BETA, FP_K, FP_K_BOSS, FP_P_MEAN, FP_VD, film_rt,
-                                        mean_pressure)
+                                        FP_HOLE_B, FP_HOLE_BETA, FP_K, FP_K_BOSS, FP_P_MEAN, FP_RING_MASS, FP_VD,
+                                        film_rt, mean_pressure)
 from ersfd_rig.physics.ring_states import BOTH_BOSSES, contact_state
 from ersfd_rig.physics.seepage import hole_velocity
 
@@ -125,9 +144,11 @@ def _xy(ux, uy, fr0, ft0, drr, drt, dtr, dtt, s):
 
 
 @njit(cache=True, error_model="numpy")
-def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
+def ring_xy(fp, xd, yd, vxd, vyd, xr, yr, wx_n=0.0, wy_n=0.0, dt=math.nan):
     """The damper with the ring as its own body at journal (xd, yd) [m], (vxd, vyd) [m/s] and ring
-    centre (xr, yr) [m].
+    centre (xr, yr) [m]; a ring with mass (``FP_RING_MASS`` > 0) takes its velocity (wx_n, wy_n)
+    [m/s] of dt [s] ago and steps it by the linearly implicit Euler step of the module docstring
+    (dt NaN: no velocity carried yet, the massless balance).
 
     Returns (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, ring_rate, v_d): the force
     on the journal's left-hand side [N] (eq. 12) and its radial/tangential parts about the journal's
@@ -140,6 +161,9 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
     a, cin, cout, vd = fp[FP_A], fp[FP_C_IN], fp[FP_C_OUT], fp[FP_VD]
     em, k, kb, h00 = fp[FP_EPS_MAX], fp[FP_K], fp[FP_K_BOSS], fp[FP_H00]
     holes = fp[FP_HOLE_A] > 0.0
+    mass = fp[FP_RING_MASS]
+    inertia = mass > 0.0 and dt >= 0.0
+    dv = dt if inertia else 1.0   # the factor of the film forces in the (implicit) balance
     uix, uiy, e3 = _frame(xd - xr, yd - yr)
     uox, uoy, e2 = _frame(xr, yr)
     fi = _affine(a, cin + h00, e3, vd, em, k, cin, kb)
@@ -159,6 +183,9 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
         mxx, mxy, myx, myy = bixx + boxx, bixy + boxy, biyx + boyx, biyy + boyy
         rx = gix - gox + bixx * vxd + bixy * vyd
         ry = giy - goy + biyx * vxd + biyy * vyd
+        if inertia:   # (m I + dt B) w = m w_n + dt r
+            mxx, mxy, myx, myy = mass + dt * mxx, dt * mxy, dt * myx, mass + dt * myy
+            rx, ry = mass * wx_n + dt * rx, mass * wy_n + dt * ry
         det = mxx * myy - mxy * myx
         if det == 0.0:
             wx = wy = q = 0.0
@@ -167,7 +194,7 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr):
         wy = (mxx * ry - myx * rx) / det
         if holes:
             vix, viy, q, wx, wy = _with_holes(fp, uix, uiy, uox, uoy, si, so, hi, ho, mxx, mxy, myx, myy, det,
-                                              vxd, vyd, wx, wy)
+                                              vxd, vyd, wx, wy, dv)
         si_new = 1.0 if uix * (vyd - wy) - uiy * (vxd - wx) >= 0.0 else -1.0
         so_new = 1.0 if uox * wy - uoy * wx >= 0.0 else -1.0
         if si_new == si and so_new == so:
@@ -205,14 +232,15 @@ def _seepage_terms(fp, c, e):
 
 
 @njit(cache=True, error_model="numpy")
-def _with_holes(fp, uix, uiy, uox, uoy, si, so, hi, ho, mxx, mxy, myx, myy, det, vxd, vyd, w0x, w0y):
+def _with_holes(fp, uix, uiy, uox, uoy, si, so, hi, ho, mxx, mxy, myx, myy, det, vxd, vyd, w0x, w0y, dv):
     """The balance with the holes' seepage q = v_d,in = -v_d,out [m/s] (:mod:`seepage`):
-    ``(B_in + B_out) w = r0 + (V_in + V_out) q`` gives w = w0 + w1 q; the pressure difference
-    across the ring is then ``A0 + A1 q`` and the hole law fixes q. Returns (V_in,x, V_in,y, q, wx, wy)."""
+    ``(B_in + B_out) w = r0 + (V_in + V_out) q`` (with mass: the implicit step's matrix, and dv = dt
+    the factor of the forces) gives w = w0 + w1 q; the pressure difference across the ring is then
+    ``A0 + A1 q`` and the hole law fixes q. Returns (V_in,x, V_in,y, q, wx, wy)."""
     # film forces per unit v_d in x, y (the tangential part mirrors with the whirl sign)
     vix, viy = hi[0] * uix - si * hi[1] * uiy, hi[0] * uiy + si * hi[1] * uix
     vox, voy = ho[0] * uox - so * ho[1] * uoy, ho[0] * uoy + so * ho[1] * uox
-    sx, sy = vix + vox, viy + voy
+    sx, sy = dv * (vix + vox), dv * (viy + voy)
     w1x = (myy * sx - mxy * sy) / det
     w1y = (mxx * sy - myx * sx) / det
     # mean pressures per unit relative velocity, in x, y

@@ -30,7 +30,11 @@ a = |U - V|, b = |V| (k of each film as above). The two coupled complex equation
 balance ``k_in(a) (U - V) = k_out(b) V`` and the rotor's ``U = G_u - H k_in(a) (U - V)``. The
 balance gives ``V = U k_in / (k_in + k_out)``, so the journal sees the films in series,
 ``k_s = k_in k_out / (k_in + k_out)``, and, since |F_out(b)| grows
-monotonically with b, b is the one root of ``|F_out(b)| = |F_in(a)|`` (bisection). What remains is
+monotonically with b, b is the one root of ``|F_out(b)| = |F_in(a)|`` (bisection). A ring with
+mass (``damper.ring_density``) adds its inertia on the circular orbit, ``k_in (U - V) = (k_out -
+m_r w^2) V``: k_out is taken as ``k_out - m_r w^2`` (0.07 kg at Table 1: m_r w^2 ~ 1e3 N/m
+against k_out ~ 1e7 N/m, so the monotonicity holds); the stability is that of the massless
+ring's right-hand side (the ring's own fast mode, rate |B| / m_r, decays). What remains is
 one real equation in a, ``E(a) |1 + k_s H| = |G_u|`` with ``E = a |k_in + k_out| / |k_out|``,
 solved for every root as above (the boss rows' forces join each film's k); stability from the rotating-frame Jacobian of the integrator's own
 10-state right-hand side (rotor and ring centre). The boss rows are axisymmetric contacts, so the
@@ -579,6 +583,7 @@ class _RingCircular:
     omega: float
     gaps: tuple           # m, (c_in, c_out): where the boss rows begin to bear
     boss_stiffness: float
+    ring_inertia: float = 0.0   # N/m, m_r omega^2: the ring's inertia on its circular orbit
 
     @classmethod
     def of(cls, rotor: RotorModel, omega: float) -> "_RingCircular":
@@ -587,15 +592,17 @@ class _RingCircular:
         model = _film_model(rotor)
         inner, outer = ring_films(model)
         return cls(inner, outer, float(omega), (model.inner_clearance, model.outer_clearance),
-                   model.boss_stiffness)
+                   model.boss_stiffness, model.ring_mass * float(omega) ** 2)
 
     def _k(self, model, e):
         from ersfd_rig.physics import oil_film
         from ersfd_rig.physics.ring import boss_force
 
         f = oil_film.film_force(model, e, 0.0 * e, 0.0 * e, e * self.omega)
-        gap = self.gaps[0] if model is self.inner else self.gaps[1]
-        return (np.asarray(f.fx) + boss_force(e, gap, self.boss_stiffness) + 1j * np.asarray(f.fy)) / e
+        inner = model is self.inner
+        gap = self.gaps[0] if inner else self.gaps[1]
+        k = (np.asarray(f.fx) + boss_force(e, gap, self.boss_stiffness) + 1j * np.asarray(f.fy)) / e
+        return k if inner else k - self.ring_inertia
 
     @functools.cached_property
     def _outer_table(self):
@@ -667,8 +674,8 @@ def ring_rotating_rhs(rotor: RotorModel, omega: float) -> Callable:
 
     def rhs(s):
         qr, vr, rr = s[:4], s[4:8], s[8:10]
-        y = np.concatenate([qr, vr + omega * (_J4 @ qr), rr])
-        dy = np.zeros(kn.N_MAX)
+        y = np.concatenate([qr, vr + omega * (_J4 @ qr), rr, [0.0, 0.0, np.nan]])   # no carried ring velocity
+        dy = np.zeros(kn.N_ALLOC)
         kn.rhs(rp, fp, pr, 0, 0.0, y, dy)
         acc = dy[4:8] - 2 * omega * (_J4 @ vr) - omega ** 2 * (_J4 @ _J4 @ qr)
         return np.concatenate([vr, acc, dy[8:10] - omega * (J2 @ rr)])
@@ -740,8 +747,8 @@ class _KernelForce:
         from ersfd_rig.physics.integrator import rig_vector
 
         rp, _, film = rig_vector(rotor.params)
-        y = np.concatenate([x[:4], omega * (_J4 @ x[:4]), x[8:10]])
-        _, _, self.fx, self.fy, _, state, contact, *_ = kn.damper(rp, film.vector, y)
+        y = np.concatenate([x[:4], omega * (_J4 @ x[:4]), x[8:10], [0.0, 0.0, np.nan]])
+        _, _, self.fx, self.fy, _, state, contact, *_ = kn.damper(rp, film.vector, 0.0, y)
         self.state, self.contact = int(state), bool(contact)
 
 
