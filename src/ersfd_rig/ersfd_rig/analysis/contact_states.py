@@ -56,3 +56,14 @@ def state_sequence(states: np.ndarray, speeds: np.ndarray, bins: int = DEFAULT_B
         fractions[code] = np.bincount(index[states == code], minlength=bins)
     fractions = np.divide(fractions, counts, out=np.zeros_like(fractions), where=counts > 0)
     return StateSequence(edges, fractions, counts)
+
+
+def history_state_sequence(history, bins: int = DEFAULT_BINS) -> StateSequence:
+    """:func:`state_sequence` of a session's history (``forces``: ForceSample s; ``waveforms()``:
+    the probe blocks' times and speeds, which place each sample at its speed)."""
+    forces = history.forces
+    states = np.array([f.contact_state for f in forces], dtype=int)
+    times = np.array([f.t for f in forces], dtype=float)
+    t, w, _ = history.waveforms()
+    speeds = sample_speeds(times, t, w) if t.size else np.zeros(times.size)
+    return state_sequence(states, speeds, bins)

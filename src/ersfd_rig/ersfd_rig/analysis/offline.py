@@ -198,10 +198,9 @@ class OfflineAnalysis:
 
     def state_sequence(self):
         """The ring's contact-state fractions against speed (:mod:`contact_states`)."""
-        from ersfd_rig.analysis.contact_states import state_sequence
+        from ersfd_rig.analysis.contact_states import history_state_sequence
 
-        states = np.array([f.contact_state for f in self.session.history.forces], dtype=int)
-        return state_sequence(states, self.force_speeds())
+        return history_state_sequence(self.session.history)
 
     @property
     def squeezed_clearance(self) -> float:

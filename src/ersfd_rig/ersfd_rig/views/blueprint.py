@@ -3,8 +3,10 @@
 Tab "Speed" (timeline ``speed_rpm``): per channel the Bode plot (1X amplitude and phase lag vs
 speed, measured run-up / run-down and theory, critical speeds marked) and its polar plot; per
 probe pair the unfiltered and 1X orbits and the current full spectrum of the cascade.
+The ring's contact-state fractions against speed sit under the orbits.
 Tab "Time" (timeline ``sim_time``): speed, probe waveforms, bearing forces, eccentricity ratio,
-ring contact state and rub events, and the event log.
+ring contact state and rub events beside the journal's and the ring centre's orbits, and the
+event log.
 The time panel opens on ``speed_rpm``; the 2D plots show everything logged up to the cursor.
 """
 from __future__ import annotations
@@ -45,7 +47,8 @@ def run_up_blueprint(channel_names: Sequence[str], pair_names: Sequence[str]) ->
             rrb.BarChartView(origin=paths.spectrum(pair), name=f"{pair} full spectrum [um] vs Hz"),
             *(rrb.TensorView(origin=f"{paths.cascade(pair)}/{d}", name=f"{pair} cascade {d} (speed x frequency)")
               for d in DIRECTIONS)))
-    speed_tab = rrb.Horizontal(rrb.Grid(*bode, name="Bode and polar"), rrb.Vertical(*pairs, name="Orbits"),
+    ring_states = rrb.TimeSeriesView(origin=paths.RING_STATES, name="Ring contact state: fraction of time vs speed")
+    speed_tab = rrb.Horizontal(rrb.Grid(*bode, name="Bode and polar"), rrb.Vertical(*pairs, ring_states, name="Orbits"),
                                column_shares=[3, 1], name="Speed")
     time_tab = rrb.Vertical(
         rrb.TimeSeriesView(origin=paths.SPEED, name="Shaft speed [rpm]"),
@@ -53,7 +56,8 @@ def run_up_blueprint(channel_names: Sequence[str], pair_names: Sequence[str]) ->
         rrb.Horizontal(rrb.TimeSeriesView(origin=paths.SUPPORT_FORCES, name="Support forces [N]"),
                        rrb.TimeSeriesView(origin=paths.FILM_FORCES, name="Film forces F_r, F_t [N]")),
         rrb.Horizontal(rrb.TimeSeriesView(origin=paths.ECCENTRICITY, name="Eccentricity ratio e/c_s [-]"),
-                       rrb.TimeSeriesView(origin=paths.CONTACT, name="Ring contact state / rub")),
+                       rrb.TimeSeriesView(origin=paths.CONTACT, name="Ring contact state / rub"),
+                       rrb.Spatial2DView(origin=paths.RING_ORBIT, name="Journal and ring centre orbits [um]")),
         rrb.TextLogView(origin=paths.EVENTS, name="Events"),
         name="Time")
     return rrb.Blueprint(rrb.Tabs(speed_tab, time_tab), rrb.TimePanel(timeline=SPEED_TIMELINE),

@@ -13,6 +13,8 @@ FILM_FORCES = "/time/forces/film"
 ECCENTRICITY = "/time/damper/eccentricity_ratio"
 CONTACT = "/time/damper/contact"
 EVENTS = "/events"
+RING_ORBIT = "/ring/orbit"      # the journal's and the ring centre's last revolution (um), on sim_time
+RING_STATES = "/ring/states"    # fraction of time per contact state against speed (speed_rpm)
 
 
 def _part(name: str) -> str:

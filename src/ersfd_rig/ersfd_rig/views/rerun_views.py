@@ -14,7 +14,10 @@ session calls it as data arrive, so the same code serves the analysis node (bloc
   speed timeline, and at the end the whole cascade (speed x frequency) as a tensor whose axis
   names give their rpm and Hz spans (:func:`cascade_axes`);
 - probe waveforms, shaft speed, support and film forces, eccentricity ratio, ring contact state
-  and rub events against time.
+  and rub events against time;
+- the elastic ring: its centre's orbit beside the journal's (damper station, um; the last
+  revolution of each batch, when the ring moves: ``damper.ring_state = dynamic``) and, at the
+  end, the fraction of time in each contact state against speed (:mod:`~ersfd_rig.analysis.contact_states`).
 
 Timelines: ``sim_time`` (simulated time, s) and ``speed_rpm`` (integer rpm, the x axis of the
 Bode plots). Rerun's 2D views draw +y downwards, so 2D points are logged as (x, -y): +y up on screen.
@@ -39,8 +42,9 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
+from ersfd_rig.analysis.contact_states import history_state_sequence
 from ersfd_rig.analysis.curve_features import rad_s_to_rpm
-from ersfd_rig.analysis.samples import contact_state_label
+from ersfd_rig.analysis.samples import CONTACT_STATE_NAMES, contact_state_label
 from ersfd_rig.analysis.session import DIRECTIONS
 
 from . import paths
@@ -270,6 +274,34 @@ class RunUpViews:
             f"{paths.CONTACT}/rub": [1.0 if f.rub else 0.0 for f in samples]})
         for entity, values in series.items():
             self.rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
+        self._log_ring_orbit(samples)
+
+    def _log_ring_orbit(self, samples) -> None:
+        """The journal's and the ring centre's path over the batch's last revolution (by the last
+        sample's whirl rate), when the ring centre moved."""
+        if not any(f.ring_x != 0.0 or f.ring_y != 0.0 for f in samples):
+            return
+        last = samples[-1]
+        period = 2.0 * np.pi / abs(last.whirl_rate) if last.whirl_rate != 0.0 else np.inf
+        recent = [f for f in samples if f.t >= last.t - period] or samples
+        self.rec.set_time(TIME_TIMELINE, duration=last.t)
+        for name, xy, color in (("journal", [(f.damper_x, f.damper_y) for f in recent], (31, 119, 180)),
+                                ("ring", [(f.ring_x, f.ring_y) for f in recent], (214, 39, 40))):
+            xy = np.asarray(xy, float)
+            self.rec.log(f"{paths.RING_ORBIT}/{name}", rr.LineStrips2D([_flip(xy[:, 0], xy[:, 1])], colors=[color],
+                                                                      radii=0.05, labels=[name]))
+
+    def _log_ring_states(self, session) -> None:
+        """Fraction of time per contact state against speed, one series per state (bins with samples)."""
+        if not session.history.forces:
+            return
+        seq = history_state_sequence(session.history)
+        filled = seq.counts > 0
+        index = [rr.TimeColumn(SPEED_TIMELINE, sequence=speed_index(seq.centres[filled]))]
+        for code, name in enumerate(CONTACT_STATE_NAMES):
+            entity = f"{paths.RING_STATES}/{name.replace(' ', '_')}"
+            self.rec.log(entity, rr.SeriesLines(names=seq.labels[code]), static=True)
+            self.rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=seq.fractions[code, filled]))
 
     def orbit(self, session, snap) -> None:
         """An orbit snapshot: unfiltered and 1X orbits with their keyphasor dots."""
@@ -335,6 +367,7 @@ class RunUpViews:
         for pair in session.pairs:
             for direction in DIRECTIONS:
                 self._log_cascade(session, pair.name, direction)
+        self._log_ring_states(session)
         rec.flush()
 
     def _log_cascade(self, session, pair: str, direction: str) -> None:
