@@ -107,6 +107,19 @@ def _verdict_trend(doc, expect: str, what: str) -> str:
     return f"**does not hold**: the peak is {t} in {what} (the paper: {expect})."
 
 
+def _verdict_fig5d(doc) -> str:
+    """The paper's claim on its clearance-change model (group ""), then the dynamic ring's trend."""
+    from ersfd_rig.campaign.studies import FIG5D_DYNAMIC
+
+    paper = dict(doc, variants=[v for v in doc["variants"] if v["group"] != FIG5D_DYNAMIC])
+    text = _verdict_trend(paper, "increasing", "c")
+    ring = [(v["value"], _peak(v)) for v in _ok(doc) if v["group"] == FIG5D_DYNAMIC]
+    if ring:
+        text += (f" With the dynamic ring (c > h00) the peak is {trend(ring)} in c: "
+                 + ", ".join(f"{_fmt(p)} um at c = {_fmt(c)}" for c, p in sorted(ring)) + ".")
+    return text
+
+
 def _verdict_fig5a(doc) -> str:
     text = _verdict_trend(doc, "decreasing", "B")
     pk = {round(v["value"], 6): _peak(v) for v in _ok(doc)}
@@ -186,7 +199,7 @@ VERDICTS = {
     "fig5a": _verdict_fig5a,
     "fig5b": lambda d: _verdict_trend(d, "increasing", "U"),
     "fig5c": _verdict_fig5c,
-    "fig5d": lambda d: _verdict_trend(d, "increasing", "c"),
+    "fig5d": _verdict_fig5d,
     "fig5e": _verdict_fig5e,
     "fig6a": _verdict_fig6a,
     "fig6b": _verdict_fig6b,

@@ -23,6 +23,7 @@ import numpy as np
 from ersfd_rig.physics.parameters import ParameterError, RigParameters
 
 DEFAULT_OMEGA_1_RANGE = (0.8, 1.2)
+FIG5D_DYNAMIC = "dynamic ring"   # fig5d's group of dynamic-ring variants (the paper's model: group "")
 MAX_VARIANTS = 100_000
 
 
@@ -163,14 +164,20 @@ def _fig5c(base: RigParameters) -> Study:
 
 def _fig5d(base: RigParameters) -> Study:
     cs = (3.5e-4, 3.0e-4, 2.5e-4, 2.0e-4, 1.5e-4, 1.0e-4, 0.5e-4, 0.35e-4)
+    h00 = base.damper.boss_height
     variants = tuple(Variant(f"c = {c:.3g} m", {"damper.clearance": c, "damper.ring_state": "auto"}, value=c)
                      for c in cs)
+    variants += tuple(Variant(f"dynamic ring: c = {c:.3g} m", {"damper.clearance": c, "damper.ring_state": "dynamic"},
+                              group=FIG5D_DYNAMIC, value=c) for c in cs if c > h00)
     return Study(
         name="fig5d", figure="Figure 5(d)", title="clearance c: the ring from suspension to boss contact",
         claim="with smaller oil film clearance the amplitude gradually decreases (the film force suppresses vibration)",
         variants=variants, varied="damper.clearance", omega_1_range=(0.8, 1.2),
         choices=("c = 3.5e-4 .. 0.35e-4 m as in the legend, h00 = 0.5e-4 m; ring_state auto: the inner "
                  "film c - h00 and outer film h00 in series, the clamped ring once c <= h00 (oil_film)",
+                 "next to it the dynamic ring (ring_state dynamic: the massless ring between its two films "
+                 "with elastic boss contacts, physics/ring.py) for every c > h00 (with c <= h00 it has no "
+                 "film of its own on one side)",
                  "delta = 3.5e-3 kg m held, so U = delta/(m c) grows as c shrinks"))
 
 

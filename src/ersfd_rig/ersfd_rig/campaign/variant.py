@@ -105,6 +105,12 @@ def _speeds(spec: VariantSpec, w1: float) -> np.ndarray:
     return np.linspace(lo * w1, hi * w1, spec.points)
 
 
+def _dynamic_ring(params) -> bool:
+    from ersfd_rig.physics.oil_film import FilmModel
+
+    return FilmModel.from_parameters(params.damper).dynamic
+
+
 def steady_state_result(params, spec: VariantSpec) -> dict:
     """The harmonic-balance part of a variant's result (see the module docstring)."""
     from ersfd_rig.physics import linear, steady_state
@@ -112,7 +118,7 @@ def steady_state_result(params, spec: VariantSpec) -> dict:
 
     rotor = RotorModel.from_parameters(params)
     fig = linear.linear_figures(rotor)
-    film = steady_state.default_film(rotor)
+    film = None if _dynamic_ring(params) else steady_state.default_film(rotor)   # None: the ring's own balance
     speeds = _speeds(spec, fig.w1)
     curve = steady_state.harmonic_balance_curve(rotor, speeds, film)
     wj, aj = refine_peak(rotor, curve, film, lambda o: o.e)

@@ -24,6 +24,8 @@ def study_figure(path, title: str, curves: list, *, ylabel: str = "journal ampli
         title = f"{title} ({MAX_CURVES} of {len(curves)} variants shown)"
     fig, ax = plt.subplots(figsize=(7.0, 4.6), dpi=120)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    if len(shown) > len(colors):   # more curves than the cycle: 20 distinct colours before any repeats
+        colors = [plt.cm.tab20(k) for k in range(20)]
     for n, c in enumerate(shown):
         color = colors[n % len(colors)]
         hb = c.get("hb")
