@@ -20,6 +20,8 @@ linearised orbit, with 10 kHz output:
    over the states of a reduced run-up, the ring placed at its linear share; target <= 3x) and
    the whole run-up (steps, wall time).
 
+``--ring`` runs part 4 alone (also with the ring's seepage holes and with a steel ring's mass).
+
 numba compile (or cache load) time is excluded from the ratios and printed. The machine may be
 shared: the load average is printed beside the figures, each timing is the best of a few, and
 the batch lines give the CPU time too (wall-clock factors drop under load, the side-by-side
@@ -48,6 +50,7 @@ DURATION = (W_END - W_START) / ALPHA
 ACCURACY = 1e-4   # the 1X accuracy asked: max |1X - reference 1X| / reference peak
 LADDER = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10)
 FS = 10000
+RTOL = ig.DEFAULT_RTOL   # part 4 runs at the rig's own tolerance (the simulator node's)
 PARAMS = load_parameters()
 
 
@@ -95,8 +98,8 @@ def scipy_run(method, rtol, fs, duration):
 
 @njit(cache=True)
 def _rhs_loop(rp, fp, pr, ys, repeat):
-    """``repeat`` passes of kn.rhs over the states ys (n, N_MAX); returns a checksum."""
-    dy = np.zeros(kn.N_MAX)
+    """``repeat`` passes of kn.rhs over the states ys (n, N_ALLOC); returns a checksum."""
+    dy = np.zeros(kn.N_ALLOC)
     s = 0.0
     for _ in range(repeat):
         for i in range(ys.shape[0]):
@@ -108,22 +111,28 @@ def _rhs_loop(rp, fp, pr, ys, repeat):
 def ring_cost():
     """Right-hand side cost and run-up of the dynamic ring against the reduced film, side by side."""
     dynamic = PARAMS.replace(**{"damper.ring_state": "dynamic"})
+    variants = (("reduced", PARAMS), ("dynamic", dynamic),
+                ("dynamic, seepage holes", dynamic.replace(**{"damper.seepage": "holes"})),
+                ("dynamic, steel ring with mass", dynamic.replace(**{"damper.ring_density": 7850.0})))
     c, _ = rig_run(RTOL, 2000)
     per_call = {}
-    for name, params in (("reduced", PARAMS), ("dynamic", dynamic)):
+    for name, params in variants:
         rp, _, film = ig.rig_vector(params)
         fp = film.vector
         pr = ig._Profile.make(0.0, W1, 0.0, W1, 0.0)
-        ys = np.zeros((c.t.size, kn.N_MAX))
+        ys = np.zeros((c.t.size, kn.N_ALLOC))
         ys[:, :4], ys[:, 4:8] = c.q, c.q_dot
+        ys[:, kn.Y_TW] = -1e-4   # a ring with mass: its velocity carried from one step (0.1 ms) back
         if film.dynamic:
             ys[:, 8:10] = ig.ring_split(film) * ig.station_displacement(c.q, PARAMS.rotor.l2)
         _rhs_loop(rp, fp, pr, ys[:2], 1)
         best = min(_timed(_rhs_loop, rp, fp, pr, ys, 20) for _ in range(5))
         per_call[name] = best / (20 * ys.shape[0])
-    print(f"\nright-hand side per call, over the {c.t.size} states of the reduced run-up: reduced "
-          f"{per_call['reduced'] * 1e9:.0f} ns, dynamic ring {per_call['dynamic'] * 1e9:.0f} ns "
-          f"= {per_call['dynamic'] / per_call['reduced']:.2f}x (target <= 3x)")
+    print(f"\nright-hand side per call, over the {c.t.size} states of the reduced run-up "
+          f"(load average {os.getloadavg()[0]:.2f}):")
+    for name, _ in variants:
+        print(f"  {name:30s} {per_call[name] * 1e9:5.0f} ns = {per_call[name] / per_call['reduced']:.2f}x reduced"
+              + (" (target <= 3x)" if name == "dynamic" else ""))
     for name, params in (("reduced", PARAMS), ("dynamic", dynamic)):
         best = None
         for _ in range(3):
@@ -231,4 +240,7 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if "--ring" in sys.argv[1:]:   # only part 4: the dynamic ring against the reduced film
+        ring_cost()
+    else:
+        main()

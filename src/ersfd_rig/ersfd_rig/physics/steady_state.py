@@ -43,7 +43,8 @@ holes (``damper.seepage = holes``, :mod:`seepage`) the films' forces depend on b
 through the holes' flow, so the orbits are the roots without seepage (v_d = 0), each followed by
 Newton's method (scipy hybr) to the fixed point of that same right-hand side, holes included: the
 holes' flow is small on a massless ring (the pressures on its two faces nearly balance), so the
-roots move a little and none is born or lost; a root that does not converge is left out.
+roots move a little and none is born or lost; a root that does not converge is left out (the
+right-hand side is the massless ring's, so with holes a ring's inertia is left out).
 
 Clearances: ``clearance`` is always ``damper.clearance`` (the paper's c); ``eps = e / c_s`` with
 c_s the clearance the journal's film squeezes in the ring state (:func:`squeezed_clearance`,
