@@ -26,10 +26,13 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from ersfd_rig.campaign.studies import Study
-from ersfd_rig.campaign.variant import DEFAULT_RAMP_RATE, SEARCH_POINTS, SearchSpec, VariantSpec, compute_batch, compute_search
+from distributed.diagnostics.plugin import WorkerPlugin
 
-CACHE_VERSION = 2          # bump when a change alters results, so old cache files are not reused
+from ersfd_rig.campaign.studies import Study
+from ersfd_rig.campaign.variant import (DEFAULT_RAMP_RATE, SEARCH_POINTS, SearchSpec, VariantSpec, combine, compute_runups,
+                                        compute_search, compute_steady)
+
+CACHE_VERSION = 3          # bump when a change alters results, so old cache files are not reused
 MAX_BATCH = 64
 CONNECT_TIMEOUT = 3.0      # s to reach a scheduler (the issue: a clear error within 10 s)
 
@@ -127,6 +130,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
             raise ClusterError(f"the Dask scheduler at {scheduler} does not answer within "
                                f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__})") from None
         try:
+            client.register_plugin(WarmUp(), name=WarmUp.name)
             yield client
         finally:
             client.close()
@@ -134,21 +138,42 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
     with local_cluster(workers) as cluster:
         client = Client(cluster)
         try:
+            client.register_plugin(WarmUp(), name=WarmUp.name)
             yield client
         finally:
             client.close()
 
 
+class WarmUp(WorkerPlugin):
+    """A Dask worker plugin: each worker loads (or compiles, once) the numba kernels a variant
+    uses when it joins (:func:`ersfd_rig.campaign.variant.warm_up`, off the worker's event loop),
+    so no task pays for them. Idempotent: a cluster that has it keeps it."""
+
+    name = "ersfd-rig-warm-up"
+    idempotent = True
+
+    async def setup(self, worker):
+        import asyncio
+
+        from ersfd_rig.campaign.variant import warm_up
+
+        await asyncio.get_running_loop().run_in_executor(None, warm_up)
+
+
 @contextlib.contextmanager
 def local_cluster(workers: int | None = None):
     """A ``distributed.LocalCluster`` of ``workers`` processes (default: one per core), one thread
-    each, numba and OpenMP pinned to one thread per worker, scheduler on 127.0.0.1 only."""
+    each, numba, OpenMP and OpenBLAS pinned to one thread per worker, scheduler on 127.0.0.1 only."""
     from distributed import LocalCluster
 
+    import dask
+
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR,
-                           env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
+    # no statistical profiler in the workers: its 100 Hz stack sampling takes the GIL from the tasks
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None, silence_logs=logging.ERROR,
+                               env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
     try:
         yield cluster
     finally:
@@ -214,28 +239,44 @@ def _with_key(result: dict, spec) -> dict:
 
 
 def _compute(client, pending, searches, n_workers, cache, done, progress) -> None:
+    """Submit the harmonic-balance batches, the searches, then the run-up batches (smaller tasks
+    last, so the workers finish together), and merge each variant's parts as they arrive."""
     from distributed import as_completed
 
     size = batch_size(len(pending), n_workers)
-    batches = [pending[i:i + size] for i in range(0, len(pending), size)]
+    timed = [s for s in pending if s.time_domain]
     owner = {}
-    for batch in batches:
-        owner[client.submit(compute_batch, batch, pure=False)] = batch
+    for i in range(0, len(pending), size):
+        owner[client.submit(compute_steady, pending[i:i + size], pure=False)] = ("steady", pending[i:i + size])
     for s in searches:
-        owner[client.submit(compute_search, s, pure=False)] = [s]
+        owner[client.submit(compute_search, s, pure=False)] = ("search", [s])
+    size = batch_size(len(timed), n_workers)
+    for i in range(0, len(timed), size):
+        owner[client.submit(compute_runups, timed[i:i + size], pure=False)] = ("runup", timed[i:i + size])
+    parts = {s.key: {} for s in pending}
     for future in as_completed(list(owner)):
-        items = owner.pop(future)
+        kind, items = owner.pop(future)
         try:
-            out = future.result()
-            results = out if isinstance(out, list) else [out]
+            results = future.result()
+            results = results if isinstance(results, list) else [results]
         except Exception as exc:  # the task itself failed (worker lost, import error): report, go on
             reason = f"task failed: {type(exc).__name__}: {exc}"
             results = [dict(s.describe() if isinstance(s, VariantSpec) else dict(key=s.key, mapping=s.mapping),
                             status="failed", reason=reason) for s in items]
         for spec, result in zip(items, results):
-            done[spec.key] = result
-            if result.get("status") == "ok":
-                cache.put(spec.key, result)
-            if progress is not None:
-                progress.update(1)
+            if kind != "search":
+                parts[spec.key][kind] = result
+                got = parts[spec.key]
+                if "steady" not in got or (spec.time_domain and "runup" not in got):
+                    continue
+                result = combine(spec, got["steady"], got.get("runup"))
+            _finish(spec, result, cache, done, progress)
         future.release()
+
+
+def _finish(spec, result, cache, done, progress) -> None:
+    done[spec.key] = result
+    if result.get("status") == "ok":
+        cache.put(spec.key, result)
+    if progress is not None:
+        progress.update(1)

@@ -11,7 +11,8 @@ For every variant (a :class:`VariantSpec`):
 - **run-up** (unless ``time_domain`` is off): the same speed range ramped at
   ``alpha = ramp_rate w1^2`` [rad/s^2] (the dimensionless rate ``alpha / w1^2`` is held across
   variants; the default 6.62e-5 is 1 rad/s^2 at Table 1's w1), all the batch's rigs integrated
-  together by :class:`ersfd_rig.physics.integrator.BatchSimulation` (rtol 1e-6) from the
+  together by :class:`ersfd_rig.physics.integrator.BatchSimulation` (rtol :data:`RUNUP_RTOL`,
+  sampled at :data:`SAMPLES_PER_REVOLUTION` per revolution of the top speed) from the
   linearised orbit at the start speed, and order-tracked per rig with the rig's own 1X tracker
   (:class:`ersfd_rig.analysis.order_tracking.OrderTracker`); the 1X amplitude is the semi-major
   axis of the 1X orbit (:func:`ersfd_rig.analysis.orbit.forward_backward`).
@@ -31,12 +32,14 @@ import scipy.optimize
 
 UM = 1e6
 DEFAULT_RAMP_RATE = 1.0 / 122.914 ** 2     # alpha / w1^2 [-]: 1 rad/s^2 at Table 1's w1
-CHUNK_SECONDS = 1.0
-MIN_SAMPLE_RATE = 1000.0                   # Hz
-SAMPLES_PER_REVOLUTION = 40
+CHUNK_SECONDS = 4.0                        # s of run-up per integrator call (fewer Python round trips)
 SEARCH_POINTS = 41                         # speeds per curve inside the fig. 4 zeta1 search
-RUNUP_RTOL = 1e-6                          # integrator tolerance of the run-ups: its 1X error is ~1e-5
-                                           # (bench/bench_integrator.py), far below the 2 % asked
+# The run-ups' numerics, the loosest that keep every paper-study variant's run-up peak (journal and
+# disk) within 1e-3 relative of a tight reference (rtol 1e-9, 80 samples per revolution; worst
+# 8e-4, tests/campaign/test_runup_accuracy.py): the step is mostly bound by stability (the rotor's
+# ~930 rad/s mode), not by rtol; the 1X tracker's trapezoid over the revolution sets the rest.
+RUNUP_RTOL = 1e-4                          # integrator tolerance (1e-3 misses the smallest unbalances by 1 %)
+SAMPLES_PER_REVOLUTION = 20                # at the highest speed of the batch, fed to the 1X tracker
 
 
 @dataclass(frozen=True)
@@ -162,31 +165,35 @@ class _Ramp:
         return (self.w_hi - self.w_lo) / self.alpha
 
 
-def _track(ramps: list, chunks_fn) -> dict:
-    """Run the ramps together and order-track each; returns index -> per-revolution arrays."""
+def sample_rate(ramps: list, samples_per_revolution: float) -> float:
+    """The batch's common sample rate [Hz]: ``samples_per_revolution`` at its highest speed,
+    rounded up to 10 Hz."""
+    fs = samples_per_revolution * max(r.w_hi for r in ramps) / (2 * math.pi)
+    return 10.0 * math.ceil(fs / 10.0)
+
+
+def _track(ramps: list, rtol: float, samples_per_revolution: float, chunk_seconds: float) -> tuple[dict, float]:
+    """Run the ramps together and order-track each; returns (index -> per-revolution arrays, fs)."""
     from ersfd_rig.analysis.orbit import forward_backward
     from ersfd_rig.analysis.order_tracking import OrderTracker
     from ersfd_rig.physics.integrator import BatchSimulation
 
-    sim = BatchSimulation([r.params for r in ramps], start="orbit", omega0=[r.w_lo for r in ramps],
-                          rtol=RUNUP_RTOL)
-    fs = max(MIN_SAMPLE_RATE, SAMPLES_PER_REVOLUTION * max(r.w_hi for r in ramps) / (2 * math.pi))
-    fs = 100.0 * math.ceil(fs / 100.0)
+    sim = BatchSimulation([r.params for r in ramps], start="orbit", omega0=[r.w_lo for r in ramps], rtol=rtol)
+    fs = sample_rate(ramps, samples_per_revolution)
     trackers = [OrderTracker(4, orders=(1,)) for _ in ramps]
     revs = [[] for _ in ramps]
     t_end = max(r.duration for r in ramps)
     while sim.time < t_end - 0.5 / fs:
-        step = min(CHUNK_SECONDS, t_end - sim.time)
+        step = min(chunk_seconds, t_end - sim.time)
         chunk = sim.advance(step, [r.w_hi for r in ramps], [r.alpha for r in ramps], fs,
                             stations=("damper", "disk"))
         for j, r in enumerate(ramps):
-            keep = chunk.t <= r.duration + 0.5 / fs
-            if not keep.any():
+            n = int(np.searchsorted(chunk.t, r.duration + 0.5 / fs, side="right"))   # the rig's ramp only
+            if n == 0:
                 continue
-            st = chunk.stations[j][keep]   # (n, 2 stations, 2)
-            channels = np.ascontiguousarray(st.reshape(st.shape[0], 4).T)
-            res = trackers[j].update(np.ascontiguousarray(chunk.t[keep]), np.ascontiguousarray(chunk.phi[j][keep]),
-                                     np.ascontiguousarray(chunk.omega[j][keep]), channels)
+            channels = np.ascontiguousarray(chunk.stations[j, :n].reshape(n, 4).T)
+            res = trackers[j].update(chunk.t[:n], np.ascontiguousarray(chunk.phi[j, :n]),
+                                     np.ascontiguousarray(chunk.omega[j, :n]), channels)
             if len(res):
                 v = res.vectors[:, :, 0]
                 jr = forward_backward(v[:, 0], v[:, 1]).semi_major
@@ -198,18 +205,21 @@ def _track(ramps: list, chunks_fn) -> dict:
     return out, fs
 
 
-def run_ups(items: list) -> tuple[dict, dict, float]:
+def run_ups(items: list, rtol: float = RUNUP_RTOL, samples_per_revolution: float = SAMPLES_PER_REVOLUTION,
+            chunk_seconds: float = CHUNK_SECONDS) -> tuple[dict, dict, float]:
     """Batched run-ups of ``items`` [(index, params, w_lo, w_hi, alpha, w1)]: (index -> revolutions
     array (t, omega, Omega_1, journal, disk [m])), (index -> failure reason), sample rate [Hz].
-    A rig whose integration diverges is dropped with its reason and the rest run again."""
+    ``rtol``: the integrator's tolerance; ``samples_per_revolution`` at the highest speed, fed to
+    the tracker; ``chunk_seconds`` [s] per integrator call. A rig whose integration diverges is
+    dropped with its reason and the rest run again."""
     from ersfd_rig.physics.integrator import DivergenceError
 
     ramps = [_Ramp(*it) for it in items]
     failed = {}
-    fs = MIN_SAMPLE_RATE
+    fs = 0.0
     while ramps:
         try:
-            out, fs = _track(ramps, None)
+            out, fs = _track(ramps, rtol, samples_per_revolution, chunk_seconds)
             return out, failed, fs
         except DivergenceError as exc:
             bad = ramps[exc.rig if exc.rig is not None else 0]
@@ -220,42 +230,87 @@ def run_ups(items: list) -> tuple[dict, dict, float]:
 
 # --- a batch ---------------------------------------------------------------------------------
 
-def _fail(spec: VariantSpec, reason: str, started: float) -> dict:
-    return dict(spec.describe(), status="failed", reason=reason, seconds=time.perf_counter() - started)
+def _fail(spec: VariantSpec, reason: str, seconds: float) -> dict:
+    return dict(spec.describe(), status="failed", reason=reason, seconds=seconds)
 
 
-def compute_batch(specs: list) -> list:
-    """Results of a batch of :class:`VariantSpec` (one dict per spec, in order)."""
+def _params(spec: VariantSpec):
     from ersfd_rig.physics.parameters import load_parameters
 
-    started = time.perf_counter()
-    results, params = {}, {}
-    for i, spec in enumerate(specs):
+    return load_parameters(spec.base, spec.overrides)
+
+
+_FAILURES = (ValueError, ArithmeticError, np.linalg.LinAlgError)
+
+
+def compute_steady(specs: list) -> list:
+    """The harmonic-balance part of each :class:`VariantSpec` of a batch (one dict per spec, in
+    order): the variant's result without its run-up."""
+    results = []
+    for spec in specs:
         t0 = time.perf_counter()
         try:
-            params[i] = load_parameters(spec.base, spec.overrides)
-            results[i] = dict(spec.describe(), status="ok", **steady_state_result(params[i], spec))
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
-            results[i] = _fail(spec, f"{type(exc).__name__}: {exc}", t0)
-            params.pop(i, None)
+            res = dict(spec.describe(), status="ok", **steady_state_result(_params(spec), spec))
+        except _FAILURES as exc:
+            res = _fail(spec, f"{type(exc).__name__}: {exc}", 0.0)
+        res["seconds"] = time.perf_counter() - t0
+        results.append(res)
+    return results
+
+
+def compute_runups(specs: list) -> list:
+    """The run-ups of a batch of :class:`VariantSpec`, integrated together (one dict per spec, in
+    order): ``status``, and if ok the revolutions array ``revolutions`` (t, omega, Omega_1,
+    journal, disk [m]), ``sample_rate`` [Hz], ``ramp`` (w_lo, w_hi, alpha, w1); or the ``reason``."""
+    from ersfd_rig.physics import linear
+    from ersfd_rig.physics.rotor import RotorModel
+
+    t0 = time.perf_counter()
+    results, todo = {}, []
+    for i, spec in enumerate(specs):
+        try:
+            params = _params(spec)
+            w1 = linear.first_critical_speed(RotorModel.from_parameters(params))
+        except _FAILURES as exc:
+            results[i] = dict(status="failed", reason=f"{type(exc).__name__}: {exc}")
             continue
-        results[i]["seconds"] = time.perf_counter() - t0
-    todo = [(i, params[i], *_ramp_of(specs[i], results[i])) for i in params if specs[i].time_domain]
-    if todo:
-        t0 = time.perf_counter()
-        revs, failed, fs = run_ups(todo)
-        share = (time.perf_counter() - t0) / len(todo)
-        for i, reason in failed.items():
-            results[i] = _fail(specs[i], reason, started)
-        for i, arr in revs.items():
-            results[i]["runup"] = _runup_summary(results[i], arr, fs, *_ramp_of(specs[i], results[i]))
-            results[i]["runup_rows"] = (arr * np.array([1, 1, 1, UM, UM])).tolist()
-            results[i]["seconds"] += share
+        todo.append((i, params, *ramp_of(spec, w1)))
+    revs, failed, fs = run_ups(todo) if todo else ({}, {}, 0.0)
+    share = (time.perf_counter() - t0) / max(1, len(todo))
+    for i, reason in failed.items():
+        results[i] = dict(status="failed", reason=reason, seconds=share)
+    for (i, _, *ramp) in todo:
+        if i in revs:
+            results[i] = dict(status="ok", revolutions=revs[i], sample_rate=fs, ramp=tuple(ramp), seconds=share)
     return [results[i] for i in range(len(specs))]
 
 
-def _ramp_of(spec: VariantSpec, result: dict) -> tuple:
-    w1 = result["linear"]["w1"]
+def combine(spec: VariantSpec, steady: dict, runup: dict | None) -> dict:
+    """A variant's result from its harmonic-balance part and its run-up part (None: no run-up):
+    failed with the first failure's reason, else the steady result with the run-up's summary,
+    rows [um] and the time spent."""
+    if steady.get("status") != "ok":
+        return steady
+    if runup is None:
+        return steady
+    seconds = steady["seconds"] + runup.get("seconds", 0.0)
+    if runup["status"] != "ok":
+        return _fail(spec, runup["reason"], seconds)
+    arr, fs, ramp = runup["revolutions"], runup["sample_rate"], runup["ramp"]
+    return dict(steady, runup=_runup_summary(steady, arr, fs, *ramp),
+                runup_rows=(arr * np.array([1, 1, 1, UM, UM])).tolist(), seconds=seconds)
+
+
+def compute_batch(specs: list) -> list:
+    """Results of a batch of :class:`VariantSpec` in one task (one dict per spec, in order)."""
+    steady = compute_steady(specs)
+    timed = [i for i, s in enumerate(specs) if s.time_domain and steady[i]["status"] == "ok"]
+    runups = dict(zip(timed, compute_runups([specs[i] for i in timed])))
+    return [combine(s, steady[i], runups.get(i)) for i, s in enumerate(specs)]
+
+
+def ramp_of(spec: VariantSpec, w1: float) -> tuple:
+    """(w_lo, w_hi [rad/s], alpha [rad/s^2], w1 [rad/s]) of a variant's run-up."""
     lo, hi = spec.omega_1_range
     return lo * w1, hi * w1, spec.ramp_rate * w1 * w1, w1
 
@@ -307,15 +362,23 @@ def compute_search(spec: SearchSpec) -> dict:
     """The zeta1 in ``bracket`` where the peak ratio equals ``target`` (brentq, xtol 1e-3 relative)."""
     t0 = time.perf_counter()
     base = dict(key=spec.key, mapping=spec.mapping, target=spec.target, bracket=list(spec.bracket))
+    seen = {}      # zeta1 -> evaluation: brentq evaluates the bracket ends again, solve them once
+
+    def evaluate(z):
+        if z not in seen:
+            seen[z] = peak_ratio(spec, z)
+        return seen[z]
+
     try:
-        lo, hi = (peak_ratio(spec, z) for z in spec.bracket)
+        lo, hi = (evaluate(z) for z in spec.bracket)
         evaluations = [lo, hi]
         if (lo["ratio"] - spec.target) * (hi["ratio"] - spec.target) > 0:
             return dict(base, status="ok", found=False, evaluations=evaluations, seconds=time.perf_counter() - t0)
 
         def f(z):
-            r = peak_ratio(spec, z)
-            evaluations.append(r)
+            r = evaluate(z)
+            if r not in evaluations:
+                evaluations.append(r)
             return r["ratio"] - spec.target
 
         z = scipy.optimize.brentq(f, spec.bracket[0], spec.bracket[1], rtol=1e-3, xtol=1e-6)
@@ -324,3 +387,17 @@ def compute_search(spec: SearchSpec) -> dict:
                     evaluations=sorted(evaluations, key=lambda r: r["zeta1"]), seconds=time.perf_counter() - t0)
     except (ValueError, ArithmeticError) as exc:
         return dict(base, status="failed", reason=f"{type(exc).__name__}: {exc}", seconds=time.perf_counter() - t0)
+
+
+def warm_up() -> float:
+    """Load (or compile, the first time on a machine) every numba kernel a variant uses, by a
+    3-speed harmonic-balance curve and a 0.1 s run-up of Table 1's rig; returns the seconds taken."""
+    from ersfd_rig.physics.parameters import load_parameters
+
+    t0 = time.perf_counter()
+    spec = VariantSpec("", "", "", "", None, {}, {}, 3, (0.9, 1.1), True, DEFAULT_RAMP_RATE)
+    params = load_parameters()
+    result = steady_state_result(params, spec)
+    w1 = result["linear"]["w1"]
+    run_ups([(0, params, w1, 1.01 * w1, 12.0 * w1, w1)])
+    return time.perf_counter() - t0
