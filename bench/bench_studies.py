@@ -6,9 +6,13 @@
    same curve through a generic film callable (no kernel fast path): target < 0.5 s.
 2. The batched run-up of a 64-variant family (fig. 5c's deltas repeated) through
    ``campaign.variant.run_ups`` (integration + the rig's 1X order tracking), in x real time per
-   variant: target >= 2000x.
-3. One campaign (fig5c, 201 speeds, run-ups on) on a LocalCluster of 1 and of 2 workers, from
-   an empty cache each: target 2 workers >= 1.7 x one.
+   variant, with the study numerics (rtol 1e-4, 20 samples per revolution, 4 s chunks) and the
+   previous ones (rtol 1e-6, 40 per revolution, 1 s chunks) interleaved: wall (numba's threads,
+   one per core) and this process's CPU (x real time per core-second, stable under load):
+   target >= 2000x by wall.
+3. One campaign (fig5c, 201 speeds, run-ups on) on a LocalCluster of 1 and of 2 workers (started
+   and warmed up before the clock), from an empty cache each, with the CPU per variant of this
+   process and its workers: target 2 workers >= 1.7 x one.
 4. With ``--all``: ``study all`` (every paper study, 201 speeds, run-ups) on 2 workers from an
    empty cache: target < 3 min on a 2-core machine.
 
@@ -37,14 +41,15 @@ def machine_cpu_seconds() -> float:
 
 
 def own_cpu_seconds() -> float:
-    """CPU [s] of this process and its descendants (the Dask workers) so far, from /proc."""
+    """CPU [s] of this process and its descendants (the Dask workers, a ``study all`` child) so far,
+    from /proc: each live process's own time plus that of its children already reaped."""
     total, todo = 0.0, [os.getpid()]
     tick = os.sysconf("SC_CLK_TCK")
     while todo:
         pid = todo.pop()
         try:
             f = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-            total += (int(f[11]) + int(f[12])) / tick
+            total += (int(f[11]) + int(f[12]) + int(f[13]) + int(f[14])) / tick
             for tid in os.listdir(f"/proc/{pid}/task"):
                 todo += [int(c) for c in Path(f"/proc/{pid}/task/{tid}/children").read_text().split()]
         except OSError:
@@ -61,7 +66,7 @@ class Measure:
 
     def __exit__(self, *exc):
         self.wall = time.perf_counter() - self.t0
-        own = own_cpu_seconds() - self.o0
+        own = self.own = own_cpu_seconds() - self.o0
         self.other = max(0.0, 100.0 * ((machine_cpu_seconds() - self.m0) - own) / self.wall)
 
     def text(self) -> str:
@@ -90,7 +95,13 @@ def bench_curve(points: int) -> None:
           f"target < 0.5 s: {'met' if fast.wall < 0.5 else 'NOT met'}")
 
 
+PREVIOUS_NUMERICS = dict(rtol=1e-6, samples_per_revolution=40, chunk_seconds=1.0)   # before issue 10's tuning
+
+
 def bench_batch(n: int) -> None:
+    """The study numerics against the previous ones (rtol 1e-6, 40 samples per revolution, 1 s
+    chunks), interleaved twice in this process; best of each. Wall time with numba's threads (one
+    per core) and this process's own CPU time (stable under load: x real time per core-second)."""
     from ersfd_rig.campaign import variant
     from ersfd_rig.physics import linear
     from ersfd_rig.physics.parameters import load_parameters
@@ -103,36 +114,54 @@ def bench_batch(n: int) -> None:
     items = [(i, base.replace(**{"unbalance.delta": float(d)}), 0.8 * w1, 1.2 * w1, alpha, w1)
              for i, d in enumerate(deltas)]
     variant.run_ups(items[:2])   # compile / load the kernels
-    with Measure() as m:
-        revs, failed, fs = variant.run_ups(items)
     sim = 0.4 * w1 / alpha
-    factor = sim * n / m.wall
-    print(f"2. batched run-up of {n} variants ({sim:.1f} s simulated each, {fs:.0f} Hz, order-tracked): "
-          f"{m.wall:.2f} s wall, {factor:.0f}x real time per variant {m.text()}; target >= 2000x: "
-          f"{'met' if factor >= 2000 else 'NOT met'}; failed {len(failed)}")
+    runs = {"study": {}, "previous": PREVIOUS_NUMERICS}
+    best = {}
+    for _ in range(2):
+        for name, numerics in runs.items():
+            c0 = time.process_time()
+            with Measure() as m:
+                revs, failed, fs = variant.run_ups(items, **numerics)
+            cpu = time.process_time() - c0
+            peak = max(r[:, 3].max() for r in revs.values())
+            if name not in best or m.wall < best[name][0].wall:
+                best[name] = (m, cpu, fs, len(failed), peak)
+    for name, (m, cpu, fs, failed, peak) in best.items():
+        print(f"2. batched run-up of {n} variants, {name} numerics ({sim:.1f} s simulated each, {fs:.0f} Hz, "
+              f"order-tracked): {m.wall:.2f} s wall, {sim * n / m.wall:.0f}x real time per variant "
+              f"{m.text()}; own CPU {cpu:.2f} s: {sim * n / cpu:.0f}x per core-second; failed {failed}; "
+              f"largest journal peak {peak * 1e6:.3f} um")
+    (ms, cs, *_), (mp, cp, *_) = best["study"], best["previous"]
+    factor = sim * n / ms.wall
+    print(f"2. study numerics {mp.wall / ms.wall:.2f}x faster by wall, {cp / cs:.2f}x by own CPU; "
+          f"target >= 2000x real time per variant: {'met' if factor >= 2000 else 'NOT met'} ({factor:.0f}x)")
 
 
-def _campaign(names, workers: int, points: int) -> float:
+def _campaign(names, workers: int, points: int) -> tuple[float, float, int]:
+    """(wall [s], CPU of this process and its workers [s], variants) of the campaigns ``names``
+    on a fresh LocalCluster of ``workers`` (started and warmed up before the clock starts)."""
     from ersfd_rig.campaign import cluster, studies
     from ersfd_rig.physics.parameters import load_parameters
 
     base = load_parameters()
     with tempfile.TemporaryDirectory() as out, cluster.dask_client(workers=workers) as client:
         client.run(lambda: __import__("ersfd_rig.campaign.variant"))     # workers up and importing
-        t0 = time.perf_counter()
+        c0, t0, n = own_cpu_seconds(), time.perf_counter(), 0
         for name in names:
-            cluster.run_campaign(studies.paper_study(name, base), base, cluster.Options(points=points), out,
-                                 client=client)
-        return time.perf_counter() - t0
+            result = cluster.run_campaign(studies.paper_study(name, base), base, cluster.Options(points=points), out,
+                                          client=client)
+            n += len(result.variants)
+        return time.perf_counter() - t0, own_cpu_seconds() - c0, n
 
 
 def bench_workers(points: int) -> None:
     with Measure() as m1:
-        one = _campaign(["fig5c"], 1, points)
+        one, cpu1, n = _campaign(["fig5c"], 1, points)
     with Measure() as m2:
-        two = _campaign(["fig5c"], 2, points)
-    print(f"3. fig5c campaign ({points} speeds, run-ups): 1 worker {one:.2f} s {m1.text()}, 2 workers {two:.2f} s "
-          f"{m2.text()}: {one / two:.2f}x; target >= 1.7x: {'met' if one / two >= 1.7 else 'NOT met'}")
+        two, cpu2, _ = _campaign(["fig5c"], 2, points)
+    print(f"3. fig5c campaign ({n} variants, {points} speeds, run-ups): 1 worker {one:.2f} s {m1.text()}, "
+          f"2 workers {two:.2f} s {m2.text()}: {one / two:.2f}x; own CPU per variant {cpu1 / n:.3f} s (1 worker), "
+          f"{cpu2 / n:.3f} s (2 workers); target >= 1.7x: {'met' if one / two >= 1.7 else 'NOT met'}")
 
 
 def bench_all(points: int) -> None:
@@ -143,7 +172,8 @@ def bench_all(points: int) -> None:
     with tempfile.TemporaryDirectory() as out, Measure() as m:
         subprocess.run([sys.executable, "-m", "ersfd_rig.cli", "study", "all", "--points", str(points), "--workers", "2",
                         "--output", out, "--json"], env=env, check=True, stdout=subprocess.DEVNULL)
-    print(f"4. ersfd-rig study all ({points} speeds, run-ups) on 2 workers: {m.wall:.1f} s {m.text()}; "
+    print(f"4. ersfd-rig study all ({points} speeds, run-ups) on 2 workers: {m.wall:.1f} s {m.text()}, "
+          f"own CPU {m.own:.1f} s; "
           f"target < 180 s: {'met' if m.wall < 180 else 'NOT met'}")
 
 

@@ -6,6 +6,9 @@
   workers must have ersfd_rig importable.
 - Tasks are batches of variants (the batched integrator's natural unit): ``ceil(n / (4 workers))``
   variants each, at most :data:`MAX_BATCH`, so a 10,000-variant sweep is ~160 tasks, not 10,000.
+  The harmonic-balance batches go first, then the (smaller) run-up batches, so the workers end
+  together; a variant's two parts are merged when both are back. Each worker loads the numba
+  kernels once when it joins (:class:`WarmUp`), not in its first task.
 - Results stream back with ``as_completed`` and each finished variant is written at once to
   ``OUTPUT/cache/<hash>.json``; the hash covers the variant's full resolved rig parameters and
   the computation options, so a rerun (after an interruption, or another study sharing a rig)
@@ -130,7 +133,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
             raise ClusterError(f"the Dask scheduler at {scheduler} does not answer within "
                                f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__})") from None
         try:
-            client.register_plugin(WarmUp(), name=WarmUp.name)
+            _warm_up(client, scheduler)
             yield client
         finally:
             client.close()
@@ -138,10 +141,19 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
     with local_cluster(workers) as cluster:
         client = Client(cluster)
         try:
-            client.register_plugin(WarmUp(), name=WarmUp.name)
+            _warm_up(client, "the LocalCluster")
             yield client
         finally:
             client.close()
+
+
+def _warm_up(client, where: str) -> None:
+    """Register :class:`WarmUp` on every worker (ClusterError naming ``where`` if they cannot)."""
+    try:
+        client.register_plugin(WarmUp(), name=WarmUp.name)
+    except Exception as exc:   # a worker without ersfd_rig, or whose kernels fail: say so in one line
+        raise ClusterError(f"the workers of {where} cannot load ersfd_rig's kernels "
+                           f"({type(exc).__name__}: {exc}); is ersfd_rig installed on them?") from None
 
 
 class WarmUp(WorkerPlugin):

@@ -1,4 +1,5 @@
-"""One batch of a campaign: each variant's steady-state curve and, batched, their run-ups.
+"""A campaign's tasks: a batch's steady-state curves (:func:`compute_steady`), a batch's run-ups
+integrated together (:func:`compute_runups`), and a variant's result from the two (:func:`combine`).
 
 For every variant (a :class:`VariantSpec`):
 
@@ -299,14 +300,6 @@ def combine(spec: VariantSpec, steady: dict, runup: dict | None) -> dict:
     arr, fs, ramp = runup["revolutions"], runup["sample_rate"], runup["ramp"]
     return dict(steady, runup=_runup_summary(steady, arr, fs, *ramp),
                 runup_rows=(arr * np.array([1, 1, 1, UM, UM])).tolist(), seconds=seconds)
-
-
-def compute_batch(specs: list) -> list:
-    """Results of a batch of :class:`VariantSpec` in one task (one dict per spec, in order)."""
-    steady = compute_steady(specs)
-    timed = [i for i, s in enumerate(specs) if s.time_domain and steady[i]["status"] == "ok"]
-    runups = dict(zip(timed, compute_runups([specs[i] for i in timed])))
-    return [combine(s, steady[i], runups.get(i)) for i, s in enumerate(specs)]
 
 
 def ramp_of(spec: VariantSpec, w1: float) -> tuple:
