@@ -147,18 +147,19 @@ def run(args) -> StudyReport:
         with Progress(f"study {args.name}", total, quiet=args.json) as bar, _LazyClient(args) as client:
             progress = _Locked(bar)
 
-            def campaign_of(st):
-                return cluster.run_campaign(st, base, options, out_dir, get_client=client.get, progress=progress)
-
-            # all studies' batches at once on the one cluster, so no worker idles at a study's tail
-            with ThreadPoolExecutor(max_workers=len(studies)) as pool:
-                campaigns = list(pool.map(campaign_of, studies))
-            for st, campaign in zip(studies, campaigns):
+            def study_of(st):
+                campaign = cluster.run_campaign(st, base, options, out_dir, get_client=client.get, progress=progress)
                 path, doc = output.write_study(out_dir, st, options, campaign)
                 study_figure(path.with_suffix(".png"), f"{st.figure or st.name}: {st.title}",
                              _figure_curves(campaign))
-                documents.append(doc)
-                paths.append(path)
+                return doc, path
+
+            # all studies' batches at once on the one cluster, so no worker idles at a study's tail,
+            # and each study's files written as soon as it is done, while the others compute
+            with ThreadPoolExecutor(max_workers=len(studies)) as pool:
+                for doc, path in pool.map(study_of, studies):
+                    documents.append(doc)
+                    paths.append(path)
     except cluster.ClusterError as exc:
         raise CommandError(str(exc)) from None
     doc_path = None

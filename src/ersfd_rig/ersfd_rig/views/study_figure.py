@@ -9,23 +9,24 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure
 
 MAX_CURVES = 30   # a 10,000-variant sweep is read from its CSVs, not from one picture
 
 
 def study_figure(path, title: str, curves: list, *, ylabel: str = "journal amplitude [um 0-pk]") -> Path:
     """Write the figure. ``curves``: dicts with ``label`` and ``hb`` (columns omega_1, journal,
-    stable, on_run_up, on_run_down as lists) and optionally ``runup`` (omega_1, journal)."""
+    stable, on_run_up, on_run_down as lists) and optionally ``runup`` (omega_1, journal).
+    A :class:`matplotlib.figure.Figure` of its own (no pyplot state), so studies may draw theirs
+    from several threads at once."""
     shown = curves[:MAX_CURVES]
     if len(curves) > MAX_CURVES:
         title = f"{title} ({MAX_CURVES} of {len(curves)} variants shown)"
-    fig, ax = plt.subplots(figsize=(7.0, 4.6), dpi=120)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig = Figure(figsize=(7.0, 4.6), dpi=120)
+    ax = fig.subplots()
+    colors = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     if len(shown) > len(colors):   # more curves than the cycle: 20 distinct colours before any repeats
-        colors = [plt.cm.tab20(k) for k in range(20)]
+        colors = [matplotlib.colormaps["tab20"](k) for k in range(20)]
     for n, c in enumerate(shown):
         color = colors[n % len(colors)]
         hb = c.get("hb")
@@ -49,5 +50,4 @@ def study_figure(path, title: str, curves: list, *, ylabel: str = "journal ampli
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path)
-    plt.close(fig)
     return path
