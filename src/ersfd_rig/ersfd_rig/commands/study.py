@@ -156,6 +156,7 @@ def run(args) -> StudyReport:
 
             # all studies' batches at once on the one cluster, so no worker idles at a study's tail,
             # and each study's files written as soon as it is done, while the others compute
+            # (study_figure draws one figure at a time)
             with ThreadPoolExecutor(max_workers=len(studies)) as pool:
                 for doc, path in pool.map(study_of, studies):
                     documents.append(doc)

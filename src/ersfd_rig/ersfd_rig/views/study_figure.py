@@ -6,19 +6,25 @@ Input is plain data (lists), so this module needs nothing from the physics.
 """
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import matplotlib
 from matplotlib.figure import Figure
 
 MAX_CURVES = 30   # a 10,000-variant sweep is read from its CSVs, not from one picture
+_DRAWING = threading.Lock()   # matplotlib is not thread-safe (its mathtext parser fails when shared)
 
 
 def study_figure(path, title: str, curves: list, *, ylabel: str = "journal amplitude [um 0-pk]") -> Path:
     """Write the figure. ``curves``: dicts with ``label`` and ``hb`` (columns omega_1, journal,
     stable, on_run_up, on_run_down as lists) and optionally ``runup`` (omega_1, journal).
-    A :class:`matplotlib.figure.Figure` of its own (no pyplot state), so studies may draw theirs
-    from several threads at once."""
+    Callable from several threads (one figure drawn at a time, on a Figure of its own)."""
+    with _DRAWING:
+        return _draw(Path(path), title, curves, ylabel)
+
+
+def _draw(path: Path, title: str, curves: list, ylabel: str) -> Path:
     shown = curves[:MAX_CURVES]
     if len(curves) > MAX_CURVES:
         title = f"{title} ({MAX_CURVES} of {len(curves)} variants shown)"
@@ -48,6 +54,5 @@ def study_figure(path, title: str, curves: list, *, ylabel: str = "journal ampli
     ax.grid(True, lw=0.3, alpha=0.6)
     ax.legend(fontsize=7, ncol=2, frameon=False)
     fig.tight_layout()
-    path = Path(path)
     fig.savefig(path)
     return path
