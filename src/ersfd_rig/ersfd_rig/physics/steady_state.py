@@ -520,30 +520,47 @@ def harmonic_balance(rotor: RotorModel, omega: float, film: FilmForceFunction | 
     return SpeedSolution(omega=float(omega), omega_1=float(omega / w1), orbits=tuple(orbits))
 
 
-def _track(direction: str, solutions: Sequence[SpeedSolution], w1: float) -> TrackedBranch:
-    """Follow the orbit a slow ramp stays on: the nearest stable orbit, jumping when its branch ends.
+def tracked_candidates(orbits: Sequence[SteadyOrbit]) -> list[float]:
+    """The damper radii e [m] a slow ramp can stay on at one speed: the stable orbits', else all."""
+    return [o.e for o in orbits if o.stable is not False] or [o.e for o in orbits]
 
-    A jump is recorded when the orbit nearest to the tracked one is closer to another stable orbit
-    of the previous speed than to the tracked one (the tracked branch folded away).
+
+def branch_jumps(direction: str, omegas: Sequence[float], candidates: Sequence[Sequence[float]],
+                 tracked: Sequence[float], w1: float) -> tuple:
+    """The jumps of a tracked branch, in the order the ramp meets them (``direction``).
+
+    ``omegas`` [rad/s] the speeds where the branch is defined, ascending; ``candidates`` the
+    :func:`tracked_candidates` at each; ``tracked`` [m] the e the branch follows there. A jump is
+    recorded when the previous speed's candidate nearest to the tracked e is not the one tracked
+    there (the tracked branch folded away).
     """
+    order = range(len(omegas)) if direction == "run_up" else range(len(omegas) - 1, -1, -1)
+    jumps, prev_i = [], None
+    for i in order:
+        if prev_i is not None:
+            prev, now = tracked[prev_i], tracked[i]
+            if min(candidates[prev_i], key=lambda v: abs(v - now)) != prev:
+                jumps.append(Jump(direction, float(omegas[prev_i]), float(omegas[i]), prev, now, w1))
+        prev_i = i
+    return tuple(jumps)
+
+
+def _track(direction: str, solutions: Sequence[SpeedSolution], w1: float) -> TrackedBranch:
+    """Follow the orbit a slow ramp stays on: the nearest stable orbit, jumping when its branch ends
+    (:func:`branch_jumps`)."""
     order = range(len(solutions)) if direction == "run_up" else range(len(solutions) - 1, -1, -1)
     e_track = np.full(len(solutions), np.nan)
-    jumps = []
-    prev_set, prev, prev_i = None, None, None
+    prev = None
     for i in order:
-        cand = [o.e for o in solutions[i].orbits if o.stable is not False] or [o.e for o in solutions[i].orbits]
+        cand = tracked_candidates(solutions[i].orbits)
         if not cand:
             continue
-        if prev is None:
-            now = min(cand)
-        else:
-            now = min(cand, key=lambda v: abs(v - prev))
-            nearest_prev = min(prev_set, key=lambda v: abs(v - now))
-            if nearest_prev != prev:
-                jumps.append(Jump(direction, solutions[prev_i].omega, solutions[i].omega, prev, now, w1))
-        e_track[i] = now
-        prev_set, prev, prev_i = cand, now, i
-    return TrackedBranch(direction, np.nan_to_num(e_track, nan=0.0), tuple(jumps))
+        prev = e_track[i] = min(cand) if prev is None else min(cand, key=lambda v: abs(v - prev))
+    defined = [i for i in range(len(solutions)) if solutions[i].orbits]
+    jumps = branch_jumps(direction, [solutions[i].omega for i in defined],
+                         [tracked_candidates(solutions[i].orbits) for i in defined],
+                         [float(e_track[i]) for i in defined], w1)
+    return TrackedBranch(direction, np.nan_to_num(e_track, nan=0.0), jumps)
 
 
 def _curve(method, rotor, solutions, w1, modal=None) -> AmplitudeFrequencyCurve:
