@@ -1,21 +1,25 @@
 """``ersfd-rig run-up``'s summary from the analysis node's curve message, without running nodes.
 
 The node's message is made by the node's own ``curve_message``; the run-up command rebuilds the
-RunUpResult from it and prints :func:`~ersfd_rig.analysis.run_summary.summarize`'s figures.
+RunUpResult from it and prints :func:`~ersfd_rig.analysis.run_summary.summarize`'s figures, against
+the theory the node solved and sent in the same message (rebuilt, not solved again).
 """
 import math
 
 import numpy as np
 import pytest
 
+from rclpy.serialization import deserialize_message, serialize_message
+
 from ersfd_msgs.action import RunUp
+from ersfd_msgs.msg import AmplitudeFrequencyCurve
 from ersfd_rig.analysis.offline import theory_peaks
 from ersfd_rig.analysis.run_summary import summarize
 from ersfd_rig.analysis.run_up import ChannelCurve, curve_result
-from ersfd_rig.analysis.theory import ChannelTheory, TheoryCurves
-from ersfd_rig.commands.run_up import _differs_from_node, _summary, live_result
-from ersfd_rig.nodes.analysis import curve_message
-from ersfd_rig.physics import load_parameters
+from ersfd_rig.analysis.theory import DIRECTIONS, ChannelTheory, TheoryCurves, theory_curves
+from ersfd_rig.commands.run_up import _differs_from_node, _summary, live_result, run_figures
+from ersfd_rig.nodes.analysis import curve_message, theory_message
+from ersfd_rig.physics import load_parameters, steady_state
 
 WN, ZETA = 120.0, 0.02          # rad/s, 1: the synthetic resonance of every channel
 SPEEDS = np.arange(100.0, 140.0, 0.1)
@@ -107,3 +111,56 @@ def test_no_curve_gives_an_empty_summary(params):
     s = _summary(summarize(live, W1), params, None)
     assert s["critical_speeds"] == [] and s["peaks"] == [] and s["theory"] == []
     assert s["blocks"]["blocks_published"] == 0 and s["blocks"]["samples_lost"] == 0
+
+
+JUMP_RIG = {"unbalance.delta": 0.01, "supports.zeta1": 0.005}   # bistable near w1 (tests/physics/test_steady_state)
+
+
+@pytest.fixture(scope="module")
+def jump_rig_theory():
+    """A rig whose run-up and run-down jump, and its theory as the analysis node solves it (31 speeds)."""
+    params = load_parameters(None, JUMP_RIG)
+    return params, theory_curves(params, np.linspace(0.9 * W1, 1.2 * W1, 31), *params.probe_channels())
+
+
+def test_the_run_up_takes_the_nodes_theory_and_solves_none(jump_rig_theory, node_result, monkeypatch):
+    """The figures path of ``run-up`` (:func:`run_figures`) gets its theory from the node's
+    TheoryCurve messages (through CDR, as the command receives them): no harmonic-balance solve
+    in the command, and the per-channel tracked branches, jumps and peaks those of the node's solve."""
+    params, solved = jump_rig_theory
+    sent = curve_message(node_result, [theory_message(roots) for roots in solved.stations])
+    msg = deserialize_message(serialize_message(sent), AmplitudeFrequencyCurve)
+    solves = []
+
+    def counted(*args, **kwargs):
+        solves.append(args)
+        raise AssertionError("the run-up command solved the steady state again")
+
+    for name in ("harmonic_balance", "harmonic_balance_curve", "ring_harmonic_balance", "single_mode_curve"):
+        monkeypatch.setattr(steady_state, name, counted)
+    live, theory, figures = run_figures(msg, DIAGNOSTICS, params, W1)
+    assert solves == []
+
+    np.testing.assert_array_equal(theory.speeds, solved.speeds)
+    assert (theory.method, theory.w1, theory.clearance) == (solved.method, solved.w1, solved.clearance)
+    assert [c.name for c in theory.channels] == [c.name for c in solved.channels]
+    for mine, node in zip(theory.channels, solved.channels):
+        for d in DIRECTIONS:
+            np.testing.assert_allclose(mine.amplitude[d], node.amplitude[d], rtol=1e-13, atol=0)
+            lag = np.angle(np.exp(1j * (mine.phase[d] - node.phase[d])))
+            np.testing.assert_allclose(lag, 0.0, rtol=0, atol=1e-12)
+    up = [j for j in theory.jumps if j.direction == "run_up"]
+    down = [j for j in theory.jumps if j.direction == "run_down"]
+    assert len(up) == 1 and len(down) == 1 and up[0].e_to < up[0].e_from and down[0].e_to > down[0].e_from
+    assert theory.jumps == solved.jumps
+    for name, peak in solved.peaks.items():
+        assert theory.peaks[name].speed == pytest.approx(peak.speed, rel=1e-12)
+        assert theory.peaks[name].amplitude == pytest.approx(peak.amplitude, rel=1e-12)
+    compared = {p.peak.name: p.theory for p in figures.peaks}
+    assert compared.keys() == theory.peaks.keys() and all(compared[n] == theory.peaks[n] for n in compared)
+    assert live.critical_speeds == node_result.critical_speeds
+
+
+def test_a_curve_without_theory_gives_no_comparison(params, node_result):
+    live, theory, figures = run_figures(curve_message(node_result, []), DIAGNOSTICS, params, W1)
+    assert theory is None and all(p.theory is None for p in figures.peaks) and len(live.peaks) == 6

@@ -7,3 +7,6 @@ float64[] speeds                    # rad/s
 float64[] amplitudes                # m, radius of the circular synchronous orbit
 float64[] phases                    # rad, phase lag behind the unbalance
 bool[] stable                       # 1, true if the point is stable (rotating-frame Jacobian)
+float64[] eccentricities            # m, damper orbit radius e of the point (what a slow ramp tracks)
+bool[] run_up                       # 1, true for the point a slow run-up follows at its speed
+bool[] run_down                     # 1, true for the point a slow run-down follows at its speed

@@ -125,22 +125,10 @@ def compare_with_live(result, live) -> LiveCheck:
                      equal=bool(np.isfinite(worst) and worst <= 1e-9 * max(top, 1e-300)))
 
 
-def measured_range_theory(params, measured_speeds, channel_names, axial_positions, orientations,
-                          points: int = DEFAULT_THEORY_POINTS):
-    """Harmonic-balance theory curves (``analysis.theory.TheoryCurves``) of the probes on ``points``
-    speeds spanning the measured curve's ``measured_speeds`` (rad/s), from at least
-    THEORY_MIN_FRACTION of the top speed; None when the curve has fewer than 2 points or no speed > 0.
-
-    Probes at ``axial_positions`` (m) measuring along ``orientations`` (rad), as in ProbeBlock.
-    """
-    grid = theory_grid(measured_speeds, points)
-    if grid is None:
-        return None
-    return theory_curves(params, grid, channel_names, axial_positions, orientations)
-
-
 def theory_grid(measured_speeds, points: int = DEFAULT_THEORY_POINTS) -> np.ndarray | None:
-    """The ``points`` speeds (rad/s) of :func:`measured_range_theory` for ``measured_speeds``."""
+    """``points`` speeds (rad/s) spanning the measured curve's ``measured_speeds``, from at least
+    THEORY_MIN_FRACTION of the top speed: the grid of a recording's theory curve; None when the
+    curve has fewer than 2 points or no speed > 0."""
     speeds = np.asarray(measured_speeds, dtype=float)
     if speeds.size < 2 or speeds.max() <= 0:
         return None
@@ -314,8 +302,9 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
         rrd: the ``.rrd`` those views write, for the summary (None or False: none).
         theory: compute the harmonic-balance theory curve over the recorded speed range.
         theory_points: speeds of the theory curve (>= 2).
-        theory_result: that theory curve already solved (``measured_range_theory`` of this rig):
-            used instead of solving it again when it has this run's grid and channels.
+        theory_result: the run's theory curve already solved (a TheoryCurves of this rig, e.g.
+            the analysis node's, ``theory.theory_from_stations``): used as it is, on its own grid,
+            instead of solving one, when it has this run's channels.
         quiet: no progress bar.
         until: simulated time (s): probe blocks ending after it and set-points stamped after it are
             not analysed (None: all).
@@ -348,15 +337,14 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
 
 
 def _theory(params, session: RunUpSession, result: RunUpResult, points: int, solved):
-    """The theory overlay of the measured speeds of ``result``: ``solved`` if it is on that grid
-    for these channels, else solved here (None: no grid)."""
+    """The theory overlay of the run: ``solved`` if it has these channels, else solved here on
+    the measured speeds of ``result`` (None: no grid)."""
     first = session.first_block
+    if solved is not None and tuple(c.name for c in solved.channels) == tuple(first.channel_names):
+        return solved
     grid = theory_grid(result.speeds, points)
     if grid is None:
         return None
-    if solved is not None and np.array_equal(solved.speeds, grid) \
-            and tuple(c.name for c in solved.channels) == tuple(first.channel_names):
-        return solved
     return theory_curves(params, grid, first.channel_names, first.axial_positions, first.orientations)
 
 

@@ -14,9 +14,11 @@ jump region they differ. That tracked branch per probe channel is what a measure
 compared with (:class:`ChannelTheory`: the Bode overlay, the peaks of the summary, found by the
 measured curve's own rule, :func:`~ersfd_rig.analysis.run_up.channel_peak`). Every root with its
 stability per station (:class:`StationRoots`) is kept beside it because the analysis node's
-``TheoryCurve`` message carries it (a client can draw the unstable middle branch of a jump);
-both come from one harmonic-balance solution. Units: speeds rad/s, amplitudes m (0-peak),
-phases rad in [0, 2 pi).
+``TheoryCurve`` message carries it (a client can draw the unstable middle branch of a jump),
+each root with its damper radius e and whether a slow run-up / run-down follows it; both come
+from one harmonic-balance solution, and :func:`theory_from_stations` rebuilds the per-channel
+curves from those roots without solving again (``ersfd-rig run-up`` takes the node's theory
+so). Units: speeds rad/s, amplitudes m (0-peak), phases rad in [0, 2 pi).
 """
 from __future__ import annotations
 
@@ -54,9 +56,12 @@ class ChannelTheory:
 class StationRoots:
     """Every steady-state orbit at one probe station, root by root (what ``TheoryCurve`` carries).
 
-    ``speeds`` (m,) rad/s repeat where the curve has several roots; ``amplitudes`` (m,) m, the
-    orbit radius (= the 0-peak 1X amplitude any probe sees on a circular orbit); ``phases`` (m,)
-    rad, lag behind the unbalance in [0, 2 pi); ``stable`` (m,) False where the root is unstable.
+    ``speeds`` (m,) rad/s ascending, repeated where the curve has several roots; ``amplitudes``
+    (m,) m, the orbit radius (= the 0-peak 1X amplitude any probe sees on a circular orbit);
+    ``phases`` (m,) rad, lag behind the unbalance in [0, 2 pi); ``stable`` (m,) False where the
+    root is unstable; ``eccentricities`` (m,) m, the damper orbit radius e of the root (what a
+    slow ramp tracks, :func:`~ersfd_rig.physics.steady_state.branch_jumps`); ``run_up`` /
+    ``run_down`` (m,) True for the one root per speed that a slow run-up / run-down follows.
     """
 
     station: str
@@ -65,6 +70,35 @@ class StationRoots:
     amplitudes: np.ndarray
     phases: np.ndarray
     stable: tuple[bool, ...]
+    eccentricities: np.ndarray
+    run_up: tuple[bool, ...]
+    run_down: tuple[bool, ...]
+
+    @classmethod
+    def from_message(cls, msg) -> "StationRoots":
+        """From an ``ersfd_msgs/TheoryCurve`` (any object with its fields); ValueError naming the
+        field whose length differs from ``speeds``."""
+        speeds = np.asarray(msg.speeds, dtype=float)
+        roots = cls(station=str(msg.station_name), method=str(msg.method), speeds=speeds,
+                    amplitudes=np.asarray(msg.amplitudes, dtype=float), phases=np.asarray(msg.phases, dtype=float),
+                    stable=tuple(bool(v) for v in msg.stable),
+                    eccentricities=np.asarray(msg.eccentricities, dtype=float),
+                    run_up=tuple(bool(v) for v in msg.run_up), run_down=tuple(bool(v) for v in msg.run_down))
+        for name in ("amplitudes", "phases", "stable", "eccentricities", "run_up", "run_down"):
+            if len(getattr(roots, name)) != speeds.size:
+                raise ValueError(f"TheoryCurve {roots.station!r}: {name} has {len(getattr(roots, name))} "
+                                 f"values, speeds {speeds.size}")
+        return roots
+
+    def tracked(self, direction: str) -> np.ndarray:
+        """(n,) indices of the roots ``direction`` follows, one per speed, ascending in speed;
+        ValueError unless every speed has exactly one."""
+        index = np.flatnonzero(np.asarray(getattr(self, direction), dtype=bool))
+        grid = np.unique(self.speeds)
+        if not np.array_equal(self.speeds[index], grid):
+            raise ValueError(f"TheoryCurve {self.station!r}: {direction} marks {index.size} roots at "
+                             f"{np.unique(self.speeds[index]).size} speeds; need one at each of {grid.size} speeds")
+        return index
 
 
 @dataclass(frozen=True)
@@ -94,6 +128,12 @@ class TheoryCurves:
                           for name, p in self.peaks.items()]}
 
 
+def tracked_orbit(solution, e: float):
+    """The orbit of ``solution`` (a SpeedSolution) that a tracked branch at damper radius ``e`` [m]
+    is on (the nearest; None when the speed has no orbit)."""
+    return min(solution.orbits, key=lambda o: abs(o.e - e)) if solution.orbits else None
+
+
 def station_orbit_amplitudes(rotor, curve, z: float) -> dict:
     """direction -> (n,) complex whirl amplitude s(z), m, of the tracked orbit at each speed of ``curve``."""
     b = linear.station_vector(rotor, z)
@@ -102,8 +142,8 @@ def station_orbit_amplitudes(rotor, curve, z: float) -> dict:
         branch = getattr(curve, direction)
         values = np.zeros(len(curve.solutions), dtype=complex)
         for i, (solution, e) in enumerate(zip(curve.solutions, branch.e)):
-            if solution.orbits:
-                orbit = min(solution.orbits, key=lambda o: abs(o.e - e))
+            orbit = tracked_orbit(solution, e)
+            if orbit is not None:
                 values[i] = b @ orbit.q
         out[direction] = values
     return out
@@ -145,18 +185,79 @@ def station_roots(rotor, curve) -> tuple[StationRoots, ...]:
     """Every root of the harmonic-balance ``curve`` at each probe station of ``rotor``'s rig."""
     params = rotor.params
     u_phase = np.exp(-1j * params.unbalance.phase)
+    tracked = {d: [tracked_orbit(s, e) for s, e in zip(curve.solutions, getattr(curve, d).e)] for d in DIRECTIONS}
     out = []
     for probe in params.probes:
         b = linear.station_vector(rotor, params.station_z(probe.station))
-        speeds, amps, phases, stable = [], [], [], []
-        for solution in curve.solutions:
+        speeds, amps, phases, stable, e = [], [], [], [], []
+        on = {d: [] for d in DIRECTIONS}
+        for i, solution in enumerate(curve.solutions):
             for orbit in solution.orbits:
                 u = complex(b @ orbit.q)
                 speeds.append(solution.omega)
                 amps.append(abs(u))
                 phases.append(float(np.mod(-np.angle(u * u_phase), 2 * np.pi)))
                 stable.append(orbit.stable is not False)
+                e.append(orbit.e)
+                for d in DIRECTIONS:
+                    on[d].append(orbit is tracked[d][i])
         out.append(StationRoots(station=probe.name, method=curve.method, speeds=np.array(speeds, dtype=float),
                                 amplitudes=np.array(amps, dtype=float), phases=np.array(phases, dtype=float),
-                                stable=tuple(stable)))
+                                stable=tuple(stable), eccentricities=np.array(e, dtype=float),
+                                run_up=tuple(on["run_up"]), run_down=tuple(on["run_down"])))
     return tuple(out)
+
+
+def theory_from_stations(params, stations: Sequence[StationRoots]) -> TheoryCurves:
+    """The run's :class:`TheoryCurves` rebuilt from its roots per probe station (the analysis node's
+    ``TheoryCurve`` messages, :meth:`StationRoots.from_message`), without solving again.
+
+    ``params``: the rig the roots were solved for (its probes name the channels ``<probe>_x``,
+    ``<probe>_y`` with their measuring angles; w1 and c). A channel's tracked 1X vector is its
+    station's tracked root turned to the probe's axis: amplitude the orbit radius, Bently lag
+    ``theta - unbalance phase + phase behind the unbalance`` (mod 2 pi), as :func:`theory_curves`
+    computes it. The speed grid is the roots' (a speed without any orbit is not in the messages).
+    ValueError when a probe station has no roots or the stations disagree on the grid.
+    """
+    by_name = {s.station: s for s in stations}
+    missing = [p.name for p in params.probes if p.name not in by_name]
+    if missing:
+        raise ValueError(f"TheoryCurve: no roots for probe stations {missing}; have {sorted(by_name)}")
+    first = by_name[params.probes[0].name]
+    speeds = np.unique(first.speeds)
+    rotor = RotorModel.from_parameters(params)
+    w1 = float(linear.first_critical_speed(rotor))
+    names, _, angles = params.probe_channels()
+    channels = []
+    for i, probe in enumerate(params.probes):
+        roots = by_name[probe.name]
+        if not np.array_equal(roots.speeds, first.speeds):
+            raise ValueError(f"TheoryCurve {probe.name!r}: its speeds differ from {first.station!r}'s")
+        index = {d: roots.tracked(d) for d in DIRECTIONS}
+        for name, theta in zip(names[2 * i:2 * i + 2], angles[2 * i:2 * i + 2]):
+            channels.append(ChannelTheory(
+                name=name, amplitude={d: roots.amplitudes[index[d]] for d in DIRECTIONS},
+                phase={d: np.mod(theta - params.unbalance.phase + roots.phases[index[d]], TWO_PI)
+                       for d in DIRECTIONS}))
+    return TheoryCurves(method=first.method, speeds=speeds, w1=w1, clearance=float(params.damper.clearance),
+                        channels=tuple(channels), jumps=_jumps(first, speeds, w1), stations=tuple(stations))
+
+
+def _jumps(roots: StationRoots, speeds: np.ndarray, w1: float) -> tuple:
+    """The jumps of both tracked branches of ``roots`` (run-up first, as the solved curve lists them)."""
+    at = [np.flatnonzero(roots.speeds == w) for w in speeds]
+    candidates = [steady_state.tracked_candidates([_Root(float(roots.eccentricities[j]), roots.stable[j]) for j in idx])
+                  for idx in at]
+    out = ()
+    for d in DIRECTIONS:
+        tracked = [float(roots.eccentricities[j]) for j in roots.tracked(d)]
+        out += steady_state.branch_jumps(d, [float(w) for w in speeds], candidates, tracked, w1)
+    return out
+
+
+@dataclass(frozen=True)
+class _Root:
+    """What the tracking rule reads of a root: its damper radius ``e`` [m] and stability."""
+
+    e: float
+    stable: bool

@@ -6,8 +6,9 @@ are up, sends one ``RunUp`` goal, shows progress on stderr (a terminal only, not
 shuts the nodes down (SIGINT, wait, kill) and prints the summary. Ctrl-C during the ramp cancels
 the goal (the rig holds its speed) and reports the partial result. The summary's figures are
 :func:`~ersfd_rig.analysis.run_summary.summarize`'s of the analysis node's final curve (rebuilt as
-a RunUpResult) against the harmonic-balance theory over the measured speeds: the same rule
-``ersfd-rig analyze`` applies to a recording.
+a RunUpResult) against the harmonic-balance theory the node solved over the goal's speed range
+(rebuilt from its TheoryCurve messages, not solved again): the same rule ``ersfd-rig analyze``
+applies to a recording, where the theory spans the measured speeds.
 
 Every run writes ``<output>/run_up_<UTC time>/``: ``result.json`` (summary and measured curve),
 ``recording/`` (the MCAP bag of every topic with the rig parameters in its ``custom_data``,
@@ -213,6 +214,34 @@ def live_result(curve, diagnostics: dict, params, min_prominence: float | None =
                         t_end=stamp_seconds(curve.header) if speeds.size else None, **options)
 
 
+def node_theory(curve, params):
+    """The analysis node's theory (``analysis.theory.TheoryCurves``) rebuilt from the TheoryCurve
+    messages of its ``curve`` without solving again; None when it sent none (or, with a warning,
+    malformed ones)."""
+    from ersfd_rig.analysis.theory import StationRoots, theory_from_stations
+
+    if not curve.theory:
+        return None
+    try:
+        return theory_from_stations(params, [StationRoots.from_message(t) for t in curve.theory])
+    except ValueError as exc:
+        print(f"ersfd-rig run-up: warning: the analysis node's theory curve is unusable, no theory: {exc}",
+              file=sys.stderr)
+        return None
+
+
+def run_figures(curve, diagnostics: dict, params, w1: float, min_prominence: float | None = None):
+    """(RunUpResult, TheoryCurves or None, RunSummary) of a run: the live analysis node's result
+    (:func:`live_result`) against the node's own theory over the run's speed range
+    (:func:`node_theory`), summarized by :func:`~ersfd_rig.analysis.run_summary.summarize`."""
+    from ersfd_rig.analysis.offline import theory_peaks
+    from ersfd_rig.analysis.run_summary import summarize
+
+    live = live_result(curve, diagnostics, params, min_prominence)
+    theory = node_theory(curve, params)
+    return live, theory, summarize(live, w1, theory_peaks(theory))
+
+
 def _differs_from_node(curve, result) -> bool:
     """True unless ``result``'s critical speeds are the ones the node put in ``curve``."""
     node = [(c.channel_name, c.speed) for c in curve.critical_speeds]
@@ -401,10 +430,9 @@ class _Run:
 
 def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: Path,
             views_path: Path | None) -> RunUpReport:
-    """The run's figures from the node's final curve (theory solved once, also for the report
-    written from the recording) as a RunUpReport; after a node died, from the last curve heard."""
-    from ersfd_rig.analysis.offline import measured_range_theory, theory_peaks
-    from ersfd_rig.analysis.run_summary import summarize, summary_record
+    """The run's figures from the node's final curve and its theory (also for the report written
+    from the recording) as a RunUpReport; after a node died, from the last curve heard."""
+    from ersfd_rig.analysis.run_summary import summary_record
 
     if run.failure is not None:
         recordings = _partial_recordings(run_dir / "recording") if options.record else []
@@ -414,12 +442,10 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
         recordings = list(run.result.recording_paths)
         success, message = run.result.success, run.result.message
     min_prominence = options.node_parameters.get("analysis", {}).get("min_prominence")
-    live = live_result(run.curve, run.diagnostics, params, min_prominence)
+    live, theory, figures = run_figures(run.curve, run.diagnostics, params, w1, min_prominence)
     if _differs_from_node(run.curve, live):
         print("ersfd-rig run-up: warning: the critical speeds recomputed from the node's curve differ from "
               "the node's own; the summary uses the recomputed ones", file=sys.stderr)
-    theory = measured_range_theory(params, live.speeds, *params.probe_channels())
-    figures = summarize(live, w1, theory_peaks(theory))
     report_dir = None
     if options.report and recordings:
         report_dir = _write_report(recordings[0], run_dir / "report", theory, options.progress)
@@ -443,7 +469,7 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
 
 def _write_report(recording: str, out: Path, theory, progress: bool) -> Path | None:
     """The run's report (figures, report.md/.html) from its recording, as ``ersfd-rig report`` makes
-    it, with the ``theory`` (TheoryCurves or None) the run-up already solved where its grid fits."""
+    it, with the run's ``theory`` (the node's TheoryCurves; None: the report solves one)."""
     from ersfd_rig.analysis.offline import analyze_recording
     from ersfd_rig.commands.report import write_report
 

@@ -15,7 +15,9 @@ Publishes
     ``amplitude_frequency_curve`` (ersfd_msgs/AmplitudeFrequencyCurve, reliable, TRANSIENT_LOCAL,
     depth 1): the measured curve with its critical speeds (API 684 half-power AF; separation
     margin against the rig's ``operation.speed_range``) and the harmonic-balance steady-state
-    theory curve of every probe station (``physics.steady_state``, computed once at start).
+    theory curve of every probe station (``physics.steady_state``, computed once at start): every
+    root, with the ones a slow run-up / run-down follows marked (``ersfd-rig run-up`` rebuilds
+    its per-channel theory from them, ``analysis.theory.theory_from_stations``).
     Published every ``curve_period`` (wall s, default 0.2) when new revolutions arrived, but never
     more often than every 5 times the time one curve takes to compute (a long curve must not
     starve the probe subscription).
@@ -86,7 +88,8 @@ def theory_message(roots: StationRoots) -> TheoryCurve:
     """analysis.theory.StationRoots -> ersfd_msgs/TheoryCurve (every root at one probe station)."""
     return TheoryCurve(method=roots.method, station_name=roots.station, speeds=float_array(roots.speeds),
                        amplitudes=float_array(roots.amplitudes), phases=float_array(roots.phases),
-                       stable=list(roots.stable))
+                       stable=list(roots.stable), eccentricities=float_array(roots.eccentricities),
+                       run_up=list(roots.run_up), run_down=list(roots.run_down))
 
 
 def critical_speed_message(c) -> CriticalSpeed:
