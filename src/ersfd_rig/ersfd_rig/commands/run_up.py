@@ -34,7 +34,7 @@ DEFAULT_RAMP_RATE = 1.0          # rad/s^2: slow enough for the steady-state pea
 DEFAULT_REAL_TIME_FACTOR = 10.0  # sustained with zero lost blocks on 2 shared cores (bench_nodes.py)
 STARTUP_TIMEOUT = 90.0           # s (wall) for the nodes to come up
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
-BLOCK_WALL_PERIOD = 0.01         # s: probe blocks span about this wall time (0.02 s blocks up to 0.5x, 0.2 s from 20x)
+BLOCK_WALL_PERIOD = 0.02         # s: probe blocks span about this wall time (0.02 s blocks up to 1x, 0.4 s at 20x, 1 s from 50x)
 PACE_TOLERANCE = 0.05            # achieved within 5 % of the asked factor: nothing held the run back
 
 

@@ -101,7 +101,6 @@ WRENCH_TOPICS = ("support1", "support2", "support3", "damper_film")   # forces/<
 WRENCH_FRAMES = ("support1", "support2", "support3", "damper")
 RTF_WARN = 0.9       # achieved / requested real-time factor below this: simulator WARN
 MAX_WINDOW = 900     # blocks: below the probes' queue depth (PROBE_QOS, 1000), so no block in flight is overwritten
-MIN_WINDOW = 2       # blocks in flight at least, however long they are (one taken while the next is sent)
 
 
 class Cadence:
@@ -156,15 +155,13 @@ class Simulator(Node):
                                         "at most; 0 = as fast as the required consumers allow", 0.0, 10_000.0)
         required = declare(self, "required_consumers", [""], "consumers (ConsumerProgress.consumer) the "
                            "simulator waits for, never more than window_blocks ahead; empty: none", read_only=True)
-        window = declare(self, "window_blocks", DEFAULT_WINDOW, "probe blocks of block_duration the simulator "
-                         "may run ahead of the slowest required consumer (longer blocks: fewer, same span)",
-                         1, MAX_WINDOW, read_only=True)
+        window = declare(self, "window_blocks", DEFAULT_WINDOW, "probe blocks (of whatever length) the simulator "
+                         "may run ahead of the slowest required consumer", 1, MAX_WINDOW, read_only=True)
         self.gate = ConsumerWindow(tuple(required), window)
-        self.window_blocks = window
         self.block_wall_period = declare(self, "block_wall_period", 0.0, "wall time one probe block should "
                                          "span, s: the block grows with the pace (whole block_durations, at most "
                                          "max_block_factor of them); 0: always block_duration", 0.0, 1.0)
-        self.max_block_factor = declare(self, "max_block_factor", 10, "longest probe block, in block_durations",
+        self.max_block_factor = declare(self, "max_block_factor", 50, "longest probe block, in block_durations",
                                         1, 100, read_only=True)
         self._pace_estimate = 0.0   # simulated s per wall s over the last blocks (for the block length)
         initial_speed = declare(self, "initial_speed", 0.0, "spin speed at start, rad/s", 0.0, 1e5, read_only=True)
@@ -358,8 +355,6 @@ class Simulator(Node):
                     self._publish_state(RigState.STATUS_DIVERGED, self._diverged)
                 continue
             samples = self._block_samples()
-            # the window spans window_blocks x block_duration of simulated time, whatever the block length
-            self.gate.window = max(MIN_WINDOW, self.window_blocks * self.samples_per_block // samples)
             if not self._wait_for_consumers():
                 return
             if self._pace_reset.is_set():
@@ -395,7 +390,7 @@ class Simulator(Node):
         """Samples per channel of the next block: ``block_wall_period`` of wall time at the pace the
         simulator runs (at most the asked factor), in whole block_durations, within
         1..max_block_factor of them; one block_duration when the period is 0. At 50x real time
-        and 0.01 s this is 0.2 s blocks, 250 messages per wall second instead of 2500."""
+        and 0.02 s this is 1 s blocks, 50 messages per wall second instead of 2500."""
         if self.block_wall_period <= 0 or not self._pace_estimate:
             return self.samples_per_block
         pace = self._pace_estimate if self.real_time_factor <= 0 else min(self._pace_estimate, self.real_time_factor)
