@@ -7,6 +7,7 @@ from __future__ import annotations
 import array
 import math
 import sys
+import threading
 import time
 
 import numpy as np
@@ -42,11 +43,15 @@ COALESCE = 0.004
 """s (wall): how long a draining subscription that found its queue empty waits once for more."""
 DRAIN_LIMIT = 64
 """Most messages one wake-up of a draining subscription takes (so timers and other topics still run)."""
+DRAIN_WALL = 0.02
+"""s (wall): a draining subscription takes no more messages once a wake-up has lasted this long.
+Probe blocks of 1 s took the analysis node tens of ms each: 64 of them kept a RAMP set-point
+waiting for seconds, and the curves published meanwhile held blocks from before the ramp."""
 
 
 def create_draining_subscription(node, msg_type, topic: str, callback, qos, *, raw: bool = False,
                                  with_info: bool = False, on_batch=None, coalesce: float = COALESCE,
-                                 limit: int = DRAIN_LIMIT):
+                                 limit: int = DRAIN_LIMIT, max_wall: float = DRAIN_WALL):
     """A subscription that, once woken, takes every message already queued (up to ``limit``).
 
     rclpy's executors rebuild the whole wait set in Python for every message they take, one
@@ -58,13 +63,15 @@ def create_draining_subscription(node, msg_type, topic: str, callback, qos, *, r
     for one rebuild per ~``coalesce`` x rate messages instead of one per message.
 
     ``callback(msg)`` (``callback(msg, info)`` with ``with_info``) runs once per message, in
-    order; ``on_batch()``, if given, after the messages of one wake-up.
+    order; ``on_batch()``, if given, after the messages of one wake-up. A wake-up ends after
+    ``limit`` messages or ``max_wall`` s, whichever first, so the node's other subscriptions
+    and timers are served between long messages.
     """
     holder = []
 
-    def take(left: int) -> int:
+    def take(left: int, deadline: float) -> int:
         sub = holder[0]
-        while left > 0:
+        while left > 0 and time.monotonic() < deadline:
             with sub.handle:
                 taken = sub.handle.take_message(sub.msg_type, sub.raw)
             if taken is None:
@@ -73,23 +80,26 @@ def create_draining_subscription(node, msg_type, topic: str, callback, qos, *, r
             left -= 1
         return left
 
-    def take_queued() -> None:
-        left = take(limit - 1)
-        if left == limit - 1 and coalesce > 0:
+    def take_queued(started: float) -> None:
+        deadline = started + max_wall
+        left = take(limit - 1, deadline)
+        if left == limit - 1 and coalesce > 0 and time.monotonic() + coalesce < deadline:
             time.sleep(coalesce)
-            take(left)
+            take(left, deadline)
         if on_batch is not None:
             on_batch()
 
     # rclpy picks message-only or message-and-info delivery from the callback's signature
     if with_info:
         def on_message(msg, info):
+            started = time.monotonic()
             callback(msg, info)
-            take_queued()
+            take_queued(started)
     else:
         def on_message(msg):
+            started = time.monotonic()
             callback(msg)
-            take_queued()
+            take_queued(started)
 
     holder.append(node.create_subscription(msg_type, topic, on_message, qos, raw=raw))
     return holder[0]
@@ -276,42 +286,57 @@ PROGRESS_HEARTBEAT = 0.5
 lost on the way can leave a producer waiting."""
 
 PROGRESS_PERIOD = 0.01
-"""s (wall): a consumer reports its progress at most this often (and this long after its last block)."""
+"""s (wall): a consumer reports its progress at most this often while it takes blocks; what a
+burst leaves unreported goes out with :meth:`ProgressReporter.flush` at the burst's end."""
+
+PROGRESS_TICK = 0.1
+"""s (wall): period of the reporter's timer (announcement, heartbeat, a report left pending).
+Its only timer: at 100 Hz, timers like it were most of an idle node's CPU (a wait-set rebuild
+in Python per wake-up)."""
 
 
 class ProgressReporter:
     """A required consumer's side of the back-pressure: call :meth:`taken` with each probe
-    block's sequence; the progress goes out on ``probe_progress`` at most every PROGRESS_PERIOD
-    and once more after the last block. Before the first block it announces itself (next
-    sequence 0) once the watched probes ``subscription`` has matched a publisher, so a producer
-    waiting for it starts only when its blocks reach it."""
+    block's sequence and :meth:`flush` when a burst of them ends; the progress goes out on
+    ``probe_progress`` at most every PROGRESS_PERIOD during a burst and at once at its end.
+    Before the first block it announces itself (next sequence 0) once the watched probes
+    ``subscription`` has matched a publisher, so a producer waiting for it starts only when its
+    blocks reach it. Thread-safe: the recorder reports from its writer thread."""
 
     def __init__(self, node, consumer: str, subscription=None):
         from ersfd_msgs.msg import ConsumerProgress
 
-        self._node = node
         self._msg = ConsumerProgress(consumer=consumer)
         self._publisher = node.create_publisher(ConsumerProgress, "probe_progress", PROGRESS_QOS)
         self.subscription = subscription   # the probes subscription (set later by a recorder)
+        self._lock = threading.Lock()
         self._announced = False
         self._dirty = False
         self._last = 0.0
-        node.create_timer(PROGRESS_PERIOD, self._tick)
+        node.create_timer(PROGRESS_TICK, self._tick)
 
     def taken(self, sequence: int) -> None:
-        msg = self._msg
-        msg.next_sequence = max(msg.next_sequence, int(sequence) + 1)
-        msg.blocks_taken += 1
-        self._dirty = self._announced = True
-        if time.monotonic() - self._last >= PROGRESS_PERIOD:
-            self._publish()
+        with self._lock:
+            msg = self._msg
+            msg.next_sequence = max(msg.next_sequence, int(sequence) + 1)
+            msg.blocks_taken += 1
+            self._dirty = self._announced = True
+            if time.monotonic() - self._last >= PROGRESS_PERIOD:
+                self._publish()
+
+    def flush(self) -> None:
+        """Report what :meth:`taken` left unreported (call at the end of a burst of blocks)."""
+        with self._lock:
+            if self._dirty:
+                self._publish()
 
     def _tick(self) -> None:
-        if not self._announced and self.subscription is not None and self.subscription.get_publisher_count() > 0:
-            self._announced = True
-            self._dirty = True
-        if self._announced and (self._dirty or time.monotonic() - self._last >= PROGRESS_HEARTBEAT):
-            self._publish()
+        with self._lock:
+            if not self._announced and self.subscription is not None and self.subscription.get_publisher_count() > 0:
+                self._announced = True
+                self._dirty = True
+            if self._announced and (self._dirty or time.monotonic() - self._last >= PROGRESS_HEARTBEAT):
+                self._publish()
 
     def _publish(self) -> None:
         self._dirty = False

@@ -220,7 +220,7 @@ class Analysis(Node):
         self.update_pub = self.create_publisher(AmplitudeFrequencyCurveUpdate, "amplitude_frequency_curve_updates",
                                                 UPDATE_QOS)
         probes = create_draining_subscription(self, ProbeBlock, "probes", self._on_probes, PROBE_QOS,
-                                              on_batch=self._publish_update)
+                                              on_batch=self._after_probes)
         self.progress = ProgressReporter(self, "analysis", probes)
         self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, SETPOINT_QOS)
         create_draining_subscription(self, BearingForces, "bearing_forces", self._on_forces, PROBE_QOS)
@@ -236,7 +236,9 @@ class Analysis(Node):
         self._next_update = 0.0
         self._warm = False
         self._timer = self.create_timer(self.curve_period, self._publish_if_new)
-        self._update_timer = self.create_timer(max(self.update_period, 1e-3), self._publish_update)
+        # armed only while an update waits for update_period (a 100 Hz timer cost a wake-up each time)
+        self._update_timer = self.create_timer(max(self.update_period, 1e-3), self._on_update_due)
+        self._update_timer.cancel()
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         for p in params:
@@ -299,10 +301,22 @@ class Analysis(Node):
         if self.views is not None:
             self.views.close()
 
+    def _after_probes(self) -> None:
+        """The end of a batch of probe blocks: report the progress, publish a due update."""
+        self.progress.flush()
+        self._publish_update()
+
+    def _on_update_due(self) -> None:
+        self._update_timer.cancel()
+        self._publish_update()
+
     def _publish_update(self, force: bool = False) -> None:
-        """Publish the cells changed since the last update, if any and ``update_period`` passed."""
+        """Publish the cells changed since the last update, if any and ``update_period`` passed
+        (else arm the update timer for when it has)."""
         now = time.monotonic()
         if not force and now < self._next_update:
+            if self._update_timer.is_canceled():
+                self._update_timer.reset()
             return
         update = self.analyzer.take_update()
         if update is None:

@@ -20,7 +20,7 @@ Parameters
 
 The first ProbeBlock topic is the one whose progress the recorder reports on ``probe_progress``
 (ersfd_msgs/ConsumerProgress, consumer = the node's name), for the simulator's back-pressure: a
-block counts as taken once the writer thread has written it.
+block counts as taken once the writer thread has written it (the writer thread reports it).
 
 Each subscription takes the serialized CDR bytes (``raw=True``) and only enqueues them with
 ``log_time`` = the middleware's receive timestamp and ``publish_time`` = the publisher's
@@ -45,8 +45,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from ersfd_rig.back_pressure import probe_sequence
-from ersfd_rig.nodes._common import (PROGRESS_PERIOD, ProgressReporter, create_draining_subscription,
-                                     freeze_startup_objects)
+from ersfd_rig.nodes._common import ProgressReporter, create_draining_subscription, freeze_startup_objects
 from ersfd_rig.recording.definitions import DefinitionSource
 from ersfd_rig.recording.metadata import TopicMetadata
 from ersfd_rig.recording.qos import subscription_profile
@@ -98,15 +97,14 @@ class Recorder(Node):
                         compression=str(p("compression", "zstd").value),
                         chunk_size=int(p("chunk_size", DEFAULT_CHUNK_SIZE).value),
                         chunk_interval=chunk_interval)
-        self.writer = QueuedBagWriter(bag, poll_interval=chunk_interval / 4)
+        self._closed = False
+        self.progress = ProgressReporter(self, self.get_name())
+        self._unwritten = deque()   # (enqueued count after it, sequence) of probe blocks not yet on disk
+        self.writer = QueuedBagWriter(bag, poll_interval=chunk_interval / 4, on_written=self._report_written)
         self._definitions = DefinitionSource()
         self._subscriptions_by_topic = {}
         self._warned: set[str] = set()
-        self._closed = False
         self._discovery = self.create_timer(float(p("discovery_period", 0.1).value), self.discover)
-        self.progress = ProgressReporter(self, self.get_name())
-        self._unwritten = deque()   # (enqueued count after it, sequence) of probe blocks not yet on disk
-        self.create_timer(PROGRESS_PERIOD, self._report_written)
         self.get_logger().info(f"recording to {bag.uri} "
                                f"({'topics ' + ', '.join(sorted(self._wanted)) if self._wanted else 'all topics'})")
         self.discover()
@@ -150,18 +148,22 @@ class Recorder(Node):
         self.get_logger().info(f"subscribed to {name} ({type_name})")
 
     def _on_probes(self, data: bytes, info: dict) -> None:
-        self._on_message(self._probe_topic, data, info)
-        try:
-            self._unwritten.append((self.writer.enqueued, probe_sequence(data)))
+        try:   # noted before it is queued: the writer thread may write it at once
+            self._unwritten.append((self.writer.enqueued + 1, probe_sequence(data)))
         except ValueError as exc:
             self.get_logger().warning(f"{self._probe_topic}: {exc}", throttle_duration_sec=5.0)
+        self._on_message(self._probe_topic, data, info)
 
-    def _report_written(self) -> None:
-        """Progress counts blocks the writer thread has written, so the back-pressure also bounds
-        the recorder's queue to the disk (and the time its shutdown takes to write it)."""
-        written = self.writer.written
+    def _report_written(self, written: int, idle: bool) -> None:
+        """In the writer thread, after each message written: progress counts the probe blocks on
+        disk, so the back-pressure also bounds the recorder's queue to the disk (and the time its
+        shutdown takes to write it); ``idle``: the queue is empty, report now."""
+        if self._closed:   # shutting down: no producer waits any more
+            return
         while self._unwritten and self._unwritten[0][0] <= written:
             self.progress.taken(self._unwritten.popleft()[1])
+        if idle:
+            self.progress.flush()
 
     def _on_message(self, topic: str, data: bytes, info: dict) -> None:
         if self._use_sim_time():

@@ -86,7 +86,7 @@ from ersfd_msgs.srv import InjectFault
 from ersfd_rig.back_pressure import DEFAULT_WINDOW, ConsumerWindow
 from ersfd_rig.nodes import monitoring
 from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS,
-                                     declare, declare_rig, duration_msg, finite, finite_array, float_array, run,
+                                     create_draining_subscription, declare, declare_rig, duration_msg, finite, finite_array, float_array, run,
                                      time_msg)
 from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation
 from ersfd_rig.physics.faults import FaultSchedule
@@ -230,8 +230,9 @@ class Simulator(Node):
         self.create_timer(self.diagnostics_period, self._publish_diagnostics,
                           clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, LATCHED_QOS)
-        self.create_subscription(ConsumerProgress, "probe_progress", self._on_progress,
-                                 PROGRESS_SUBSCRIPTION_QOS)
+        # the reports of all consumers in one wake-up (no coalescing wait: set-points share the thread)
+        create_draining_subscription(self, ConsumerProgress, "probe_progress", self._on_progress,
+                                     PROGRESS_SUBSCRIPTION_QOS, coalesce=0.0)
         self._stop = threading.Event()
         self._pace_reset = threading.Event()
         self._worker = threading.Thread(target=self._loop, name="simulator", daemon=True)

@@ -31,8 +31,11 @@ class _Message:
 class QueuedBagWriter:
     """Thread-safe front of a :class:`BagWriter`; ``close()`` drains the queue and finalizes."""
 
-    def __init__(self, bag: BagWriter, poll_interval: float = DEFAULT_CHUNK_INTERVAL / 4):
+    def __init__(self, bag: BagWriter, poll_interval: float = DEFAULT_CHUNK_INTERVAL / 4, on_written=None):
+        """``on_written(written, idle)``, if given, runs in the writer thread after each message
+        written: ``written`` messages so far, ``idle`` True when nothing more is queued."""
         self.bag = bag
+        self._on_written = on_written
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._poll_interval = poll_interval
         self._error: BaseException | None = None
@@ -71,6 +74,8 @@ class QueuedBagWriter:
                 self._guarded(self.bag.write, item.topic, item.data, item.log_time, item.publish_time)
                 self.written += 1
                 self.max_backlog = max(self.max_backlog, self.enqueued - self.written)
+                if self._on_written is not None:
+                    self._on_written(self.written, self._queue.empty())
             else:
                 self._guarded(self.bag.create_topic, *item)
 
