@@ -43,7 +43,7 @@ COALESCE = 0.004
 """s (wall): how long a draining subscription that found its queue empty waits once for more."""
 DRAIN_LIMIT = 64
 """Most messages one wake-up of a draining subscription takes (so timers and other topics still run)."""
-DRAIN_WALL = 0.02
+DRAIN_WALL = 0.1
 """s (wall): a draining subscription takes no more messages once a wake-up has lasted this long.
 Probe blocks of 1 s took the analysis node tens of ms each: 64 of them kept a RAMP set-point
 waiting for seconds, and the curves published meanwhile held blocks from before the ramp."""
