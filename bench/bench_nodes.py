@@ -2,7 +2,7 @@
 
 Each step runs the main job exactly as ``ersfd-rig run-up`` does (simulator, ramp controller,
 analysis node with its Rerun views, recorder; the default ramp 0.5 -> 1.5 w1 at 1 rad/s^2 through
-the critical speed, 10 kHz probes, 6 channels, 20 ms blocks) at one requested real-time factor
+the critical speed, 10 kHz probes, 6 channels, blocks of about 20 ms wall) at one requested real-time factor
 (``max`` = as fast as the required consumers allow), and prints side by side:
 
 - achieved factor over the run-up (simulated / wall time of the goal) and which consumer held
@@ -13,7 +13,10 @@ the critical speed, 10 kHz probes, 6 channels, 20 ms blocks) at one requested re
   bench (published right after the block) to the wall time the first
   AmplitudeFrequencyCurveUpdate whose stamp covers it does, over the ramp;
 - the CPU everything else on the machine used meanwhile ("other", % of one core): on a shared
-  machine a step with a busy "other" column measured the neighbours, not the rig.
+  machine a step with a busy "other" column measured the neighbours, not the rig;
+- each node process's CPU time over the ramp (from its first curve update to its last), per
+  simulated second: stable under load, where the wall-clock figures are not. Their sum, and the
+  largest, bound the factor a quiet 2-core machine allows (2 cores / sum, 1 core / largest).
 
 The bench claims its ROS domain the way the tests do (tests/conftest.py: a lock file per domain
 and a free discovery port), so it never talks to a test session's nodes.
@@ -73,6 +76,37 @@ def machine_other_cpu(t0, all0, own0):
     return max(0.0, 100.0 * ((machine_cpu_seconds() - all0) - used) / (time.monotonic() - t0))
 
 
+class NodeCpu:
+    """Samples the CPU time of this process's node children (by node module) every 0.1 s."""
+
+    def __init__(self):
+        from process_tree import live_children
+
+        self._children = live_children
+        self.samples = []   # (wall time, {node: CPU s})
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        while not self._done.wait(0.1):
+            cpu = {}
+            for pid, cmd in self._children(os.getpid()):
+                if "ersfd_rig.nodes." in cmd:
+                    cpu[cmd.split("ersfd_rig.nodes.")[1].split()[0]] = cpu_seconds(pid)
+            self.samples.append((time.monotonic(), cpu))
+
+    def stop(self):
+        self._done.set()
+        self._thread.join()
+
+    def between(self, t0: float, t1: float) -> dict:
+        """CPU s each node used from wall time t0 to t1 (the samples nearest inside)."""
+        inside = [(t, c) for t, c in self.samples if t0 <= t <= t1] or self.samples[-1:]
+        (_, first), (_, last) = inside[0], inside[-1]
+        return {name: last[name] - first.get(name, 0.0) for name in last}
+
+
 def main() -> int:
     import numpy as np
     import rclpy
@@ -110,19 +144,21 @@ def main() -> int:
     spinner = threading.Thread(target=spin)
     spinner.start()
 
-    print(f"the default run-up (0.5 -> 1.5 w1 at 1 rad/s^2, 10 kHz x 6 channels, 20 ms blocks), recorded, "
+    print(f"the default run-up (0.5 -> 1.5 w1 at 1 rad/s^2, 10 kHz x 6 channels, blocks of ~20 ms wall), recorded, "
           f"views {'off' if opts.no_views else 'on'}; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} (locked)")
     print(f"{'requested':>9} {'achieved':>8} {'held back by':>12} {'published':>9} {'received':>8} {'lost':>5} "
           f"{'recorded':>8} {'lost':>5} {'update p50 ms':>13} {'p99 ms':>7} {'other CPU %':>11}")
-    rows = {}
+    rows, cpu_rows = {}, {}
     out = Path(tempfile.mkdtemp(prefix="bench_nodes_"))
     for text, factor in factors:
         del states[:], updates[:]
         own = os.times()
         t0, all0 = time.monotonic(), machine_cpu_seconds()
         own0 = own.user + own.system + own.children_user + own.children_system
+        sampler = NodeCpu()
         report = execute(RunUpOptions(real_time_factor=factor, output=str(out), record=True,
                                       views=not opts.no_views, report=False))
+        sampler.stop()
         other = machine_other_cpu(t0, all0, own0)
         if not report.success or "recording" not in report.blocks:
             print(f"{text:>9} run-up failed: {report.message} (logs in {report.output_dir})", flush=True)
@@ -131,6 +167,10 @@ def main() -> int:
         first = min((u[0] for u in updates), default=float("inf"))   # the curve starts with the ramp
         ramp = [(s, w) for s, w in states if s >= first]
         lat = latencies(ramp, list(updates))
+        if updates:   # node CPU over the ramp: first to last curve update, per simulated second
+            used = sampler.between(updates[0][1], updates[-1][1])
+            simulated = max(updates[-1][0] - updates[0][0], 1e-9)
+            cpu_rows[text] = {name: 1e3 * v / simulated for name, v in sorted(used.items())}
         rows[text] = (pace["achieved"], b["blocks_lost"], r["blocks_lost"], float(np.nanpercentile(lat, 99)))
         print(f"{text:>9} {pace['achieved']:8.1f} {pace['held_back_by'] or '-':>12} {b['blocks_published']:9d} "
               f"{b['blocks_received']:8d} {b['blocks_lost']:5d} {r['probe_blocks']:8d} {r['blocks_lost']:5d} "
@@ -144,6 +184,11 @@ def main() -> int:
     for text, (achieved, lost, rec_lost, p99) in rows.items():
         if base and text != opts.factors[0]:
             print(f"{text} / {opts.factors[0]}: {achieved / base[0]:.2f}x the achieved factor")
+    for text, per_node in cpu_rows.items():
+        total, largest = sum(per_node.values()), max(per_node.values())
+        nodes = ", ".join(f"{name} {ms:.1f}" for name, ms in per_node.items())
+        print(f"{text:>9}: node CPU ms per simulated s over the ramp: {nodes}; sum {total:.1f} "
+              f"-> a quiet 2-core machine allows <= {min(2e3 / total, 1e3 / largest):.0f}x")
     print(f"targets: >= 50x with zero lost blocks at the analysis node and in the recording; update p99 "
           f"< 50 ms at 20x. Runs in {out}")
     return 0
