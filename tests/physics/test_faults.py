@@ -94,3 +94,26 @@ def test_oil_loss_moves_the_peak_to_the_no_film_value():
         speeds.append(chunk.omega.mean())
     assert sim.params.damper.viscosity == 0.0
     assert max(radii) == pytest.approx(peaks["dry"], rel=0.02)   # the ramp lowers it a little
+
+
+def test_next_change_is_when_stepping_at_every_block_would_fire_or_end_a_fault():
+    """Stepping a schedule on a fine 1 ms grid (the truth) and asking next_change at each step
+    must agree: every time step() begins or ends a fault is the first grid time at or after
+    the next_change() asked just before it (a ramp of 1 rad/s^2 from 110 towards 136 rad/s)."""
+    from ersfd_rig.physics.faults import FaultSchedule
+
+    schedule = FaultSchedule(load_parameters(), ("damper_x", "damper_y"))
+    for spec in ("keyphasor_loss:duration=0.5@time=0.3", "rub:clearance=2.0e-4@speed=111.25"):
+        schedule.add(spec)
+    schedule.ramp_started(1.0)
+    dt, accel, target = 1e-3, 1.0, 136.0
+    due, changes = [], []
+    for i in range(round(1.0 / dt), round(3.0 / dt)):
+        t = i * dt
+        speed = 110.0 + accel * (t - 1.0)
+        events, _ = schedule.step(t, speed)
+        changes += [t for _ in events]
+        due.append(schedule.next_change(t, speed, target, accel))
+    assert changes == pytest.approx([1.3, 1.8, 2.25], abs=dt + 1e-9)
+    asked = [d for d in due if d is not None]
+    assert sorted(set(round(d, 6) for d in asked)) == pytest.approx([1.3, 1.8, 2.25], abs=1e-6)

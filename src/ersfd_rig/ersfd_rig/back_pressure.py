@@ -21,10 +21,10 @@ import time
 from dataclasses import dataclass, field
 
 DEFAULT_WINDOW = 50
-"""Probe blocks a producer may run ahead of the slowest required consumer: 1 s of simulated time
-in 20 ms blocks (the simulator keeps that span when its blocks grow), far below the probes' queue
-depth (1000). It bounds the latency a slow consumer sees too: 1 s / the achieved factor (the
-first measurement, with 250 blocks of 0.2 s, was 3.6 s median at 7.5x)."""
+"""Probe blocks a producer may run ahead of the slowest required consumer, whatever their length:
+with the simulator's blocks of about 20 ms wall, about 1 s of wall time at any pace (a window of
+1 s simulated left 2 blocks of 0.5 s in flight and held the rig to 15x). Far below the probes'
+queue depth (1000). It also bounds the latency a consumer that falls behind sees: about 1 s."""
 
 
 @dataclass

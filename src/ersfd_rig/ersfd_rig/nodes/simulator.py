@@ -355,7 +355,6 @@ class Simulator(Node):
                 if self.context.ok():
                     self._publish_state(RigState.STATUS_DIVERGED, self._diverged)
                 continue
-            samples = self._block_samples()
             if not self._wait_for_consumers():
                 return
             if self._pace_reset.is_set():
@@ -363,6 +362,7 @@ class Simulator(Node):
                 wall0, sim0 = time.monotonic(), self.sim.time
             target, accel = self._command
             self._apply_faults()
+            samples = self._block_samples(target, accel)
             try:
                 chunk = self.sim.advance(samples / self.sample_rate, target, accel,
                                          self.sample_rate, stations=self.probe_model.stations)
@@ -387,16 +387,21 @@ class Simulator(Node):
                 self._pace_estimate = rate if not self._pace_estimate else 0.8 * self._pace_estimate + 0.2 * rate
             last_turn = now
 
-    def _block_samples(self) -> int:
+    def _block_samples(self, target: float, accel: float) -> int:
         """Samples per channel of the next block: ``block_wall_period`` of wall time at the pace the
         simulator runs (at most the asked factor), in whole block_durations, within
-        1..max_block_factor of them; one block_duration when the period is 0. At 50x real time
-        and 0.02 s this is 1 s blocks, 50 messages per wall second instead of 2500."""
+        1..max_block_factor of them, ending at the next fault change (``FaultSchedule.next_change``);
+        one block_duration when the period is 0. At 50x real time and 0.02 s this is 1 s blocks,
+        50 messages per wall second instead of 2500."""
         if self.block_wall_period <= 0 or not self._pace_estimate:
             return self.samples_per_block
         pace = self._pace_estimate if self.real_time_factor <= 0 else min(self._pace_estimate, self.real_time_factor)
-        k = int(pace * self.block_wall_period / self.block_duration)
-        return self.samples_per_block * min(max(k, 1), self.max_block_factor)
+        k = min(max(int(pace * self.block_wall_period / self.block_duration), 1), self.max_block_factor)
+        # a fault due inside the block ends it: it fires where it would with block_duration blocks
+        due = self.faults.next_change(self.sim.time, self.sim.speed[0], target, accel)
+        if due is not None:
+            k = min(k, max(1, math.ceil((due - self.sim.time) / self.block_duration - 1e-9)))
+        return self.samples_per_block * k
 
     def _publish_block(self, chunk) -> None:
         pm = self.probe_model

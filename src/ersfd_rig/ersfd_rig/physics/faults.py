@@ -195,6 +195,28 @@ class FaultSchedule:
         last = speed if self._last_speed is None else self._last_speed
         return (last - fault.trigger_value) * (speed - fault.trigger_value) <= 0.0
 
+    def next_change(self, t: float, speed: float, target_speed: float, acceleration: float) -> float | None:
+        """The earliest simulated time [s] after ``t`` at which :meth:`step` may begin or end a
+        fault or change the oil film, with the speed [rad/s] ramping at ``acceleration``
+        [rad/s^2] towards ``target_speed`` [rad/s]; None if nothing is due. A producer of long
+        blocks ends its block there, so faults fire on the same block_duration grid at any pace."""
+        times = []
+        if self._ramp_start is not None:
+            for fault in self._pending + self._new:
+                if fault.trigger == "time":
+                    times.append(self._ramp_start + fault.trigger_value)
+                elif fault.trigger == "speed" and acceleration > 0.0:
+                    ahead, room = fault.trigger_value - speed, target_speed - speed
+                    if ahead * room > 0.0 and abs(ahead) <= abs(room):
+                        times.append(t + abs(ahead) / acceleration)
+        for fault, fired in self._active:
+            if fault.kind == "keyphasor_loss" and "duration" in fault.values:
+                times.append(fired + fault.values["duration"])
+            elif fault.kind == "oil_loss":
+                times.append(self._oil_updated + OIL_STEP)
+        later = [x for x in times if x > t]
+        return min(later) if later else None
+
     def step(self, t: float, speed: float) -> tuple[list[FaultEventRecord], RigParameters | None]:
         """At simulated time ``t`` [s] and speed ``speed`` [rad/s] (before the next block): the
         faults that begin or end now, and the rig to go on with if it changed (else None)."""
