@@ -140,6 +140,9 @@ def faulted_parameters(params: RigParameters, fault: Fault, original: RigParamet
 
 
 OIL_STEP = 0.1
+TIME_TOLERANCE = 1e-9
+"""s: a time trigger or a duration counts as met this close to it (block start times are float
+sums of block lengths: a block ending exactly at a trigger must fire it)."""
 """s: the viscosity of an oil-loss fault is updated in steps of this much simulated time."""
 
 
@@ -191,7 +194,7 @@ class FaultSchedule:
         if self._ramp_start is None:
             return False
         if fault.trigger == "time":
-            return t - self._ramp_start >= fault.trigger_value
+            return t - self._ramp_start >= fault.trigger_value - TIME_TOLERANCE
         last = speed if self._last_speed is None else self._last_speed
         return (last - fault.trigger_value) * (speed - fault.trigger_value) <= 0.0
 
@@ -214,7 +217,7 @@ class FaultSchedule:
                 times.append(fired + fault.values["duration"])
             elif fault.kind == "oil_loss":
                 times.append(self._oil_updated + OIL_STEP)
-        later = [x for x in times if x > t]
+        later = [x for x in times if x > t + TIME_TOLERANCE]
         return min(later) if later else None
 
     def step(self, t: float, speed: float) -> tuple[list[FaultEventRecord], RigParameters | None]:
@@ -236,7 +239,8 @@ class FaultSchedule:
             if fault.kind == "oil_loss" and self.params.damper.viscosity > 0.0 and t - self._oil_updated >= OIL_STEP - 1e-9:
                 self.params = faulted_parameters(self.params, fault, self.original, t - fired)
                 self._oil_updated, changed = t, True
-            if fault.kind == "keyphasor_loss" and "duration" in fault.values and t - fired >= fault.values["duration"]:
+            if (fault.kind == "keyphasor_loss" and "duration" in fault.values
+                    and t - fired >= fault.values["duration"] - TIME_TOLERANCE):
                 self._active.remove((fault, fired))
                 self.keyphasor_lost = any(f.kind == "keyphasor_loss" for f, _ in self._active)
                 events.append(FaultEventRecord(fault, t, speed, False))
