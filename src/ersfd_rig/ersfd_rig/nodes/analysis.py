@@ -210,6 +210,7 @@ class Analysis(Node):
             return None
         views = RunUpViews.open(rrd_path or None, serve=serve, port=port, theory=overlay,
                                 min_flush_wall=LIVE_FLUSH_WALL)
+        views.prepare(self.channel_names)   # now, not in the first probe block's callback
         self.get_logger().info(f"run views: {rrd_path or '(no file)'}"
                                + (f"; live at {views.address}" if views.address else ""))
         return views

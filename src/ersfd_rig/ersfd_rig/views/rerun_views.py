@@ -116,6 +116,10 @@ class RunUpViews:
             raise ValueError("rrd: give an output .rrd file, or spawn=True / serve=True for a live view")
         if not 0 < int(port) < 65536:
             raise ValueError(f"port: must be in 1..65535, got {port!r}")
+        # rerun's first bar chart or tensor imports pyarrow.compute (0.06-0.2 s); live, that stalled
+        # the probe blocks at the start of the ramp (the first spectrum): pay it here, once, instead
+        import pyarrow.compute  # noqa: F401
+
         rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
         sinks, address = [], None
         if rrd is not None:
@@ -141,12 +145,20 @@ class RunUpViews:
 
     # -- session callbacks ---------------------------------------------------------------------
     def start(self, session) -> None:
-        """First block: send the blueprint, series styles and the theory curves."""
+        """First block: :meth:`prepare` (if the node has not), then the blueprint (it needs the block's probe pairs)."""
         if self._started:
             return
         self._started = True
-        channels = self._channel_names = session.channel_names
-        self.rec.send_blueprint(run_up_blueprint(channels, [p.name for p in session.pairs]))
+        self.prepare(session.channel_names)
+        self.rec.send_blueprint(run_up_blueprint(self._channel_names, [p.name for p in session.pairs]))
+
+    def prepare(self, channels) -> None:
+        """Series styles and the theory overlay of ``channels``: what needs no probe block. The live
+        node calls it when it starts, so the first block does not wait for it (some 40 ms)."""
+        channels = tuple(channels)
+        if channels == self._channel_names:
+            return
+        self._channel_names = channels
         log = self.rec.log
         for ch in channels:
             for d in DIRECTIONS:
