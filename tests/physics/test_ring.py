@@ -11,33 +11,16 @@ from ersfd_rig.physics import integrator as ig
 from ersfd_rig.physics import oil_film as of
 from ersfd_rig.physics import ring
 from ersfd_rig.physics.parameters import ParameterError, load_parameters
-from ersfd_rig.physics.ring_states import BOTH_BOSSES, SUSPENSION
+from ersfd_rig.physics.ring_states import SUSPENSION
+from ring_films import RingLayer, assert_settles_on  # noqa: E402  (tests/ is on sys.path)
 
 DYNAMIC = load_parameters().replace(**{"damper.ring_state": "dynamic"})
-
-
-class _Layer:
-    """One film of the ring on its own (a single pi-film of its clearance between the bosses,
-    c_gap + h00) with its boss row: the radial force k_b (e - c_gap) beyond the gap."""
-
-    def __init__(self, model: of.FilmModel, gap: float):
-        self.film = of.FilmModel(
-            damper_type="ersfd", ring_state="both_bosses", a=model.a, squeezed_clearance=gap + model.boss_height,
-            inner_clearance=gap, outer_clearance=0.0, seepage_velocity=model.seepage_velocity,
-            eps_max=model.eps_max, contact_stiffness=model.contact_stiffness, series=False, state=BOTH_BOSSES)
-        self.gap, self.k_b = gap, model.boss_stiffness
-
-    def force(self, x, y, vx, vy):
-        f = of.film_force(self.film, x, y, vx, vy)
-        e = math.hypot(x, y)
-        boss = self.k_b * max(e - self.gap, 0.0)
-        return float(f.fx) + boss * x / e, float(f.fy) + boss * y / e
 
 
 def _series_by_root(model, journal, ring_xy):
     """The ring velocity w that balances the two films, by scipy's root finder on
     F_in(u_j - u_r, v_j - w) = F_out(u_r, w), and the inner film's force on the journal."""
-    inner, outer = _Layer(model, model.inner_clearance), _Layer(model, model.outer_clearance)
+    inner, outer = RingLayer(model, model.inner_clearance), RingLayer(model, model.outer_clearance)
     xd, yd, vx, vy = journal
     xr, yr = ring_xy
 
@@ -155,13 +138,7 @@ def test_time_domain_settles_on_the_rings_harmonic_balance(over, w):
     o = orbits[0]
     fixed = ss.ring_rotating_rhs(rotor, w)(ss.ring_orbit_state(rotor, o.q, o.ring))
     assert np.abs(fixed[4:8]).max() < 1e-9 * w * w * o.e and np.abs(fixed[8:]).max() < 1e-9 * w * o.e
-    sim = ig.Simulation(rotor.params, start="orbit", omega0=w)
-    sim.advance(6.0, w, 0.0, 500.0)
-    c = sim.advance(0.2, w, 0.0, 5000.0)
-    e = np.hypot(*ig.station_displacement(c.q, rotor.damper_z).T)
-    assert e == pytest.approx(np.full(e.size, o.e), rel=1e-2)
-    assert np.hypot(*c.ring.T) == pytest.approx(np.full(e.size, abs(o.ring)), rel=1e-2)
-    assert np.all(c.film_state == o.state)
+    assert_settles_on(rotor.params, rotor, o, w, rel=1e-2)
 
 
 def test_run_up_leaves_suspension_where_the_orbit_reaches_the_boss_gap_and_returns():
@@ -206,7 +183,7 @@ def test_energy_balance_over_a_steady_orbit():
     p_supports = sum(ci * np.mean(np.sum(ig.station_displacement(c.q_dot, z) ** 2, axis=1))
                      for ci, z in zip(rotor.support_damping, rotor.support_z))
     model = of.FilmModel.from_parameters(rig.damper)
-    inner, outer = _Layer(model, model.inner_clearance), _Layer(model, model.outer_clearance)
+    inner, outer = RingLayer(model, model.inner_clearance), RingLayer(model, model.outer_clearance)
     u = ig.station_displacement(c.q, rotor.damper_z)
     v = ig.station_displacement(c.q_dot, rotor.damper_z)
     wr = np.gradient(c.ring, 1.0 / fs, axis=0, edge_order=2)

@@ -12,6 +12,7 @@ from ersfd_rig.physics import ring
 from ersfd_rig.physics.parameters import load_parameters
 from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.physics.ring_states import BOTH_BOSSES
+from ring_films import RingLayer  # noqa: E402  (tests/ is on sys.path)
 
 DYNAMIC = load_parameters().replace(**{"damper.ring_state": "dynamic", "unbalance.delta": 2.0e-2})
 
@@ -34,30 +35,12 @@ def test_vanishing_density_equals_the_massless_ring():
     np.testing.assert_allclose(a.ring, b.ring, rtol=0, atol=1e-9 * scale)
 
 
-class _Film:
-    """One of the ring's films alone: a single pi-film of its clearance between the bosses (the
-    film kernel evaluated pointwise) and its boss row k_b (e - gap)."""
-
-    def __init__(self, model, gap):
-        self.film = of.FilmModel(
-            damper_type="ersfd", ring_state="both_bosses", a=model.a, squeezed_clearance=gap + model.boss_height,
-            inner_clearance=gap, outer_clearance=0.0, seepage_velocity=model.seepage_velocity,
-            eps_max=model.eps_max, contact_stiffness=model.contact_stiffness, series=False, state=BOTH_BOSSES)
-        self.gap, self.k_b = gap, model.boss_stiffness
-
-    def force(self, x, y, vx, vy):
-        f = of.film_force(self.film, x, y, vx, vy)
-        e = math.hypot(x, y)
-        boss = self.k_b * max(e - self.gap, 0.0) / e if e > 0 else 0.0
-        return np.array([float(f.fx) + boss * x, float(f.fy) + boss * y])
-
-
 def _radau(rig, w, t_end, ts):
     """The rig at constant speed w with the ring as a body of mass m_r, as one 12-state ODE
     [q, q', u_r, w_r]: M q'' + (C + w G) q' + K q + T^T F_in = f_u, m_r w_r' = F_in - F_out."""
     rotor = RotorModel.from_parameters(rig)
     model = of.FilmModel.from_parameters(rig.damper)
-    inner, outer = _Film(model, model.inner_clearance), _Film(model, model.outer_clearance)
+    inner, outer = RingLayer(model, model.inner_clearance), RingLayer(model, model.outer_clearance)
     T = rotor.damper_matrix
     Minv = np.linalg.inv(rotor.M)
     m_r = model.ring_mass
@@ -65,8 +48,8 @@ def _radau(rig, w, t_end, ts):
     def rhs(t, s):
         q, qd, ur, wr = s[:4], s[4:8], s[8:10], s[10:12]
         uj, vj = T @ q, T @ qd
-        fi = inner.force(*(uj - ur), *(vj - wr))
-        fo = outer.force(*ur, *wr)
+        fi = np.array(inner.force(*(uj - ur), *(vj - wr)))
+        fo = np.array(outer.force(*ur, *wr))
         fu = rotor.unbalance_force(w * t, w)
         qdd = Minv @ (fu - (rotor.C + w * rotor.G) @ qd - rotor.K @ q - T.T @ fi)
         return np.concatenate([qd, qdd, wr, (fi - fo) / m_r])

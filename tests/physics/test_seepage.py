@@ -12,6 +12,7 @@ from ersfd_rig.physics import integrator as ig
 from ersfd_rig.physics import oil_film as of
 from ersfd_rig.physics import ring
 from ersfd_rig.physics.parameters import ParameterError, load_parameters
+from ring_films import assert_settles_on  # noqa: E402  (tests/ is on sys.path)
 
 HOLES = load_parameters().replace(**{"damper.ring_state": "dynamic", "damper.seepage": "holes"})
 
@@ -134,13 +135,7 @@ def test_time_domain_settles_on_the_harmonic_balance_with_holes():
     assert len(orbits) == len(dry) == 1
     o = orbits[0]
     assert abs(abs(o.ring) / abs(dry[0].ring) - 1) > 0.05
-    sim = ig.Simulation(rig, start="orbit", omega0=w)
-    sim.advance(6.0, w, 0.0, 500.0)
-    c = sim.advance(0.2, w, 0.0, 5000.0)
-    e = np.hypot(*ig.station_displacement(c.q, rotor.damper_z).T)
-    assert e == pytest.approx(np.full(e.size, o.e), rel=1e-4)
-    assert np.hypot(*c.ring.T) == pytest.approx(np.full(e.size, abs(o.ring)), rel=1e-4)
-    assert np.all(c.film_state == o.state)
+    assert_settles_on(rig, rotor, o, w, rel=1e-4)
 
 
 def test_holes_need_the_dynamic_ring():

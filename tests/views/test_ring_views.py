@@ -45,15 +45,20 @@ def _rows(rrd, entity, column):
     return sorted(out, key=lambda r: r[0])
 
 
-def test_ring_orbit_and_state_fractions_are_in_the_file(tmp_path):
-    session, speeds, states, journal, ring = _run()
-    rrd = tmp_path / "ring.rrd"
+def _log_forces(session, rrd):
+    """The session's force samples through the live views into ``rrd``, as the analysis node does."""
     views = RunUpViews.open(rrd, min_flush_wall=0.0)
     views.start(session)
     for f in session.history.forces:
         views.forces(session, f, False)
     views.finish(session, {})
     views.close()
+    return rrd
+
+
+def test_ring_orbit_and_state_fractions_are_in_the_file(tmp_path):
+    session, speeds, states, journal, ring = _run()
+    rrd = _log_forces(session, tmp_path / "ring.rrd")
     # orbits: the last batch's last revolution (2 pi / W = 52 ms: 53 samples at 1 kHz), um, y flipped
     for name, xy in (("journal", journal), ("ring", ring)):
         rows = _rows(rrd, f"{paths.RING_ORBIT}/{name}", "LineStrips2D:strips")
@@ -81,12 +86,6 @@ def test_no_ring_orbit_when_the_ring_does_not_move(tmp_path):
     session, *_ = _run(500)
     for i, f in enumerate(session.history.forces):
         session.history.forces[i] = ForceSample(**{**f.__dict__, "ring_x": 0.0, "ring_y": 0.0})
-    rrd = tmp_path / "still.rrd"
-    views = RunUpViews.open(rrd, min_flush_wall=0.0)
-    views.start(session)
-    for f in session.history.forces:
-        views.forces(session, f, False)
-    views.finish(session, {})
-    views.close()
+    rrd = _log_forces(session, tmp_path / "still.rrd")
     assert not _rows(rrd, f"{paths.RING_ORBIT}/ring", "LineStrips2D:strips")
     assert _rows(rrd, f"{paths.RING_STATES}/suspension", "Scalars:scalars")
