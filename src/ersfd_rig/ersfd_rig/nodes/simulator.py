@@ -86,8 +86,8 @@ from ersfd_msgs.srv import InjectFault
 from ersfd_rig.back_pressure import DEFAULT_WINDOW, ConsumerWindow
 from ersfd_rig.nodes import monitoring
 from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS,
-                                     create_draining_subscription, declare, declare_rig, duration_msg, finite, finite_array, float_array, run,
-                                     time_msg)
+                                     create_draining_subscription, declare, declare_rig, duration_msg, finite,
+                                     finite_array, float_array, run, time_msg)
 from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation
 from ersfd_rig.physics.faults import FaultSchedule
 from ersfd_rig.physics.parameters import ParameterError
