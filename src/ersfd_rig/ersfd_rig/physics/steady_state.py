@@ -549,16 +549,16 @@ def _track(direction: str, solutions: Sequence[SpeedSolution], w1: float) -> Tra
     """Follow the orbit a slow ramp stays on: the nearest stable orbit, jumping when its branch ends
     (:func:`branch_jumps`)."""
     order = range(len(solutions)) if direction == "run_up" else range(len(solutions) - 1, -1, -1)
+    candidates = [tracked_candidates(s.orbits) for s in solutions]
     e_track = np.full(len(solutions), np.nan)
     prev = None
     for i in order:
-        cand = tracked_candidates(solutions[i].orbits)
+        cand = candidates[i]
         if not cand:
             continue
         prev = e_track[i] = min(cand) if prev is None else min(cand, key=lambda v: abs(v - prev))
-    defined = [i for i in range(len(solutions)) if solutions[i].orbits]
-    jumps = branch_jumps(direction, [solutions[i].omega for i in defined],
-                         [tracked_candidates(solutions[i].orbits) for i in defined],
+    defined = [i for i in range(len(solutions)) if candidates[i]]
+    jumps = branch_jumps(direction, [solutions[i].omega for i in defined], [candidates[i] for i in defined],
                          [float(e_track[i]) for i in defined], w1)
     return TrackedBranch(direction, np.nan_to_num(e_track, nan=0.0), jumps)
 
