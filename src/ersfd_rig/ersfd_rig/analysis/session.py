@@ -16,6 +16,8 @@ or from a recording (:mod:`ersfd_rig.analysis.offline`), and does in one place w
   pair, unfiltered and 1X-filtered (order tracked), in machine x/y with the keyphasor dot;
 - a streaming cascade: the full spectrum (:func:`~ersfd_rig.analysis.spectrum.full_spectrum`)
   of each pair's orbit over ``cascade_fft`` samples, kept every ``cascade_speed_step`` rad/s;
+  neither during a marked spin-up (a SPIN_UP set-point came last): the ramp's restart drops its
+  speed domain, and its slow first turns made the orbits' order tracking span seconds of samples;
 - a history of waveforms and bearing forces at most ``history_rate`` Hz (for figures), and the
   contact (rub) events.
 
@@ -268,9 +270,13 @@ class RunUpSession:
             self._recent_samples.clear()
             self._cascade = Segmenter()
         self._last_sequence = block.sequence
-        t = block.times
-        self._snapshot_orbits(block, t)
-        self._update_cascade(block, t)
+        if self._spinning_up:   # its orbits and spectra would never be shown (_show_speed_domain): not computed
+            self._recent_samples.clear()
+            self._cascade = Segmenter()
+        else:
+            t = block.times
+            self._snapshot_orbits(block, t)
+            self._update_cascade(block, t)
         if self.views is not None:
             self._publish_closed_cells(block, analyzer.last_revolutions if new else None)
         return done
