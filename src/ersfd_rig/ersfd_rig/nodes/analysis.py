@@ -44,6 +44,10 @@ Views
     With ``rrd_path`` set, the Rerun views of the run (Bode with theory, polar, orbits, cascade,
     waveforms, forces, contact) are written there as the run goes, and finished on shutdown;
     ``rerun_serve`` also serves them live on 127.0.0.1:``rerun_port`` (the address is logged).
+    The views' Rerun calls run on a worker thread (``views.background``): the probe callback
+    hands them over and goes on to the curve update; when the worker falls far behind, the
+    callback waits for it, so the views slow the run (through ``probe_progress``) rather than lose
+    anything.
 
 Message fields that the analysis library defines differently from the message comments:
 ``CriticalSpeed.separation_margin`` is the API 684 margin (curve_features) as a fraction, relative
@@ -77,7 +81,8 @@ from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, SETPOINT
                                      declare_rig, float_array, freeze_startup_objects, run, time_msg)
 from ersfd_rig.physics import linear
 from ersfd_rig.physics.rotor import RotorModel
-from ersfd_rig.views.rerun_views import LIVE_FLUSH_WALL, RunUpViews
+from ersfd_rig.views.background import BackgroundViews
+from ersfd_rig.views.rerun_views import RunUpViews
 
 SOURCE = "run_up"
 COST_FACTOR = 5.0  # a full curve waits at least this many times its own compute time
@@ -208,9 +213,9 @@ class Analysis(Node):
         """The run's Rerun views (None when neither a file nor a live server is asked for)."""
         if not (rrd_path or serve):
             return None
-        views = RunUpViews.open(rrd_path or None, serve=serve, port=port, theory=overlay,
-                                min_flush_wall=LIVE_FLUSH_WALL)
-        views.prepare(self.channel_names)   # now, not in the first probe block's callback
+        # on a worker thread: the probe callback only hands the views' work over
+        views = BackgroundViews(RunUpViews.open(rrd_path or None, serve=serve, port=port, theory=overlay))
+        views.prepare(self.channel_names)   # now, not with the first probe block
         self.get_logger().info(f"run views: {rrd_path or '(no file)'}"
                                + (f"; live at {views.address}" if views.address else ""))
         return views

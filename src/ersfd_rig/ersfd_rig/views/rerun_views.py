@@ -25,11 +25,9 @@ Bode plots). Rerun's 2D views draw +y downwards, so 2D points are logged as (x, 
 Cost: the time series (waveforms, speed, forces) and the Bode/polar points are gathered and sent
 as one column batch per entity every :data:`FLUSH_INTERVAL` of simulated time, but at most once
 per ``min_flush_wall`` of wall time (default :data:`MIN_FLUSH_WALL`: a fast run or a recording
-sends fewer, larger batches; the live analysis node uses :data:`LIVE_FLUSH_WALL`, since the
-analysis waits while a batch is sent: at 20x real time, 0.2 s batches put a p99 of 67-128 ms on
-the curve updates, 0.05 s ones 25-30 ms),
-and at ``restart``/``finish``/``close``; so logging costs little per block when the views run
-live inside the analysis node. Orbits, spectra and events are logged as they come.
+sends fewer, larger batches; Rerun's cost is mostly per call), and at ``restart``/``finish``/``close``.
+Orbits, spectra and events are logged as they come. The live analysis node makes these calls on
+a worker thread (:mod:`.background`), so none of this delays its curve updates.
 
 Output (:meth:`RunUpViews.open`): an ``.rrd`` file and, on request, a spawned native viewer or a
 gRPC server bound to 127.0.0.1 only (its address is returned in ``RunUpViews.address``).
@@ -58,7 +56,6 @@ COLORS = {"run_up": (31, 119, 180), "run_down": (214, 39, 40),
 CASCADE_MAX_ORDER = 4.0   # the cascade tensor spans +-4X of the top speed
 FLUSH_INTERVAL = 0.5      # s of simulated time between batches of time series and curve points
 MIN_FLUSH_WALL = 0.2      # s of wall time at least between two batches (Rerun's cost is per batch)
-LIVE_FLUSH_WALL = 0.05    # s, the same for the live analysis node: a batch stalls its probe blocks
 
 
 def speed_index(omega) -> np.ndarray:

@@ -1,0 +1,102 @@
+"""Views on a thread of their own, so the analysis node's probe callback hands their work over and goes on.
+
+Logging to Rerun converts every batch, orbit and spectrum to Arrow in Python; on the probe
+callback's thread that work delayed the curve updates of the blocks queued behind it.
+:class:`BackgroundViews` wraps a views object (:class:`~.rerun_views.RunUpViews`) and makes every
+call to it on one worker thread, in the order the calls were made: the views log exactly what
+they would have logged on the caller's thread.
+
+Contract:
+
+- the wrapped methods return nothing (a call returns at once, before the work is done);
+- arguments are not copied: a caller passes values it does not change afterwards (the session's
+  samples, orbit snapshots, spectra and curve points are new objects, never mutated; ``start``,
+  ``restart`` and ``finish`` read the session only for what is fixed by the time they are made);
+- at most ``max_pending`` calls wait; a caller beyond that waits for the worker, so the views
+  slow the caller (and, through its progress reports, the simulator) instead of growing without
+  bound or dropping anything;
+- a call that raised on the worker is raised again, as :class:`ViewsError` with it as the cause,
+  from the caller's next call or from :meth:`close`; the calls after it are not made (the views'
+  state is unknown), and :meth:`close` still closes the wrapped views, so a file stays readable;
+- :meth:`close` waits for every pending call, then closes the wrapped views on the caller's thread.
+"""
+from __future__ import annotations
+
+import queue
+import threading
+
+DEFAULT_MAX_PENDING = 10_000   # calls; a probe block makes a few, a bearing-force block one per sample
+
+
+class ViewsError(RuntimeError):
+    """A views call failed on the worker thread (its exception is ``__cause__``)."""
+
+
+class BackgroundViews:
+    """Runs ``views``' method calls on one worker thread (module docstring)."""
+
+    def __init__(self, views, max_pending: int = DEFAULT_MAX_PENDING, name: str = "views"):
+        if int(max_pending) < 1:
+            raise ValueError(f"max_pending: must be an integer >= 1 call, got {max_pending!r}")
+        self._views = views
+        self.address = getattr(views, "address", None)
+        self._calls: queue.Queue = queue.Queue(maxsize=int(max_pending))
+        self._failure: BaseException | None = None
+        self._failure_call = ""
+        self._closed = False
+        self._worker = threading.Thread(target=self._work, name=name, daemon=True)
+        self._worker.start()
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        method = getattr(self._views, name)
+        if not callable(method):
+            raise AttributeError(f"{type(self._views).__name__}.{name} is not a method; BackgroundViews passes "
+                                 "only method calls")
+
+        def call(*args, **kwargs) -> None:
+            self._raise_failure()
+            if self._closed:
+                raise ViewsError(f"views.{name}: the views are closed")
+            self._calls.put((name, method, args, kwargs))
+
+        call.__name__ = name
+        setattr(self, name, call)   # found directly next time
+        return call
+
+    def drain(self) -> None:
+        """Wait until every call made so far has run; raise a failure of any of them."""
+        self._calls.join()
+        self._raise_failure()
+
+    def close(self) -> None:
+        """Run the pending calls, stop the worker and close the wrapped views (once)."""
+        if self._closed:
+            return
+        self._closed = True
+        self._calls.put(None)
+        self._worker.join()
+        try:
+            self._raise_failure()
+        finally:
+            self._views.close()
+
+    def _work(self) -> None:
+        while True:
+            item = self._calls.get()
+            try:
+                if item is None:
+                    return
+                name, method, args, kwargs = item
+                if self._failure is None:
+                    try:
+                        method(*args, **kwargs)
+                    except BaseException as exc:   # kept for the caller, who decides
+                        self._failure_call, self._failure = name, exc
+            finally:
+                self._calls.task_done()
+
+    def _raise_failure(self) -> None:
+        if self._failure is not None:
+            raise ViewsError(f"views.{self._failure_call} failed: {self._failure}") from self._failure
