@@ -9,9 +9,12 @@ the critical speed, 10 kHz probes, 6 channels, blocks of about 20 ms wall) at on
   the simulator back (``run-up``'s pace line);
 - probe blocks published, received and lost at the analysis node (gaps in ProbeBlock.sequence)
   and in the recorded file (its ProbeBlocks' sequences, read back, gaps counted);
-- probe-to-curve-update latency, p50 / p99: from the wall time a block's RigState reaches the
-  bench (published right after the block) to the wall time the first
-  AmplitudeFrequencyCurveUpdate whose stamp covers it does, over the ramp;
+- probe-to-curve-update latency, p50 / p99: from the wall time the simulator published a
+  block's RigState (right after the block; the DDS source timestamp) to the wall time the first
+  AmplitudeFrequencyCurveUpdate whose stamp covers it reached the bench (the DDS reception
+  timestamp, not the bench's callback, which runs late when the rig takes both cores), over the ramp
+  (at ``max`` the slowest required consumer sets the pace, so blocks wait in the back-pressure
+  window and the latency is about that window's wall time: no target there);
 - the CPU everything else on the machine used meanwhile ("other", % of one core): on a shared
   machine a step with a busy "other" column measured the neighbours, not the rig;
 - each node process's CPU time over the ramp (from its first curve update to its last), per
@@ -128,11 +131,14 @@ def main() -> int:
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node("bench_nodes", context=context)
-    create_draining_subscription(node, RigState, "rig_state",
-                                 lambda m: states.append((seconds(m.sim_time), time.monotonic())), STATE_QOS)
-    create_draining_subscription(node, AmplitudeFrequencyCurveUpdate, "amplitude_frequency_curve_updates",
-                                 lambda m: updates.append((seconds(m.header.stamp), time.monotonic())),
-                                 UPDATE_QOS)
+    # (sim time, DDS wall time s); updates also the bench's monotonic time, for the CPU window
+    create_draining_subscription(
+        node, RigState, "rig_state", with_info=True, qos=STATE_QOS,
+        callback=lambda m, info: states.append((seconds(m.sim_time), 1e-9 * info["source_timestamp"])))
+    create_draining_subscription(
+        node, AmplitudeFrequencyCurveUpdate, "amplitude_frequency_curve_updates", with_info=True, qos=UPDATE_QOS,
+        callback=lambda m, info: updates.append((seconds(m.header.stamp), 1e-9 * info["received_timestamp"],
+                                                 time.monotonic())))
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     done = threading.Event()
@@ -166,9 +172,9 @@ def main() -> int:
         b, r, pace = report.blocks, report.blocks["recording"], report.pace
         first = min((u[0] for u in updates), default=float("inf"))   # the curve starts with the ramp
         ramp = [(s, w) for s, w in states if s >= first]
-        lat = latencies(ramp, list(updates))
+        lat = latencies(ramp, [u[:2] for u in updates])
         if updates:   # node CPU over the ramp: first to last curve update, per simulated second
-            used = sampler.between(updates[0][1], updates[-1][1])
+            used = sampler.between(updates[0][2], updates[-1][2])
             simulated = max(updates[-1][0] - updates[0][0], 1e-9)
             cpu_rows[text] = {name: 1e3 * v / simulated for name, v in sorted(used.items())}
         rows[text] = (pace["achieved"], b["blocks_lost"], r["blocks_lost"], float(np.nanpercentile(lat, 99)))
