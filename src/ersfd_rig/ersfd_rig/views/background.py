@@ -28,8 +28,9 @@ import threading
 DEFAULT_MAX_PENDING = 10_000   # calls; a probe block makes a few, a bearing-force block one per sample
 
 
-class ViewsError(RuntimeError):
-    """A views call failed on the worker thread (its exception is ``__cause__``)."""
+class ViewsError(Exception):
+    """A views call failed on the worker thread (its exception is ``__cause__``). Not a RuntimeError:
+    ``nodes._common.run`` reads those as a shutdown race."""
 
 
 class BackgroundViews:
