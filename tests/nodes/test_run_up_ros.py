@@ -66,6 +66,35 @@ def test_nodes_exit_cleanly_and_the_run_is_recorded(report):
         assert "Traceback" not in text and "terminate called" not in text, log
 
 
+def test_the_recorded_bearing_forces_carry_the_seepage_velocity_of_every_sample(report):
+    """Table 1 gives v_d (damper.seepage = given): every sample of every BearingForces block says it."""
+    from ersfd_rig.recording import BagReader
+
+    [bag] = report.recording_paths
+    v_d = load_parameters().damper.seepage_velocity
+    blocks = [m for raw, m in BagReader(bag).decoded(["/bearing_forces"])]
+    assert len(blocks) > 100
+    assert all(len(m.seepage_velocity) == m.samples for m in blocks)
+    assert {v for m in blocks for v in m.seepage_velocity} == {v_d}
+
+
+def test_with_seepage_holes_the_forces_carry_the_flow_of_each_sample(tmp_path):
+    """damper.seepage = holes: BearingForces.seepage_velocity is the flow the film pressures drive
+    through the holes at each sample (physics: tests/physics/test_seepage.py), not the given v_d."""
+    from ersfd_rig.recording import BagReader
+
+    overrides = ["damper.ring_state=dynamic", "damper.seepage=holes", "damper.hole_diameter=3e-3"]
+    run = execute(RunUpOptions(start=118.0, end=126.0, rate=4.0, real_time_factor=0.0, output=str(tmp_path),
+                               overrides=overrides, views=False, report=False))
+    assert run.success, run.message
+    [bag] = run.recording_paths
+    v = np.concatenate([np.asarray(m.seepage_velocity) for _, m in BagReader(bag).decoded(["/bearing_forces"])])
+    assert v.size > 100 and np.isfinite(v).all()
+    assert load_parameters().damper.seepage_velocity == 0.0   # Table 1's given v_d
+    assert np.abs(v).max() > 1e-6   # m/s, as the physics test's orbits drive
+    assert np.unique(v).size > v.size // 2   # a value per sample, not one per rig
+
+
 def test_the_output_directory_is_the_golden_one(report):
     """result.json, summary.json and report.md as before issue 13's restructuring, apart from times,
     paths and the run-to-run timing spread (tests/nodes/golden.py says what is compared how). The

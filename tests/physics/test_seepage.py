@@ -150,3 +150,24 @@ def test_holes_need_the_dynamic_ring():
 def test_bad_hole_keys_are_named(key, value, words):
     with pytest.raises(ParameterError, match=words):
         load_parameters().replace(**{key: value})
+
+
+def test_each_sample_reports_the_holes_flow_at_its_state_and_the_given_v_d_without_holes():
+    """Chunk.film_vd (published as BearingForces.seepage_velocity): with holes, at samples through a
+    run-up across the bosses, the independent solve's q at the sample's journal and ring state
+    (1e-6); with the given v_d, exactly that v_d; an SFD, 0."""
+    rig = HOLES.replace(**{"unbalance.delta": 2.0e-2, "damper.hole_diameter": 3.0e-3})
+    c = ig.run_up(rig, 110.0, 130.0, 40.0, 200.0)
+    model = of.FilmModel.from_parameters(rig.damper)
+    l2 = rig.rotor.l2
+    vd = c.q_dot[:, 0] + l2 * c.q_dot[:, 3], c.q_dot[:, 1] - l2 * c.q_dot[:, 2]
+    picks = np.linspace(1, c.t.size - 1, 5).astype(int)
+    assert np.abs(c.film_vd).max() > 1e-6   # m/s: the holes carry a flow that matters
+    for k in picks:
+        journal = (c.journal[k, 0], c.journal[k, 1], vd[0][k], vd[1][k])
+        _, q, _ = _independent(rig.damper, model, journal, tuple(c.ring[k]))
+        assert c.film_vd[k] == pytest.approx(q, rel=1e-6, abs=1e-12)
+    given = rig.replace(**{"damper.seepage": "given", "damper.seepage_velocity": 2.5e-3})
+    assert set(ig.run_up(given, 110.0, 112.0, 40.0, 200.0).film_vd.tolist()) == {2.5e-3}
+    sfd = load_parameters().replace(**{"damper.type": "sfd", "damper.seepage_velocity": 2.5e-3})
+    assert set(ig.run_up(sfd, 110.0, 112.0, 40.0, 200.0).film_vd.tolist()) == {0.0}

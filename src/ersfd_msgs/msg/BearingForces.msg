@@ -43,7 +43,7 @@ float64[] damper_displacement_x     # m, journal displacement x_d at the damper 
 float64[] damper_displacement_y     # m, journal displacement y_d at the damper station
 float64[] ring_displacement_x       # m, elastic ring centre x_r (damper.ring_state dynamic; else 0)
 float64[] ring_displacement_y       # m, elastic ring centre y_r (damper.ring_state dynamic; else 0)
-float64 seepage_velocity            # m/s, v_d, positive = outflow (a rig constant)
+float64[] seepage_velocity          # m/s, v_d of the inner film, positive = outflow: damper.seepage_velocity, or with damper.seepage holes the flow the film pressures drive through the holes
 
 uint8[] contact_state               # 1, one of SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES
 bool[] rub                          # 1, true while the journal has taken up its play (eps > 1: e > c_s)

@@ -451,7 +451,7 @@ class Simulator(Node):
                 fx=-chunk.film_fx[k], fy=-chunk.film_fy[k], e=chunk.film_e[k], eps=chunk.film_eps[k],
                 whirl=chunk.film_whirl[k], journal=chunk.journal[k], ring=chunk.ring[k],
                 state=chunk.film_state[k], rub=chunk.contact[k],
-                rub_force=chunk.film_rub_force[k], events=events[k]))
+                rub_force=chunk.film_rub_force[k], vd=chunk.film_vd[k], events=events[k]))
         self._contact_events = int(events[-1])
         if self._forces and self._force_cadence.due(t_end):
             self.force_pub.publish(self._force_message())
@@ -484,7 +484,7 @@ class Simulator(Node):
             damper_displacement_y=float_array(finite_array(cat["journal"][:, 1])),
             ring_displacement_x=float_array(finite_array(cat["ring"][:, 0])),
             ring_displacement_y=float_array(finite_array(cat["ring"][:, 1])),
-            seepage_velocity=self.params.damper.seepage_velocity,
+            seepage_velocity=float_array(finite_array(cat["vd"])),
             contact_state=array.array("B", cat["state"].astype(np.uint8).tobytes()),
             rub=cat["rub"].tolist(), rub_force=float_array(finite_array(cat["rub_force"])),
             contact_event_count=array.array("Q", cat["events"].astype(np.uint64).tobytes()))

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ersfd_rig.physics.oil_film import FP_C_S, FP_MODE, FP_RING_MASS, MODE_DYNAMIC, film_xy
+from ersfd_rig.physics.oil_film import FP_C_S, FP_MODE, FP_RING_MASS, FP_VD, MODE_DYNAMIC, film_xy
 from ersfd_rig.physics.ring import ring_xy
 from ersfd_rig.physics.rolling_bearing import BP_CAGE, BP_SIZE, support_force
 
@@ -44,8 +44,8 @@ RP_NSTATE = RP_BEAR + 3 * BP_SIZE   # state length: N_STATE, or N_MAX with the d
 RP_SIZE = RP_NSTATE + 1
 SUP_LINEAR, SUP_ROLLING = 0, 1
 
-OF_FX, OF_FY, OF_FR, OF_FT, OF_EPS, OF_E, OF_WHIRL, OF_RUB, OF_XD, OF_YD = range(10)
-OF_SIZE = 10       # film columns of a sample
+OF_FX, OF_FY, OF_FR, OF_FT, OF_EPS, OF_E, OF_WHIRL, OF_RUB, OF_XD, OF_YD, OF_VD = range(11)
+OF_SIZE = 11       # film columns of a sample
 WHIRL_E2_MIN = 1e-30  # m^2: below e = 1e-15 m the whirl rate is reported as 0 (no direction)
 
 PR_TA, PR_WA, PR_PHIA, PR_ACC, PR_TR, PR_TARGET = range(6)
@@ -111,12 +111,13 @@ def _row(rp, r, w, y, linear):
 
 @njit(cache=True, error_model="numpy")
 def damper(rp, fp, t, y):
-    """The damper at state y, time t [s]: (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy).
+    """The damper at state y, time t [s]: (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, v_d).
 
     The film of :func:`oil_film.film_xy`, or with the dynamic ring :func:`ring.ring_xy` (then
     (wx, wy) [m/s] is the ring's velocity, and d_r carries the ring's relaxation rate as
     ``d_r + m_d rate``, so the step cap sees both; a ring with mass steps its carried velocity
-    to t)."""
+    to t). v_d [m/s]: the inner film's seepage velocity, positive outflow (the given
+    ``FP_VD``, or the holes' flow of :mod:`seepage` with ``damper.seepage = holes``)."""
     l2 = rp[RP_L2]
     xd, yd, vxd, vyd = y[0] + l2 * y[3], y[1] - l2 * y[2], y[4] + l2 * y[7], y[5] - l2 * y[6]
     if fp[FP_MODE] == MODE_DYNAMIC:
@@ -126,9 +127,9 @@ def damper(rp, fp, t, y):
             wxn, wyn, dt = 0.0, 0.0, math.nan
         fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, rate, vd = ring_xy(
             fp, xd, yd, vxd, vyd, y[8], y[9], wxn, wyn, dt)
-        return fx, fy, fr, ft, eps, state, contact, d_r + rp[RP_MEFF] * rate, k_r, rub, wx, wy
+        return fx, fy, fr, ft, eps, state, contact, d_r + rp[RP_MEFF] * rate, k_r, rub, wx, wy, vd
     fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub = film_xy(fp, xd, yd, vxd, vyd)
-    return fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, 0.0, 0.0
+    return fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, 0.0, 0.0, fp[FP_VD]
 
 
 @njit(cache=True, error_model="numpy")
@@ -155,7 +156,7 @@ def rhs(rp, fp, pr, seg, t, y, dy):
             g2 += z * fy
             g3 -= z * fx
     l2 = rp[RP_L2]
-    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy = damper(rp, fp, t, y)
+    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, _ = damper(rp, fp, t, y)
     if rp[RP_NSTATE] > N_STATE:
         dy[8], dy[9] = wx, wy
         if fp[FP_RING_MASS] > 0.0:
@@ -238,7 +239,7 @@ def _dense(yold, Q, h, theta, out, n):
 @njit(cache=True, error_model="numpy")
 def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
     """Write sample k at time t of state y: y, (phi, omega, alpha), support forces and the film's
-    (fx, fy, fr, ft, eps, e [m], whirl rate [rad/s], rub force [N], x_d, y_d [m]) (``OF_*``)."""
+    (fx, fy, fr, ft, eps, e [m], whirl rate [rad/s], rub force [N], x_d, y_d [m], v_d [m/s]) (``OF_*``)."""
     seg = 0 if t < pr[PR_TR] else 1
     w, acc, phi = profile(pr, t, seg)
     for i in range(int(rp[RP_NSTATE])):
@@ -255,12 +256,12 @@ def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
         oS[k, 2 * i + 1] = fy + rp[RP_CS + i] * vy
     l2 = rp[RP_L2]
     xd, yd, vxd, vyd = y[0] + l2 * y[3], y[1] - l2 * y[2], y[4] + l2 * y[7], y[5] - l2 * y[6]
-    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy = damper(rp, fp, t, y)
+    fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, vd = damper(rp, fp, t, y)
     e2 = xd * xd + yd * yd
     whirl = (xd * vyd - yd * vxd) / e2 if e2 > WHIRL_E2_MIN else 0.0
     oF[k, OF_FX], oF[k, OF_FY], oF[k, OF_FR], oF[k, OF_FT], oF[k, OF_EPS] = fx, fy, fr, ft, eps
     oF[k, OF_E], oF[k, OF_WHIRL], oF[k, OF_RUB] = math.sqrt(e2), whirl, rub
-    oF[k, OF_XD], oF[k, OF_YD] = xd, yd
+    oF[k, OF_XD], oF[k, OF_YD], oF[k, OF_VD] = xd, yd, vd
     oState[k] = state
     oContact[k] = contact
 

@@ -105,7 +105,9 @@ class Chunk:
     [N], ``film_eps`` = e / c_s [-] (over the squeezed clearance, :mod:`oil_film`),
     ``film_e`` the damper-station eccentricity e [m], ``film_whirl`` its whirl rate phidot
     [rad/s] (0 at e < 1e-15 m), ``film_rub_force`` [N] the contact part of F_r while it rubs,
-    ``film_state`` (int codes of :mod:`ring_states`), ``contact`` (bool, the rub);
+    ``film_vd`` [m/s] the inner film's seepage velocity v_d, positive outflow (``damper.seepage_velocity``,
+    or the holes' flow with ``damper.seepage = holes``), ``film_state`` (int codes of
+    :mod:`ring_states`), ``contact`` (bool, the rub);
     ``contact_events``: rub onsets among the samples; ``steps``/``rejected``: integrator steps.
     """
 
@@ -128,6 +130,7 @@ class Chunk:
     film_e: np.ndarray
     film_whirl: np.ndarray
     film_rub_force: np.ndarray
+    film_vd: np.ndarray
     film_state: np.ndarray
     contact: np.ndarray
     contact_events: np.ndarray | int
@@ -353,7 +356,7 @@ class _Stepper:
 
 
 _PER_RIG = ("q", "q_dot", "ring", "journal", "phi", "omega", "alpha", "stations", "support_force", "film_fx", "film_fy",
-            "film_fr", "film_ft", "film_eps", "film_e", "film_whirl", "film_rub_force", "film_state", "contact")
+            "film_fr", "film_ft", "film_eps", "film_e", "film_whirl", "film_rub_force", "film_vd", "film_state", "contact")
 
 
 def _chunk(ts, out, station_z, prev_contact) -> Chunk:
@@ -370,7 +373,7 @@ def _chunk(ts, out, station_z, prev_contact) -> Chunk:
                  support_force=out["S"].reshape(out["S"].shape[:-1] + (3, 2)),
                  film_fx=F[..., kn.OF_FX], film_fy=F[..., kn.OF_FY], film_fr=F[..., kn.OF_FR],
                  film_ft=F[..., kn.OF_FT], film_eps=F[..., kn.OF_EPS], film_e=F[..., kn.OF_E],
-                 film_whirl=F[..., kn.OF_WHIRL], film_rub_force=F[..., kn.OF_RUB],
+                 film_whirl=F[..., kn.OF_WHIRL], film_rub_force=F[..., kn.OF_RUB], film_vd=F[..., kn.OF_VD],
                  film_state=out["state"], contact=contact,
                  contact_events=np.sum(contact & ~before, axis=1), steps=out["steps"],
                  rejected=out["rejected"])
