@@ -68,6 +68,8 @@ def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
         assert player.returncode == 0, player.stderr
         played = json.loads(player.stdout)
         assert played["published"] == recorded and sorted(played["replayed_topics"]) == sorted(TOPICS)
+        # the sample predates BearingForces' displacements and per-sample seepage: sent as the installed type
+        assert set(played["converted_topics"]) == {"/bearing_forces"}
 
         def statuses():
             return [s for s in map(analysis_status, list(diagnostics.messages)) if s is not None]

@@ -4,11 +4,14 @@ topic with the schema stored in the file when the installed definition differs f
 The file here is written with the one-sample BearingForces of the first release (its CDR bytes
 encoded from that schema by mcap_ros2's independent encoder, not by rclpy), while the installed
 BearingForces is a block of samples."""
-from mcap_ros2._dynamic import serialize_dynamic
+from pathlib import Path
+
+from mcap_ros2._dynamic import generate_dynamic, serialize_dynamic
 
 from ersfd_rig.recording import BagReader, BagWriter, DefinitionSource, TopicMetadata
 from ersfd_rig.recording.definitions import DELIMITER_RULE, MessageDefinition
 from ersfd_rig.analysis.samples import ForceSample
+from ersfd_rig.recording.ros_types import to_installed
 
 TYPE = "ersfd_msgs/msg/BearingForces"
 OLD_FIELDS = """\
@@ -86,3 +89,53 @@ def test_a_recording_of_the_installed_definition_decodes_with_the_installed_type
     samples = ForceSample.from_message(back)
     assert [s.t for s in samples] == [3.0, 3.02] and [s.damper_force_radial for s in samples] == [3.0, 4.0]
     assert samples[1].eccentricity_ratio == 0.2
+
+
+SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "table1_ersfd_run_up.mcap"
+
+
+def test_a_message_of_an_older_definition_becomes_the_installed_type_with_what_it_carries():
+    """to_installed (what ``play`` publishes for such a topic): the checked-in sample recording's
+    BearingForces, decoded from its stored schema (a scalar seepage_velocity, no displacements),
+    keeps every common field and lists the ones it cannot fill; the installed type's CDR of the
+    result decodes to the same values again."""
+    from ersfd_msgs.msg import BearingForces
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    reader = BagReader(SAMPLE)
+    assert not reader.installed_matches("/bearing_forces") and reader.installed_matches("/probes")
+    recorded = [m for _, m in reader.decoded(["/bearing_forces"])][5]
+    assert recorded.samples > 1 and not isinstance(recorded, BearingForces)
+    msg, left = to_installed(recorded, BearingForces)
+    assert left == ["damper_displacement_x", "damper_displacement_y", "ring_displacement_x", "ring_displacement_y",
+                    "seepage_velocity"]
+    back = deserialize_message(serialize_message(msg), BearingForces)
+    assert (back.header.stamp.sec, back.header.stamp.nanosec) == (recorded.header.stamp.sec,
+                                                                  recorded.header.stamp.nanosec)
+    for name in ("samples", "sample_rate"):
+        assert getattr(back, name) == getattr(recorded, name)
+    for name in ("support_force_x", "damper_force_radial", "eccentricity_ratio", "whirl_rate", "rub_force",
+                 "contact_event_count", "contact_state", "rub"):
+        assert list(getattr(back, name)) == list(getattr(recorded, name)), name
+    assert list(back.seepage_velocity) == []
+
+
+def test_nested_messages_are_converted_field_by_field():
+    """The first release's one-sample BearingForces: its Header (a nested message) is carried, the
+    numbers that became sequences are listed, not forced."""
+    from ersfd_msgs.msg import BearingForces
+
+    text = old_definition()
+    decode = generate_dynamic(TYPE, text)[TYPE]
+    encode = serialize_dynamic(TYPE, text)[TYPE]
+    sample = {"header": {"stamp": {"sec": 12, "nanosec": 500_000_000}, "frame_id": "rig"},
+              "support_force_x": [1.0, 2.0, 3.0], "support_force_y": [-1.0, -2.0, -3.0],
+              "damper_force_radial": 40.0, "damper_force_tangential": 5.0, "damper_force_x": 6.0,
+              "damper_force_y": 7.0, "eccentricity": 2e-5, "eccentricity_ratio": 0.125, "whirl_rate": 120.0,
+              "seepage_velocity": 0.0, "contact_state": 1, "rub": True, "rub_force": 9.0,
+              "contact_event_count": 3}
+    msg, left = to_installed(decode(encode(sample)), BearingForces)
+    assert msg.header.frame_id == "rig" and (msg.header.stamp.sec, msg.header.stamp.nanosec) == (12, 500_000_000)
+    assert list(msg.support_force_x) == [1.0, 2.0, 3.0]
+    assert "sample_rate" in left and "samples" in left and "damper_force_radial" in left and "rub" in left
+    assert "header" not in " ".join(left) and "support_force_x" not in left

@@ -13,7 +13,9 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "play", help="replay a recording into ROS 2 (original timing scaled by --rate, recorded QoS)",
         description="Publish the recorded serialized messages on their topics at their recorded "
-                    "receive times. Topics whose message type is not installed are listed and skipped.")
+                    "receive times. Topics whose message type is not installed are listed and skipped; "
+                    "topics recorded with an older definition of their type are converted to the "
+                    "installed one (the fields it cannot fill are listed).")
     parser.add_argument("path", metavar="FILE", help=".mcap file or rosbag2 bag directory")
     parser.add_argument("--rate", type=float, default=1.0, help="speed factor, > 0 (default 1)")
     parser.add_argument("--loop", action="store_true", help="replay again and again until interrupted")
@@ -43,6 +45,7 @@ class PlayResult:
     wall_time_s: float
     replayed_topics: list
     skipped_topics: dict
+    converted_topics: dict       # topic -> installed fields left at defaults (recorded with another definition)
     subscribers_at_start: dict   # topic -> subscriptions matched when the replay began
     corrupt_chunks: list         # CorruptChunk.to_dict() of each chunk skipped (its messages not sent)
     waited_s: dict               # --paced-by consumer -> wall s the replay waited for it
@@ -54,6 +57,8 @@ class PlayResult:
         lines = [f"published {self.published} messages from {self.path} in {self.wall_time_s:.3f} s"
                  f" ({self.loops} loops completed)"]
         lines += [f"skipped {topic}: {reason}" for topic, reason in self.skipped_topics.items()]
+        lines += [f"converted {topic} to the installed definition; left at defaults: {', '.join(left) or 'none'}"
+                  for topic, left in self.converted_topics.items()]
         lines += [f"skipped corrupt {chunk['description']}" for chunk in self.corrupt_chunks]
         lines += [f"waited {w:.2f} s for consumer {name}" for name, w in self.waited_s.items()]
         unheard = sorted(t for t, n in self.subscribers_at_start.items() if n == 0)
@@ -133,6 +138,7 @@ def run(args):
         rclpy.try_shutdown()
     return PlayResult(path=str(reader.path), published=stats.published, loops=stats.loops,
                       wall_time_s=stats.wall_time, replayed_topics=sorted(player.publishers),
-                      skipped_topics=player.skipped, subscribers_at_start=matched,
+                      skipped_topics=player.skipped, converted_topics=player.converted,
+                      subscribers_at_start=matched,
                       corrupt_chunks=[c.to_dict() for c in reader.corrupt_chunks],
                       waited_s={c.name: round(c.waited, 3) for c in player.gate.consumers.values()})

@@ -367,6 +367,12 @@ class BagReader:
                 decode = decoders[raw.topic] = self.decoder(raw.topic)
             yield raw, decode(raw.data)
 
+    def installed_matches(self, topic: str) -> bool:
+        """Whether ``topic``'s installed type has the definition the file was written with (True
+        when the file stores no ros2msg schema to compare): then its CDR bytes are the installed
+        type's, else they must be decoded with the stored schema (:meth:`decoder` does)."""
+        return self._installed_matches(self.topics[topic])
+
     @staticmethod
     def _installed_matches(info) -> bool:
         """Whether the installed definition of ``info.type`` is the one the file was written with

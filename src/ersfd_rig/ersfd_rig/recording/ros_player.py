@@ -2,7 +2,12 @@
 
 One publisher per recorded topic, offering the recorded QoS (rosbag2's
 ``adapt_offer_to_recorded_offers``), publishing the recorded CDR bytes unchanged
-(``publisher.publish(bytes)``), on the timing of :mod:`.playback`. With a clock rate,
+(``publisher.publish(bytes)``), on the timing of :mod:`.playback`. A topic recorded with another
+definition of its type than the installed one (a recording made before a message changed) is
+decoded with the stored schema and published as the installed type
+(:func:`.ros_types.to_installed`), never as bytes a subscriber would misread: the fields the
+recording cannot fill keep their defaults and are listed in ``converted`` (a warning is logged
+once per topic). With a clock rate,
 ``/clock`` (rosgraph_msgs/Clock, best effort, depth 1 like rclcpp's ``ClockQoS``) carries the
 bag time so nodes with ``use_sim_time`` follow the recording.
 
@@ -23,7 +28,7 @@ from ersfd_rig.back_pressure import DEFAULT_WINDOW, ConsumerWindow, probe_sequen
 from .playback import PlaybackStats, play_messages
 from .qos import playback_profile
 from .reader import BagReader, RawMessage
-from .ros_types import message_class, to_rclpy
+from .ros_types import message_class, to_installed, to_rclpy
 
 PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
 DEFAULT_CLOCK_HZ = 40.0
@@ -55,6 +60,8 @@ class RosPlayer:
         if clock_hz is not None and not clock_hz > 0:
             raise ValueError(f"clock rate = {clock_hz} Hz; must be > 0")
         self.skipped: dict[str, str] = {}
+        self.converted: dict[str, list[str]] = {}   # topic -> installed fields left at their defaults
+        self._converters = {}
         self.publishers = {}
         for name in wanted:
             info = reader.topics[name]
@@ -65,6 +72,8 @@ class RosPlayer:
                 continue
             self.publishers[name] = node.create_publisher(
                 cls, name, to_rclpy(playback_profile(info.offered_qos_profiles)))
+            if not reader.installed_matches(name):
+                self._converters[name] = (reader.decoder(name), cls)
         self.gate = ConsumerWindow(tuple(paced_by), window)
         self._stop = stop
         self._paced_topics = {name for name in self.publishers
@@ -85,9 +94,24 @@ class RosPlayer:
                 Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
 
     def publish(self, message: RawMessage) -> None:
+        payload = message.data
+        if message.topic in self._converters:
+            payload = self._convert(message)
         if message.topic in self._paced_topics:
-            self.gate.wait_for(probe_sequence(message.data), self._stop)
-        self.publishers[message.topic].publish(message.data)
+            sequence = probe_sequence(payload) if isinstance(payload, bytes) else payload.sequence
+            self.gate.wait_for(sequence, self._stop)
+        self.publishers[message.topic].publish(payload)
+
+    def _convert(self, message: RawMessage):
+        """The recorded message as the installed type (module docstring)."""
+        decode, cls = self._converters[message.topic]
+        msg, left = to_installed(decode(message.data), cls)
+        if message.topic not in self.converted:
+            self.converted[message.topic] = left
+            self.node.get_logger().warning(
+                f"replaying {message.topic} as the installed {self.reader.topics[message.topic].type}, which "
+                f"differs from the recorded definition; left at defaults: {', '.join(left) or 'none'}")
+        return msg
 
     def publish_clock(self, bag_time_ns: int) -> None:
         msg = self._clock_type()

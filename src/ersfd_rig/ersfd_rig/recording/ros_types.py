@@ -1,6 +1,8 @@
-"""Installed ROS message types by name, and rosbag2 QoS <-> rclpy QoS. Imports rclpy lazily."""
+"""Installed ROS message types by name, a recorded message as the installed type, and rosbag2 QoS <->
+rclpy QoS. Imports rclpy lazily."""
 from __future__ import annotations
 
+import array
 import importlib
 import re
 
@@ -20,6 +22,55 @@ def message_class(type_name: str):
     except ImportError:
         return None
     return getattr(module, name, None)
+
+
+_SEQUENCES = (list, tuple, bytes, bytearray, array.array)
+
+
+def to_installed(recorded, cls, _prefix: str = "") -> tuple[object, list[str]]:
+    """``recorded``, a message decoded with the definition a recording stored, as the installed
+    type ``cls``, and the fields of ``cls`` left at their defaults.
+
+    A field of ``cls`` takes the recorded field of the same name when that has a form the
+    installed field accepts (a number, a string, a sequence of numbers; a message or a sequence
+    of messages, converted field by field the same way); a field the recording lacks, or whose
+    form changed (a number that became a sequence), keeps its default and is listed, dotted
+    (``header.frame_id``, ``channels[].phase_2x``). Recorded fields ``cls`` lacks are dropped.
+    """
+    from rosidl_parser.definition import AbstractNestedType, NamespacedType
+
+    msg, left = cls(), []
+    for name, slot in zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES):
+        where = _prefix + name
+        if not hasattr(recorded, name):
+            left.append(where)
+            continue
+        value = getattr(recorded, name)
+        nested = slot.value_type if isinstance(slot, AbstractNestedType) else None
+        if (nested is not None) != isinstance(value, _SEQUENCES):   # rclpy takes True for a bool[]
+            left.append(where)
+            continue
+        if isinstance(slot, NamespacedType):
+            value, lost = to_installed(value, _class_of(slot), where + ".")
+            left += lost
+        elif isinstance(nested, NamespacedType):
+            converted = [to_installed(v, _class_of(nested), where + "[].") for v in value]
+            value = [m for m, _ in converted]
+            left += sorted({f for _, lost in converted for f in lost})
+        try:
+            setattr(msg, name, value)
+        except (AssertionError, TypeError, ValueError):   # rclpy's setters assert the form
+            left.append(where)
+    return msg, left
+
+
+def _class_of(namespaced) -> type:
+    """The installed class of a rosidl NamespacedType (``pkg/msg/Name``)."""
+    name = "/".join((*namespaced.namespaces, namespaced.name))
+    cls = message_class(name)
+    if cls is None:
+        raise ValueError(f"message type {name} is not installed")
+    return cls
 
 
 def _settable(policy: str) -> str:
