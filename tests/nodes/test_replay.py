@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 
-from ersfd_msgs.msg import AmplitudeFrequencyCurve
+from ersfd_msgs.msg import AmplitudeFrequencyCurve, BearingForces
 from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
-from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
+from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS
 from ersfd_rig.analysis.offline import analyze_recording
 from ersfd_rig.recording import BagReader
 from ros_harness import CpuBurner, analysis_status, wait_until
@@ -53,6 +53,7 @@ def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
     node = ros.node("replay_check")
     curves = ros.collect("amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS, node=node)
     diagnostics = ros.collect("/diagnostics", DiagnosticArray, qos=STATE_QOS, node=node)
+    forces = ros.collect("bearing_forces", BearingForces, qos=PROBE_QOS, node=node)
     with NodeSet([NodeSpec("analysis", "analysis", {"theory_points": 0})], tmp_path / "logs") as nodes:
         def up():
             nodes.check()
@@ -89,6 +90,8 @@ def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
 
     assert int(final["revolutions"]) == offline.revolutions, seen
     assert final["blocks_lost"] == "0" and final["rejected_blocks"] == "0", seen
+    assert len(forces.messages) == BagReader(SAMPLE).topics["/bearing_forces"].message_count
+    assert all(len(m.contact_state) == m.samples > 0 for m in forces.messages)
     np.testing.assert_array_equal(np.asarray(live.speeds), offline.speeds)
     mine = {c.name: c.amplitude_1x for c in offline.channels}
     assert {c.channel_name for c in live.channels} == set(mine)
