@@ -139,3 +139,14 @@ def test_nested_messages_are_converted_field_by_field():
     assert list(msg.support_force_x) == [1.0, 2.0, 3.0]
     assert "sample_rate" in left and "samples" in left and "damper_force_radial" in left and "rub" in left
     assert "header" not in " ".join(left) and "support_force_x" not in left
+
+
+def test_info_says_which_topics_play_converts():
+    from ersfd_rig.recording.info import BagInfo
+
+    info = BagInfo.of(BagReader(SAMPLE))
+    by_name = {t["name"]: t for t in info.topics}
+    assert not by_name["/bearing_forces"]["definition_installed"] and by_name["/probes"]["definition_installed"]
+    [line] = [l for l in info.format_text().splitlines() if "/bearing_forces" in l]
+    assert "converted by play" in line
+    assert not any("converted by play" in l for l in info.format_text().splitlines() if "/probes " in l)

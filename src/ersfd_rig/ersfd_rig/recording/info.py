@@ -50,6 +50,7 @@ class BagInfo:
                    "lost_in_corrupt_chunks": t.lost_in_corrupt_chunks,
                    "serialization_format": t.serialization_format,
                    "type_installed": message_class(t.type) is not None,
+                   "definition_installed": message_class(t.type) is not None and reader.installed_matches(t.name),
                    "offered_qos_profiles": [p.to_node() for p in t.offered_qos_profiles],
                    "type_description_hash": t.type_description_hash}
                   for t in sorted(reader.topics.values(), key=lambda t: t.name)]
@@ -95,6 +96,8 @@ class BagInfo:
         label = "Topic information:"
         for topic in self.topics:
             note = "" if topic["type_installed"] else " | type not installed (skipped by play)"
+            if topic["type_installed"] and not topic["definition_installed"]:
+                note = " | recorded with another definition than the installed one (converted by play)"
             if topic["lost_in_corrupt_chunks"]:
                 note += f" | Lost: {topic['lost_in_corrupt_chunks']} (corrupt chunks)"
             lines.append(f"{label:<{width}}Topic: {topic['name']} | Type: {topic['type']} | "
