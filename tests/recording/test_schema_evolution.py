@@ -37,6 +37,16 @@ uint64 contact_event_count
 """
 
 
+FIRST_RELEASE_SAMPLE = {
+    "header": {"stamp": {"sec": 12, "nanosec": 500_000_000}, "frame_id": "rig"},
+    "support_force_x": [1.0, 2.0, 3.0], "support_force_y": [-1.0, -2.0, -3.0],
+    "damper_force_radial": 40.0, "damper_force_tangential": 5.0, "damper_force_x": 6.0,
+    "damper_force_y": 7.0, "eccentricity": 2e-5, "eccentricity_ratio": 0.125, "whirl_rate": 120.0,
+    "seepage_velocity": 0.0, "contact_state": 1, "rub": True, "rub_force": 9.0,
+    "contact_event_count": 3}
+"""One message of that definition (its fields by name)."""
+
+
 def old_definition() -> str:
     """The first release's BearingForces with the installed std_msgs/Header after it."""
     installed = DefinitionSource().definition(TYPE).text
@@ -47,12 +57,7 @@ def old_definition() -> str:
 def test_a_recording_of_the_one_sample_bearing_forces_still_decodes(tmp_path):
     text = old_definition()
     encode = serialize_dynamic(TYPE, text)[TYPE]
-    sample = {"header": {"stamp": {"sec": 12, "nanosec": 500_000_000}, "frame_id": "rig"},
-              "support_force_x": [1.0, 2.0, 3.0], "support_force_y": [-1.0, -2.0, -3.0],
-              "damper_force_radial": 40.0, "damper_force_tangential": 5.0, "damper_force_x": 6.0,
-              "damper_force_y": 7.0, "eccentricity": 2e-5, "eccentricity_ratio": 0.125, "whirl_rate": 120.0,
-              "seepage_velocity": 0.0, "contact_state": 1, "rub": True, "rub_force": 9.0,
-              "contact_event_count": 3}
+    sample = FIRST_RELEASE_SAMPLE
     path = tmp_path / "old.mcap"
     writer = BagWriter(path)
     writer.create_topic(TopicMetadata(name="/bearing_forces", type=TYPE, serialization_format="cdr"),
@@ -128,12 +133,7 @@ def test_nested_messages_are_converted_field_by_field():
     text = old_definition()
     decode = generate_dynamic(TYPE, text)[TYPE]
     encode = serialize_dynamic(TYPE, text)[TYPE]
-    sample = {"header": {"stamp": {"sec": 12, "nanosec": 500_000_000}, "frame_id": "rig"},
-              "support_force_x": [1.0, 2.0, 3.0], "support_force_y": [-1.0, -2.0, -3.0],
-              "damper_force_radial": 40.0, "damper_force_tangential": 5.0, "damper_force_x": 6.0,
-              "damper_force_y": 7.0, "eccentricity": 2e-5, "eccentricity_ratio": 0.125, "whirl_rate": 120.0,
-              "seepage_velocity": 0.0, "contact_state": 1, "rub": True, "rub_force": 9.0,
-              "contact_event_count": 3}
+    sample = FIRST_RELEASE_SAMPLE
     msg, left = to_installed(decode(encode(sample)), BearingForces)
     assert msg.header.frame_id == "rig" and (msg.header.stamp.sec, msg.header.stamp.nanosec) == (12, 500_000_000)
     assert list(msg.support_force_x) == [1.0, 2.0, 3.0]
