@@ -72,7 +72,7 @@ def test_the_recorded_bearing_forces_carry_the_seepage_velocity_of_every_sample(
 
     [bag] = report.recording_paths
     v_d = load_parameters().damper.seepage_velocity
-    blocks = [m for raw, m in BagReader(bag).decoded(["/bearing_forces"])]
+    blocks = [m for _, m in BagReader(bag).decoded(["/bearing_forces"])]
     assert len(blocks) > 100
     assert all(len(m.seepage_velocity) == m.samples for m in blocks)
     assert {v for m in blocks for v in m.seepage_velocity} == {v_d}
