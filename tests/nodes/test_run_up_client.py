@@ -46,3 +46,24 @@ def test_a_cancelled_run_up_returns_its_partial_result(rig):
     assert len(result.curve.speeds) > 0 and result.curve.speeds[-1] <= reached + 1.0
     time.sleep(0.5)
     assert client.state is not None and abs(client.state.speed - reached) < 2.0   # the rig holds its speed
+
+
+def test_waiting_for_a_consumer_to_catch_up_follows_its_progress_reports(rig):
+    """wait_until_caught_up (what run-up does before it stops a recorded rig): it returns once the
+    consumer has reported the reference's next sequence, and names both when it times out. The
+    reports come from a publisher of this test, as a consumer would send them on probe_progress."""
+    from ersfd_msgs.msg import ConsumerProgress
+    from ersfd_rig.nodes._common import PROGRESS_QOS
+
+    client, nodes = rig
+    pub = client.node.create_publisher(ConsumerProgress, "probe_progress", PROGRESS_QOS)
+    target = client.consumers.get("analysis", 0) + 10**9   # beyond any real report of this run
+    pub.publish(ConsumerProgress(consumer="test_reference", next_sequence=target))
+    client.wait_for(lambda: client.consumers.get("test_reference") == target, 10.0, "the reference's report")
+    pub.publish(ConsumerProgress(consumer="test_consumer", next_sequence=target - 3))
+    with pytest.raises(TimeoutError, match=rf"test_consumer to take the probe blocks test_reference took "
+                                           rf"\(sequences before {target}\)"):
+        client.wait_until_caught_up("test_consumer", "test_reference", timeout=0.5)
+    pub.publish(ConsumerProgress(consumer="test_consumer", next_sequence=target))
+    assert client.wait_until_caught_up("test_consumer", "test_reference", timeout=10.0, check=nodes.check) == target
+    client.node.destroy_publisher(pub)

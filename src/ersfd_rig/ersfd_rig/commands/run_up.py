@@ -36,6 +36,7 @@ STARTUP_TIMEOUT = 90.0           # s (wall) for the nodes to come up
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 BLOCK_WALL_PERIOD = 0.02         # s: probe blocks span about this wall time (0.02 s blocks up to 1x, 0.4 s at 20x, 1 s from 50x)
 PACE_TOLERANCE = 0.05            # achieved within 5 % of the asked factor: nothing held the run back
+RECORDER_CATCH_UP = 30.0         # s (wall) the recorder may take to write the blocks the final curve used
 
 
 def real_time_factor_arg(text: str) -> float:
@@ -396,6 +397,11 @@ def _drive(nodes, goal, options: RunUpOptions):
             print(f"rerun views live at rerun+http://127.0.0.1:{options.port}/proxy "
                   f"(connect with: rerun --connect rerun+http://127.0.0.1:{options.port}/proxy)", file=sys.stderr)
         result, wall, achieved, failure = _run_goal(client, goal, nodes, options.progress)
+        taken = 0   # the probe blocks the analysis node had taken when the goal ended (a complete run)
+        if failure is None and options.record:
+            taken = client.consumers.get("analysis", 0)
+            failure = _wait_for_recorder(client, nodes)
+            result, taken = (result, taken) if failure is None else (None, 0)
         curve = result.curve if result is not None else client.curve   # a node died: the last curve heard
         diagnostics = dict(client.diagnostics)
         pace = _pace(options.real_time_factor, achieved, dict(client.simulator_diagnostics))
@@ -409,14 +415,31 @@ def _drive(nodes, goal, options: RunUpOptions):
                 client.close()
         finally:   # the nodes run in their own sessions: stop them even if closing the client fails
             exit_codes = nodes.stop()
-    return _Run(result, curve, wall, achieved, failure, diagnostics, pace, exit_codes)
+    return _Run(result, curve, wall, achieved, failure, diagnostics, pace, exit_codes, taken)
+
+
+def _wait_for_recorder(client, nodes) -> NodeFailed | None:
+    """Before the nodes stop: wait until the recorder has written every probe block the analysis
+    node had taken (it lags by up to the back-pressure window, and stopping the simulator lost the
+    blocks still on their way to it). A warning if it takes too long; the NodeFailed if a node dies."""
+    try:
+        client.wait_until_caught_up("recorder", "analysis", RECORDER_CATCH_UP, nodes.check)
+    except NodeFailed as exc:
+        print(f"ersfd-rig run-up: error: {str(exc).splitlines()[0]} while the recorder caught up", file=sys.stderr)
+        return exc
+    except TimeoutError as exc:
+        print(f"ersfd-rig run-up: warning: {exc}; the recording may end before the curve's last blocks",
+              file=sys.stderr)
+    return None
 
 
 @dataclass
 class _Run:
     """What driving the node set gave: the RunUp.Result (None if a node died), the curve to report,
     the ramp's wall s, the achieved factor, the NodeFailed (or None), the analysis node's last
-    diagnostics, the pace and the nodes' exit codes."""
+    diagnostics, the pace, the nodes' exit codes and, for a complete recorded run, the probe blocks
+    the analysis node had taken when the goal ended (the next sequence; 0 otherwise: a recording
+    cut by a node's death ends where it does)."""
 
     result: object
     curve: object
@@ -426,6 +449,7 @@ class _Run:
     diagnostics: dict
     pace: dict
     exit_codes: dict
+    analysis_taken: int = 0
 
 
 def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: Path,
@@ -454,7 +478,7 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
                             contacts=None)
     summary = _summary(figures, params, theory)
     if recordings:
-        summary["blocks"]["recording"] = recorded_blocks(recordings[0])
+        summary["blocks"]["recording"] = recorded_blocks(recordings[0], run.analysis_taken)
     return RunUpReport(success=success, message=message, damper=params.damper.type, w1=w1,
                        goal=dict(start_speed=goal.start_speed, end_speed=goal.end_speed,
                                  ramp_rate=goal.ramp_rate, dwell=goal.dwell, record=goal.record,
@@ -545,8 +569,10 @@ def _pace(target: float, achieved: float, simulator: dict) -> dict:
     return dict(target=float(target), achieved=float(achieved), held_back_by=held, waited_s=waited)
 
 
-def recorded_blocks(recording: str) -> dict:
-    """Probe blocks in the recording: count, first and last sequence, gaps (lost), corrupt chunks."""
+def recorded_blocks(recording: str, used: int = 0) -> dict:
+    """Probe blocks in the recording: count, first and last sequence, lost, corrupt chunks. Lost:
+    the gaps, and at the end the blocks before sequence ``used`` (those the analysis node had
+    taken when the goal ended) that the recording does not reach."""
     from ersfd_rig.back_pressure import probe_sequence
     from ersfd_rig.recording import BagReader
 
@@ -554,6 +580,7 @@ def recorded_blocks(recording: str) -> dict:
     topics = [t.name for t in reader.topics.values() if t.type == "ersfd_msgs/msg/ProbeBlock"]
     sequences = sorted(probe_sequence(m.data) for m in reader.messages(topics))
     gaps = sum(b - a - 1 for a, b in zip(sequences, sequences[1:]) if b > a + 1)
+    gaps += max(0, used - (sequences[-1] + 1 if sequences else 0))
     return dict(probe_blocks=len(sequences), first_sequence=sequences[0] if sequences else None,
                 last_sequence=sequences[-1] if sequences else None, blocks_lost=gaps,
                 corrupt_chunks=len(reader.corrupt_chunks))

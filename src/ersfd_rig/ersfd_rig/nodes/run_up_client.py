@@ -34,8 +34,8 @@ from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 
 from ersfd_msgs.action import RunUp
-from ersfd_msgs.msg import AmplitudeFrequencyCurve, RigState
-from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
+from ersfd_msgs.msg import AmplitudeFrequencyCurve, ConsumerProgress, RigState
+from ersfd_rig.nodes._common import LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
 
 SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn
 POLL_PERIOD = 0.02   # s (wall) between checks while waiting for a condition
@@ -59,6 +59,9 @@ class RunUpClient:
         self.node.create_subscription(AmplitudeFrequencyCurve, "amplitude_frequency_curve",
                                       self._on_curve, LATCHED_QOS)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, STATE_QOS)
+        self.consumers: dict[str, int] = {}      # probe_progress: consumer -> next_sequence (blocks before it taken)
+        self.node.create_subscription(ConsumerProgress, "probe_progress", self._on_progress,
+                                      PROGRESS_SUBSCRIPTION_QOS)
         self.rejection: str | None = None        # why the ramp controller rejected the last goal (its /rosout)
         self.node.create_subscription(Log, "/rosout", self._on_log, STATE_QOS)
         self._goal_handle = None
@@ -93,6 +96,18 @@ class RunUpClient:
             if time.monotonic() > deadline:
                 raise TimeoutError(f"timed out after {timeout:g} s waiting for {what}")
             time.sleep(POLL_PERIOD)
+
+    def wait_until_caught_up(self, consumer: str, reference: str = "analysis", timeout: float = math.inf,
+                             check=None) -> int:
+        """Wait until ``consumer`` (e.g. the recorder) has taken every probe block that ``reference``
+        (the analysis node, whose curve a result is) had taken when this was called, by their
+        ``probe_progress`` reports; return that count of blocks (the next sequence). TimeoutError
+        after ``timeout`` s. A recorder lags the analysis node by up to the back-pressure window:
+        stopping the rig before it caught up lost the blocks still on their way to it."""
+        target = self.consumers.get(reference, 0)
+        self.wait_for(lambda: self.consumers.get(consumer, 0) >= target, timeout,
+                      f"{consumer} to take the probe blocks {reference} took (sequences before {target})", check)
+        return target
 
     def sim_time(self) -> float:
         """Simulated time of the last rig_state (s; 0 before the first)."""
@@ -171,6 +186,9 @@ class RunUpClient:
 
     def _on_curve(self, msg: AmplitudeFrequencyCurve) -> None:
         self.curve = msg
+
+    def _on_progress(self, msg: ConsumerProgress) -> None:
+        self.consumers[msg.consumer] = max(self.consumers.get(msg.consumer, 0), int(msg.next_sequence))
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
