@@ -171,6 +171,7 @@ class RunUpSession:
         self._ramping = False
         self._spinning_up = False   # a SPIN_UP set-point came last: its speed domain is never shown
         self._recent: deque[ProbeBlockData] = deque(maxlen=RECENT_BLOCKS)
+        self._to_show: tuple[ProbeBlockData, bool] | None = None   # (block, in the speed domain) for show_block
         self.faults: list = []      # FaultEventSample of the run, in arrival order
         self._reset_speed_domain()
 
@@ -193,27 +194,49 @@ class RunUpSession:
 
     # -- feeding -----------------------------------------------------------------------------
     def feed_block(self, block: ProbeBlockData) -> int:
-        """Add one probe block; return the revolutions the run's analyzer completed."""
+        """Add one probe block; return the revolutions the run's analyzer completed
+        (:meth:`track_block`, then :meth:`show_block`)."""
+        done = self.track_block(block)
+        self.show_block()
+        return done
+
+    def track_block(self, block: ProbeBlockData) -> int:
+        """The first half of :meth:`feed_block`: the run's analyzer takes the block, so its curve
+        update can go out before the rest, which only the views and figures use; call
+        :meth:`show_block` before the next block. Returns the revolutions it completed."""
         if block.channel_names != self.channel_names:
             raise ValueError(f"channel_names: block has {list(block.channel_names)}, the session was built "
                              f"for {list(self.channel_names)}")
+        self._to_show = None
         if self.first_block is None:
             self.first_block = block
             self.pairs = block.pairs()
             if self.views is not None:
                 self.views.start(self)
-        if block.n and block.shaft_angles.size:
+        if block.n and block.shaft_angles.size == 0:
+            return self._pause(block)
+        if block.n:
             self.keyphasor_lost = False
-        if block.n and not self.curve_only and block.shaft_angles.size:
+        self._recent.append(block)
+        if self.curve_start is not None and block.t0 < self.curve_start:
+            self._to_show = (block, False)   # before the measured ramp began: its history only
+            return 0
+        self._to_show = (block, True)
+        return self._track(block)
+
+    def show_block(self) -> None:
+        """The second half of :meth:`feed_block`, for the block :meth:`track_block` took last: the
+        waveform history, the ramp direction's analyzer, orbits, cascade and the views' curve points."""
+        pending, self._to_show = self._to_show, None
+        if pending is None:
+            return
+        block, speed_domain = pending
+        if block.n and not self.curve_only:
             kept = self._keep_history(block)
             if self.views is not None and kept is not None:
                 self.views.waveforms(self, *kept)
-        if block.n and block.shaft_angles.size == 0:
-            return self._pause(block)
-        self._recent.append(block)
-        if self.curve_start is not None and block.t0 < self.curve_start:
-            return 0     # before the measured ramp began
-        return self._feed_speed_domain(block)
+        if speed_domain:
+            self._follow(block)
 
     def _pause(self, block: ProbeBlockData) -> int:
         """A block without shaft angles and speeds (the keyphasor is lost): no order tracking is
@@ -255,13 +278,19 @@ class RunUpSession:
         if self.views is not None:
             self.views.restart(self)
         for block in [b for b in self._recent if b.t0 >= self.curve_start]:
-            self._feed_speed_domain(block)
+            self._track(block)
+            self._follow(block)
 
-    def _feed_speed_domain(self, block: ProbeBlockData) -> int:
-        done = self.analyzer.feed(block.t0, block.sample_rate, block.displacements, block.shaft_angles,
+    def _track(self, block: ProbeBlockData) -> int:
+        """The run's analyzer takes a block of the speed domain; the revolutions it completed."""
+        return self.analyzer.feed(block.t0, block.sample_rate, block.displacements, block.shaft_angles,
                                   block.shaft_speeds, block.sequence)
+
+    def _follow(self, block: ProbeBlockData) -> None:
+        """The rest of the speed domain for a block the run's analyzer took: its direction's
+        analyzer, orbits, cascade and the views' curve points."""
         if block.n == 0 or self.curve_only:
-            return done
+            return
         self.direction = self._direction_of(block)
         analyzer = self.directional[self.direction]
         new = analyzer.feed(block.t0, block.sample_rate, block.displacements, block.shaft_angles,
@@ -279,7 +308,6 @@ class RunUpSession:
             self._update_cascade(block, t)
         if self.views is not None:
             self._publish_closed_cells(block, analyzer.last_revolutions if new else None)
-        return done
 
     def feed_fault(self, event) -> None:
         """An injected fault began or ended (``samples.FaultEventSample``): kept for the report, logged in the views."""

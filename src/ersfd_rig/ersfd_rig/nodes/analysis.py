@@ -262,7 +262,7 @@ class Analysis(Node):
         self.progress.taken(msg.sequence)   # taken off the queue: the producer may send one more
         try:
             block = ProbeBlockData.from_message(msg)
-            done = self.session.feed_block(block)
+            done = self.session.track_block(block)
         except ValueError as exc:
             self._reject(str(exc))
             return
@@ -272,7 +272,8 @@ class Analysis(Node):
         if done:
             self.monitor.feed_revolution(self.analyzer.latest_revolution()[1][:, 0])
             self._dirty = True
-            self._publish_update()   # due ones now, not after the batch: the views' work per block must not delay it
+            self._publish_update()   # now: the rest of the block (orbits, cascade, views) must not delay it
+        self.session.show_block()
 
     def _on_setpoint(self, msg: SpeedSetpoint) -> None:
         before = self.session.curve_start
