@@ -109,7 +109,9 @@ def _row(rp, r, w, y, linear):
     return s
 
 
-@njit(cache=True, error_model="numpy")
+# inlined at numba IR level: with v_d in its return LLVM stopped inlining it into rhs, and every
+# right-hand side call got measurably slower (bench_integrator.py --ring)
+@njit(cache=True, error_model="numpy", inline="always")
 def damper(rp, fp, t, y):
     """The damper at state y, time t [s]: (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, v_d).
 
