@@ -399,9 +399,8 @@ def _drive(nodes, goal, options: RunUpOptions):
         result, wall, achieved, failure = _run_goal(client, goal, nodes, options.progress)
         taken = 0   # the probe blocks the analysis node had taken when the goal ended (a complete run)
         if failure is None and options.record:
-            taken = client.consumers.get("analysis", 0)
-            failure = _wait_for_recorder(client, nodes)
-            result, taken = (result, taken) if failure is None else (None, 0)
+            failure, taken = _wait_for_recorder(client, nodes)
+            result = result if failure is None else None
         curve = result.curve if result is not None else client.curve   # a node died: the last curve heard
         diagnostics = dict(client.diagnostics)
         pace = _pace(options.real_time_factor, achieved, dict(client.simulator_diagnostics))
@@ -418,19 +417,21 @@ def _drive(nodes, goal, options: RunUpOptions):
     return _Run(result, curve, wall, achieved, failure, diagnostics, pace, exit_codes, taken)
 
 
-def _wait_for_recorder(client, nodes) -> NodeFailed | None:
+def _wait_for_recorder(client, nodes) -> tuple[NodeFailed | None, int]:
     """Before the nodes stop: wait until the recorder has written every probe block the analysis
     node had taken (it lags by up to the back-pressure window, and stopping the simulator lost the
-    blocks still on their way to it). A warning if it takes too long; the NodeFailed if a node dies."""
+    blocks still on their way to it). Returns (the NodeFailed if a node died, else None; those
+    blocks, their next sequence, 0 after a failure). A warning if it takes too long: then the
+    count is read again, never short of the blocks waited for."""
     try:
-        client.wait_until_caught_up("recorder", "analysis", RECORDER_CATCH_UP, nodes.check)
+        return None, client.wait_until_caught_up("recorder", "analysis", RECORDER_CATCH_UP, nodes.check)
     except NodeFailed as exc:
         print(f"ersfd-rig run-up: error: {str(exc).splitlines()[0]} while the recorder caught up", file=sys.stderr)
-        return exc
+        return exc, 0
     except TimeoutError as exc:
         print(f"ersfd-rig run-up: warning: {exc}; the recording may end before the curve's last blocks",
               file=sys.stderr)
-    return None
+        return None, client.consumers.get("analysis", 0)
 
 
 @dataclass
@@ -580,7 +581,7 @@ def recorded_blocks(recording: str, used: int = 0) -> dict:
     topics = [t.name for t in reader.topics.values() if t.type == "ersfd_msgs/msg/ProbeBlock"]
     sequences = sorted(probe_sequence(m.data) for m in reader.messages(topics))
     gaps = sum(b - a - 1 for a, b in zip(sequences, sequences[1:]) if b > a + 1)
-    gaps += max(0, used - (sequences[-1] + 1 if sequences else 0))
+    missing_at_end = max(0, used - (sequences[-1] + 1 if sequences else 0))
     return dict(probe_blocks=len(sequences), first_sequence=sequences[0] if sequences else None,
-                last_sequence=sequences[-1] if sequences else None, blocks_lost=gaps,
+                last_sequence=sequences[-1] if sequences else None, blocks_lost=gaps + missing_at_end,
                 corrupt_chunks=len(reader.corrupt_chunks))

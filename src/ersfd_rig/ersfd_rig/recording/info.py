@@ -46,14 +46,16 @@ class BagInfo:
     def of(cls, reader: BagReader) -> "BagInfo":
         from .ros_types import message_class
         start, end = reader.start_time, reader.end_time
-        topics = [{"name": t.name, "type": t.type, "count": t.message_count,
-                   "lost_in_corrupt_chunks": t.lost_in_corrupt_chunks,
-                   "serialization_format": t.serialization_format,
-                   "type_installed": message_class(t.type) is not None,
-                   "definition_installed": message_class(t.type) is not None and reader.installed_matches(t.name),
-                   "offered_qos_profiles": [p.to_node() for p in t.offered_qos_profiles],
-                   "type_description_hash": t.type_description_hash}
-                  for t in sorted(reader.topics.values(), key=lambda t: t.name)]
+        topics = []
+        for t in sorted(reader.topics.values(), key=lambda t: t.name):
+            installed = message_class(t.type) is not None
+            topics.append({"name": t.name, "type": t.type, "count": t.message_count,
+                           "lost_in_corrupt_chunks": t.lost_in_corrupt_chunks,
+                           "serialization_format": t.serialization_format,
+                           "type_installed": installed,
+                           "definition_installed": installed and reader.installed_matches(t.name),
+                           "offered_qos_profiles": [p.to_node() for p in t.offered_qos_profiles],
+                           "type_description_hash": t.type_description_hash})
         return cls(
             path=str(reader.path),
             files=[{"path": str(f.path), "size": f.size, "complete": f.complete, "messages": f.message_count,
