@@ -8,12 +8,15 @@
   setting ROS_DOMAIN_ID itself.
 - Every test module starts with no child process of the session alive: a node process that
   outlived the test that started it would talk on the domain to the next one (fails loudly).
+  The session is the child subreaper of its process tree, so a node whose command died (its
+  parent) is still the session's descendant and still counted.
 - A failed test's report says which source, message or built-interface files changed since the
   session started: node processes started after such a change run other code than the test's
   own process imported.
 - The `ros` fixture (see tests/ros/ros_harness.py) starts an rclpy context and waits on real
   messages with timeouts.
 """
+import ctypes
 import fcntl
 import os
 import random
@@ -75,6 +78,11 @@ def pick_domain_id(rng=random.SystemRandom()):
 if 'ROS_DOMAIN_ID' not in os.environ:
     os.environ['ROS_DOMAIN_ID'] = str(pick_domain_id())
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+
+PR_SET_CHILD_SUBREAPER = 36   # prctl(2) option, <linux/prctl.h>
+if sys.platform.startswith('linux'):
+    ctypes.CDLL(None).prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0)
 
 
 def pytest_report_header(config):

@@ -3,7 +3,8 @@
 ``ersfd-rig run-up`` runs as a user runs it (a child process); once the ramp is under way (the
 analysis node logs the curve start) one node process is SIGKILLed. The command must name that
 node on stderr within 2 s, stop the others, print the partial result (exit code 1) and leave a
-recording that ``info`` and ``analyze`` read, with no process left behind.
+recording that ``info`` and ``analyze`` read, with no process left behind. And the command
+itself SIGKILLed: its nodes must not outlive it.
 """
 import json
 import os
@@ -13,6 +14,8 @@ import sys
 import threading
 import time
 
+from pathlib import Path
+
 import pytest
 
 from ersfd_rig.launcher import child_environment
@@ -21,6 +24,7 @@ from process_tree import live_children as _live_children
 NODES = ("simulator", "ramp_controller", "analysis", "recorder")
 ARGS = ("--from", "100", "--to", "116", "--rate", "2", "--real-time-factor", "2", "--no-views", "--no-report")
 NAMED_WITHIN = 2.0   # s
+ORPHANS_GONE_WITHIN = 15.0   # s: SIGTERM's clean shutdown of every node, the recorder closing its file
 
 
 def _cli(*args, timeout=120):
@@ -31,6 +35,39 @@ def _cli(*args, timeout=120):
 def _bag_size(run_dir) -> int:
     """Bytes of the run's MCAP files so far (0 before the recorder opened one)."""
     return sum(f.stat().st_size for f in run_dir.glob("run_up_*/recording/*.mcap"))
+
+
+def _wait_for_the_ramp(run, run_dir, lines) -> None:
+    """Until the ramp is under way (the analysis node logs the curve start) and two more chunks of
+    the recording are on disk: the recorder writes whole chunks, so the ramp's first seconds are
+    in the file whichever node dies (a recorder killed earlier leaves none)."""
+    deadline = time.monotonic() + 150.0
+    while True:
+        logs = list(run_dir.glob("run_up_*/logs/analysis.log"))
+        if logs and "curve starts at" in logs[0].read_text(errors="replace"):
+            break
+        assert run.poll() is None, f"run-up ended before the ramp: {[l for _, l in lines]}"
+        assert time.monotonic() < deadline, "the ramp did not start"
+        time.sleep(0.1)
+    for _ in range(2):
+        size = _bag_size(run_dir)
+        while _bag_size(run_dir) <= size:
+            assert run.poll() is None, f"run-up ended during the ramp: {[l for _, l in lines]}"
+            assert time.monotonic() < deadline, "the recording did not grow"
+            time.sleep(0.05)
+
+
+def _running(pid: int) -> bool:
+    """The process exists and is not a zombie (an orphan's exit status nobody collects)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _log_tail(run_dir, node: str, lines: int = 40) -> str:
+    [log] = run_dir.glob(f"run_up_*/logs/{node}.log")
+    return "\n".join(log.read_text(errors="replace").splitlines()[-lines:])
 
 
 def _node_pid(parent: int, module: str):
@@ -49,22 +86,7 @@ def test_a_killed_node_is_named_the_others_stop_and_the_recording_reads(victim, 
     reader = threading.Thread(target=lambda: lines.extend((time.monotonic(), l) for l in run.stderr), daemon=True)
     reader.start()
     try:
-        deadline = time.monotonic() + 150.0
-        while True:   # the ramp is under way once the analysis node logs the curve start
-            logs = list(tmp_path.glob("run_up_*/logs/analysis.log"))
-            if logs and "curve starts at" in logs[0].read_text(errors="replace"):
-                break
-            assert run.poll() is None, f"run-up ended before the ramp: {[l for _, l in lines]}"
-            assert time.monotonic() < deadline, "the ramp did not start"
-            time.sleep(0.1)
-        # the recorder writes whole chunks: wait until two more are on disk, so the ramp's first
-        # seconds are in the file whichever node dies (a recorder killed earlier leaves none)
-        for _ in range(2):
-            size = _bag_size(tmp_path)
-            while _bag_size(tmp_path) <= size:
-                assert run.poll() is None, f"run-up ended during the ramp: {[l for _, l in lines]}"
-                assert time.monotonic() < deadline, "the recording did not grow"
-                time.sleep(0.05)
+        _wait_for_the_ramp(run, tmp_path, lines)
         pid = _node_pid(run.pid, victim)
         assert pid is not None
         os.kill(pid, signal.SIGKILL)
@@ -78,7 +100,7 @@ def test_a_killed_node_is_named_the_others_stop_and_the_recording_reads(victim, 
             run.wait()
     named = [t for t, line in lines if f"node {victim} was killed by signal 9" in line]
     assert named and named[0] - killed < NAMED_WITHIN, [l for _, l in lines]
-    assert run.returncode == 1
+    assert run.returncode == 1, [l for _, l in lines]
     result = json.loads(stdout)
     assert result["failed_node"] == victim and not result["success"]
     assert victim in result["message"]
@@ -111,3 +133,43 @@ def test_a_second_goal_while_one_runs_is_rejected_with_its_reason(tmp_path):
         assert not client.is_task_complete()     # the first run-up goes on
         client.cancel()
         client.wait_for(client.is_task_complete, 30.0, "the cancelled run-up", nodes.check)
+
+
+def test_the_nodes_of_a_killed_command_stop_and_leave_a_whole_recording(tmp_path):
+    """SIGKILL of ``run-up`` itself (an OOM kill, a crash): nothing can stop its nodes in order, and
+    they run in their own sessions, so each must end on its own when its parent goes, the recorder
+    closing its file; left running they would go on publishing on the domain."""
+    run = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", "run-up", *ARGS, "--output", str(tmp_path),
+                            "--json"], env=child_environment(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                           text=True)
+    lines, nodes, stuck = [], {}, {}
+    reader = threading.Thread(target=lambda: lines.extend((time.monotonic(), l) for l in run.stderr), daemon=True)
+    reader.start()
+    try:
+        _wait_for_the_ramp(run, tmp_path, lines)
+        nodes = {_node_pid(run.pid, name): name for name in NODES}
+        assert None not in nodes, nodes
+        run.kill()
+        run.wait()
+        deadline = time.monotonic() + ORPHANS_GONE_WITHIN
+        while (left := [name for pid, name in nodes.items() if _running(pid)]) and time.monotonic() < deadline:
+            time.sleep(0.1)
+    finally:   # nothing left to disturb the tests after this one
+        run.kill()
+        stuck = {pid: name for pid, name in nodes.items() if _running(pid)}
+        for pid in stuck:
+            os.kill(pid, signal.SIGABRT)   # faulthandler writes the node's Python stacks to its log
+        time.sleep(1.0 if stuck else 0.0)
+        for pid in stuck:
+            if _running(pid):
+                os.kill(pid, signal.SIGKILL)
+    logs = {name: _log_tail(tmp_path, name) for name in stuck.values()}
+    assert not left, f"still running {ORPHANS_GONE_WITHIN} s after the command was killed: {logs}"
+    [bag] = tmp_path.glob("run_up_*/recording")
+    info = _cli("info", bag, "--json")
+    assert info.returncode == 0, info.stderr
+    info = json.loads(info.stdout)
+    assert info["complete"], info
+    analyzed = _cli("analyze", bag, "--json", "--no-rrd", "--no-theory")
+    assert analyzed.returncode == 0, analyzed.stderr
+    assert json.loads(analyzed.stdout)["summary"]["revolutions"] > 0

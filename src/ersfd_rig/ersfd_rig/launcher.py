@@ -32,6 +32,13 @@ while destroying its node (its core: ``SharedMemChannelResource::release`` under
 ``rcl_node_fini`` locking a mutex in a port segment already unmapped; 1 in 12 runs of the
 simulator case of tests/nodes/test_node_faults.py). Over UDP a dead peer is only silence."""
 KILL_GRACE = 3.0        # s, from SIGTERM to SIGKILL
+PARENT_ENV = "ERSFD_RIG_PARENT_PID"
+"""Environment variable holding the launcher's pid in each node process. The nodes run in their
+own sessions (a terminal's Ctrl-C reaches only the command, which then stops them in order), so
+nothing else would end them if the command itself died: with it set, a node asks the kernel for
+SIGTERM when its parent exits (:func:`ersfd_rig.nodes._common.die_with_parent`). The kernel sends
+it when the *thread* that started the process exits: start a NodeSet from a thread that outlives
+it (the main thread, as every caller here does)."""
 
 
 class NodeFailed(RuntimeError):
@@ -98,6 +105,7 @@ class NodeProcess:
         self._log = open(self.log_path, "wb")
         cmd = [sys.executable, "-m", f"ersfd_rig.nodes.{spec.module}", "--ros-args",
                "-r", f"__node:={spec.name}", "--params-file", str(params_path)]
+        env = {**env, PARENT_ENV: str(os.getpid())}
         self.popen = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT, env=env,
                                       stdin=subprocess.DEVNULL, start_new_session=True)
 

@@ -5,7 +5,11 @@ Nothing here knows about a particular node; each node module declares its own pa
 from __future__ import annotations
 
 import array
+import ctypes
+import faulthandler
 import math
+import os
+import signal
 import sys
 import threading
 import time
@@ -188,6 +192,26 @@ def freeze_startup_objects() -> None:
     gc.freeze()
 
 
+PR_SET_PDEATHSIG = 1   # prctl(2) option, <linux/prctl.h>
+
+
+def die_with_parent(environ=os.environ) -> None:
+    """If a launcher started this process (``ERSFD_RIG_PARENT_PID`` set, see
+    :data:`ersfd_rig.launcher.PARENT_ENV`), have the kernel send SIGTERM when that parent exits,
+    so a node never outlives a command that crashed; exit at once if it already has. Elsewhere
+    (``ros2 run``/``ros2 launch``, not Linux) nothing changes."""
+    from ersfd_rig.launcher import PARENT_ENV
+
+    parent = environ.get(PARENT_ENV, "")
+    if not parent or not sys.platform.startswith("linux"):
+        return
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+    if os.getppid() != int(parent):   # the parent died before prctl took effect
+        raise SystemExit(f"launcher (pid {parent}) exited before this node started")
+
+
 def run(node_factory, args=None, executor_factory=None) -> int:
     """Create the node, spin it until SIGINT/SIGTERM, then shut down quietly (exit code 0).
 
@@ -195,8 +219,6 @@ def run(node_factory, args=None, executor_factory=None) -> int:
     printed as one line and gives exit code 2. The node's ``close()`` (if any) runs before the
     node is destroyed.
     """
-    import signal
-
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
@@ -206,7 +228,9 @@ def run(node_factory, args=None, executor_factory=None) -> int:
     # SystemError and a traceback. The context shutdown alone ends the node.
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: None)
+    faulthandler.enable()   # a crash in a C extension leaves every thread's Python stack in the log
     rclpy.init(args=args)
+    die_with_parent()
     node = None
     executor = (executor_factory or SingleThreadedExecutor)()
     code = 0

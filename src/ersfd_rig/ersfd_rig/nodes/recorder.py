@@ -31,6 +31,7 @@ what the middleware already received (until 0.3 s pass without a message), then 
 """
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 import threading
@@ -45,7 +46,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from ersfd_rig.back_pressure import probe_sequence
-from ersfd_rig.nodes._common import ProgressReporter, create_draining_subscription, freeze_startup_objects
+from ersfd_rig.nodes._common import (ProgressReporter, create_draining_subscription, die_with_parent,
+                                    freeze_startup_objects)
 from ersfd_rig.recording.definitions import DefinitionSource
 from ersfd_rig.recording.metadata import TopicMetadata
 from ersfd_rig.recording.qos import subscription_profile
@@ -214,6 +216,8 @@ def main(args=None) -> int:
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
+    faulthandler.enable()
+    die_with_parent()
     recorder = None
     executor = SingleThreadedExecutor()
     try:
