@@ -12,6 +12,7 @@ stderr (one line, no traceback) with a non-zero exit code; ``--json`` output goe
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import importlib
 import os
 import pkgutil
@@ -37,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    faulthandler.enable()   # a crash in a C extension (DDS, numba) prints every thread's Python stack
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

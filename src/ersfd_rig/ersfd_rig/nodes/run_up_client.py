@@ -24,6 +24,7 @@ Speeds rad/s, ramp rate rad/s^2, dwell and timeouts s.
 from __future__ import annotations
 
 import math
+import sys
 import threading
 import time
 
@@ -40,6 +41,7 @@ from ersfd_rig.nodes._common import LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STAT
 SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn
 POLL_PERIOD = 0.02   # s (wall) between checks while waiting for a condition
 REJECTION_WAIT = 2.0  # s (wall) a rejected goal waits for the controller's logged reason
+CLOSE_WAIT = 5.0     # s (wall) close() waits for the spin thread to stop
 REJECTED = "run_up goal rejected: "   # the ramp controller's log line of a rejection
 
 
@@ -161,11 +163,20 @@ class RunUpClient:
     # --- lifetime --------------------------------------------------------------------------
 
     def close(self) -> None:
-        """Stop spinning and destroy the node and its context."""
+        """Stop spinning and destroy the node and its context.
+
+        Destroying rclpy entities while another thread spins them is a segfault (ros2/rclpy#255,
+        #260): if the spin thread has not stopped in :data:`CLOSE_WAIT` s (a callback that
+        hangs), they are left for the process's exit instead, with a warning. The executor goes
+        first: it drops its wait in progress, which holds the entities in use."""
         self._stop.set()
-        self._thread.join(timeout=5.0)
-        self.action.destroy()
+        self._thread.join(timeout=CLOSE_WAIT)
+        if self._thread.is_alive():
+            print(f"warning: the {self.node.get_name()} spin thread did not stop in {CLOSE_WAIT:g} s; "
+                  f"its node is left to the process's exit", file=sys.stderr)
+            return
         self.executor.shutdown(timeout_sec=2.0)
+        self.action.destroy()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 
