@@ -11,7 +11,7 @@ from action_msgs.msg import GoalStatus
 from ersfd_msgs.action import RunUp
 from diagnostic_msgs.msg import DiagnosticArray
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, RigState
-from ersfd_rig.launcher import NodeSet, rig_nodes
+from ersfd_rig.launcher import NodeSet, NodeSpec, rig_nodes
 from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS
 from ersfd_rig.nodes.analysis import UPDATE_QOS
 from ros_harness import analysis_status, wait_until
@@ -75,8 +75,25 @@ def test_invalid_parameter_changes_are_rejected_with_their_reason(ros, rig):
 ], ids=["negative", "nan", "zero-rate", "rate-above-max", "above-max-speed", "record-without-recorder"])
 def test_impossible_goal_is_rejected(ros, rig, goal):
     _, _, client = rig
-    handle = ros.wait_future(client.send_goal_async(goal), 10.0, "goal response")
+    handle = ros.wait_future(client.send_goal_async(goal), 15.0, "goal response")   # record: 5 s for a recorder
     assert not handle.accepted
+
+
+def test_a_record_goal_waits_for_a_recorder_the_controller_has_not_seen_yet(ros, rig, tmp_path):
+    """A recorder that is not in the controller's graph when the goal comes (here: its process is
+    only starting; under load: discovered by the client before the controller) is waited for."""
+    node, _, client = rig
+    assert "recorder" not in node.get_node_names()
+    with NodeSet([NodeSpec("recorder", "recorder", {"output": str(tmp_path / "bag")})], tmp_path / "logs") as rec:
+        sent = time.monotonic()
+        handle = ros.wait_future(client.send_goal_async(RunUp.Goal(start_speed=50.0, end_speed=52.0, ramp_rate=2.0,
+                                                                   record=True)), 15.0, "goal response")
+        waited = time.monotonic() - sent
+        rec.check()
+        assert handle.accepted, f"rejected after {waited:.2f} s"
+        assert waited > 0.2   # the recorder process took this long to come up: the goal waited for it
+        ros.wait_future(handle.cancel_goal_async(), 10.0, "cancel response")
+        ros.wait_future(handle.get_result_async(), 30.0, "partial result")
 
 
 def test_cancelled_run_up_holds_speed_and_returns_a_partial_result(ros, rig):

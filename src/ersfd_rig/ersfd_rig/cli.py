@@ -38,7 +38,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    faulthandler.enable()   # a crash in a C extension (DDS, numba) prints every thread's Python stack
+    if not faulthandler.is_enabled() and sys.__stderr__ is not None:
+        # a crash in a C extension (DDS, numba) prints every thread's Python stack; to the process's
+        # own stderr, as sys.stderr may be a stand-in without a file descriptor (in-process callers)
+        faulthandler.enable(file=sys.__stderr__)
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

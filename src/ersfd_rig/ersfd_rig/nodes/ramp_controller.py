@@ -24,6 +24,10 @@ result (success false). After a completed goal the rig keeps running at ``end_sp
 Rejected goals (reason logged): a goal while another runs; non-finite or negative speeds;
 ``ramp_rate`` <= 0, non-finite or above ``max_ramp_rate``; speeds above ``max_speed``; negative or
 non-finite ``dwell``; ``record`` without a running recorder node. :func:`goal_error` is the check.
+A recorder the controller has not discovered yet is waited for up to ``RECORDER_DISCOVERY`` s:
+under load one participant can see a new one seconds after another does (Fast DDS announces a
+participant a few times at start, then every 3 s), so the client that saw the recorder is no
+proof that the controller has.
 
 Publishes ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint, reliable, TRANSIENT_LOCAL: a late simulator
 gets the last set-point). Subscribes ``rig_state`` and ``amplitude_frequency_curve``.
@@ -42,6 +46,7 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -72,6 +77,8 @@ _NUMERIC_PARAMETERS = ("max_speed", "max_ramp_rate", "approach_rate", "settle_ti
                        "state_timeout", "curve_timeout", "feedback_period")
 COVERAGE_SLACK = 0.05  # s (simulated): the final curve may end this much before the goal's end (a block)
 WAKE_PERIOD = 0.02     # s (wall): a running goal checks cancel, timeouts and feedback at least this often
+RECORDER_DISCOVERY = 5.0   # s (wall) a record goal waits for the recorder node to appear (> a 3 s announcement period)
+RECORDER_POLL = 0.1        # s (wall) between looks at the graph meanwhile
 
 
 class GoalAborted(Exception):
@@ -106,6 +113,7 @@ class RampController(Node):
         self._curve: AmplitudeFrequencyCurve | None = None
         self._busy = False
         self._wakeup: Future | None = None
+        self._sleep_group = MutuallyExclusiveCallbackGroup()
         self.setpoint_pub = self.create_publisher(SpeedSetpoint, "speed_setpoint", LATCHED_QOS)
         self.create_subscription(RigState, "rig_state", self._on_state, STATE_QOS)
         self.create_subscription(AmplitudeFrequencyCurve, "amplitude_frequency_curve", self._on_curve,
@@ -138,17 +146,38 @@ class RampController(Node):
         self._wake()
         return CancelResponse.ACCEPT
 
-    def _on_goal(self, goal) -> GoalResponse:
+    async def _on_goal(self, goal) -> GoalResponse:
         why = goal_error(goal, self.max_speed, self.max_ramp_rate)
-        if why is None and self._busy:
+        if why is None and goal.record and not self._busy and not await self._recorder_discovered(RECORDER_DISCOVERY):
+            why = f"record = true but no recorder node is running (none appeared in {RECORDER_DISCOVERY:g} s)"
+        if why is None and self._busy:   # also after that wait: another goal may have come meanwhile
             why = "another run-up is running"
-        if why is None and goal.record and "recorder" not in self.get_node_names():
-            why = "record = true but no recorder node is running"
         if why is not None:
             self.get_logger().warning(f"run_up goal rejected: {why}")
             return GoalResponse.REJECT
         self._busy = True
         return GoalResponse.ACCEPT
+
+    async def _recorder_discovered(self, timeout: float) -> bool:
+        """True once a node named ``recorder`` is in this node's graph; False after ``timeout`` wall s."""
+        deadline = time.monotonic() + timeout
+        while "recorder" not in self.get_node_names():
+            if time.monotonic() >= deadline:
+                return False
+            await self._wall_sleep(RECORDER_POLL)
+        return True
+
+    async def _wall_sleep(self, seconds: float) -> None:
+        """Wait ``seconds`` wall seconds in a coroutine of the action server. Its goal requests
+        are awaited in the node's default callback group, which stays taken meanwhile: the timer
+        that ends the sleep has a group of its own."""
+        done = Future()
+        timer = self.create_timer(seconds, lambda: done.done() or done.set_result(None),
+                                  callback_group=self._sleep_group, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        try:
+            await done
+        finally:
+            self.destroy_timer(timer)
 
     # --- waking the goal coroutine ------------------------------------------------------------
 
