@@ -43,7 +43,7 @@ TIMES = {"wall_time", "real_time_factor", "pace"}   # pace: the factor achieved,
 PATHS = {"output_dir", "recording_paths", "views_path", "report_path", "source", "rrd"}
 TIMING = {"blocks_published", "blocks_received", "samples_published", "samples_received", "samples",
           "revolutions", "stamp_s", "points", "speed_range_rad_s", "wall_time", "real_time_factor",
-          "probe_blocks", "last_sequence"}
+          "probe_blocks", "last_sequence", "newer_curves"}
 SPEED_KEYS = {"speed", "speed_rad_s", "theory_speed", "measured_speed", "theory_speed_rad_s",
               "half_power_speeds", "w1", "w1_rad_s"}
 RPM_KEYS = {"speed_rpm", "w1_rpm"}

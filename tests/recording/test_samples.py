@@ -102,3 +102,68 @@ def test_an_sfd_under_the_boss_gap_mapping_differs_from_the_recorded_ersfd(analy
     for channel in ("damper_x", "damper_y"):
         assert measured[channel] == pytest.approx(theory["ersfd"], rel=PEAK_TOLERANCE), (channel, measured, theory)
         assert measured[channel] < (1 - PEAK_TOLERANCE) * theory["sfd"], (channel, measured, theory)
+
+
+def _block_end(msg) -> float:
+    """Simulated time (s) of a ProbeBlock's newest sample."""
+    t0 = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    return t0 + (msg.samples_per_channel - 1) / msg.sample_rate
+
+
+@pytest.mark.parametrize("cut", [None, 0.6], ids=["whole", "cut-at-60%"])
+def test_last_message_is_the_last_of_a_forward_read(tmp_path, cut):
+    """``BagReader.last_message`` reads a whole file from its end; against reading every message
+    in order (a cut file: up to the cut)."""
+    path = SAMPLES["ersfd"]
+    if cut is not None:
+        data = path.read_bytes()
+        path = tmp_path / "cut.mcap"
+        path.write_bytes(data[:int(len(data) * cut)])
+    reader = BagReader(path)
+    assert reader.complete == (cut is None)
+    for topic in ("/probes", "/amplitude_frequency_curve", "/speed_setpoint"):
+        *_, forward = reader.messages([topic])
+        assert reader.last_message(topic) == forward, topic
+    assert reader.last_message("/no_such_topic") is None
+
+
+def test_the_live_check_is_at_the_newest_curve_the_probe_blocks_reach(tmp_path):
+    """A recording stopped while the rig ran on holds curves of blocks it never got (the recorder
+    lags the analysis node). Here: the sample written again by the independent ``mcap`` writer
+    without its probe blocks after a curve two thirds in. The check is at that curve, equal, and
+    the curves after it are counted."""
+    from mcap.writer import Writer
+
+    from ersfd_rig.analysis.offline import analyze_recording
+
+    decoder = DecoderFactory()
+    with open(SAMPLES["ersfd"], "rb") as f:
+        reader = make_reader(f, decoder_factories=[decoder])
+        stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+                  for _, channel, _, m in reader.iter_decoded_messages(topics=["/amplitude_frequency_curve"])
+                  if len(m.speeds) and len(m.channels)]
+    cut = stamps[2 * len(stamps) // 3]
+    out = tmp_path / "stopped_early.mcap"
+    with open(SAMPLES["ersfd"], "rb") as f, open(out, "wb") as g:
+        reader = make_reader(f, decoder_factories=[decoder])
+        writer = Writer(g)
+        writer.start(profile="ros2", library="test")
+        schemas, channels = {}, {}
+        for record in reader.iter_metadata():
+            writer.add_metadata(record.name, record.metadata)
+        for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            if channel.topic == "/probes" and _block_end(decoded) > cut + 1e-9:
+                continue
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding, schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(channel.topic, channel.message_encoding,
+                                                               schemas[schema.id], channel.metadata)
+            writer.add_message(channels[channel.id], message.log_time, message.data, message.publish_time,
+                               message.sequence)
+        writer.finish()
+
+    check = analyze_recording(out, rrd=False, theory=False, quiet=True).live_check
+    assert check is not None
+    assert check.stamp == pytest.approx(cut, abs=1e-9) and check.equal, check
+    assert check.newer_curves == sum(s > cut + 1e-9 for s in stamps) > 0

@@ -11,8 +11,11 @@ RAMP phase marks where the run's curve starts, as in the node). ``until`` stops 
 time, so a curve the node published mid-run can be reproduced. Corrupt chunks (CRC) are skipped by the reader,
 named in the summary with the messages they held; their probe blocks count as lost (sequence
 gaps). When the recording holds the
-analysis node's own ``AmplitudeFrequencyCurve``, the last one is compared with the offline curve
-at the same simulated time (:class:`LiveCheck`): equal unless the live node lost blocks.
+analysis node's own ``AmplitudeFrequencyCurve``, the newest one its probe blocks reach (the last
+block's newest sample, or ``until``) is compared with the offline curve at the same simulated
+time (:class:`LiveCheck`): equal unless the live node lost blocks. Curves stamped after that are
+counted, not compared: a recording stopped while the rig ran on holds curves of blocks it never
+got (the recorder lags the analysis node by up to the back-pressure window).
 
 Views are the caller's: ``views`` is a callable that opens them (a
 :class:`~ersfd_rig.views.rerun_views.RunUpViews`), called once the recording is known readable, so
@@ -27,7 +30,7 @@ from __future__ import annotations
 
 import copy
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +54,7 @@ FAULT_TYPE = "ersfd_msgs/msg/FaultEvent"
 CURVE_TYPE = "ersfd_msgs/msg/AmplitudeFrequencyCurve"
 PARAMETERS_KEY = "ersfd_rig.parameters"
 DEFAULT_THEORY_POINTS = 121
+STAMP_TOLERANCE = 1e-6      # s: a curve's stamp against its last block's newest sample time (headers round to ns)
 THEORY_MIN_FRACTION = 0.05  # the theory grid starts at >= 5 % of the top speed (omega > 0 needed)
 
 
@@ -86,27 +90,42 @@ def recorded_parameters(reader: BagReader):
 
 @dataclass(frozen=True)
 class LiveCheck:
-    """The offline curve against the last curve the live analysis node published in the recording."""
+    """The offline curve against the newest curve of the live analysis node in the recording that
+    the recording's probe blocks reach."""
 
     stamp: float                  # s, simulated time of the newest sample of the live curve
     points: int                   # speed points of the live curve
     max_difference_m: float       # largest |offline - live| 1X amplitude (m) over channels and speeds
     equal: bool                   # same speed grid and amplitudes equal to 1e-9 relative
+    newer_curves: int = 0         # live curves in the recording stamped after the blocks it holds
 
     def to_dict(self) -> dict:
         return dict(stamp_s=self.stamp, points=self.points, max_difference_m=self.max_difference_m,
-                    equal=self.equal)
+                    equal=self.equal, newer_curves=self.newer_curves)
 
 
-def _last_live_curve(reader: BagReader):
-    """The last non-empty AmplitudeFrequencyCurve the analysis node published, else None."""
+def _probes_end(reader: BagReader, probes: str) -> float | None:
+    """Simulated time (s) of the newest sample of the recording's last probe block (None: none)."""
+    raw = reader.last_message(probes)
+    if raw is None:
+        return None
+    block = ProbeBlockData.from_message(reader.decoder(probes)(raw.data))
+    return block.t0 + (block.n - 1) / block.sample_rate
+
+
+def _live_curve(reader: BagReader, covered: float | None):
+    """(the newest non-empty AmplitudeFrequencyCurve of the analysis node stamped by ``covered``
+    s, else None; how many non-empty ones are stamped after it)."""
     topic = _topic_of_type(reader, CURVE_TYPE, required=False)
-    last = None
-    if topic is not None:
+    last, newer = None, 0
+    if topic is not None and covered is not None:
         for _, msg in reader.decoded([topic]):
             if len(msg.speeds) and len(msg.channels):
-                last = msg
-    return last
+                if stamp_seconds(msg.header) <= covered + STAMP_TOLERANCE:
+                    last = msg
+                else:
+                    newer += 1
+    return last, newer
 
 
 def compare_with_live(result, live) -> LiveCheck:
@@ -278,7 +297,8 @@ class _Replay:
             for event in self._pending_faults:
                 self.session.feed_fault(event)
         self.session.feed_block(block)
-        if self.live is not None and self.live_check is None and t_last >= stamp_seconds(self.live.header) - 1e-6:
+        if (self.live is not None and self.live_check is None
+                and t_last >= stamp_seconds(self.live.header) - STAMP_TOLERANCE):
             self.live_check = compare_with_live(self.session.result(), self.live)
 
 
@@ -316,7 +336,11 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
     topics = _Topics.of(reader)
     params, parameters_from = _rig_parameters(reader, params)
     w1 = float(linear.first_critical_speed(RotorModel.from_parameters(params)))
-    live = _last_live_curve(reader)   # before the views open: an error here must not leave a half .rrd
+    covered = _probes_end(reader, topics.probes)
+    if covered is not None and until is not None:
+        covered = min(covered, until)
+    # before the views open: an error here must not leave a half .rrd
+    live, newer_curves = _live_curve(reader, covered)
     opened = views() if views is not None else None
     try:
         replay = _replay(reader, topics, params, opened, live, until, quiet)
@@ -332,7 +356,9 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
         raise
     return OfflineAnalysis(source=source, session=session, params=params, parameters_from=parameters_from,
                            w1=w1, theory=theory_overlay, rrd=Path(rrd) if rrd else None, complete_file=reader.complete,
-                           result=result, direction_results=directions, views=opened, live_check=replay.live_check,
+                           result=result, direction_results=directions, views=opened,
+                           live_check=(None if replay.live_check is None
+                                       else replace(replay.live_check, newer_curves=newer_curves)),
                            corrupt_chunks=tuple(c.to_dict() for c in reader.corrupt_chunks))
 
 

@@ -8,7 +8,8 @@ tells which. Every chunk's CRC is checked when the file is opened (:mod:`.integr
 chunk is skipped whole, named in ``corrupt_chunks`` with the messages per topic it held, which
 the topic counts leave out; a summary failing its CRC is ignored and the file read record by
 record. Iterate :class:`RawMessage` (topic, type, log_time, publish_time, CDR bytes) with
-:meth:`BagReader.messages`, or decoded messages with :meth:`BagReader.decoded`: with the
+:meth:`BagReader.messages` (:meth:`BagReader.last_message`: a topic's newest one, read from the
+end of a whole file), or decoded messages with :meth:`BagReader.decoded`: with the
 installed Python type (``rclpy.serialization.deserialize_message``) when it is importable and
 its definition is the one stored in the file, otherwise from the stored schema (``mcap_ros2``'s
 dynamic decoder, for ``ros2msg``): a recording made before a message changed stays readable.
@@ -330,7 +331,23 @@ class BagReader:
             for topic, msg in self._file_messages(file, wanted, start_time, end_time):
                 yield RawMessage(topic, self.topics[topic].type, msg.log_time, msg.publish_time, msg.data)
 
-    def _file_messages(self, file: FileSummary, wanted, start_time, end_time):
+    def last_message(self, topic: str) -> RawMessage | None:
+        """The newest readable message of ``topic`` (last in log time; of the last file holding
+        one), None if it has none. A whole file is read from its end, its last chunks only; a
+        cut one is read up to the cut."""
+        for file in reversed(self.files):
+            last = None
+            for _, msg in self._file_messages(file, {topic}, None, None, reverse=True):
+                last = msg
+                if file.indexed:
+                    break
+            if last is not None:
+                return RawMessage(topic, self.topics[topic].type, last.log_time, last.publish_time, last.data)
+        return None
+
+    def _file_messages(self, file: FileSummary, wanted, start_time, end_time, reverse: bool = False):
+        """(topic, mcap Message) of one file; ``reverse``: newest first, for an indexed file only
+        (a cut file is scanned in file order whatever it is)."""
         def accept(topic: str, log_time: int) -> bool:
             return ((wanted is None or topic in wanted)
                     and (start_time is None or log_time >= start_time)
@@ -342,7 +359,7 @@ class BagReader:
                 try:
                     for _, channel, msg in reader.iter_messages(
                             topics=None if wanted is None else sorted(wanted), log_time_order=True,
-                            starting_at=start_time, ending_at=end_time):
+                            reverse=reverse, starting_at=start_time, ending_at=end_time):
                         if accept(channel.topic, msg.log_time):
                             yield channel.topic, msg
                 except (McapError, ValueError) as exc:   # the file changed since it was checked
