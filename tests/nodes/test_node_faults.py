@@ -13,7 +13,6 @@ import subprocess
 import sys
 import threading
 import time
-
 from pathlib import Path
 
 import pytest
@@ -142,7 +141,7 @@ def test_the_nodes_of_a_killed_command_stop_and_leave_a_whole_recording(tmp_path
     run = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", "run-up", *ARGS, "--output", str(tmp_path),
                             "--json"], env=child_environment(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                            text=True)
-    lines, nodes, stuck = [], {}, {}
+    lines, nodes = [], {}
     reader = threading.Thread(target=lambda: lines.extend((time.monotonic(), l) for l in run.stderr), daemon=True)
     reader.start()
     try:

@@ -148,10 +148,10 @@ class RampController(Node):
 
     async def _on_goal(self, goal) -> GoalResponse:
         why = goal_error(goal, self.max_speed, self.max_ramp_rate)
-        if why is None and goal.record and not self._busy and not await self._recorder_discovered(RECORDER_DISCOVERY):
-            why = f"record = true but no recorder node is running (none appeared in {RECORDER_DISCOVERY:g} s)"
-        if why is None and self._busy:   # also after that wait: another goal may have come meanwhile
+        if why is None and self._busy:
             why = "another run-up is running"
+        if why is None and goal.record and not await self._recorder_discovered(RECORDER_DISCOVERY):
+            why = f"record = true but no recorder node is running (none appeared in {RECORDER_DISCOVERY:g} s)"
         if why is not None:
             self.get_logger().warning(f"run_up goal rejected: {why}")
             return GoalResponse.REJECT
@@ -169,8 +169,9 @@ class RampController(Node):
 
     async def _wall_sleep(self, seconds: float) -> None:
         """Wait ``seconds`` wall seconds in a coroutine of the action server. Its goal requests
-        are awaited in the node's default callback group, which stays taken meanwhile: the timer
-        that ends the sleep has a group of its own."""
+        are awaited in the node's default callback group, which stays taken meanwhile (no other
+        goal, rig state or curve is taken; no goal runs then): the timer that ends the sleep has
+        a group of its own."""
         done = Future()
         timer = self.create_timer(seconds, lambda: done.done() or done.set_result(None),
                                   callback_group=self._sleep_group, clock=Clock(clock_type=ClockType.STEADY_TIME))
