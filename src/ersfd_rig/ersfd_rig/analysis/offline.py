@@ -109,8 +109,7 @@ def _probes_end(reader: BagReader, probes: str) -> float | None:
     raw = reader.last_message(probes)
     if raw is None:
         return None
-    block = ProbeBlockData.from_message(reader.decoder(probes)(raw.data))
-    return block.t0 + (block.n - 1) / block.sample_rate
+    return ProbeBlockData.from_message(reader.decoder(probes)(raw.data)).t_last
 
 
 def _live_curve(reader: BagReader, covered: float | None):
@@ -286,7 +285,7 @@ class _Replay:
                 self.session.feed_forces(sample)
 
     def _feed_block(self, block: ProbeBlockData) -> None:
-        t_last = block.t0 + (block.n - 1) / block.sample_rate
+        t_last = block.t_last
         if self._after_until(t_last):
             return
         if self.session is None:

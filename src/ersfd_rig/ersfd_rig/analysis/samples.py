@@ -88,6 +88,11 @@ class ProbeBlockData:
     def n(self) -> int:
         return self.displacements.shape[1]
 
+    @property
+    def t_last(self) -> float:
+        """Simulated time of the block's newest sample, s."""
+        return self.t0 + (self.n - 1) / self.sample_rate
+
     @functools.cached_property
     def times(self) -> np.ndarray:
         """(n,) sample times, s (computed once, read-only)."""
