@@ -88,11 +88,17 @@ def test_with_seepage_holes_the_forces_carry_the_flow_of_each_sample(tmp_path):
                                overrides=overrides, views=False, report=False))
     assert run.success, run.message
     [bag] = run.recording_paths
-    v = np.concatenate([np.asarray(m.seepage_velocity) for _, m in BagReader(bag).decoded(["/bearing_forces"])])
+    blocks = [m for _, m in BagReader(bag).decoded(["/bearing_forces"])]
+    v = np.concatenate([np.asarray(m.seepage_velocity) for m in blocks])
+    e = np.concatenate([np.asarray(m.eccentricity) for m in blocks])
     assert v.size > 100 and np.isfinite(v).all()
     assert load_parameters().damper.seepage_velocity == 0.0   # Table 1's given v_d
     assert np.abs(v).max() > 1e-6   # m/s, as the physics test's orbits drive
-    assert np.unique(v).size > v.size // 2   # a value per sample, not one per rig
+    # at max pace the rig runs at rest (e = 0, a still film: q = 0) for as long as the goal takes
+    # to arrive, a wall-time share of the samples; once the journal orbits, a value per sample
+    orbiting = v[e > 0.0]
+    assert orbiting.size > 100 and np.all(v[e == 0.0] == 0.0)
+    assert np.unique(orbiting).size > orbiting.size // 2
 
 
 def test_the_output_directory_is_the_golden_one(report):
