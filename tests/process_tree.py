@@ -1,6 +1,14 @@
-"""The live descendants of a process, from /proc: one helper for conftest and the tests."""
+"""Processes from /proc: whether one runs, and the live descendants of one; for conftest and the tests."""
 import os
 from pathlib import Path
+
+
+def running(pid) -> bool:
+    """True while process ``pid`` exists and is not a zombie (exited, its status not collected)."""
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0] != 'Z'
+    except OSError:
+        return False
 
 
 def live_children(pid):
@@ -20,10 +28,9 @@ def live_children(pid):
             for child in map(int, children):
                 todo.append(child)
                 try:
-                    state = Path(f'/proc/{child}/stat').read_text().rsplit(')', 1)[1].split()[0]
                     cmdline = Path(f'/proc/{child}/cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
                 except OSError:
                     continue   # gone meanwhile
-                if state != 'Z':
+                if running(child):
                     found.append((child, cmdline.strip()))
     return found

@@ -13,12 +13,11 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import pytest
 
 from ersfd_rig.launcher import child_environment
-from process_tree import live_children as _live_children
+from process_tree import live_children as _live_children, running as _running
 
 NODES = ("simulator", "ramp_controller", "analysis", "recorder")
 ARGS = ("--from", "100", "--to", "116", "--rate", "2", "--real-time-factor", "2", "--no-views", "--no-report")
@@ -54,14 +53,6 @@ def _wait_for_the_ramp(run, run_dir, lines) -> None:
             assert run.poll() is None, f"run-up ended during the ramp: {[l for _, l in lines]}"
             assert time.monotonic() < deadline, "the recording did not grow"
             time.sleep(0.05)
-
-
-def _running(pid: int) -> bool:
-    """The process exists and is not a zombie (an orphan's exit status nobody collects)."""
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 def _log_tail(run_dir, node: str, lines: int = 40) -> str:
