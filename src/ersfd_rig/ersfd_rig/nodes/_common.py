@@ -195,14 +195,22 @@ def freeze_startup_objects() -> None:
 PR_SET_PDEATHSIG = 1   # prctl(2) option, <linux/prctl.h>
 
 
-def die_with_parent(environ=os.environ) -> None:
+def start_node_process() -> None:
+    """What every node process does once its signal handlers are set (after ``rclpy.init``): a
+    crash in a C extension leaves every thread's Python stack in its log (``faulthandler``), and
+    it dies with the launcher (:func:`die_with_parent`)."""
+    faulthandler.enable()
+    die_with_parent()
+
+
+def die_with_parent() -> None:
     """If a launcher started this process (``ERSFD_RIG_PARENT_PID`` set, see
     :data:`ersfd_rig.launcher.PARENT_ENV`), have the kernel send SIGTERM when that parent exits,
     so a node never outlives a command that crashed; exit at once if it already has. Elsewhere
     (``ros2 run``/``ros2 launch``, not Linux) nothing changes."""
     from ersfd_rig.launcher import PARENT_ENV
 
-    parent = environ.get(PARENT_ENV, "")
+    parent = os.environ.get(PARENT_ENV, "")
     if not parent or not sys.platform.startswith("linux"):
         return
     libc = ctypes.CDLL(None, use_errno=True)
@@ -228,9 +236,8 @@ def run(node_factory, args=None, executor_factory=None) -> int:
     # SystemError and a traceback. The context shutdown alone ends the node.
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: None)
-    faulthandler.enable()   # a crash in a C extension leaves every thread's Python stack in the log
     rclpy.init(args=args)
-    die_with_parent()
+    start_node_process()
     node = None
     executor = (executor_factory or SingleThreadedExecutor)()
     code = 0

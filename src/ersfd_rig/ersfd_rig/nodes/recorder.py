@@ -31,7 +31,6 @@ what the middleware already received (until 0.3 s pass without a message), then 
 """
 from __future__ import annotations
 
-import faulthandler
 import signal
 import sys
 import threading
@@ -46,8 +45,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from ersfd_rig.back_pressure import probe_sequence
-from ersfd_rig.nodes._common import (ProgressReporter, create_draining_subscription, die_with_parent,
-                                    freeze_startup_objects)
+from ersfd_rig.nodes._common import (ProgressReporter, create_draining_subscription, freeze_startup_objects,
+                                    start_node_process)
 from ersfd_rig.recording.definitions import DefinitionSource
 from ersfd_rig.recording.metadata import TopicMetadata
 from ersfd_rig.recording.qos import subscription_profile
@@ -216,8 +215,7 @@ def main(args=None) -> int:
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    faulthandler.enable()
-    die_with_parent()
+    start_node_process()
     recorder = None
     executor = SingleThreadedExecutor()
     try:
