@@ -52,7 +52,11 @@ def test_live_children_are_listed_and_reaped_or_zombie_ones_are_not(session):
     before = {pid for pid, _ in session._live_children(os.getpid())}
     child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     try:
-        found = dict(session._live_children(os.getpid()))
+        # Popen (vfork) may return before the kernel has set the new program's arguments, and
+        # /proc shows an empty command line until then.
+        deadline = time.monotonic() + 10
+        while not (found := dict(session._live_children(os.getpid()))).get(child.pid) and time.monotonic() < deadline:
+            time.sleep(0.01)
         assert child.pid in found and "time.sleep(60)" in found[child.pid]
         child.kill()
         deadline = time.monotonic() + 10
