@@ -54,7 +54,9 @@ def test_play_reproduces_order_timing_and_clock(tmp_path):
     assert [int(i) for _, i in one_pass] == list(range(len(log_times)))
     arrival = np.array([t for t, _ in one_pass])
     expected = (log_times - log_times[0]) / 1e9 / RATE
-    assert np.max(np.abs((arrival - arrival[0]) - expected)) < TIMING_TOLERANCE_S
+    # Against the pass's median latency, so that one late first arrival does not shift them all.
+    latency = arrival - expected
+    assert np.max(np.abs(latency - np.median(latency))) < TIMING_TOLERANCE_S
     clock = np.array(data["clock"])
     assert len(clock) >= 0.5 * 100 * span
     assert log_times[0] <= clock.min() and clock.max() <= log_times[-1] + 0.05e9
