@@ -5,7 +5,6 @@ import time
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from rclpy.action import ActionClient
 from action_msgs.msg import GoalStatus
 
 from ersfd_msgs.action import RunUp
@@ -13,6 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, RigState
 from ersfd_rig.launcher import NodeSet, NodeSpec, rig_nodes
 from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS
+from ersfd_rig.nodes.action_client import ThreadSafeActionClient
 from ersfd_rig.nodes.analysis import UPDATE_QOS
 from ros_harness import analysis_status, wait_until
 
@@ -36,7 +36,7 @@ def rig(ros, node_set):
     node = ros.node("test_client")
     states = ros.collect("rig_state", RigState, qos=STATE_QOS, node=node)
     curves = ros.collect("amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS, node=node)
-    client = ActionClient(node, RunUp, "run_up")
+    client = ThreadSafeActionClient(node, RunUp, "run_up")   # goals go from the test's thread
     wait_until(lambda: states.messages and curves.messages and client.server_is_ready(), 60.0, "the node set",
                poll=0.05)
     node_set.check()

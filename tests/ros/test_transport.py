@@ -5,10 +5,11 @@ import sys
 import textwrap
 import time
 
-from rclpy.action import ActionClient, ActionServer
+from rclpy.action import ActionServer
 
 from ersfd_msgs.action import RunUp
 from ersfd_msgs.msg import CriticalSpeed, ProbeBlock
+from ersfd_rig.nodes.action_client import ThreadSafeActionClient
 
 TOPIC = 'test_probe_blocks'
 N = 5  # samples per channel
@@ -83,7 +84,7 @@ def _run_up_server(node, feedback_steps):
 
 def test_run_up_action_returns_feedback_and_result(ros):
     server = _run_up_server(ros.node('run_up_server'), feedback_steps=5)
-    client = ActionClient(ros.node('run_up_client'), RunUp, 'run_up')
+    client = ThreadSafeActionClient(ros.node('run_up_client'), RunUp, 'run_up')
     try:
         assert client.wait_for_server(timeout_sec=10.0), 'RunUp server not discovered'
         feedback = []

@@ -31,12 +31,12 @@ import time
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Log
-from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 
 from ersfd_msgs.action import RunUp
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, ConsumerProgress, RigState
 from ersfd_rig.nodes._common import LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
+from ersfd_rig.nodes.action_client import ThreadSafeActionClient
 
 SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn
 POLL_PERIOD = 0.02   # s (wall) between checks while waiting for a condition
@@ -52,7 +52,7 @@ class RunUpClient:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = rclpy.create_node(node_name, context=self.context)
-        self.action = ActionClient(self.node, RunUp, "run_up")
+        self.action = ThreadSafeActionClient(self.node, RunUp, "run_up")   # goals go from the caller's thread
         self.state: RigState | None = None       # the last rig_state
         self.curve: AmplitudeFrequencyCurve | None = None   # the last amplitude_frequency_curve
         self.diagnostics: dict = {}              # the analysis node's last status values (str)
