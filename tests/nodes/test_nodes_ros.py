@@ -75,7 +75,7 @@ def test_invalid_parameter_changes_are_rejected_with_their_reason(ros, rig):
 ], ids=["negative", "nan", "zero-rate", "rate-above-max", "above-max-speed", "record-without-recorder"])
 def test_impossible_goal_is_rejected(ros, rig, goal):
     _, _, client = rig
-    handle = ros.wait_future(client.send_goal_async(goal), 15.0, "goal response")   # record: 5 s for a recorder
+    handle = ros.wait_future(client.send_goal_async(goal), 20.0, "goal response")   # record: 10 s for a recorder
     assert not handle.accepted
 
 
@@ -87,7 +87,7 @@ def test_a_record_goal_waits_for_a_recorder_the_controller_has_not_seen_yet(ros,
     with NodeSet([NodeSpec("recorder", "recorder", {"output": str(tmp_path / "bag")})], tmp_path / "logs") as rec:
         sent = time.monotonic()
         handle = ros.wait_future(client.send_goal_async(RunUp.Goal(start_speed=50.0, end_speed=52.0, ramp_rate=2.0,
-                                                                   record=True)), 15.0, "goal response")
+                                                                   record=True)), 20.0, "goal response")
         waited = time.monotonic() - sent
         rec.check()
         assert handle.accepted, f"rejected after {waited:.2f} s"
@@ -154,7 +154,7 @@ def test_curve_updates_rebuild_the_published_curve(ros, rig):
                           [(c.amplitude_1x[j], c.phase_1x[j], c.amplitude_2x[j], c.phase_2x[j]) for c in u.channels])
     cells = sorted(held)
     assert [held[c][0] for c in cells] == list(curve.speeds)
-    assert 60.0 <= curve.speeds[0] and curve.speeds[-1] <= 70.1 and len(cells) > 50
+    assert 60.0 - 1e-9 <= curve.speeds[0] and curve.speeds[-1] <= 70.1 and len(cells) > 50   # 1e-9: round-off of a mean speed
     for k, ch in enumerate(curve.channels):
         assert [held[c][2][k] for c in cells] == list(zip(ch.amplitude_1x, ch.phase_1x, ch.amplitude_2x,
                                                           ch.phase_2x))
@@ -186,7 +186,8 @@ def test_nodes_shut_down_cleanly_on_sigint(node_set):
     started = time.monotonic()
     codes = node_set.stop(grace=10.0)
     assert time.monotonic() - started < 10.0, "a node needed SIGTERM/SIGKILL"
-    assert codes == {name: 0 for name in NODE_NAMES}
+    assert codes == {name: 0 for name in NODE_NAMES}, "\n".join(   # a crash's stacks (faulthandler) are in its log
+        f"--- {name} exited {code}:\n{node_set.process(name).log_tail(60)}" for name, code in codes.items() if code)
     for name in NODE_NAMES:
         log = node_set.process(name).log_path.read_text()
         assert "Traceback" not in log and "terminate called" not in log and "Error" not in log, log

@@ -55,7 +55,10 @@ def test_zero_lost_probe_blocks_at_10_khz(report):
 
 
 def test_nodes_exit_cleanly_and_the_run_is_recorded(report):
-    assert report.exit_codes == {"simulator": 0, "ramp_controller": 0, "analysis": 0, "recorder": 0}
+    logs = Path(report.output_dir) / "logs"   # a crash's stacks (faulthandler) are in its log
+    assert report.exit_codes == {"simulator": 0, "ramp_controller": 0, "analysis": 0, "recorder": 0}, "\n".join(
+        f"--- {name} exited {code}:\n{(logs / f'{name}.log').read_text()[-4000:]}"
+        for name, code in report.exit_codes.items() if code)
     [bag] = report.recording_paths
     assert list(Path(bag).glob("*.mcap")), f"no MCAP file in {bag}"
     saved = json.loads((Path(report.output_dir) / "result.json").read_text())

@@ -117,7 +117,8 @@ class NodeProcess:
         return self.popen.poll() is None
 
     def log_tail(self, lines: int = 15) -> str:
-        self._log.flush()
+        if not self._log.closed:   # also read after stop()
+            self._log.flush()
         try:
             text = self.log_path.read_text(errors="replace").splitlines()
         except OSError:

@@ -174,10 +174,6 @@ def finite_array(values) -> np.ndarray:
 
 # --- process entry point ---------------------------------------------------------------------
 
-SHUTDOWN_SETTLE = 1.0
-"""s: how long an executor error may wait for a SIGINT's context shutdown to show (see run)."""
-
-
 def freeze_startup_objects() -> None:
     """Collect, then exempt every object alive now from later garbage collections (``gc.freeze``).
 
@@ -220,44 +216,76 @@ def die_with_parent() -> None:
         raise SystemExit(f"launcher (pid {parent}) exited before this node started")
 
 
+class ShutdownSignals:
+    """SIGINT and SIGTERM as a request to stop, which the main thread carries out itself.
+
+    rclpy's own handlers shut the context down from a thread of their own (its deferred
+    signal handler) while the executor may be waiting on, or taking from, the node's entities
+    in the main thread. That race showed as a failed ``take_message`` ("Unable to convert call
+    argument") and, rarely, a SIGSEGV of a node stopped by SIGINT (a CI run's ramp controller).
+    Here rclpy installs none (``SignalHandlerOptions.NO``): Python's handler writes the signal
+    to a pipe (``signal.set_wakeup_fd``) from whichever thread the kernel chose, a watcher
+    thread reads it, sets :attr:`requested` and triggers a guard condition of the node, which
+    ends the executor's wait; :meth:`spin` then returns, and the caller destroys the node and
+    shuts the context down in order. No KeyboardInterrupt is raised anywhere (inside a numba
+    kernel one surfaced as a SystemError). Create it in the main thread, before rclpy.init.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.requested = threading.Event()
+        self._guard = None
+        read_end, write_end = os.pipe()
+        os.set_blocking(write_end, False)   # required by set_wakeup_fd
+        for signum in self.SIGNALS:
+            signal.signal(signum, lambda *_: None)
+        signal.set_wakeup_fd(write_end, warn_on_full_buffer=False)
+        threading.Thread(target=self._watch, args=(read_end,), name="shutdown-signals", daemon=True).start()
+
+    def attach(self, node) -> None:
+        """Wake the executor that spins ``node`` when a signal comes (also one already come)."""
+        self._guard = node.create_guard_condition(lambda: None)
+        if self.requested.is_set():
+            self._guard.trigger()
+
+    def spin(self, executor) -> None:
+        """Spin ``executor`` until a signal was requested."""
+        while not self.requested.is_set():
+            executor.spin_once()
+
+    def _watch(self, read_end: int) -> None:
+        os.read(read_end, 1)
+        self.requested.set()
+        guard = self._guard   # read after the flag: attach() sees the flag or this sees the guard
+        if guard is not None:
+            guard.trigger()
+
+
 def run(node_factory, args=None, executor_factory=None) -> int:
-    """Create the node, spin it until SIGINT/SIGTERM, then shut down quietly (exit code 0).
+    """Create the node, spin it until SIGINT/SIGTERM (:class:`ShutdownSignals`), then shut down
+    quietly (exit code 0).
 
     ``node_factory()`` builds the node after rclpy.init; a configuration error (ValueError) is
     printed as one line and gives exit code 2. The node's ``close()`` (if any) runs before the
     node is destroyed.
     """
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
-    # rclpy's own SIGINT/SIGTERM handler shuts the context down (spin then raises
-    # ExternalShutdownException) and chains to Python's, which by default raises
-    # KeyboardInterrupt wherever the main thread is: inside a numba kernel that surfaced as a
-    # SystemError and a traceback. The context shutdown alone ends the node.
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: None)
-    rclpy.init(args=args)
+    signals = ShutdownSignals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     start_node_process()
     node = None
     executor = (executor_factory or SingleThreadedExecutor)()
     code = 0
     try:
         node = node_factory()
+        signals.attach(node)
         executor.add_node(node)
         freeze_startup_objects()
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        # rclpy can fail taking a message while SIGINT shuts the context down under the
-        # executor (seen: "Unable to convert call argument '0' to Python object" in
-        # take_message, the context still ok for a moment after); that is part of a normal
-        # shutdown, anything else is a real error.
-        deadline = time.monotonic() + SHUTDOWN_SETTLE
-        while rclpy.ok() and time.monotonic() < deadline:
-            time.sleep(0.01)
-        if rclpy.ok():
-            raise
+        signals.spin(executor)
     except ValueError as exc:
         print(f"{getattr(node_factory, '__name__', 'node')}: error: {exc}", file=sys.stderr)
         code = 2

@@ -31,22 +31,20 @@ what the middleware already received (until 0.3 s pass without a message), then 
 """
 from __future__ import annotations
 
-import signal
 import sys
-import threading
 import time
 from collections import deque
 from datetime import datetime, timezone
 from functools import partial
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from ersfd_rig.back_pressure import probe_sequence
-from ersfd_rig.nodes._common import (ProgressReporter, create_draining_subscription, freeze_startup_objects,
-                                    start_node_process)
+from ersfd_rig.nodes._common import (ProgressReporter, ShutdownSignals, create_draining_subscription,
+                                    freeze_startup_objects, start_node_process)
 from ersfd_rig.recording.definitions import DefinitionSource
 from ersfd_rig.recording.metadata import TopicMetadata
 from ersfd_rig.recording.qos import subscription_profile
@@ -208,25 +206,22 @@ class Recorder(Node):
 def main(args=None) -> int:
     """Spin the recorder until SIGINT/SIGTERM, take what the middleware still holds, finalize.
 
-    rclpy's own signal handlers would shut the context down at once, losing the messages
-    already received by DDS but not yet taken; so the signals only set a flag here.
+    A signal only ends the spin (:class:`~ersfd_rig.nodes._common.ShutdownSignals`): the
+    context stays up while :meth:`Recorder.drain` takes the messages DDS has received but the
+    recorder not yet taken, which a context shut down at once would lose.
     """
+    signals = ShutdownSignals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
     start_node_process()
     recorder = None
     executor = SingleThreadedExecutor()
     try:
         recorder = Recorder()
+        signals.attach(recorder)
         executor.add_node(recorder)
         freeze_startup_objects()
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        signals.spin(executor)
         recorder.drain(executor)
-    except ExternalShutdownException:
-        pass
     finally:
         if recorder is not None:
             recorder.close()
