@@ -125,6 +125,11 @@ class RampController(Node):
         self.server = ActionServer(self, RunUp, "run_up", execute_callback=self._execute,
                                    goal_callback=self._on_goal, cancel_callback=self._on_cancel)
 
+    def close(self) -> None:
+        """Destroy the action server and its goal handles before the node (``destroy_node``
+        leaves waitables alone, and their handles would otherwise outlive it until collected)."""
+        self.server.destroy()
+
     # --- parameters and inputs ---------------------------------------------------------------
 
     def _on_set_parameters(self, params) -> SetParametersResult:
