@@ -14,7 +14,8 @@ from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 
 PLAIN_ROOTS = ['numpy', 'scipy', 'numba', 'mcap', 'mcap-ros2-support', 'rerun-sdk',
-               'pyyaml', 'pytest', 'matplotlib', 'dask', 'distributed']
+               'pyyaml', 'pytest', 'matplotlib', 'dask', 'distributed', 'foxglove-sdk', 'websockets',
+               'npTDMS', 'h5py', 'pyuff', 'asammdf']
 EXTRAS = {'ros-jazzy-rclpy': '[fastrtps]'}
 NOT_LOCKED = {'pip'}
 ROOT = Path(__file__).resolve().parent.parent
