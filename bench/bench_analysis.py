@@ -54,7 +54,7 @@ def run_up_messages(seconds: float | None) -> tuple[list[str], list[bytes]]:
     from rclpy.serialization import serialize_message
 
     from ersfd_msgs.msg import ProbeBlock
-    from ersfd_rig.nodes._common import float_array, time_msg
+    from ersfd_rig.ros.message_fields import float_array, time_msg
     from ersfd_rig.physics.probes import ProbeModel
     from ersfd_rig.physics import linear
     from ersfd_rig.physics.integrator import Simulation

@@ -117,7 +117,9 @@ def main() -> int:
 
     from ersfd_msgs.msg import AmplitudeFrequencyCurveUpdate, RigState
     from ersfd_rig.commands.run_up import RunUpOptions, execute, real_time_factor_arg
-    from ersfd_rig.nodes._common import STATE_QOS, create_draining_subscription, seconds
+    from ersfd_rig.ros.draining_subscription import create_draining_subscription
+    from ersfd_rig.ros.message_fields import seconds
+    from ersfd_rig.ros.qos_profiles import STATE_QOS
     from ersfd_rig.nodes.analysis import UPDATE_QOS
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

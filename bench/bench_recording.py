@@ -49,7 +49,7 @@ def load() -> str:
 
 def env() -> dict:
     """The node processes' environment (this ersfd_rig on PYTHONPATH, their DDS transports)."""
-    from ersfd_rig.launcher import child_environment
+    from ersfd_rig.ros.launcher import child_environment
 
     return child_environment()
 
@@ -119,7 +119,7 @@ def writer_core(sample: Path, simulated: float, tmp: Path, passes: int) -> None:
 
 
 def probe_sequences(path: Path) -> list[int]:
-    from ersfd_rig.back_pressure import probe_sequence
+    from ersfd_rig.pacing.back_pressure import probe_sequence
     from ersfd_rig.recording import BagReader
 
     reader = BagReader(path)

@@ -105,7 +105,7 @@ def _write_recording(path, setpoints):
     from rclpy.serialization import serialize_message
 
     from ersfd_rig.recording import BagWriter, DefinitionSource, TopicMetadata
-    from ersfd_rig.nodes._common import time_msg
+    from ersfd_rig.ros.message_fields import time_msg
 
     writer, source = BagWriter(path), DefinitionSource()
     for topic, type_name in (("/probes", "ersfd_msgs/msg/ProbeBlock"), ("/speed_setpoint", "ersfd_msgs/msg/SpeedSetpoint")):

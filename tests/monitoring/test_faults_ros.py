@@ -12,8 +12,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from ersfd_msgs.msg import FaultEvent
 from ersfd_msgs.srv import InjectFault
 from ersfd_rig.commands.run_up import RunUpOptions, execute
-from ersfd_rig.launcher import NodeSet, rig_nodes
-from ersfd_rig.nodes._common import EVENT_QOS, STATE_QOS
+from ersfd_rig.ros.launcher import NodeSet, rig_nodes
+from ersfd_rig.ros.qos_profiles import EVENT_QOS, STATE_QOS
 from ersfd_rig.recording import BagReader
 from ersfd_rig.views.report import summary_text
 from ros_harness import wait_until

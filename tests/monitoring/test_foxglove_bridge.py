@@ -19,7 +19,8 @@ import websockets
 from mcap_ros2._dynamic import generate_dynamic
 
 from ersfd_msgs.msg import ProbeBlock
-from ersfd_rig.nodes._common import PROBE_QOS, float_array
+from ersfd_rig.ros.message_fields import float_array
+from ersfd_rig.ros.qos_profiles import PROBE_QOS
 
 SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
 MESSAGE_DATA = 0x01   # binary opcode of a server message: uint32 subscription id, uint64 log time, payload

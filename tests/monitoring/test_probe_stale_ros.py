@@ -5,8 +5,9 @@ import numpy as np
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from ersfd_msgs.msg import ProbeBlock
-from ersfd_rig.launcher import NodeSet, NodeSpec
-from ersfd_rig.nodes._common import PROBE_QOS, STATE_QOS, float_array
+from ersfd_rig.ros.launcher import NodeSet, NodeSpec
+from ersfd_rig.ros.message_fields import float_array
+from ersfd_rig.ros.qos_profiles import PROBE_QOS, STATE_QOS
 from ersfd_rig.physics import load_parameters
 from ros_harness import wait_until
 

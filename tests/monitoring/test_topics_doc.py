@@ -3,7 +3,7 @@ nodes publish is in the table and every table row is published."""
 import re
 from pathlib import Path
 
-from ersfd_rig.launcher import NodeSet, rig_nodes
+from ersfd_rig.ros.launcher import NodeSet, rig_nodes
 from ros_harness import wait_until
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "topics.md"

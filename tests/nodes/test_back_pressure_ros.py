@@ -13,9 +13,9 @@ from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
 
-from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
+from ersfd_rig.ros.launcher import NodeSet, NodeSpec, child_environment
 from ersfd_msgs.msg import SpeedSetpoint
-from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
+from ersfd_rig.ros.qos_profiles import LATCHED_QOS, STATE_QOS
 from ros_harness import analysis_status, wait_until
 
 HERE = Path(__file__).resolve().parent

@@ -16,7 +16,7 @@ import time
 
 import pytest
 
-from ersfd_rig.launcher import child_environment
+from ersfd_rig.ros.launcher import child_environment
 from process_tree import live_children as _live_children, running as _running
 
 NODES = ("simulator", "ramp_controller", "analysis", "recorder")
@@ -109,7 +109,7 @@ def test_a_killed_node_is_named_the_others_stop_and_the_recording_reads(victim, 
 
 
 def test_a_second_goal_while_one_runs_is_rejected_with_its_reason(tmp_path):
-    from ersfd_rig.launcher import NodeSet, rig_nodes
+    from ersfd_rig.ros.launcher import NodeSet, rig_nodes
     from ersfd_rig.nodes.run_up_client import RunUpClient
 
     specs = rig_nodes(None, [], simulator={"real_time_factor": 2.0, "initial_speed": 100.0,

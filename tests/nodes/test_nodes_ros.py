@@ -10,8 +10,8 @@ from action_msgs.msg import GoalStatus
 from ersfd_msgs.action import RunUp
 from diagnostic_msgs.msg import DiagnosticArray
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, RigState
-from ersfd_rig.launcher import NodeSet, NodeSpec, rig_nodes
-from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS
+from ersfd_rig.ros.launcher import NodeSet, NodeSpec, rig_nodes
+from ersfd_rig.ros.qos_profiles import LATCHED_QOS, PROBE_QOS, STATE_QOS
 from ersfd_rig.nodes.action_client import ThreadSafeActionClient
 from ersfd_rig.nodes.analysis import UPDATE_QOS
 from ros_harness import analysis_status, wait_until

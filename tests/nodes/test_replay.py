@@ -15,8 +15,8 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, BearingForces
-from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
-from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS
+from ersfd_rig.ros.launcher import NodeSet, NodeSpec, child_environment
+from ersfd_rig.ros.qos_profiles import LATCHED_QOS, PROBE_QOS, STATE_QOS
 from ersfd_rig.analysis.offline import analyze_recording
 from ersfd_rig.recording import BagReader
 from ros_harness import CpuBurner, analysis_status, wait_until
@@ -42,7 +42,7 @@ def _seen(nodes, statuses, curves) -> str:
 # ended, before anything matched (the player's JSON now says: subscribers_at_start 0 per topic).
 # A node starved of CPU used to lose blocks when it fell further behind than its queue (1000
 # blocks, 1 s of this replay): with two CPU burners beside it, once in three runs. The player now
-# waits for the node's progress (--paced-by analysis, ersfd_rig.back_pressure): never more than a
+# waits for the node's progress (--paced-by analysis, ersfd_rig.pacing.back_pressure): never more than a
 # window of blocks ahead of what the node has taken, so no queue can overflow; a starved node
 # makes the replay slower, not lossy. The test runs with a CPU burner beside it.
 def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):

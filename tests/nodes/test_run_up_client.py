@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-from ersfd_rig.launcher import NodeSet, rig_nodes
+from ersfd_rig.ros.launcher import NodeSet, rig_nodes
 from ersfd_rig.nodes.run_up_client import RunUpClient
 
 W_START, W_END, RATE = 100.0, 140.0, 2.0   # rad/s, rad/s^2: a 20 s ramp, cancelled well before its end
@@ -53,7 +53,7 @@ def test_waiting_for_a_consumer_to_catch_up_follows_its_progress_reports(rig):
     consumer has reported the reference's next sequence, and names both when it times out. The
     reports come from a publisher of this test, as a consumer would send them on probe_progress."""
     from ersfd_msgs.msg import ConsumerProgress
-    from ersfd_rig.nodes._common import PROGRESS_QOS
+    from ersfd_rig.ros.qos_profiles import PROGRESS_QOS
 
     client, nodes = rig
     pub = client.node.create_publisher(ConsumerProgress, "probe_progress", PROGRESS_QOS)

@@ -1,4 +1,4 @@
-"""A node process run by ``nodes._common.run`` and SIGINT or SIGTERM: the callback under way
+"""A node process run by ``ros.node_process.run`` and SIGINT or SIGTERM: the callback under way
 finishes (no KeyboardInterrupt inside it), the node's close() runs while the context is still
 up (so it can still take and publish, as the recorder's drain does), and the process exits 0.
 With rclpy's own handlers the context was already shut down by then, from another thread."""
@@ -9,12 +9,12 @@ import textwrap
 
 import pytest
 
-from ersfd_rig.launcher import child_environment
+from ersfd_rig.ros.launcher import child_environment
 
 NODE = textwrap.dedent("""
     import time
     import rclpy.node
-    from ersfd_rig.nodes._common import run
+    from ersfd_rig.ros.node_process import run
 
     class Busy(rclpy.node.Node):
         def __init__(self):

@@ -11,7 +11,7 @@ import pytest
 from rclpy.serialization import serialize_message
 
 from ersfd_msgs.msg import ProbeBlock
-from ersfd_rig.back_pressure import ConsumerWindow, probe_sequence
+from ersfd_rig.pacing.back_pressure import ConsumerWindow, probe_sequence
 
 
 @pytest.mark.parametrize("frame_id", ["", "r", "rig", "rigX", "a longer frame id of 29 chars"])

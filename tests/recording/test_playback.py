@@ -62,7 +62,7 @@ def test_loop_restarts_until_stopped():
 def test_bad_rate_and_offsets_are_rejected():
     with pytest.raises(RecordingError, match="rate = 0"):
         _play(rate=0)
-    with pytest.raises(RecordingError, match="start offset = -1"):
+    with pytest.raises(RecordingError, match="start_offset = -1"):
         _play(start_offset=-1)
     with pytest.raises(RecordingError, match="skips every message"):
         _play(start_offset=10.0)

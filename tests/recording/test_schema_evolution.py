@@ -11,7 +11,7 @@ from mcap_ros2._dynamic import generate_dynamic, serialize_dynamic
 from ersfd_rig.recording import BagReader, BagWriter, DefinitionSource, TopicMetadata
 from ersfd_rig.recording.definitions import DELIMITER_RULE, MessageDefinition
 from ersfd_rig.analysis.samples import ForceSample
-from ersfd_rig.recording.ros_types import to_installed
+from ersfd_rig.ros.recorded_types import to_installed
 
 TYPE = "ersfd_msgs/msg/BearingForces"
 OLD_FIELDS = """\

@@ -8,13 +8,10 @@ Loopback only unless ``--host`` says otherwise (e.g. ``--host 0.0.0.0`` for ever
 from __future__ import annotations
 
 from ersfd_rig.commands.common import CommandError
-
-DEFAULT_HOST = "127.0.0.1"   # loopback: any other address only when asked
-DEFAULT_PORT = 8765          # Foxglove's default WebSocket port
+from ersfd_rig.nodes.bridge_address import DEFAULT_HOST, DEFAULT_PORT
 
 
 def register(subparsers) -> None:
-    # no ROS import here: every command's --help builds this parser (the node is imported in run)
     parser = subparsers.add_parser(
         "bridge", help="serve the live ROS topics to Foxglove (foxglove.websocket.v1, CDR + ros2msg schemas)",
         description="Serve every ROS topic of the rig, with its ros2msg schema and CDR messages, on a "
@@ -39,7 +36,8 @@ def ros_arguments(host: str, port: int, topics: list[str] | None) -> list[str]:
 
 
 def run(args) -> int:
-    from ersfd_rig.nodes._common import run as run_node
+    # ROS and the node only here: every command's --help builds this module's parser
+    from ersfd_rig.ros.node_process import run as run_node
     from ersfd_rig.nodes.foxglove_bridge import FoxgloveBridge
 
     return run_node(FoxgloveBridge, ["ersfd-rig-bridge", *ros_arguments(args.host, args.port, args.topics)])

@@ -1,15 +1,20 @@
 """``ersfd-rig play FILE``: republish a recording with its timing and QoS, like ``ros2 bag play``."""
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 from ersfd_rig.commands.common import CommandError, add_json_flag
+from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, check_window
+from ersfd_rig.recording.errors import RecordingError
+from ersfd_rig.recording.playback import DEFAULT_CLOCK_HZ, PlaybackOptionError, check_options
+from ersfd_rig.recording.reader import BagReader
+
+OPTIONS = {"rate": "rate", "start_offset": "start", "clock_hz": "clock"}
+"""playback's option names -> this command's flags."""
 
 
 def register(subparsers) -> None:
-    from ersfd_rig.back_pressure import DEFAULT_WINDOW
-    from ersfd_rig.recording.ros_player import DEFAULT_CLOCK_HZ
-
     parser = subparsers.add_parser(
         "play", help="replay a recording into ROS 2 (original timing scaled by --rate, recorded QoS)",
         description="Publish the recorded serialized messages on their topics at their recorded "
@@ -29,8 +34,8 @@ def register(subparsers) -> None:
     parser.add_argument("--paced-by", nargs="+", metavar="CONSUMER", default=(),
                         help="wait for these consumers' progress (probe_progress, e.g. analysis): never more "
                              "than --window probe blocks ahead of the slowest, so none is lost")
-    parser.add_argument("--window", type=int, default=DEFAULT_WINDOW, metavar="N",
-                        help=f"probe blocks ahead of the slowest --paced-by consumer (default {DEFAULT_WINDOW})")
+    parser.add_argument("--window", type=int, default=DEFAULT_WINDOW_BLOCKS, metavar="N",
+                        help=f"probe blocks ahead of the slowest --paced-by consumer (default {DEFAULT_WINDOW_BLOCKS})")
     parser.add_argument("--delay", type=float, default=0.0, metavar="S",
                         help="wait S seconds after creating publishers, for discovery (default 0)")
     add_json_flag(parser)
@@ -73,41 +78,43 @@ def _spin(executor, stop, done) -> None:
         executor.spin_once(timeout_sec=0.05)
 
 
-def _check(name: str, value: float, ok: bool, allowed: str) -> None:
-    if not ok:
-        raise CommandError(f"--{name} = {value}; must be {allowed}", exit_code=2)
+def check_arguments(args) -> None:
+    """The replay's options, checked by playback and the back-pressure window; ``--delay`` here."""
+    try:
+        check_options(rate=args.rate, start_offset=args.start, clock_hz=args.clock)
+    except PlaybackOptionError as exc:
+        raise CommandError(f"--{OPTIONS[exc.option]} = {exc.value}; must be {exc.allowed}", exit_code=2) from exc
+    try:
+        check_window(args.window)
+    except ValueError as exc:
+        raise CommandError(f"--{exc}", exit_code=2) from exc
+    if not args.delay >= 0:
+        raise CommandError(f"--delay = {args.delay}; must be >= 0 s", exit_code=2)
 
 
 def run(args):
-    from ersfd_rig.recording.errors import RecordingError
-    from ersfd_rig.recording.reader import BagReader
-
-    _check("rate", args.rate, args.rate > 0, "> 0")
-    _check("start", args.start, args.start >= 0, ">= 0 s")
-    _check("delay", args.delay, args.delay >= 0, ">= 0 s")
-    _check("window", args.window, args.window >= 1, ">= 1 block")
-    if args.clock is not None:
-        _check("clock", args.clock, args.clock > 0, "> 0 Hz")
+    check_arguments(args)
     try:
         reader = BagReader(args.path)
     except RecordingError as exc:
         raise CommandError(str(exc)) from exc
 
-    import signal
-    import threading
-
+    # ROS only once the arguments are good: every command's --help builds this module's parser
     import rclpy
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
-    from ersfd_rig.recording.ros_player import RosPlayer
+    from ersfd_rig.ros.player import RosPlayer
+    from ersfd_rig.ros.shutdown import ShutdownSignals
 
-    # SIGINT/SIGTERM end the replay; the context stays up so the last messages are delivered.
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
+    # SIGINT/SIGTERM end the replay as they stop a node: the context stays up so the last
+    # messages are delivered.
+    signals = ShutdownSignals()
+    stop = signals.requested
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = Node("ersfd_rig_player")
+    signals.attach(node)
     done = threading.Event()   # set once the replay is over: the spin thread then ends
     spinner = None
     try:
@@ -117,8 +124,6 @@ def run(args):
         except ValueError as exc:
             raise CommandError(str(exc), exit_code=2) from exc
         if args.paced_by:   # the consumers' progress arrives through this node
-            from rclpy.executors import SingleThreadedExecutor
-
             executor = SingleThreadedExecutor()
             executor.add_node(node)
             spinner = threading.Thread(target=_spin, args=(executor, stop, done), daemon=True)

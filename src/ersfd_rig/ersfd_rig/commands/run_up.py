@@ -1,7 +1,7 @@
 """``ersfd-rig run-up``: the main job. Start the node set, run one run-up, print what it found.
 
 The simulator, ramp controller, analysis and recorder nodes run as separate processes
-(:mod:`ersfd_rig.launcher`) on the environment's ROS_DOMAIN_ID. This command waits until they
+(:mod:`ersfd_rig.ros.launcher`) on the environment's ROS_DOMAIN_ID. This command waits until they
 are up, sends one ``RunUp`` goal, shows progress on stderr (a terminal only, not with --json),
 shuts the nodes down (SIGINT, wait, kill) and prints the summary. Ctrl-C during the ramp cancels
 the goal (the rig holds its speed) and reports the partial result. The summary's figures are
@@ -27,7 +27,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options
-from ersfd_rig.launcher import NodeFailed
+from ersfd_rig.ros.launcher import NodeFailed
 
 DEFAULT_SPAN = (0.5, 1.5)        # x w1: the default run goes through the first critical speed
 DEFAULT_RAMP_RATE = 1.0          # rad/s^2: slow enough for the steady-state peak within ~2 %
@@ -360,7 +360,7 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
     import yaml
 
     from ersfd_rig.analysis.offline import PARAMETERS_KEY
-    from ersfd_rig.launcher import NodeSet, rig_nodes
+    from ersfd_rig.ros.launcher import NodeSet, rig_nodes
 
     lo, hi = sorted((goal.start_speed, goal.end_speed))
     extra = options.node_parameters
@@ -574,7 +574,7 @@ def recorded_blocks(recording: str, used: int = 0) -> dict:
     """Probe blocks in the recording: count, first and last sequence, lost, corrupt chunks. Lost:
     the gaps, and at the end the blocks before sequence ``used`` (those the analysis node had
     taken when the goal ended) that the recording does not reach."""
-    from ersfd_rig.back_pressure import probe_sequence
+    from ersfd_rig.pacing.back_pressure import probe_sequence
     from ersfd_rig.recording import BagReader
 
     reader = BagReader(recording)

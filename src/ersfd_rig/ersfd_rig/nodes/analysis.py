@@ -28,7 +28,7 @@ Publishes
     before every full curve), as map_updates is to /map: the fast path for a client that follows
     the curve live. Merging the updates up to a full curve's stamp gives that curve exactly.
     ``probe_progress`` (ersfd_msgs/ConsumerProgress): how far it has taken the probe blocks, for
-    the simulator's back-pressure (``ersfd_rig.back_pressure``), as consumer ``analysis``.
+    the simulator's back-pressure (``ersfd_rig.pacing.back_pressure``), as consumer ``analysis``.
     ``/diagnostics`` (diagnostic_msgs/DiagnosticArray), with every curve: status ``analysis`` with
     the run's block counts (``blocks_received``, ``blocks_lost``, ``samples_received``,
     ``first_sequence``, ``last_sequence``, ``revolutions``) since the curve started, and
@@ -76,9 +76,13 @@ from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import StationRoots, TheoryCurves, theory_curves
 from ersfd_rig.analysis.vibration_zones import ZoneLimits
 from ersfd_rig.nodes import monitoring
-from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, SETPOINT_QOS, STATE_QOS, ProgressReporter,
-                                     create_draining_subscription, declare,
-                                     declare_rig, float_array, freeze_startup_objects, run, time_msg)
+from ersfd_rig.ros.draining_subscription import create_draining_subscription
+from ersfd_rig.ros.message_fields import float_array, time_msg
+from ersfd_rig.ros.node_process import freeze_startup_objects, run
+from ersfd_rig.ros.parameters import declare
+from ersfd_rig.ros.progress_reporter import ProgressReporter
+from ersfd_rig.ros.qos_profiles import EVENT_QOS, LATCHED_QOS, PROBE_QOS, SETPOINT_QOS, STATE_QOS
+from ersfd_rig.ros.rig_parameters import declare_rig
 from ersfd_rig.physics import linear
 from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.views.background import BackgroundViews

@@ -24,13 +24,15 @@ from functools import partial
 
 from rclpy.node import Node
 
-from ersfd_rig.nodes._common import create_draining_subscription, declare, run
+from ersfd_rig.ros.draining_subscription import create_draining_subscription
+from ersfd_rig.ros.node_process import run
+from ersfd_rig.ros.parameters import declare
+from ersfd_rig.nodes.bridge_address import DEFAULT_HOST, DEFAULT_PORT
 from ersfd_rig.recording.definitions import DefinitionSource
+from ersfd_rig.recording.installed_types import message_class
 from ersfd_rig.recording.qos import subscription_profile
-from ersfd_rig.recording.ros_types import from_rclpy, message_class, to_rclpy
+from ersfd_rig.ros.recorded_qos import from_rclpy, to_rclpy
 
-DEFAULT_HOST = "127.0.0.1"
-DEFAULT_PORT = 8765
 SERVER_NAME = "ersfd-rig"
 QUEUE_DEPTH = 100
 """keep_last depth of each subscription: a viewer falling behind loses old messages rather than

@@ -53,7 +53,10 @@ from rclpy.task import Future
 
 from ersfd_msgs.action import RunUp
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, RigState, SpeedSetpoint
-from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS, as_numpy, declare, duration_msg, run, seconds
+from ersfd_rig.ros.message_fields import as_numpy, duration_msg, seconds
+from ersfd_rig.ros.node_process import run
+from ersfd_rig.ros.parameters import declare
+from ersfd_rig.ros.qos_profiles import LATCHED_QOS, STATE_QOS
 
 DEFAULT_MAX_SPEED = 400.0      # rad/s, about 3.25 w1 of Table 1 (the rig's overspeed limit)
 DEFAULT_MAX_RAMP_RATE = 200.0  # rad/s^2

@@ -11,9 +11,9 @@ Parameters
         a chunk is closed and flushed (and fsync'ed) at this size or age, whichever first.
     ``queue_depth`` (int, default 0 = keep_all): subscription history. rosbag2 uses
         keep_last 10; a Python executor falls behind for moments at kHz rates, and with
-        keep_last N the middleware then overwrites unread messages (measured: 1893 of 20000
-        lost at 10 kHz with N = 1000). With keep_all a reliable publisher's own history holds
-        them until the recorder takes them: none lost (bench/bench_recording.py).
+        keep_last N the middleware then overwrites unread messages. With keep_all a reliable
+        publisher's own history holds them until the recorder takes them: none lost
+        (bench/bench_recording.py measures both).
     ``discovery_period`` (float, s, default 0.1): topic polling period (rosbag2's 100 ms).
     ``custom_data`` (str[]): ``KEY=VALUE`` pairs stored in the bag metadata's ``custom_data``
         (rosbag2 ``--custom-data``); the run-up stores the rig parameters there.
@@ -42,22 +42,24 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from ersfd_rig.back_pressure import probe_sequence
-from ersfd_rig.nodes._common import (ProgressReporter, ShutdownSignals, create_draining_subscription,
-                                    freeze_startup_objects, start_node_process)
+from ersfd_rig.pacing.back_pressure import probe_sequence
 from ersfd_rig.recording.definitions import DefinitionSource
+from ersfd_rig.recording.installed_types import message_class
+from ersfd_rig.recording.message_types import PROBE_TYPE
 from ersfd_rig.recording.metadata import TopicMetadata
 from ersfd_rig.recording.qos import subscription_profile
 from ersfd_rig.recording.queued_writer import QueuedBagWriter
-from ersfd_rig.recording.ros_types import from_rclpy, message_class, to_rclpy
 from ersfd_rig.recording.writer import DEFAULT_CHUNK_INTERVAL, DEFAULT_CHUNK_SIZE, BagWriter
+from ersfd_rig.ros.draining_subscription import create_draining_subscription
+from ersfd_rig.ros.node_process import freeze_startup_objects, start_node_process
+from ersfd_rig.ros.progress_reporter import ProgressReporter
+from ersfd_rig.ros.recorded_qos import from_rclpy, to_rclpy
+from ersfd_rig.ros.shutdown import ShutdownSignals
 
-
-PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
-DRAIN_QUIET = 0.3
-"""At shutdown, stop taking messages once none arrived for this long (s)."""
-DRAIN_LIMIT = 5.0
-"""At shutdown, never drain longer than this (s)."""
+SHUTDOWN_QUIET = 0.3
+"""s (wall): at shutdown, stop taking messages once none arrived for this long."""
+SHUTDOWN_DRAIN_TIMEOUT = 5.0
+"""s (wall): at shutdown, never take the middleware's last messages for longer than this."""
 
 
 def _default_output() -> str:
@@ -174,7 +176,7 @@ class Recorder(Node):
     def _use_sim_time(self) -> bool:
         return bool(self.get_parameter("use_sim_time").value)
 
-    def drain(self, executor, quiet: float = DRAIN_QUIET, limit: float = DRAIN_LIMIT) -> None:
+    def drain(self, executor, quiet: float = SHUTDOWN_QUIET, limit: float = SHUTDOWN_DRAIN_TIMEOUT) -> None:
         """Take messages still queued in the middleware: spin until none arrived for ``quiet`` s
         (or ``limit`` s passed)."""
         self._discovery.cancel()
@@ -206,7 +208,7 @@ class Recorder(Node):
 def main(args=None) -> int:
     """Spin the recorder until SIGINT/SIGTERM, take what the middleware still holds, finalize.
 
-    A signal only ends the spin (:class:`~ersfd_rig.nodes._common.ShutdownSignals`): the
+    A signal only ends the spin (:class:`~ersfd_rig.ros.shutdown.ShutdownSignals`): the
     context stays up while :meth:`Recorder.drain` takes the messages DDS has received but the
     recorder not yet taken, which a context shut down at once would lose.
     """

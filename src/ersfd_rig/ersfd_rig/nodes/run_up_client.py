@@ -4,7 +4,7 @@
 follows ``rig_state``, the latched ``amplitude_frequency_curve`` and the analysis node's
 ``/diagnostics``, and sends ``RunUp`` goals to the ramp controller's ``run_up`` action. From a
 user's script, with the rig running (``ros2 launch ersfd_rig rig.launch.py`` or
-:class:`~ersfd_rig.launcher.NodeSet`) on the same ROS_DOMAIN_ID::
+:class:`~ersfd_rig.ros.launcher.NodeSet`) on the same ROS_DOMAIN_ID::
 
     from ersfd_rig.nodes.run_up_client import RunUpClient
 
@@ -35,7 +35,7 @@ from rclpy.executors import SingleThreadedExecutor
 
 from ersfd_msgs.action import RunUp
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, ConsumerProgress, RigState
-from ersfd_rig.nodes._common import LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
+from ersfd_rig.ros.qos_profiles import LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
 from ersfd_rig.nodes.action_client import ThreadSafeActionClient
 
 SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn

@@ -45,7 +45,7 @@ Subscribes ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint): omega ramps at ``accel
 the rig has when the set-point arrives* (the ramp controller's cancel). Invalid set-points
 (non-finite or negative) are ignored with a warning.
 
-Back-pressure (``ersfd_rig.back_pressure``): with ``required_consumers`` set (the run-up sets the
+Back-pressure (``ersfd_rig.pacing.back_pressure``): with ``required_consumers`` set (the run-up sets the
 analysis node and, when recording, the recorder), the simulator starts when each of them has
 reported on ``probe_progress`` and never integrates block ``s`` before each has taken every block
 before ``s - window_blocks``: no block is lost on the way to them, at any pace. Other subscribers
@@ -83,15 +83,19 @@ from sensor_msgs.msg import JointState
 
 from ersfd_msgs.msg import BearingForces, ConsumerProgress, FaultEvent, ProbeBlock, RigState, SpeedSetpoint
 from ersfd_msgs.srv import InjectFault
-from ersfd_rig.back_pressure import DEFAULT_WINDOW, ConsumerWindow
+from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, ConsumerWindow
 from ersfd_rig.nodes import monitoring
-from ersfd_rig.nodes._common import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS,
-                                     create_draining_subscription, declare, declare_rig, duration_msg, finite,
-                                     finite_array, float_array, run, time_msg)
+from ersfd_rig.ros.draining_subscription import create_draining_subscription
+from ersfd_rig.ros.message_fields import duration_msg, finite, finite_array, float_array, time_msg
+from ersfd_rig.ros.node_process import run
+from ersfd_rig.ros.parameters import declare
+from ersfd_rig.ros.qos_profiles import EVENT_QOS, LATCHED_QOS, PROBE_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
+from ersfd_rig.ros.rig_parameters import declare_rig
 from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation
 from ersfd_rig.physics.faults import FaultSchedule
 from ersfd_rig.physics.parameters import ParameterError
 from ersfd_rig.physics.probes import ProbeModel
+from ersfd_rig.physics.ring_states import CONTACT_STATES
 
 FRAME_ID = "rig"
 RATE_WINDOW = 1.0  # s (wall), window of the achieved real-time factor
@@ -155,7 +159,7 @@ class Simulator(Node):
                                         "at most; 0 = as fast as the required consumers allow", 0.0, 10_000.0)
         required = declare(self, "required_consumers", [""], "consumers (ConsumerProgress.consumer) the "
                            "simulator waits for, never more than window_blocks ahead; empty: none", read_only=True)
-        window = declare(self, "window_blocks", DEFAULT_WINDOW, "probe blocks (of whatever length) the simulator "
+        window = declare(self, "window_blocks", DEFAULT_WINDOW_BLOCKS, "probe blocks (of whatever length) the simulator "
                          "may run ahead of the slowest required consumer", 1, MAX_WINDOW, read_only=True)
         self.gate = ConsumerWindow(tuple(required), window)
         self.block_wall_period = declare(self, "block_wall_period", 0.0, "wall time one probe block should "
@@ -533,7 +537,7 @@ class Simulator(Node):
             "lag_s": float(h["lag"]), "blocks_published": self.blocks_published, **self._pace_values()})
         new_events = h["events"] - self._reported_events
         self._reported_events = h["events"]
-        contact = monitoring.CONTACT_STATES[h["contact"]] if h["contact"] < 4 else str(h["contact"])
+        contact = CONTACT_STATES[h["contact"]] if h["contact"] < len(CONTACT_STATES) else str(h["contact"])
         rubbing = bool(self._last_contact)
         level = DiagnosticStatus.WARN[0] if rubbing or new_events else DiagnosticStatus.OK[0]
         text = ("rubbing the housing" if rubbing else f"{new_events} new rub events" if new_events

@@ -20,11 +20,19 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-DEFAULT_WINDOW = 50
-"""Probe blocks a producer may run ahead of the slowest required consumer, whatever their length:
-with the simulator's blocks of about 20 ms wall, about 1 s of wall time at any pace (a window of
-1 s simulated left 2 blocks of 0.5 s in flight and held the rig to 15x). Far below the probes'
-queue depth (1000). It also bounds the latency a consumer that falls behind sees: about 1 s."""
+DEFAULT_WINDOW_BLOCKS = 50
+"""blocks: how far a producer may run ahead of the slowest required consumer, whatever their
+length. Counted in blocks, not simulated seconds, so that with the simulator's blocks of about
+20 ms wall it is about 1 s of wall time at any pace (a window of fixed simulated span would leave
+only a couple of long blocks in flight at high pace and hold the rig back). Far below the probes'
+queue depth (:data:`ersfd_rig.ros.qos_profiles.PROBE_QUEUE_DEPTH`). It also bounds the latency a
+consumer that falls behind sees: about 1 s."""
+
+
+def check_window(window) -> None:
+    """ValueError unless ``window`` (blocks) is an integer >= 1."""
+    if int(window) != window or window < 1:
+        raise ValueError(f"window = {window!r} blocks; must be an integer >= 1")
 
 
 @dataclass
@@ -46,12 +54,11 @@ class ConsumerWindow:
     """
 
     required: tuple[str, ...]
-    window: int = DEFAULT_WINDOW
+    window: int = DEFAULT_WINDOW_BLOCKS
     consumers: dict[str, ConsumerState] = field(init=False)
 
     def __post_init__(self):
-        if int(self.window) != self.window or self.window < 1:
-            raise ValueError(f"window = {self.window!r} blocks; must be an integer >= 1")
+        check_window(self.window)
         self.required = tuple(dict.fromkeys(r for r in self.required if r))
         self.consumers = {name: ConsumerState(name) for name in self.required}
         self._changed = threading.Condition()

@@ -1,6 +1,9 @@
-"""Recording in rosbag2's MCAP format (ROS 2 Jazzy): writer, reader, recover, player core.
+"""Recording in rosbag2's MCAP format (ROS 2 Jazzy): writer, reader, recover, replay timing.
 
-ROS-free except :mod:`.ros_types` (rclpy QoS and message classes) and :mod:`.ros_player`.
+ROS-free (the layer above physics): a recording is written, read, checked and recovered without
+ROS. The reader decodes a message with its installed type when ROS is there
+(:mod:`.installed_types`), else from the schema the file stores. What needs rclpy (the player,
+the QoS and definition conversions) is on the ROS side, :mod:`ersfd_rig.ros`.
 """
 from .definitions import DefinitionSource, MessageDefinition
 from .errors import RecordingError

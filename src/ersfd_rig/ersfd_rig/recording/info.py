@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from datetime import datetime, timezone
 
+from .installed_types import message_class
 from .reader import BagReader
 
 
@@ -44,7 +45,6 @@ class BagInfo:
 
     @classmethod
     def of(cls, reader: BagReader) -> "BagInfo":
-        from .ros_types import message_class
         start, end = reader.start_time, reader.end_time
         topics = []
         for t in sorted(reader.topics.values(), key=lambda t: t.name):

@@ -16,6 +16,29 @@ from typing import Callable, Iterable
 from .errors import RecordingError
 from .reader import RawMessage
 
+DEFAULT_CLOCK_HZ = 40.0
+"""Hz: ``ros2 bag play --clock``'s default rate of the bag clock."""
+
+
+class PlaybackOptionError(RecordingError):
+    """A replay option out of range: ``option`` (as :func:`check_options` names it), ``value``
+    and ``allowed`` (the range with its unit), so a caller can name it as its own option."""
+
+    def __init__(self, option: str, value, allowed: str):
+        self.option, self.value, self.allowed = option, value, allowed
+        super().__init__(f"{option} = {value}; must be {allowed}")
+
+
+def check_options(rate: float = 1.0, start_offset: float = 0.0, clock_hz: float | None = None) -> None:
+    """Raise :class:`PlaybackOptionError` for the first option out of range: ``rate`` (speed
+    factor, > 0), ``start_offset`` (s, >= 0), ``clock_hz`` (Hz, > 0, or None: no clock)."""
+    if not rate > 0:
+        raise PlaybackOptionError("rate", rate, "> 0")
+    if not start_offset >= 0:
+        raise PlaybackOptionError("start_offset", start_offset, ">= 0 s")
+    if clock_hz is not None and not clock_hz > 0:
+        raise PlaybackOptionError("clock_hz", clock_hz, "> 0 Hz")
+
 
 @dataclass
 class PlaybackStats:
@@ -38,12 +61,9 @@ def play_messages(messages: Callable[[], Iterable[RawMessage]], publish: Callabl
     :param start_offset: skip the first ``start_offset`` s of the recording (>= 0).
     :param clock: receives the bag time (ns since the epoch) every ``clock_period`` s (> 0).
     """
-    if not rate > 0:
-        raise RecordingError(f"rate = {rate}; must be > 0")
-    if not start_offset >= 0:
-        raise RecordingError(f"start offset = {start_offset} s; must be >= 0")
+    check_options(rate=rate, start_offset=start_offset)
     if clock is not None and not clock_period > 0:
-        raise RecordingError(f"clock period = {clock_period} s; must be > 0")
+        raise PlaybackOptionError("clock_period", clock_period, "> 0 s")
     stats = PlaybackStats()
     offset_ns = int(round(start_offset * 1e9))
     wall_begin = now()

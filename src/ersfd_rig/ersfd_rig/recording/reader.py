@@ -27,7 +27,9 @@ from mcap.reader import SeekingReader, make_reader
 from mcap.summary import Summary
 from mcap.records import Channel, Header, Message, Metadata, Schema
 
+from .definitions import DefinitionNotFound, DefinitionSource
 from .errors import RecordingError
+from .installed_types import message_class
 from .integrity import CorruptChunk, summary_crc_mismatch, verify_chunks
 from .metadata import METADATA_FILENAME, METADATA_RECORD_KEY, METADATA_RECORD_NAME, BagMetadata, read_metadata_file
 from .qos import QosProfile, parse_profiles
@@ -396,7 +398,6 @@ class BagReader:
         (comments and spacing aside); True when the file stores no ros2msg schema to compare."""
         if info.schema_encoding != "ros2msg" or not info.schema_text:
             return True
-        from .definitions import DefinitionNotFound, DefinitionSource
         try:
             installed = DefinitionSource().definition(info.type)
         except (DefinitionNotFound, ValueError):
@@ -409,16 +410,15 @@ class BagReader:
         if info.serialization_format != MESSAGE_ENCODING:
             raise RecordingError(f"{self.path}: topic {topic} is encoded '{info.serialization_format}', "
                                  f"only '{MESSAGE_ENCODING}' can be decoded")
-        from .ros_types import message_class
         cls = message_class(info.type)
         if cls is not None and self._installed_matches(info):
-            from rclpy.serialization import deserialize_message
+            from rclpy.serialization import deserialize_message   # there only where ROS is installed
             return lambda data: deserialize_message(data, cls)
         if info.schema_encoding != "ros2msg" or not info.schema_text:
             raise RecordingError(f"{self.path}: type {info.type} of topic {topic} is not installed and the "
                                  f"file has no ros2msg schema for it (schema encoding "
                                  f"'{info.schema_encoding}')")
-        from mcap_ros2._dynamic import generate_dynamic
+        from mcap_ros2._dynamic import generate_dynamic   # only for a type not installed, or recorded with another definition
         try:
             return generate_dynamic(info.type, info.schema_text)[info.type]
         except Exception as exc:

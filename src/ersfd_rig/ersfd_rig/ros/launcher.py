@@ -22,23 +22,17 @@ from pathlib import Path
 
 import yaml
 
-PACKAGE_ROOT = Path(__file__).resolve().parent.parent   # the directory holding ersfd_rig/
+from .parent_process import PARENT_ENV
+
+PACKAGE_ROOT = Path(__file__).resolve().parents[2]   # the directory holding ersfd_rig/
 SHUTDOWN_GRACE = 10.0   # s, from SIGINT to SIGTERM
 DDS_TRANSPORTS = "UDPv4"
 """Fast DDS builtin transports of the node processes (``FASTDDS_BUILTIN_TRANSPORTS``): UDP on
 loopback, no shared memory. Fast DDS 2.14's shared-memory transport does not survive a peer
-killed mid-run: after the simulator was SIGKILLed, the analysis node sometimes died with SIGSEGV
-while destroying its node (its core: ``SharedMemChannelResource::release`` under
-``rcl_node_fini`` locking a mutex in a port segment already unmapped; 1 in 12 runs of the
-simulator case of tests/nodes/test_node_faults.py). Over UDP a dead peer is only silence."""
+killed mid-run: after a SIGKILLed node, a survivor can die with SIGSEGV while destroying its
+node (``SharedMemChannelResource::release`` under ``rcl_node_fini`` locking a mutex in a port
+segment already unmapped). Over UDP a dead peer is only silence."""
 KILL_GRACE = 3.0        # s, from SIGTERM to SIGKILL
-PARENT_ENV = "ERSFD_RIG_PARENT_PID"
-"""Environment variable holding the launcher's pid in each node process. The nodes run in their
-own sessions (a terminal's Ctrl-C reaches only the command, which then stops them in order), so
-nothing else would end them if the command itself died: with it set, a node asks the kernel for
-SIGTERM when its parent exits (:func:`ersfd_rig.nodes._common.die_with_parent`). The kernel sends
-it when the *thread* that started the process exits: start a NodeSet from a thread that outlives
-it (the main thread, as every caller here does)."""
 
 
 class NodeFailed(RuntimeError):

@@ -5,7 +5,7 @@ One publisher per recorded topic, offering the recorded QoS (rosbag2's
 (``publisher.publish(bytes)``), on the timing of :mod:`.playback`. A topic recorded with another
 definition of its type than the installed one (a recording made before a message changed) is
 decoded with the stored schema and published as the installed type
-(:func:`.ros_types.to_installed`), never as bytes a subscriber would misread: the fields the
+(:func:`.recorded_types.to_installed`), never as bytes a subscriber would misread: the fields the
 recording cannot fill keep their defaults and are listed in ``converted`` (a warning is logged
 once per topic). With a clock rate,
 ``/clock`` (rosgraph_msgs/Clock, best effort, depth 1 like rclcpp's ``ClockQoS``) carries the
@@ -16,23 +16,29 @@ they are listed in ``skipped`` with the reason, a warning is logged, and they ar
 replayed. ``ersfd-rig info`` still lists them; the reader can decode them from their schema.
 
 With ``paced_by`` consumers (e.g. ``analysis``), the player applies the rig's back-pressure
-(:mod:`ersfd_rig.back_pressure`) to ProbeBlock topics: it waits for each of those consumers to
+(:mod:`ersfd_rig.pacing.back_pressure`) to ProbeBlock topics: it waits for each of those consumers to
 report on ``probe_progress`` and never publishes a block more than ``window`` blocks ahead of the
 slowest, so a consumer starved of CPU loses nothing; the replay then runs late rather than
 overflowing its queues. The node must be spun (in another thread) for the reports to arrive.
 """
 from __future__ import annotations
 
-from ersfd_rig.back_pressure import DEFAULT_WINDOW, ConsumerWindow, probe_sequence
+from ersfd_msgs.msg import ConsumerProgress
+from rclpy.duration import Duration
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 
-from .playback import PlaybackStats, play_messages
-from .qos import playback_profile
-from .reader import BagReader, RawMessage
-from .ros_types import message_class, to_installed, to_rclpy
+from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, ConsumerWindow, probe_sequence
+from ersfd_rig.recording.installed_types import message_class
+from ersfd_rig.recording.message_types import PROBE_TYPE
+from ersfd_rig.recording.playback import PlaybackStats, check_options, play_messages
+from ersfd_rig.recording.qos import playback_profile
+from ersfd_rig.recording.reader import BagReader, RawMessage
 
-PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
-DEFAULT_CLOCK_HZ = 40.0
-"""``ros2 bag play --clock`` default publication rate (Hz)."""
+from .qos_profiles import PROGRESS_SUBSCRIPTION_QOS
+from .recorded_qos import to_rclpy
+from .recorded_types import to_installed
+
 ACK_TIMEOUT = 10.0
 """Longest wait for reliable subscribers to acknowledge the last messages (s); it returns as soon
 as they have, so only a subscriber still working through a deep queue makes it wait long."""
@@ -46,10 +52,7 @@ class RosPlayer:
     """
 
     def __init__(self, node, reader: BagReader, topics=None, clock_hz: float | None = None,
-                 paced_by=(), window: int = DEFAULT_WINDOW, stop=None):
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from rosgraph_msgs.msg import Clock
-
+                 paced_by=(), window: int = DEFAULT_WINDOW_BLOCKS, stop=None):
         self.node = node
         self.reader = reader
         wanted = list(reader.topics) if not topics else list(topics)
@@ -57,8 +60,7 @@ class RosPlayer:
         if unknown:
             raise ValueError(f"{reader.path}: topics {', '.join(unknown)} are not in the recording; "
                              f"recorded: {', '.join(sorted(reader.topics))}")
-        if clock_hz is not None and not clock_hz > 0:
-            raise ValueError(f"clock rate = {clock_hz} Hz; must be > 0")
+        check_options(clock_hz=clock_hz)
         self.skipped: dict[str, str] = {}
         self.converted: dict[str, list[str]] = {}   # topic -> installed fields left at their defaults
         self._converters = {}
@@ -79,10 +81,6 @@ class RosPlayer:
         self._paced_topics = {name for name in self.publishers
                               if reader.topics[name].type == PROBE_TYPE} if self.gate.required else set()
         if self.gate.required:
-            from ersfd_msgs.msg import ConsumerProgress
-
-            from ersfd_rig.nodes._common import PROGRESS_SUBSCRIPTION_QOS
-
             node.create_subscription(ConsumerProgress, "probe_progress",
                                      lambda m: self.gate.update(m.consumer, m.next_sequence, m.blocks_taken),
                                      PROGRESS_SUBSCRIPTION_QOS)
@@ -125,8 +123,6 @@ class RosPlayer:
         Then wait up to ``ack_timeout`` s for reliable subscribers to acknowledge the last
         messages (``ros2 bag play --wait-for-all-acked``), so leaving does not cut them off.
         """
-        from rclpy.duration import Duration
-
         topics = list(self.publishers)
         stats = play_messages(
             lambda: self.reader.messages(topics=topics), self.publish, rate=rate,

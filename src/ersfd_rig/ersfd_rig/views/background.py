@@ -30,7 +30,7 @@ DEFAULT_MAX_PENDING = 10_000   # calls; a probe block makes a few, a bearing-for
 
 class ViewsError(Exception):
     """A views call failed on the worker thread (its exception is ``__cause__``). Not a RuntimeError:
-    ``nodes._common.run`` reads those as a shutdown race."""
+    ``ros.node_process.run`` reads those as a shutdown race."""
 
 
 class BackgroundViews:

@@ -1,0 +1,10 @@
+"""The ROS side's shared parts, below the nodes: what every node and ROS client of the rig uses.
+
+qos_profiles (the rig's QoS profiles), draining_subscription (a subscription that takes its
+whole queue per wake-up), parameters (declared parameters with ranges) and rig_parameters (the
+rig file as node parameters), message_fields (numpy <-> message fields, stamps, finite values),
+shutdown (SIGINT/SIGTERM as a stop request), node_process (a node process's main), progress_reporter
+(a required consumer's side of the back-pressure), launcher (the node set as processes),
+recorded_qos and recorded_types (a recording's QoS and definitions as rclpy sees them) and player
+(a recording replayed into ROS).
+"""

@@ -1,0 +1,71 @@
+"""A node process's main: signals, crash reports, dying with the launcher, a quiet shutdown.
+
+:func:`run` is every node module's ``main()`` (and ``ersfd-rig bridge``'s): the node spins until
+SIGINT/SIGTERM, then its ``close()``, its destruction and the context's shutdown follow in order.
+"""
+from __future__ import annotations
+
+import faulthandler
+import gc
+import sys
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+
+from .parent_process import die_with_parent
+from .shutdown import ShutdownSignals
+
+
+def freeze_startup_objects() -> None:
+    """Collect, then exempt every object alive now from later garbage collections (``gc.freeze``).
+
+    A node imports numpy, scipy, numba and rclpy: a great many objects that live as long as the
+    process. Python's full (generation 2) collections traverse them all, each time, and those
+    pauses are the tail of the curve latency. Frozen, they are never traversed again.
+    """
+    gc.collect()
+    gc.freeze()
+
+
+def start_node_process() -> None:
+    """What every node process does once its signal handlers are set (after ``rclpy.init``): a
+    crash in a C extension leaves every thread's Python stack in its log (``faulthandler``), and
+    it dies with the launcher (:func:`die_with_parent`)."""
+    faulthandler.enable()
+    die_with_parent()
+
+
+def run(node_factory, args=None, executor_factory=None) -> int:
+    """Create the node, spin it until SIGINT/SIGTERM (:class:`ShutdownSignals`), then shut down
+    quietly (exit code 0).
+
+    ``node_factory()`` builds the node after rclpy.init; a configuration error (ValueError) is
+    printed as one line and gives exit code 2. The node's ``close()`` (if any) runs before the
+    node is destroyed.
+    """
+    signals = ShutdownSignals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    start_node_process()
+    node = None
+    executor = (executor_factory or SingleThreadedExecutor)()
+    code = 0
+    try:
+        node = node_factory()
+        signals.attach(node)
+        executor.add_node(node)
+        freeze_startup_objects()
+        signals.spin(executor)
+    except ValueError as exc:
+        print(f"{getattr(node_factory, '__name__', 'node')}: error: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+        executor.shutdown(timeout_sec=2.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
