@@ -10,16 +10,15 @@ send fewer, longer blocks):
     + white noise of rms ``noise``; with the per-sample unwrapped spin angle phi and speed omega.
     ``/clock`` (rosgraph_msgs/Clock, the block's end time) and ``rig_state`` (ersfd_msgs/RigState)
     after the block that ends at or after each ``clock_period`` / ``state_period`` simulated
-    seconds (default 0.1 s each: every 5th block, 200 messages per wall second at 20x real time),
-    RigState also at least every 0.1 wall seconds (a slow run still reports). Every other node runs on sim time from /clock. Each
-    message costs every subscriber a Python callback: measured, a bare rclpy node on sim time fed
-    /clock at 1 kHz uses 31 % of a core (43 % for the ramp controller), 10 % at 200 Hz; so the
-    sim time that the nodes see advances in steps of ``clock_period``.
+    seconds (default 0.1 s each: every 5th block of 20 ms), RigState also at least every 0.1 wall
+    seconds (a slow run still reports). Every other node runs on sim time from /clock. Each
+    message costs every subscriber a Python callback, so the sim time that the nodes see
+    advances in steps of ``clock_period`` rather than per block (README, Message rates).
     ``bearing_forces`` (ersfd_msgs/BearingForces): a block of force samples, one sample every
     ``1 / force_rate`` simulated seconds (default 50 Hz) on one grid across blocks, published
     after the probe block that ends at or after each ``force_period`` (default 0.1 s: 5 samples
-    per message; a message per sample cost the simulator, analysis and recorder as much as the
-    probe blocks did): forces on the shaft (the negated support reactions and film force), F_r,
+    per message, so forces cost the subscribers far fewer wake-ups than the probe blocks do):
+    forces on the shaft (the negated support reactions and film force), F_r,
     F_t (eq. 10-11), eccentricity, whirl rate, ring contact state, rub and the running count of
     rub events (rising edges of the 10 kHz contact flag).
 
@@ -45,16 +44,18 @@ Subscribes ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint): omega ramps at ``accel
 the rig has when the set-point arrives* (the ramp controller's cancel). Invalid set-points
 (non-finite or negative) are ignored with a warning.
 
-Back-pressure (``ersfd_rig.pacing.back_pressure``): with ``required_consumers`` set (the run-up sets the
+Back-pressure (:mod:`ersfd_rig.pacing.back_pressure`): with ``required_consumers`` set (the run-up sets the
 analysis node and, when recording, the recorder), the simulator starts when each of them has
 reported on ``probe_progress`` and never integrates block ``s`` before each has taken every block
 before ``s - window_blocks``: no block is lost on the way to them, at any pace. Other subscribers
 are not waited for. ``/diagnostics`` status ``simulator`` (every 0.5 s wall) says the pace asked
 and achieved and how long it waited for each required consumer (``held_back_by``: the longest).
 
-Pacing: simulated time runs at most ``real_time_factor`` times faster than the wall clock (0: as
-fast as the integrator and the required consumers go). A simulator starved of CPU for more than 0.1 s runs on from where it is
-rather than bursting to catch up (which would flood the subscribers). RigState.real_time_factor reports the factor achieved over the last second.
+Pacing (:mod:`ersfd_rig.pacing.simulator_pacing`: block lengths, cadences, the real-time pace):
+simulated time runs at most ``real_time_factor`` times faster than the wall clock (0: as fast as
+the integrator and the required consumers go). A simulator starved of CPU for more than 0.1 s
+runs on from where it is rather than bursting to catch up (which would flood the subscribers).
+RigState.real_time_factor reports the factor achieved over the last second.
 
 On a DivergenceError the node stops publishing probes, publishes RigState STATUS_DIVERGED with
 the reason, logs an error and stays alive (parameters and the last state remain inspectable).
@@ -68,7 +69,6 @@ from __future__ import annotations
 import array
 import math
 import threading
-import time
 import traceback
 
 import numpy as np
@@ -84,12 +84,14 @@ from sensor_msgs.msg import JointState
 from ersfd_msgs.msg import BearingForces, ConsumerProgress, FaultEvent, ProbeBlock, RigState, SpeedSetpoint
 from ersfd_msgs.srv import InjectFault
 from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, ConsumerWindow
+from ersfd_rig.pacing.simulator_pacing import AchievedRate, BlockSizer, Cadence, RealTimePace, samples_per_block
 from ersfd_rig.nodes import monitoring
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
 from ersfd_rig.ros.message_fields import duration_msg, finite, finite_array, float_array, time_msg
 from ersfd_rig.ros.node_process import run
 from ersfd_rig.ros.parameters import declare
-from ersfd_rig.ros.qos_profiles import EVENT_QOS, LATCHED_QOS, PROBE_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
+from ersfd_rig.ros.qos_profiles import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, PROBE_QUEUE_DEPTH, PROGRESS_SUBSCRIPTION_QOS,
+                                         STATE_QOS)
 from ersfd_rig.ros.rig_parameters import declare_rig
 from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation
 from ersfd_rig.physics.faults import FaultSchedule
@@ -98,34 +100,11 @@ from ersfd_rig.physics.probes import ProbeModel
 from ersfd_rig.physics.ring_states import CONTACT_STATES
 
 FRAME_ID = "rig"
-RATE_WINDOW = 1.0  # s (wall), window of the achieved real-time factor
-MAX_LAG = 0.1      # s (wall): further behind the pace than this, the pace restarts (no catch-up burst)
 STATE_MAX_WALL = 0.1  # s (wall): below real time RigState still comes this often (a block permitting)
 WRENCH_TOPICS = ("support1", "support2", "support3", "damper_film")   # forces/<name>
 WRENCH_FRAMES = ("support1", "support2", "support3", "damper")
 RTF_WARN = 0.9       # achieved / requested real-time factor below this: simulator WARN
-MAX_WINDOW = 900     # blocks: below the probes' queue depth (PROBE_QOS, 1000), so no block in flight is overwritten
-
-
-class Cadence:
-    """Which blocks carry a low-rate message: the first block ending at or after ``period``
-    [s, simulated] since the last one that did (every block when ``period`` <= one block), and
-    any block ending ``max_wall`` [s, wall] or more after it (so a slow run still reports)."""
-
-    def __init__(self, period: float, tolerance: float, max_wall: float = math.inf):
-        self.period = period
-        self._tolerance = tolerance   # s: half a sample, so float rounding of block end times never skips
-        self._max_wall = max_wall
-        self._due = -math.inf
-        self._last_wall = -math.inf
-
-    def due(self, t: float) -> bool:
-        """True if the block ending at simulated time ``t`` [s] (now) carries the message."""
-        now = time.monotonic()
-        if t < self._due - self._tolerance and now - self._last_wall < self._max_wall:
-            return False
-        self._due, self._last_wall = t + self.period, now
-        return True
+MAX_WINDOW = PROBE_QUEUE_DEPTH - 100   # blocks: below the probes' queue depth, so no block in flight is overwritten
 
 
 class Simulator(Node):
@@ -162,12 +141,11 @@ class Simulator(Node):
         window = declare(self, "window_blocks", DEFAULT_WINDOW_BLOCKS, "probe blocks (of whatever length) the simulator "
                          "may run ahead of the slowest required consumer", 1, MAX_WINDOW, read_only=True)
         self.gate = ConsumerWindow(tuple(required), window)
-        self.block_wall_period = declare(self, "block_wall_period", 0.0, "wall time one probe block should "
-                                         "span, s: the block grows with the pace (whole block_durations, at most "
-                                         "max_block_factor of them); 0: always block_duration", 0.0, 1.0)
-        self.max_block_factor = declare(self, "max_block_factor", 50, "longest probe block, in block_durations",
-                                        1, 100, read_only=True)
-        self._pace_estimate = 0.0   # simulated s per wall s over the last blocks (for the block length)
+        block_wall_period = declare(self, "block_wall_period", 0.0, "wall time one probe block should "
+                                    "span, s: the block grows with the pace (whole block_durations, at most "
+                                    "max_block_factor of them); 0: always block_duration", 0.0, 1.0)
+        max_block_factor = declare(self, "max_block_factor", 50, "longest probe block, in block_durations",
+                                   1, 100, read_only=True)
         initial_speed = declare(self, "initial_speed", 0.0, "spin speed at start, rad/s", 0.0, 1e5, read_only=True)
         start = declare(self, "start", "orbit", "initial state: rest | orbit (steady linear orbit at "
                         "initial_speed)", read_only=True)
@@ -179,7 +157,8 @@ class Simulator(Node):
                                           0.05, 60.0, read_only=True)
         self._fault_specs = [f for f in declare(self, "faults", [""], "faults to inject, physics.faults specs, "
                                                 "e.g. blade_loss:delta=2e-3,angle=60@speed=115", read_only=True) if f]
-        self.samples_per_block = self._samples_per_block(self.sample_rate, self.block_duration)
+        self.samples_per_block = samples_per_block(self.sample_rate, self.block_duration)
+        self.block_sizer = BlockSizer(self.samples_per_block, self.block_duration, max_block_factor, block_wall_period)
         if start not in ("rest", "orbit"):
             raise ValueError(f"parameter start = {start!r}; allowed: rest, orbit")
         return dict(start=start, initial_speed=initial_speed, rtol=rtol, seed=seed, **periods)
@@ -200,7 +179,7 @@ class Simulator(Node):
         self._last_contact = False
         self._sequence = 0
         self._diverged: str | None = None
-        self._rate_marks: list[tuple[float, float]] = []
+        self._achieved = AchievedRate()
         self.blocks_published = 0
         half_sample = 0.5 / self.sample_rate
         self._state_cadence = Cadence(state_period, half_sample, STATE_MAX_WALL)
@@ -241,14 +220,6 @@ class Simulator(Node):
         self._pace_reset = threading.Event()
         self._worker = threading.Thread(target=self._loop, name="simulator", daemon=True)
 
-    @staticmethod
-    def _samples_per_block(sample_rate: float, block_duration: float) -> int:
-        n = sample_rate * block_duration
-        if abs(n - round(n)) > 1e-6 * n or round(n) < 2:
-            raise ValueError(f"parameters sample_rate = {sample_rate:g} Hz and block_duration = "
-                             f"{block_duration:g} s must give a whole number (>= 2) of samples per block, got {n:g}")
-        return int(round(n))
-
     # --- inputs ------------------------------------------------------------------------------
 
     def _on_set_parameters(self, params) -> SetParametersResult:
@@ -266,7 +237,7 @@ class Simulator(Node):
             elif p.name == "clock_period":
                 self._clock_cadence.period = float(p.value)
             elif p.name == "block_wall_period":
-                self.block_wall_period = float(p.value)
+                self.block_sizer.wall_period = float(p.value)
             elif p.name == "real_time_factor":
                 self.real_time_factor = float(p.value)
                 self._pace_reset.set()
@@ -351,8 +322,7 @@ class Simulator(Node):
                 self._publish_state(*self._failure)
 
     def _integrate(self) -> None:
-        wall0, sim0 = time.monotonic(), self.sim.time
-        last_turn = None
+        pace = RealTimePace(self.sim.time)
         while not self._stop.is_set():
             if self._diverged is not None:
                 self._stop.wait(0.5)
@@ -363,10 +333,11 @@ class Simulator(Node):
                 return
             if self._pace_reset.is_set():
                 self._pace_reset.clear()
-                wall0, sim0 = time.monotonic(), self.sim.time
+                pace.restart(self.sim.time)
             target, accel = self._command
             self._apply_faults()
-            samples = self._block_samples(target, accel)
+            samples = self.block_sizer.samples(self.real_time_factor, self.sim.time, lambda: self.faults.next_change(
+                self.sim.time, self.sim.speed[0], target, accel))
             try:
                 chunk = self.sim.advance(samples / self.sample_rate, target, accel,
                                          self.sample_rate, stations=self.probe_model.stations)
@@ -379,33 +350,11 @@ class Simulator(Node):
             self._publish_block(chunk)
             rtf = self.real_time_factor
             if rtf > 0:
-                delay = wall0 + (self.sim.time - sim0) / rtf - time.monotonic()
-                self._health["lag"] = max(0.0, -delay)
+                delay = pace.delay(self.sim.time, rtf)
+                self._health["lag"] = pace.lag
                 if delay > 0:
                     self._stop.wait(delay)
-                elif delay < -MAX_LAG:   # starved: run on from here instead of flooding to catch up
-                    wall0, sim0 = time.monotonic(), self.sim.time
-            now = time.monotonic()   # a whole turn, waits for the consumers included
-            if last_turn is not None and now > last_turn:
-                rate = samples / self.sample_rate / (now - last_turn)
-                self._pace_estimate = rate if not self._pace_estimate else 0.8 * self._pace_estimate + 0.2 * rate
-            last_turn = now
-
-    def _block_samples(self, target: float, accel: float) -> int:
-        """Samples per channel of the next block: ``block_wall_period`` of wall time at the pace the
-        simulator runs (at most the asked factor), in whole block_durations, within
-        1..max_block_factor of them, ending at the next fault change (``FaultSchedule.next_change``);
-        one block_duration when the period is 0. At 50x real time and 0.02 s this is 1 s blocks,
-        50 messages per wall second instead of 2500."""
-        if self.block_wall_period <= 0 or not self._pace_estimate:
-            return self.samples_per_block
-        pace = self._pace_estimate if self.real_time_factor <= 0 else min(self._pace_estimate, self.real_time_factor)
-        k = min(max(int(pace * self.block_wall_period / self.block_duration), 1), self.max_block_factor)
-        # a fault due inside the block ends it: it fires where it would with block_duration blocks
-        due = self.faults.next_change(self.sim.time, self.sim.speed[0], target, accel)
-        if due is not None:
-            k = min(k, max(1, math.ceil((due - self.sim.time) / self.block_duration - 1e-9)))
-        return self.samples_per_block * k
+            self.block_sizer.turn_ended(samples / self.sample_rate)   # a whole turn, waits included
 
     def _publish_block(self, chunk) -> None:
         pm = self.probe_model
@@ -496,20 +445,11 @@ class Simulator(Node):
         msg.header.frame_id = FRAME_ID
         return msg
 
-    def _achieved_rate(self) -> float:
-        now = time.monotonic()
-        marks = self._rate_marks
-        marks.append((now, self.sim.time))
-        while len(marks) > 2 and now - marks[0][0] > RATE_WINDOW:
-            marks.pop(0)
-        (w0, s0), (w1, s1) = marks[0], marks[-1]
-        return (s1 - s0) / (w1 - w0) if w1 > w0 else 0.0
-
     def _publish_state(self, status: int, message: str, chunk=None) -> None:
         omega, alpha, phi = self.sim.speed
         msg = RigState(sim_time=duration_msg(round(self.sim.time * 1e9)), speed=finite(omega),
                        acceleration=finite(alpha), shaft_angle=finite(phi),
-                       real_time_factor=finite(self._achieved_rate()), damper_type=self.damper_type,
+                       real_time_factor=finite(self._achieved.update(self.sim.time)), damper_type=self.damper_type,
                        contact_event_count=self._contact_events, status=status, message=message)
         if chunk is not None:
             msg.contact_state = int(chunk.film_state[-1])
