@@ -14,6 +14,8 @@ Levels are diagnostic_msgs/DiagnosticStatus's: OK, WARN, ERROR, STALE.
 """
 from __future__ import annotations
 
+import math
+
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState

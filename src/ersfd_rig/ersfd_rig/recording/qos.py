@@ -145,10 +145,10 @@ def playback_profile(profiles) -> QosProfile:
     no record) rosbag2's default offer: keep_last 10, reliable, volatile. The history differs
     from rosbag2's fixed keep_last 10: the deepest the recorded publishers had (keep_all if one
     kept all), and keep_last ``PLAYER_DEPTH`` where the record does not say (DDS reports
-    history "unknown", as it does for every topic ``ros2 bag record`` sees). With depth 10, 10 ms
-    of the rig's probe blocks at 20x, a subscriber starved of CPU for a moment lost blocks that
-    it never lost live (measured: 53 and 205 of 942 with two CPU burners beside it; none with
-    depth 1000, the simulator's own).
+    history "unknown", as it does for every topic ``ros2 bag record`` sees). Depth 10 holds only
+    a few milliseconds of the rig's probe blocks at high pace, so a subscriber starved of CPU for
+    a moment would lose blocks it never loses live; ``PLAYER_DEPTH`` is the simulator's own depth
+    (README, Figures behind the design).
     """
     default = QosProfile(history="keep_last", depth=10)
     profiles = tuple(profiles)
