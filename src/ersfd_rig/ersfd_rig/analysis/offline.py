@@ -44,7 +44,7 @@ from ersfd_rig.analysis.theory import theory_curves
 from ersfd_rig.physics import linear
 from ersfd_rig.physics.parameters import load_parameters, with_default_sections
 from ersfd_rig.physics.rotor import RotorModel
-from ersfd_rig.progress import Progress
+from ersfd_rig.commands.progress import Progress
 from ersfd_rig.recording import BagReader, RecordingError
 
 PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"

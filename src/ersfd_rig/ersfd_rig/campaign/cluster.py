@@ -214,7 +214,7 @@ def run_campaign(study: Study, base, options: Options, output_dir, *, client=Non
 
     ``client``: an existing ``distributed.Client`` to use; ``get_client``: or a function returning
     one, called only when something is left to compute; else one is made by :func:`dask_client`
-    (``scheduler``, ``workers``) when needed; ``progress``: an :class:`ersfd_rig.progress.Progress`-
+    (``scheduler``, ``workers``) when needed; ``progress``: an :class:`ersfd_rig.commands.progress.Progress`-
     like object advanced by one per finished variant or search.
     """
     t0 = time.perf_counter()

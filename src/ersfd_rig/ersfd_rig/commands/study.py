@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ersfd_rig.commands.common import CommandError, add_json_flag, add_rig_options, load_rig
+from ersfd_rig.commands.progress import Progress
 
 MAX_POINTS = 5000
 DEFAULT_OUTPUT = "studies"
@@ -129,7 +130,6 @@ def _figure_curves(campaign) -> list:
 
 def run(args) -> StudyReport:
     from ersfd_rig.campaign import cluster, output, reproduction
-    from ersfd_rig.progress import Progress
     from ersfd_rig.views.study_figure import study_figure
 
     out_dir = Path(args.output)

@@ -1,7 +1,7 @@
 """The progress bar draws on a terminal only, never with quiet (--json) or into a pipe."""
 import io
 
-from ersfd_rig.progress import Progress
+from ersfd_rig.commands.progress import Progress
 
 
 class FakeTty(io.StringIO):
