@@ -20,10 +20,13 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
+from ersfd_rig.physics.ring_states import CONTACT_STATES
 from ersfd_rig.physics.units import RPM_PER_RAD_S
 from ersfd_rig.ros.message_fields import finite, time_msg
 
 HARDWARE_ID = "ersfd_rig"
+RTF_WARN = 0.9
+"""achieved / requested real-time factor below which the simulator's status is WARN."""
 ORDER_FIELDS = ("amplitude_1x_um_pp", "phase_1x_deg", "amplitude_2x_um_pp", "phase_2x_deg")
 """Per channel, in this order, the entries of an ``order_tracking`` JointState; then ``speed_rpm``."""
 
@@ -97,3 +100,34 @@ def probe_status(ch, stale_after: float) -> DiagnosticStatus:
     if ch.fault:
         return status(name, DiagnosticStatus.ERROR[0], f"probe not OK: {ch.fault}", values)
     return status(name, s.level, text, values)
+
+
+def simulator_status(state: str, message: str, *, stopped: bool, running: bool, achieved: float, requested: float,
+                     lag: float, sim_time: float, values: dict) -> DiagnosticStatus:
+    """Status ``simulator``: ERROR once the integration ``stopped`` (``message`` says why), WARN while
+    ``running`` below RTF_WARN of the ``requested`` real-time factor (lag [s, wall]), else OK; with
+    the rig ``state`` name, ``sim_time`` [s] and the factors, then ``values``."""
+    if stopped:
+        level, text = DiagnosticStatus.ERROR[0], f"integration stopped: {message}"
+    elif running and requested > 0 and achieved < RTF_WARN * requested:
+        level, text = DiagnosticStatus.WARN[0], (f"behind real time: factor {achieved:.2f} of {requested:g} "
+                                                f"requested, lag {lag:.2f} s")
+    else:
+        level, text = DiagnosticStatus.OK[0], f"{state}, real-time factor {achieved:.2f}"
+    return status("simulator", level, text, {
+        "status": state, "sim_time_s": float(sim_time), "real_time_factor": float(achieved),
+        "real_time_factor_requested": float(requested), "lag_s": float(lag), **values})
+
+
+def damper_status(damper_type: str, eps: float, contact: int, rubbing: bool, events: int,
+                  new_events: int) -> DiagnosticStatus:
+    """Status ``damper``: WARN while ``rubbing`` the housing or after ``new_events`` rub events, else
+    OK with the eccentricity ratio ``eps`` and the ring's ``contact`` state (code)."""
+    name = CONTACT_STATES[contact] if contact < len(CONTACT_STATES) else str(contact)
+    level = DiagnosticStatus.WARN[0] if rubbing or new_events else DiagnosticStatus.OK[0]
+    text = ("rubbing the housing" if rubbing else f"{new_events} new rub events" if new_events
+            else f"eccentricity ratio {eps:.3f}, ring {name}")
+    return status("damper", level, text, {
+        "type": damper_type, "eccentricity_ratio": float(eps), "contact_state": name,
+        "rub": rubbing, "rub_events": events, "rub_events_since_last": new_events})
+

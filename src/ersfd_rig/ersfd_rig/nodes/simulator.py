@@ -77,7 +77,7 @@ from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
@@ -97,13 +97,11 @@ from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, Divergen
 from ersfd_rig.physics.faults import FaultSchedule
 from ersfd_rig.physics.parameters import ParameterError
 from ersfd_rig.physics.probes import ProbeModel
-from ersfd_rig.physics.ring_states import CONTACT_STATES
 
 FRAME_ID = "rig"
 STATE_MAX_WALL = 0.1  # s (wall): below real time RigState still comes this often (a block permitting)
 WRENCH_TOPICS = ("support1", "support2", "support3", "damper_film")   # forces/<name>
 WRENCH_FRAMES = ("support1", "support2", "support3", "damper")
-RTF_WARN = 0.9       # achieved / requested real-time factor below this: simulator WARN
 MAX_WINDOW = PROBE_QUEUE_DEPTH - 100   # blocks: below the probes' queue depth, so no block in flight is overwritten
 
 
@@ -463,28 +461,16 @@ class Simulator(Node):
         """``simulator`` and ``damper`` statuses (every ``diagnostics_period`` of wall time)."""
         h = dict(self._health)
         names = {v: k.removeprefix("STATUS_").lower() for k, v in vars(RigState).items() if k.startswith("STATUS_")}
-        requested, achieved = self.real_time_factor, h.get("rtf", 0.0)
-        if h["status"] in (RigState.STATUS_DIVERGED, RigState.STATUS_ERROR):
-            level, text = DiagnosticStatus.ERROR[0], f"integration stopped: {h['message']}"
-        elif h["status"] == RigState.STATUS_RUNNING and requested > 0 and achieved < RTF_WARN * requested:
-            level, text = DiagnosticStatus.WARN[0], (f"behind real time: factor {achieved:.2f} of {requested:g} "
-                                                    f"requested, lag {h['lag']:.2f} s")
-        else:
-            level, text = DiagnosticStatus.OK[0], f"{names.get(h['status'], h['status'])}, real-time factor {achieved:.2f}"
-        simulator = monitoring.status("simulator", level, text, {
-            "status": names.get(h["status"], h["status"]), "sim_time_s": float(h.get("sim_time", 0.0)),
-            "real_time_factor": float(achieved), "real_time_factor_requested": float(requested),
-            "lag_s": float(h["lag"]), "blocks_published": self.blocks_published, **self._pace_values()})
+        simulator = monitoring.simulator_status(
+            names.get(h["status"], h["status"]), h["message"],
+            stopped=h["status"] in (RigState.STATUS_DIVERGED, RigState.STATUS_ERROR),
+            running=h["status"] == RigState.STATUS_RUNNING, achieved=h.get("rtf", 0.0),
+            requested=self.real_time_factor, lag=h["lag"], sim_time=h.get("sim_time", 0.0),
+            values={"blocks_published": self.blocks_published, **self._pace_values()})
         new_events = h["events"] - self._reported_events
         self._reported_events = h["events"]
-        contact = CONTACT_STATES[h["contact"]] if h["contact"] < len(CONTACT_STATES) else str(h["contact"])
-        rubbing = bool(self._last_contact)
-        level = DiagnosticStatus.WARN[0] if rubbing or new_events else DiagnosticStatus.OK[0]
-        text = ("rubbing the housing" if rubbing else f"{new_events} new rub events" if new_events
-                else f"eccentricity ratio {h['eps']:.3f}, ring {contact}")
-        damper = monitoring.status("damper", level, text, {
-            "type": self.params.damper.type, "eccentricity_ratio": float(h["eps"]), "contact_state": contact,
-            "rub": rubbing, "rub_events": h["events"], "rub_events_since_last": new_events})
+        damper = monitoring.damper_status(self.params.damper.type, h["eps"], h["contact"], bool(self._last_contact),
+                                          h["events"], new_events)
         msg = DiagnosticArray(status=[simulator, damper])
         msg.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_pub.publish(msg)
