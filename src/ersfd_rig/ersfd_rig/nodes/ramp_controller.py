@@ -80,8 +80,8 @@ _NUMERIC_PARAMETERS = ("max_speed", "max_ramp_rate", "approach_rate", "settle_ti
                        "state_timeout", "curve_timeout", "feedback_period")
 COVERAGE_SLACK = 0.05  # s (simulated): the final curve may end this much before the goal's end (a block)
 WAKE_PERIOD = 0.02     # s (wall): a running goal checks cancel, timeouts and feedback at least this often
-RECORDER_DISCOVERY = 10.0  # s (wall) a record goal waits for the recorder node to appear: > a 3 s announcement
-                           # period, and a recorder process started beside the goal took 5 s to come up under load
+RECORDER_DISCOVERY = 10.0  # s (wall) a record goal waits for the recorder node to appear: several 3 s
+                           # announcement periods, as a recorder process started beside the goal is slow under load
 RECORDER_POLL = 0.1        # s (wall) between looks at the graph meanwhile
 
 

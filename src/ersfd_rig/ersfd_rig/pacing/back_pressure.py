@@ -10,8 +10,10 @@ whatever real-time factor the slowest required consumer allows. Other subscriber
 waited for (best effort).
 
 :class:`ConsumerWindow` is the producer's side (thread-safe: the progress arrives in the
-executor's thread, the producer waits in its own); :func:`probe_sequence` reads a serialized
-ProbeBlock's ``sequence`` without deserializing it (the recorder and the player hold CDR bytes).
+executor's thread, the producer waits in its own; the simulator node and the player use it); the
+consumer's side is :class:`ersfd_rig.ros.progress_reporter.ProgressReporter`. :func:`probe_sequence`
+reads a serialized ProbeBlock's ``sequence`` without deserializing it (the recorder and the player
+hold CDR bytes).
 """
 from __future__ import annotations
 
