@@ -41,7 +41,8 @@ def test_no_bound_or_not_running_never_warns_and_a_stop_is_an_error():
 @pytest.mark.parametrize("code", range(len(CONTACT_STATES)))
 def test_the_damper_names_its_contact_state_and_warns_on_rubbing_or_new_rub_events(code):
     calm = damper_status("ersfd", 0.4321, code, rubbing=False, events=3, new_events=0)
-    assert calm.level == DiagnosticStatus.OK and calm.message == f"eccentricity ratio 0.432, ring {CONTACT_STATES[code]}"
+    assert calm.level == DiagnosticStatus.OK
+    assert calm.message == f"eccentricity ratio 0.432, ring {CONTACT_STATES[code]}"
     assert _values(calm)["contact_state"] == CONTACT_STATES[code]
     assert damper_status("ersfd", 0.9, code, rubbing=True, events=3, new_events=0).level == DiagnosticStatus.WARN
     new = damper_status("ersfd", 0.9, code, rubbing=False, events=5, new_events=2)

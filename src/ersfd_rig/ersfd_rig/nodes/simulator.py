@@ -13,7 +13,7 @@ send fewer, longer blocks):
     seconds (default 0.1 s each: every 5th block of 20 ms), RigState also at least every 0.1 wall
     seconds (a slow run still reports). Every other node runs on sim time from /clock. Each
     message costs every subscriber a Python callback, so the sim time that the nodes see
-    advances in steps of ``clock_period`` rather than per block (README, Message rates).
+    advances in steps of ``clock_period`` rather than per block (docs/design.md, Message rates).
     ``bearing_forces`` (ersfd_msgs/BearingForces): a block of force samples, one sample every
     ``1 / force_rate`` simulated seconds (default 50 Hz) on one grid across blocks, published
     after the probe block that ends at or after each ``force_period`` (default 0.1 s: 5 samples
@@ -83,9 +83,13 @@ from sensor_msgs.msg import JointState
 
 from ersfd_msgs.msg import BearingForces, ConsumerProgress, FaultEvent, ProbeBlock, RigState, SpeedSetpoint
 from ersfd_msgs.srv import InjectFault
+from ersfd_rig.nodes import monitoring
 from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, ConsumerWindow
 from ersfd_rig.pacing.simulator_pacing import AchievedRate, BlockSizer, Cadence, RealTimePace, samples_per_block
-from ersfd_rig.nodes import monitoring
+from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation
+from ersfd_rig.physics.faults import FaultSchedule
+from ersfd_rig.physics.parameters import ParameterError
+from ersfd_rig.physics.probes import ProbeModel
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
 from ersfd_rig.ros.message_fields import duration_msg, finite, finite_array, float_array, time_msg
 from ersfd_rig.ros.node_process import run
@@ -93,10 +97,6 @@ from ersfd_rig.ros.parameters import declare
 from ersfd_rig.ros.qos_profiles import (EVENT_QOS, LATCHED_QOS, PROBE_QOS, PROBE_QUEUE_DEPTH, PROGRESS_SUBSCRIPTION_QOS,
                                          STATE_QOS)
 from ersfd_rig.ros.rig_parameters import declare_rig
-from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation
-from ersfd_rig.physics.faults import FaultSchedule
-from ersfd_rig.physics.parameters import ParameterError
-from ersfd_rig.physics.probes import ProbeModel
 
 FRAME_ID = "rig"
 STATE_MAX_WALL = 0.1  # s (wall): below real time RigState still comes this often (a block permitting)
@@ -136,8 +136,8 @@ class Simulator(Node):
                                         "at most; 0 = as fast as the required consumers allow", 0.0, 10_000.0)
         required = declare(self, "required_consumers", [""], "consumers (ConsumerProgress.consumer) the "
                            "simulator waits for, never more than window_blocks ahead; empty: none", read_only=True)
-        window = declare(self, "window_blocks", DEFAULT_WINDOW_BLOCKS, "probe blocks (of whatever length) the simulator "
-                         "may run ahead of the slowest required consumer", 1, MAX_WINDOW, read_only=True)
+        window = declare(self, "window_blocks", DEFAULT_WINDOW_BLOCKS, "probe blocks (of whatever length) the "
+                         "simulator may run ahead of the slowest required consumer", 1, MAX_WINDOW, read_only=True)
         self.gate = ConsumerWindow(tuple(required), window)
         block_wall_period = declare(self, "block_wall_period", 0.0, "wall time one probe block should "
                                     "span, s: the block grows with the pace (whole block_durations, at most "

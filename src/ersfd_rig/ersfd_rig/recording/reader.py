@@ -418,7 +418,8 @@ class BagReader:
             raise RecordingError(f"{self.path}: type {info.type} of topic {topic} is not installed and the "
                                  f"file has no ros2msg schema for it (schema encoding "
                                  f"'{info.schema_encoding}')")
-        from mcap_ros2._dynamic import generate_dynamic   # only for a type not installed, or recorded with another definition
+        # only for a type not installed, or recorded with another definition
+        from mcap_ros2._dynamic import generate_dynamic
         try:
             return generate_dynamic(info.type, info.schema_text)[info.type]
         except Exception as exc:

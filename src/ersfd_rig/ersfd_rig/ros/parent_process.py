@@ -19,8 +19,9 @@ as every caller here does)."""
 
 def die_with_parent() -> None:
     """If a launcher started this process (:data:`PARENT_ENV` set, by :mod:`.launcher`), have the
-    kernel send SIGTERM when that parent exits, so a node never outlives a command that crashed; exit at once if it already has. Elsewhere
-    (``ros2 run``/``ros2 launch``, not Linux) nothing changes."""
+    kernel send SIGTERM when that parent exits, so a node never outlives a command that crashed;
+    exit at once if it already has. Elsewhere (``ros2 run``/``ros2 launch``, not Linux) nothing
+    changes."""
     parent = os.environ.get(PARENT_ENV, "")
     if not parent or not sys.platform.startswith("linux"):
         return
