@@ -95,8 +95,10 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ersfd_rig.physics.boss_contact import boss_stiffness
 from ersfd_rig.physics.parameters import DamperParameters, ParameterError
 from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION, contact_state
+from ersfd_rig.physics.seepage import hole_coefficients
 # --- film parameter vector used by the numba kernels (one row per rig) ----------------------
 FP_MODE, FP_A, FP_C_S, FP_C_IN, FP_C_OUT, FP_VD, FP_EPS_MAX, FP_K, FP_STATE, FP_K_BOSS, FP_H00 = range(11)
 FP_P_MEAN, FP_HOLE_A, FP_HOLE_B, FP_HOLE_BETA = range(11, 15)   # the ring's holes (:mod:`seepage`)
@@ -276,7 +278,7 @@ class FilmModel:
     ``seepage_velocity`` v_d [m/s] (0 for an SFD); ``series``: the two ring films in series
     (suspension/auto; dynamic: the centred films are in series too); ``state``: the forced state
     code, or STATE_FROM_E / STATE_FROM_SPLIT / STATE_FROM_RING; dynamic ring only (:mod:`ring`):
-    ``boss_stiffness`` k_b [N/m] of a boss row (:func:`ring.boss_stiffness`), ``boss_height`` h00
+    ``boss_stiffness`` k_b [N/m] of a boss row (:func:`boss_contact.boss_stiffness`), ``boss_height`` h00
     [m] (the films between the bosses are h00 thicker than the boss gaps c_in, c_out); with
     ``damper.seepage = holes`` (:mod:`seepage`): ``pressure_scale`` kp = 3 mu L^2 / (4 pi) [Pa s m]
     of :func:`mean_pressure`, the hole law's ``hole_viscous`` a_h [Pa s/m] and ``hole_orifice`` b_h
@@ -349,8 +351,6 @@ class FilmModel:
 
     @classmethod
     def _dynamic(cls, d: DamperParameters, common: dict) -> "FilmModel":
-        from ersfd_rig.physics.ring import boss_stiffness
-
         c, h00 = d.clearance, d.boss_height
         if not (0.0 < h00 < c) or d.viscosity <= 0.0:
             raise ParameterError(
@@ -363,8 +363,6 @@ class FilmModel:
         k_b = boss_stiffness(d.radius, d.length, d.ring_thickness, d.ring_modulus, d.boss_count)
         holes = {}
         if d.seepage == "holes":
-            from ersfd_rig.physics.seepage import hole_coefficients
-
             a_h, b_h, beta = hole_coefficients(d.viscosity, d.ring_thickness, d.radius, d.length, d.hole_count,
                                                d.hole_diameter, d.oil_density, d.discharge_coefficient)
             holes = dict(pressure_scale=3.0 * d.viscosity * d.length ** 2 / (4.0 * math.pi), hole_viscous=a_h,

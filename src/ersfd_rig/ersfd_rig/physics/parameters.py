@@ -11,6 +11,7 @@ stored here: :mod:`ersfd_rig.physics.rotor` and :mod:`ersfd_rig.physics.linear` 
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
@@ -393,8 +394,6 @@ def load_parameters(source: str | Path | Mapping | None = None,
     ``source``: a YAML path, an already parsed mapping, or None for the paper's Table 1 rig.
     ``overrides``: dotted keys (``"damper.clearance"``, ``"probes.0.noise"``) to values.
     """
-    import copy
-
     if source is None:
         data = read_yaml(DEFAULT_CONFIG)
     elif isinstance(source, Mapping):

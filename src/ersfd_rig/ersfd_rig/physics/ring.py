@@ -58,20 +58,9 @@ massless balance.
 
 Boss contacts
 -------------
-Unilateral elastic contacts, radial force ``k_b (e3 - c_in)`` while e3 > c_in (inner bosses on
-the race) and ``k_b (e2 - c_out)`` while e2 > c_out (outer bosses on the housing), k_b the ring's
-bending between bosses. The rows are staggered, so a boss of one row loads the ring midway
-between two bosses of the other row, span ``l = 2 pi R / n_b``; by the symmetry of the periodic
-pattern the ring's slope is zero at those supports, and for l << R (2 pi / n_b = 0.52 rad at
-n_b = 12) the curvature changes the stiffness little, so the span is a straight beam fixed at
-both ends with a central load (Roark's Formulas for Stress and Strain, Young & Budynas, 7th ed.,
-Table 8.1, both ends fixed, concentrated load at midspan: ``y = W l^3 / (192 E I)``)::
-
-    k_b = 192 E I / l^3,    I = L h01^3 / 12
-
-(E ``damper.ring_modulus``, h01 ``damper.ring_thickness``, L ``damper.length``, n_b
-``damper.boss_count``). The film model is axisymmetric, so the row acts as one boss under the
-load.
+Unilateral elastic contacts of the two boss rows, radial force ``k_b (e3 - c_in)`` while
+e3 > c_in and ``k_b (e2 - c_out)`` while e2 > c_out (:mod:`boss_contact`: k_b, the ring's bending
+between bosses).
 
 States (:mod:`ring_states`): SUSPENSION (no row bearing), INNER_BOSSES (e3 > c_in),
 OUTER_BOSSES (e2 > c_out), BOTH_BOSSES (both). ``eps = e / c`` of the journal (its play),
@@ -80,6 +69,7 @@ radial contact force on the journal then (inner bosses plus any ring-surface rub
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from numba import njit
@@ -91,13 +81,6 @@ from ersfd_rig.physics.ring_states import BOTH_BOSSES, contact_state
 from ersfd_rig.physics.seepage import hole_velocity
 
 _SIGN_TRIES = 4
-
-
-def boss_stiffness(radius: float, length: float, thickness: float, modulus: float, bosses: int) -> float:
-    """k_b = 192 E I / l^3 [N/m] with I = L h01^3 / 12 [m^4], l = 2 pi R / n_b [m] (module docstring)."""
-    span = 2.0 * math.pi * radius / bosses
-    inertia = length * thickness ** 3 / 12.0
-    return 192.0 * modulus * inertia / span ** 3
 
 
 @njit(cache=True, error_model="numpy")
@@ -257,17 +240,10 @@ def _with_holes(fp, uix, uiy, uox, uoy, si, so, hi, ho, mxx, mxy, myx, myy, det,
 def ring_films(model):
     """(inner, outer): the dynamic ring's two films as single :class:`oil_film.FilmModel` s of
     their clearances between the bosses (c_in + h00, c_out + h00), for :func:`oil_film.film_force`
-    on circular orbits (the steady state; the boss rows are added there: :func:`boss_force`)."""
-    import dataclasses
-
+    on circular orbits (the steady state; the boss rows are added there:
+    :func:`boss_contact.boss_force`)."""
     single = dict(ring_state="both_bosses", series=False, state=BOTH_BOSSES, boss_stiffness=0.0, boss_height=0.0)
     inner = dataclasses.replace(model, squeezed_clearance=model.inner_clearance + model.boss_height, **single)
     outer = dataclasses.replace(model, squeezed_clearance=model.outer_clearance + model.boss_height, **single)
     return inner, outer
 
-
-def boss_force(e, gap: float, stiffness: float):
-    """Radial force [N] of a boss row at relative eccentricity e [m]: ``k_b (e - gap)`` beyond the gap."""
-    import numpy as np
-
-    return stiffness * np.maximum(np.asarray(e, float) - gap, 0.0)

@@ -38,7 +38,8 @@ import scipy.optimize
 from ersfd_rig.physics import _integrator_kernels as kn
 from ersfd_rig.physics import linear, oil_film
 from ersfd_rig.physics.integrator import rig_vector
-from ersfd_rig.physics.ring import boss_force, ring_films
+from ersfd_rig.physics.boss_contact import boss_force
+from ersfd_rig.physics.ring import ring_films
 from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION
 from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.physics.steady_state.circular_film import film_model
