@@ -15,7 +15,7 @@ from ersfd_rig.commands.run_up import RunUpOptions, execute
 from ersfd_rig.launcher import NodeSet, rig_nodes
 from ersfd_rig.nodes._common import EVENT_QOS, STATE_QOS
 from ersfd_rig.recording import BagReader
-from ersfd_rig.views.report import summary_text
+from ersfd_rig.views.report import run_up_text, summary_text
 from ros_harness import wait_until
 
 W_START, W_END, RATE = 110.0, 136.0, 1.0     # rad/s, rad/s^2 (through w1 = 122.9 rad/s)
@@ -85,6 +85,19 @@ def test_every_fault_is_an_event_in_the_recording_at_its_trigger(run):
     assert "fault at" in text and "blade loss: unbalance 0.001 kg m added at 45 deg" in text
     assert "keyphasor lost for" in text
     assert "probe fault: support3_y stuck" in Path(report.report_path).read_text()
+
+
+def test_run_up_prints_the_faults_the_report_lists(run):
+    """One summary of a run: the run-up's own text (from the fault events it heard live) lists
+    the faults with the times and speeds the report read from the recording."""
+    report, _ = run
+    summary = json.loads((Path(report.report_path).parent / "summary.json").read_text())
+    key = lambda e: (e["t_s"], e["kind"], e["active"])
+    assert sorted(report.summary["faults"], key=key) == sorted(summary["faults"], key=key)
+    assert len(report.summary["faults"]) == len(FAULTS) + 1   # and the keyphasor loss's end
+    lines = lambda text: sorted(l for l in text.splitlines() if l.startswith("fault"))
+    assert lines(run_up_text(report)) == lines(summary_text(summary))
+    assert report.summary["keyphasor_lost_blocks"] == pytest.approx(summary["keyphasor_lost_blocks"], abs=1)
 
 
 def test_keyphasor_loss_pauses_the_curve_and_says_why(run):

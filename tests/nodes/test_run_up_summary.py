@@ -17,7 +17,7 @@ from ersfd_rig.analysis.offline import theory_peaks
 from ersfd_rig.analysis.run_summary import summarize
 from ersfd_rig.analysis.run_up import ChannelCurve, curve_result
 from ersfd_rig.analysis.theory import DIRECTIONS, ChannelTheory, TheoryCurves, theory_curves
-from ersfd_rig.commands.run_up import _differs_from_node, _summary, live_result, run_figures
+from ersfd_rig.analysis.run_up_result import differs_from_node, live_result, result_figures, run_figures
 from ersfd_rig.nodes.analysis import curve_message, theory_message
 from ersfd_rig.physics import load_parameters, steady_state
 
@@ -62,9 +62,9 @@ def test_the_rebuilt_result_is_the_nodes(params, node_result):
     assert live.peaks == node_result.peaks
     np.testing.assert_array_equal(live.speeds, node_result.speeds)
     assert (live.revolutions, live.blocks_received, live.samples_received, live.t_end) == (400, 900, 180_000, 21.0)
-    assert not _differs_from_node(msg, live)
+    assert not differs_from_node(msg, live)
     msg.critical_speeds[0].speed += 1e-6
-    assert _differs_from_node(msg, live)
+    assert differs_from_node(msg, live)
 
 
 def test_run_up_summary_names_the_shared_figures(params, node_result):
@@ -76,7 +76,7 @@ def test_run_up_summary_names_the_shared_figures(params, node_result):
                           tuple(ChannelTheory(n, {"run_up": amp, "run_down": amp},
                                               {"run_up": np.zeros_like(grid), "run_down": np.zeros_like(grid)})
                                 for n in ("damper_x", "damper_y", "disk_x")), ())
-    s = _summary(summarize(live, W1, theory_peaks(theory)), params, theory)
+    s = result_figures(summarize(live, W1, theory_peaks(theory)), params, theory)
 
     damper = next(c for c in s["critical_speeds"] if c["channel"] == "damper_x")
     w_peak = WN / math.sqrt(1.0 - 2.0 * ZETA**2)     # peak of r^2 |H|
@@ -108,7 +108,7 @@ def test_run_up_summary_names_the_shared_figures(params, node_result):
 def test_no_curve_gives_an_empty_summary(params):
     live = live_result(RunUp.Result().curve, {}, params)
     assert [c.name for c in live.channels] == [f"{p.name}_{a}" for p in params.probes for a in "xy"]
-    s = _summary(summarize(live, W1), params, None)
+    s = result_figures(summarize(live, W1), params, None)
     assert s["critical_speeds"] == [] and s["peaks"] == [] and s["theory"] == []
     assert s["blocks"]["blocks_published"] == 0 and s["blocks"]["samples_lost"] == 0
 

@@ -6,7 +6,7 @@ runs the offline analysis of a recording, ``run-up`` rebuilds the live analysis 
 from the curve in its message (:func:`~ersfd_rig.analysis.run_up.curve_result`). The figures therefore come from one
 rule, built once per run; :func:`summary_record` is their one schema (``analyze --json``,
 ``summary.json``, the report and every command's text); ``run-up``'s result.json keeps the field
-names it always had (``commands/run_up.py``).
+names it always had (:mod:`~ersfd_rig.analysis.run_up_result`).
 
 Figures (speeds rad/s unless named rpm, amplitudes m 0-peak unless named pk-pk):
 - Omega_1 = omega / w1: the paper's dimensionless speed, w1 the first forward synchronous
@@ -156,15 +156,17 @@ def summarize(result: RunUpResult, w1: float, theory: Mapping[str, TheoryPeak] |
 def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, parameters_from: str,
                    damper_type: str, theory: dict | None, contacts: dict | None, rrd: str | None = None,
                    live_curve: dict | None = None, faults: list | None = None,
-                   keyphasor_lost_blocks: int = 0, corrupt_chunks: list | None = None) -> dict:
+                   keyphasor_lost_blocks: int = 0, corrupt_chunks: list | None = None,
+                   ramp_direction: str | None = None) -> dict:
     """The run's figures in the one schema that ``analyze --json`` (``summary``), the report
     (``summary.json``, report.md/.html) and every command's text print, for ``s`` and the facts
     of where the run came from: ``source`` (recording path, None: the live analysis node),
     ``theory`` (``TheoryCurves.to_dict()``), ``contacts`` (``ContactSummary.to_dict()``; None: not
     followed), the views' ``rrd`` path, ``live_curve`` (``LiveCheck.to_dict()``), the injected
     ``faults`` (``FaultEventSample.to_dict()`` each) and the ``keyphasor_lost_blocks``, and the
-    recording's ``corrupt_chunks`` (``CorruptChunk.to_dict()`` each: skipped, their messages lost):
-    those keys only in a run that had any (a run without keeps the schema it always had)."""
+    recording's ``corrupt_chunks`` (``CorruptChunk.to_dict()`` each: skipped, their messages lost),
+    and the ``ramp_direction`` (run_up | run_down) of a curve that is not split by direction (the
+    live node's): those keys only in a run that has them, so a run without keeps the schema."""
     criticals = []
     for row in s.critical_speeds:
         c, sep = row.critical, row.critical.separation
@@ -196,6 +198,8 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
     }
     if faults or keyphasor_lost_blocks:
         record.update(faults=list(faults or []), keyphasor_lost_blocks=int(keyphasor_lost_blocks))
+    if ramp_direction is not None:
+        record.update(ramp_direction=ramp_direction)
     if corrupt_chunks:
         record.update(corrupt_chunks=list(corrupt_chunks),
                       messages_lost_in_corrupt_chunks=sum(c["messages_lost"] or 0 for c in corrupt_chunks))

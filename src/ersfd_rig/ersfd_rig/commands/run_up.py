@@ -26,16 +26,19 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
+from ersfd_rig.analysis.run_up_result import (RunUpReport, curve_dict, differs_from_node, pace_record,
+                                             ramp_direction, result_figures, run_figures, run_up_summary_record)
 from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options
 from ersfd_rig.launcher import NodeFailed
+from ersfd_rig.physics.units import RPM_PER_RAD_S
+from ersfd_rig.recording.message_types import PROBE_TYPE
+from ersfd_rig.views.report import run_up_text
 
 DEFAULT_SPAN = (0.5, 1.5)        # x w1: the default run goes through the first critical speed
 DEFAULT_RAMP_RATE = 1.0          # rad/s^2: slow enough for the steady-state peak within ~2 %
 DEFAULT_REAL_TIME_FACTOR = 10.0  # sustained with zero lost blocks on 2 shared cores (bench_nodes.py)
 STARTUP_TIMEOUT = 90.0           # s (wall) for the nodes to come up
-RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 BLOCK_WALL_PERIOD = 0.02         # s: probe blocks span about this wall time (0.02 s blocks up to 1x, 0.4 s at 20x, 1 s from 50x)
-PACE_TOLERANCE = 0.05            # achieved within 5 % of the asked factor: nothing held the run back
 RECORDER_CATCH_UP = 30.0         # s (wall) the recorder may take to write the blocks the final curve used
 
 
@@ -119,175 +122,31 @@ def run(args):
                            start=args.start, end=args.end, rate=args.rate, dwell=args.dwell,
                            real_time_factor=args.real_time_factor, output=args.output,
                            record=not args.no_record, views=not args.no_views, serve=args.serve, port=args.port,
-                           report=not args.no_report, foxglove=args.foxglove, faults=list(args.faults), progress=sys.stderr.isatty() and not args.json)
-    return execute(options)
+                           report=not args.no_report, foxglove=args.foxglove, faults=list(args.faults),
+                           progress=sys.stderr.isatty() and not args.json)
+    return RunUpPrintout(execute(options))
 
 
-# --- the report --------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RunUpPrintout:
+    """What the command prints of a report: :func:`~ersfd_rig.views.report.run_up_text`, or its
+    JSON (the report's ``to_dict``), and its exit code."""
 
-@dataclass
-class RunUpReport:
-    """The outcome of a run-up, as printed and written to result.json."""
-
-    success: bool
-    message: str
-    damper: str
-    w1: float
-    goal: dict
-    critical_speeds: list
-    peaks: list
-    theory: list
-    blocks: dict
-    real_time_factor: float          # achieved over the ramp: simulated s / wall s
-    wall_time: float
-    pace: dict                       # target, achieved, held_back_by, waited_s per required consumer
-    output_dir: str
-    recording_paths: list
-    views_path: str | None
-    report_path: str | None
-    exit_codes: dict
-    failed_node: str | None = None   # the node that died during the run (the result is then partial)
-    curve: dict = field(repr=False, default_factory=dict)
-    summary: dict = field(repr=False, default_factory=dict)   # summary_record: what the text prints
+    report: RunUpReport
 
     @property
     def exit_code(self) -> int:
-        """The command's exit code: 1 when a node died (the partial result is still printed)."""
-        return 0 if self.failed_node is None else 1
+        return self.report.exit_code
 
-    def to_dict(self, with_curve: bool = False) -> dict:
-        out = {k: v for k, v in self.__dict__.items() if k not in ("curve", "summary")}
-        if with_curve:
-            out["curve"] = self.curve
-        return out
+    def to_dict(self) -> dict:
+        return self.report.to_dict()
 
     def format_text(self) -> str:
-        """The run, then its figures as ``analyze`` prints them (one formatter), then the outputs."""
-        from ersfd_rig.views.report import summary_text
-
-        g = self.goal
-        status = f"run-up {'completed' if self.success else 'NOT completed'}"
-        lines = [status if self.message == status else f"{status}: {self.message}",
-                 f"ramp {g['start_speed']:.2f} -> {g['end_speed']:.2f} rad/s at {g['ramp_rate']:g} rad/s^2, "
-                 f"real-time factor {self.real_time_factor:.1f} ({self.wall_time:.1f} s wall)"]
-        p = self.pace
-        target = "max" if not p["target"] else f"<= {p['target']:g}"
-        waits = ", ".join(f"{name} {w:.1f} s" for name, w in p["waited_s"].items()) or "none required"
-        held = f"held back by {p['held_back_by']}" if p["held_back_by"] else "held back by nothing"
-        lines.append(f"pace: real-time factor {target} asked, {p['achieved']:.1f} achieved; {held} "
-                     f"(simulator waited: {waits})")
-        lines.append(summary_text(self.summary))
-        b = self.blocks
-        lines.append(f"samples per channel: published {b['samples_published']}, received {b['samples_received']}, "
-                     f"lost {b['samples_lost']} ({b['blocks_lost']} of {b['blocks_published']} blocks)")
-        r = b.get("recording")
-        if r is not None:
-            lines.append(f"recording: {r['probe_blocks']} probe blocks (sequences {r['first_sequence']}..{r['last_sequence']}), "
-                         f"lost {r['blocks_lost']}" + (f", corrupt chunks {r['corrupt_chunks']}" if r["corrupt_chunks"] else ""))
-        lines.append(f"output: {self.output_dir}" + "".join(f"\nrecording: {p}" for p in self.recording_paths))
-        if self.views_path:
-            lines.append(f"rerun views: {self.views_path}  (open with: rerun {self.views_path})")
-        if self.report_path:
-            lines.append(f"report: {self.report_path}")
-        return "\n".join(lines)
+        return run_up_text(self.report)
 
 
-def live_result(curve, diagnostics: dict, params, min_prominence: float | None = None):
-    """The live analysis node's RunUpResult, rebuilt from its AmplitudeFrequencyCurve message and
-    its last ``/diagnostics`` counts (str values), with ``min_prominence`` the node's (None: default)."""
-    import numpy as np
-
-    from ersfd_rig.analysis.run_summary import margin_range
-    from ersfd_rig.analysis.run_up import ChannelCurve, curve_result
-    from ersfd_rig.analysis.samples import stamp_seconds
-
-    speeds = np.asarray(curve.speeds, dtype=float)
-    channels = [ChannelCurve(c.channel_name, *(np.asarray(v, dtype=float) for v in
-                                               (c.amplitude_1x, c.phase_1x, c.amplitude_2x, c.phase_2x)))
-                for c in curve.channels]
-    if not channels:   # no curve came (the ramp never started): the rig's channels, empty
-        empty = np.zeros(0)
-        channels = [ChannelCurve(name, empty, empty, empty, empty) for name in params.probe_channels()[0]]
-    count = {k: int(diagnostics.get(k, 0)) for k in ("revolutions", "blocks_received", "blocks_lost",
-                                                     "samples_received")}
-    options = {} if min_prominence is None else {"min_prominence": min_prominence}
-    return curve_result(speeds, channels, margin_range(params.operation.speed_range), **count,
-                        t_end=stamp_seconds(curve.header) if speeds.size else None, **options)
-
-
-def node_theory(curve, params):
-    """The analysis node's theory (``analysis.theory.TheoryCurves``) rebuilt from the TheoryCurve
-    messages of its ``curve`` without solving again; None when it sent none (or, with a warning,
-    malformed ones)."""
-    from ersfd_rig.analysis.theory import StationRoots, theory_from_stations
-
-    if not curve.theory:
-        return None
-    try:
-        return theory_from_stations(params, [StationRoots.from_message(t) for t in curve.theory])
-    except ValueError as exc:
-        print(f"ersfd-rig run-up: warning: the analysis node's theory curve is unusable, no theory: {exc}",
-              file=sys.stderr)
-        return None
-
-
-def run_figures(curve, diagnostics: dict, params, w1: float, min_prominence: float | None = None):
-    """(RunUpResult, TheoryCurves or None, RunSummary) of a run: the live analysis node's result
-    (:func:`live_result`) against the node's own theory over the run's speed range
-    (:func:`node_theory`), summarized by :func:`~ersfd_rig.analysis.run_summary.summarize`."""
-    from ersfd_rig.analysis.offline import theory_peaks
-    from ersfd_rig.analysis.run_summary import summarize
-
-    live = live_result(curve, diagnostics, params, min_prominence)
-    theory = node_theory(curve, params)
-    return live, theory, summarize(live, w1, theory_peaks(theory))
-
-
-def _differs_from_node(curve, result) -> bool:
-    """True unless ``result``'s critical speeds are the ones the node put in ``curve``."""
-    node = [(c.channel_name, c.speed) for c in curve.critical_speeds]
-    mine = [(c.channel, c.speed) for c in result.critical_speeds]
-    return len(node) != len(mine) or any(a != b or not math.isclose(x, y, rel_tol=1e-12)
-                                         for (a, x), (b, y) in zip(node, mine))
-
-
-def _summary(s, params, theory) -> dict:
-    """result.json's critical speeds, per-channel peaks, measured vs theory (x probe of each station)
-    and block counts: the figures ``s`` (:class:`~ersfd_rig.analysis.run_summary.RunSummary` of the
-    live result against ``theory``, TheoryCurves or None) named as result.json always named them."""
-    crit = [dict(channel=c.channel, speed=c.speed, speed_rpm=c.speed_rpm, omega_1=row.omega_1,
-                 peak_amplitude=c.peak_amplitude, peak_um_pp=row.peak_pp_um, amplification_factor=c.amplification_factor,
-                 half_power_speeds=[c.n1, c.n2], separation=None if c.separation is None else c.separation.to_dict())
-            for row in s.critical_speeds_of() for c in [row.critical]]
-    peaks = [dict(channel=p.peak.name, peak_amplitude=p.peak.amplitude, peak_um_pp=p.amplitude_pp_um,
-                  speed=p.peak.speed, amplification_factor=p.peak.amplification_factor) for p in s.peaks]
-    by_channel = {p.peak.name: p for p in s.peaks}
-    theory_rows = []
-    for station in (probe.name for probe in params.probes):
-        p = by_channel.get(f"{station}_x")
-        if p is None or p.theory is None or p.amplitude_error_percent is None:
-            continue
-        theory_rows.append(dict(station=station, channel=p.peak.name, method=theory.method,
-                                theory_speed=p.theory.speed, theory_amplitude=p.theory.amplitude,
-                                theory_um_pp=p.theory_pp_um, measured_speed=p.peak.speed,
-                                measured_amplitude=p.peak.amplitude, measured_um_pp=p.amplitude_pp_um,
-                                speed_error_percent=p.speed_error_percent,
-                                amplitude_error_percent=p.amplitude_error_percent))
-    blocks = dict(blocks_published=s.blocks_published, blocks_received=s.blocks_received, blocks_lost=s.blocks_lost,
-                  samples_published=s.samples_received + s.samples_lost, samples_received=s.samples_received,
-                  samples_lost=s.samples_lost)
-    return dict(critical_speeds=crit, peaks=peaks, theory=theory_rows, blocks=blocks)
-
-
-def _curve_dict(curve) -> dict:
-    import numpy as np
-
-    return dict(source=curve.source, speeds=np.asarray(curve.speeds).tolist(),
-                channels=[dict(channel=c.channel_name, amplitude_1x=np.asarray(c.amplitude_1x).tolist(),
-                               phase_1x=np.asarray(c.phase_1x).tolist(), amplitude_2x=np.asarray(c.amplitude_2x).tolist(),
-                               phase_2x=np.asarray(c.phase_2x).tolist()) for c in curve.channels],
-                theory=[dict(station=t.station_name, method=t.method, speeds=np.asarray(t.speeds).tolist(),
-                             amplitudes=np.asarray(t.amplitudes).tolist(), stable=list(t.stable)) for t in curve.theory])
+def _warn(text: str) -> None:
+    print(f"ersfd-rig run-up: warning: {text}", file=sys.stderr)
 
 
 # --- the run -----------------------------------------------------------------------------------
@@ -403,7 +262,8 @@ def _drive(nodes, goal, options: RunUpOptions):
             result = result if failure is None else None
         curve = result.curve if result is not None else client.curve   # a node died: the last curve heard
         diagnostics = dict(client.diagnostics)
-        pace = _pace(options.real_time_factor, achieved, dict(client.simulator_diagnostics))
+        pace = pace_record(options.real_time_factor, achieved, dict(client.simulator_diagnostics))
+        faults = list(client.faults)
     except NodeFailed as exc:   # before the run-up started: nothing to report
         raise CommandError(str(exc)) from None
     except TimeoutError as exc:
@@ -414,7 +274,7 @@ def _drive(nodes, goal, options: RunUpOptions):
                 client.close()
         finally:   # the nodes run in their own sessions: stop them even if closing the client fails
             exit_codes = nodes.stop()
-    return _Run(result, curve, wall, achieved, failure, diagnostics, pace, exit_codes, taken)
+    return _Run(result, curve, wall, achieved, failure, diagnostics, pace, exit_codes, taken, faults)
 
 
 def _wait_for_recorder(client, nodes) -> tuple[NodeFailed | None, int]:
@@ -438,9 +298,9 @@ def _wait_for_recorder(client, nodes) -> tuple[NodeFailed | None, int]:
 class _Run:
     """What driving the node set gave: the RunUp.Result (None if a node died), the curve to report,
     the ramp's wall s, the achieved factor, the NodeFailed (or None), the analysis node's last
-    diagnostics, the pace, the nodes' exit codes and, for a complete recorded run, the probe blocks
+    diagnostics, the pace, the nodes' exit codes, for a complete recorded run the probe blocks
     the analysis node had taken when the goal ended (the next sequence; 0 otherwise: a recording
-    cut by a node's death ends where it does)."""
+    cut by a node's death ends where it does), and the injected faults' events."""
 
     result: object
     curve: object
@@ -451,14 +311,13 @@ class _Run:
     pace: dict
     exit_codes: dict
     analysis_taken: int = 0
+    faults: list = field(default_factory=list)   # FaultEventSample the simulator announced, in order
 
 
 def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: Path,
             views_path: Path | None) -> RunUpReport:
     """The run's figures from the node's final curve and its theory (also for the report written
     from the recording) as a RunUpReport; after a node died, from the last curve heard."""
-    from ersfd_rig.analysis.run_summary import summary_record
-
     if run.failure is not None:
         recordings = _partial_recordings(run_dir / "recording") if options.record else []
         success = False
@@ -467,17 +326,17 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
         recordings = list(run.result.recording_paths)
         success, message = run.result.success, run.result.message
     min_prominence = options.node_parameters.get("analysis", {}).get("min_prominence")
-    live, theory, figures = run_figures(run.curve, run.diagnostics, params, w1, min_prominence)
-    if _differs_from_node(run.curve, live):
-        print("ersfd-rig run-up: warning: the critical speeds recomputed from the node's curve differ from "
-              "the node's own; the summary uses the recomputed ones", file=sys.stderr)
+    live, theory, figures = run_figures(run.curve, run.diagnostics, params, w1, min_prominence, warn=_warn)
+    if differs_from_node(run.curve, live):
+        _warn("the critical speeds recomputed from the node's curve differ from the node's own; the summary "
+              "uses the recomputed ones")
     report_dir = None
     if options.report and recordings:
         report_dir = _write_report(recordings[0], run_dir / "report", theory, options.progress)
-    record = summary_record(figures, source=None, complete_file=True, parameters_from="command line",
-                            damper_type=params.damper.type, theory=None if theory is None else theory.to_dict(),
-                            contacts=None)
-    summary = _summary(figures, params, theory)
+    record = run_up_summary_record(figures, params, theory, run.faults,
+                                   int(run.diagnostics.get("blocks_paused", 0)),
+                                   ramp_direction(goal.start_speed, goal.end_speed))
+    summary = result_figures(figures, params, theory)
     if recordings:
         summary["blocks"]["recording"] = recorded_blocks(recordings[0], run.analysis_taken)
     return RunUpReport(success=success, message=message, damper=params.damper.type, w1=w1,
@@ -489,7 +348,7 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
                        failed_node=None if run.failure is None else run.failure.node,
                        views_path=str(views_path) if views_path and views_path.exists() else None,
                        report_path=str(report_dir / "report.md") if report_dir else None,
-                       curve=_curve_dict(run.curve), summary=record, **summary)
+                       curve=curve_dict(run.curve), summary=record, **summary)
 
 
 def _write_report(recording: str, out: Path, theory, progress: bool) -> Path | None:
@@ -560,16 +419,6 @@ def _partial_recordings(bag_dir: Path) -> list[str]:
     return out
 
 
-def _pace(target: float, achieved: float, simulator: dict) -> dict:
-    """What the run asked and got, and whom the simulator waited for (its /diagnostics status)."""
-    waited = {key.split(".", 1)[1]: float(value) for key, value in simulator.items() if key.startswith("waited_s.")}
-    if target > 0 and achieved >= (1.0 - PACE_TOLERANCE) * target:
-        held = ""                               # the asked factor was the limit
-    else:
-        held = simulator.get("held_back_by", "") or "simulator"   # no consumer waited for: its own CPU
-    return dict(target=float(target), achieved=float(achieved), held_back_by=held, waited_s=waited)
-
-
 def recorded_blocks(recording: str, used: int = 0) -> dict:
     """Probe blocks in the recording: count, first and last sequence, lost, corrupt chunks. Lost:
     the gaps, and at the end the blocks before sequence ``used`` (those the analysis node had
@@ -578,7 +427,7 @@ def recorded_blocks(recording: str, used: int = 0) -> dict:
     from ersfd_rig.recording import BagReader
 
     reader = BagReader(recording)
-    topics = [t.name for t in reader.topics.values() if t.type == "ersfd_msgs/msg/ProbeBlock"]
+    topics = [t.name for t in reader.topics.values() if t.type == PROBE_TYPE]
     sequences = sorted(probe_sequence(m.data) for m in reader.messages(topics))
     gaps = sum(b - a - 1 for a, b in zip(sequences, sequences[1:]) if b > a + 1)
     missing_at_end = max(0, used - (sequences[-1] + 1 if sequences else 0))

@@ -1,8 +1,9 @@
 """A client of a running rig, in the manner of nav2_simple_commander's BasicNavigator.
 
 :class:`RunUpClient` is a small rclpy node of its own (own context, spun in a thread) that
-follows ``rig_state``, the latched ``amplitude_frequency_curve`` and the analysis node's
-``/diagnostics``, and sends ``RunUp`` goals to the ramp controller's ``run_up`` action. From a
+follows ``rig_state``, the latched ``amplitude_frequency_curve``, the analysis node's
+``/diagnostics`` and the injected faults (``fault_events``, kept in ``faults``), and sends
+``RunUp`` goals to the ramp controller's ``run_up`` action. From a
 user's script, with the rig running (``ros2 launch ersfd_rig rig.launch.py`` or
 :class:`~ersfd_rig.launcher.NodeSet`) on the same ROS_DOMAIN_ID::
 
@@ -34,8 +35,9 @@ from rcl_interfaces.msg import Log
 from rclpy.executors import SingleThreadedExecutor
 
 from ersfd_msgs.action import RunUp
-from ersfd_msgs.msg import AmplitudeFrequencyCurve, ConsumerProgress, RigState
-from ersfd_rig.nodes._common import LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
+from ersfd_msgs.msg import AmplitudeFrequencyCurve, ConsumerProgress, FaultEvent, RigState
+from ersfd_rig.analysis.samples import FaultEventSample
+from ersfd_rig.nodes._common import EVENT_QOS, LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
 from ersfd_rig.nodes.action_client import ThreadSafeActionClient
 
 SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn
@@ -64,6 +66,8 @@ class RunUpClient:
         self.consumers: dict[str, int] = {}      # probe_progress: consumer -> next_sequence (blocks before it taken)
         self.node.create_subscription(ConsumerProgress, "probe_progress", self._on_progress,
                                       PROGRESS_SUBSCRIPTION_QOS)
+        self.faults: list[FaultEventSample] = []   # fault_events the simulator announced, in arrival order
+        self.node.create_subscription(FaultEvent, "fault_events", self._on_fault, EVENT_QOS)
         self.rejection: str | None = None        # why the ramp controller rejected the last goal (its /rosout)
         self.node.create_subscription(Log, "/rosout", self._on_log, STATE_QOS)
         self._goal_handle = None
@@ -207,6 +211,9 @@ class RunUpClient:
                 self.diagnostics = {kv.key: kv.value for kv in status.values}
             elif status.name == "simulator":
                 self.simulator_diagnostics = {kv.key: kv.value for kv in status.values}
+
+    def _on_fault(self, msg: FaultEvent) -> None:
+        self.faults.append(FaultEventSample.from_message(msg))
 
     def _on_log(self, msg: Log) -> None:
         if msg.name.endswith("ramp_controller") and REJECTED in msg.msg:

@@ -3,7 +3,8 @@
 Every number printed here comes from the summary dict
 (:func:`~ersfd_rig.analysis.run_summary.summary_record`) that ``ersfd-rig analyze --json`` prints
 under ``summary``, so the report and the JSON agree by construction; ``summary_text`` is the one
-text formatter of ``analyze``, ``report`` and ``run-up``. Units: speeds rpm, rad/s
+text formatter of ``analyze``, ``report`` and ``run-up`` (``run_up_text`` wraps it with the run's
+goal, pace and outputs). Units: speeds rpm, rad/s
 and Omega_1 = w / w1 (the paper's speed ratio); amplitudes um peak-to-peak; margins percent.
 """
 from __future__ import annotations
@@ -57,7 +58,7 @@ def _facts(summary: dict) -> list[str]:
         f"damper: {summary['damper_type']}; rig parameters from the {summary['parameters_from']}",
         f"w1 = {summary['w1_rad_s']:.2f} rad/s = {summary['w1_rpm']:.0f} rpm (first forward critical, no film)",
         "measured speeds: " + ("none" if span is None else f"{span[0]:.1f} .. {span[1]:.1f} rad/s")
-        + f"; directions: {', '.join(summary['directions']) or 'none'}",
+        + f"; directions: {_directions(summary)}",
         "operating range: " + ("not set" if op is None else f"{op[0]:.1f} .. {op[1]:.1f} rad/s"),
         f"revolutions analysed: {summary['revolutions']}; blocks {summary['blocks_received']}, lost {summary['blocks_lost']}",
     ]
@@ -80,6 +81,16 @@ def _facts(summary: dict) -> list[str]:
     return lines
 
 
+def _directions(summary: dict) -> str:
+    """The ramp directions with a curve of their own, or what the one curve is."""
+    if summary["directions"]:
+        return ", ".join(summary["directions"])
+    ramp = summary.get("ramp_direction")
+    if ramp is not None:
+        return f"one ({ramp}), the whole run's curve"
+    return "none with a curve of its own"
+
+
 def _text_table(header: list[str], rows: list[list[str]]) -> list[str]:
     widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
     fmt = "  ".join(f"{{:>{w}}}" for w in widths)
@@ -96,6 +107,38 @@ def summary_text(summary: dict) -> str:
     if summary.get("rrd"):
         lines += ["", f"rerun recording: {summary['rrd']}"]
     return "\n".join(lines)
+
+
+def run_up_text(report) -> str:
+    """The terminal text of ``ersfd-rig run-up``: the run (goal, pace), then its figures as
+    ``analyze`` prints them (:func:`summary_text` of ``report.summary``), then the block counts and
+    the outputs. ``report``: an :class:`~ersfd_rig.analysis.run_up_result.RunUpReport`."""
+    g = report.goal
+    status = f"run-up {'completed' if report.success else 'NOT completed'}"
+    lines = [status if report.message == status else f"{status}: {report.message}",
+             f"ramp {g['start_speed']:.2f} -> {g['end_speed']:.2f} rad/s at {g['ramp_rate']:g} rad/s^2, "
+             f"real-time factor {report.real_time_factor:.1f} ({report.wall_time:.1f} s wall)",
+             _pace_line(report.pace), summary_text(report.summary)]
+    b = report.blocks
+    lines.append(f"samples per channel: published {b['samples_published']}, received {b['samples_received']}, "
+                 f"lost {b['samples_lost']} ({b['blocks_lost']} of {b['blocks_published']} blocks)")
+    r = b.get("recording")
+    if r is not None:
+        lines.append(f"recording: {r['probe_blocks']} probe blocks (sequences {r['first_sequence']}..{r['last_sequence']}), "
+                     f"lost {r['blocks_lost']}" + (f", corrupt chunks {r['corrupt_chunks']}" if r["corrupt_chunks"] else ""))
+    lines.append(f"output: {report.output_dir}" + "".join(f"\nrecording: {p}" for p in report.recording_paths))
+    if report.views_path:
+        lines.append(f"rerun views: {report.views_path}  (open with: rerun {report.views_path})")
+    if report.report_path:
+        lines.append(f"report: {report.report_path}")
+    return "\n".join(lines)
+
+
+def _pace_line(p: dict) -> str:
+    target = "max" if not p["target"] else f"<= {p['target']:g}"
+    waits = ", ".join(f"{name} {w:.1f} s" for name, w in p["waited_s"].items()) or "none required"
+    held = f"held back by {p['held_back_by']}" if p["held_back_by"] else "held back by nothing"
+    return f"pace: real-time factor {target} asked, {p['achieved']:.1f} achieved; {held} (simulator waited: {waits})"
 
 
 def _md_table(header: list[str], rows: list[list[str]]) -> list[str]:
