@@ -37,10 +37,7 @@ from collections import deque
 from datetime import datetime, timezone
 from functools import partial
 
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 
 from ersfd_rig.pacing.back_pressure import probe_sequence
 from ersfd_rig.recording.definitions import DefinitionSource
@@ -51,10 +48,9 @@ from ersfd_rig.recording.qos import subscription_profile
 from ersfd_rig.recording.queued_writer import QueuedBagWriter
 from ersfd_rig.recording.writer import DEFAULT_CHUNK_INTERVAL, DEFAULT_CHUNK_SIZE, BagWriter
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
-from ersfd_rig.ros.node_process import freeze_startup_objects, start_node_process
+from ersfd_rig.ros.node_process import run
 from ersfd_rig.ros.progress_reporter import ProgressReporter
 from ersfd_rig.ros.recorded_qos import from_rclpy, to_rclpy
-from ersfd_rig.ros.shutdown import ShutdownSignals
 
 SHUTDOWN_QUIET = 0.3
 """s (wall): at shutdown, stop taking messages once none arrived for this long."""
@@ -212,26 +208,7 @@ def main(args=None) -> int:
     context stays up while :meth:`Recorder.drain` takes the messages DDS has received but the
     recorder not yet taken, which a context shut down at once would lose.
     """
-    signals = ShutdownSignals()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    start_node_process()
-    recorder = None
-    executor = SingleThreadedExecutor()
-    try:
-        recorder = Recorder()
-        signals.attach(recorder)
-        executor.add_node(recorder)
-        freeze_startup_objects()
-        signals.spin(executor)
-        recorder.drain(executor)
-    finally:
-        if recorder is not None:
-            recorder.close()
-        executor.shutdown()
-        if recorder is not None:
-            recorder.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(Recorder, args, after_spin=lambda recorder, executor: recorder.drain(executor))
 
 
 if __name__ == "__main__":

@@ -36,13 +36,14 @@ def start_node_process() -> None:
     die_with_parent()
 
 
-def run(node_factory, args=None, executor_factory=None) -> int:
+def run(node_factory, args=None, executor_factory=None, after_spin=None) -> int:
     """Create the node, spin it until SIGINT/SIGTERM (:class:`ShutdownSignals`), then shut down
     quietly (exit code 0).
 
     ``node_factory()`` builds the node after rclpy.init; a configuration error (ValueError) is
-    printed as one line and gives exit code 2. The node's ``close()`` (if any) runs before the
-    node is destroyed.
+    printed as one line and gives exit code 2. ``after_spin(node, executor)``, if given, runs
+    once the spin has ended, with the context still up (the recorder takes the messages the
+    middleware still holds). The node's ``close()`` (if any) runs before the node is destroyed.
     """
     signals = ShutdownSignals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -56,6 +57,8 @@ def run(node_factory, args=None, executor_factory=None) -> int:
         executor.add_node(node)
         freeze_startup_objects()
         signals.spin(executor)
+        if after_spin is not None:
+            after_spin(node, executor)
     except ValueError as exc:
         print(f"{getattr(node_factory, '__name__', 'node')}: error: {exc}", file=sys.stderr)
         code = 2
