@@ -110,7 +110,7 @@ def bench_batch(n: int) -> None:
     base = load_parameters()
     w1 = linear.first_critical_speed(RotorModel.from_parameters(base))
     deltas = np.resize(np.arange(2.0e-3, 5.01e-3, 0.5e-3), n)
-    alpha = variant.DEFAULT_RAMP_RATE * w1 * w1
+    alpha = variant.DEFAULT_RAMP_RATE_PER_W1_SQ * w1 * w1
     items = [(i, base.replace(**{"unbalance.delta": float(d)}), 0.8 * w1, 1.2 * w1, alpha, w1)
              for i, d in enumerate(deltas)]
     variant.run_ups(items[:2])   # compile / load the kernels

@@ -24,7 +24,7 @@ def _ramp(overrides, index):
     params = load_parameters().replace(**overrides)
     w1 = linear.first_critical_speed(RotorModel.from_parameters(params))
     # fig. 5c's half range (24.6 s of ramp at Table 1) keeps the reference cheap; the peak is inside it
-    return (index, params, 0.9 * w1, 1.1 * w1, variant.DEFAULT_RAMP_RATE * w1 * w1, w1)
+    return (index, params, 0.9 * w1, 1.1 * w1, variant.DEFAULT_RAMP_RATE_PER_W1_SQ * w1 * w1, w1)
 
 
 def _peaks(items, **numerics):

@@ -17,7 +17,7 @@ from ersfd_rig.analysis.offline import theory_peaks
 from ersfd_rig.analysis.run_summary import summarize
 from ersfd_rig.analysis.run_up import ChannelCurve, curve_result
 from ersfd_rig.analysis.theory import DIRECTIONS, ChannelTheory, TheoryCurves, theory_curves
-from ersfd_rig.analysis.run_up_result import differs_from_node, live_result, result_figures, run_figures
+from ersfd_rig.analysis.run_up_result import differs_from_node, live_result, result_json_fields, live_summary
 from ersfd_rig.nodes.analysis import curve_message, theory_message
 from ersfd_rig.physics import load_parameters, steady_state
 
@@ -76,7 +76,7 @@ def test_run_up_summary_names_the_shared_figures(params, node_result):
                           tuple(ChannelTheory(n, {"run_up": amp, "run_down": amp},
                                               {"run_up": np.zeros_like(grid), "run_down": np.zeros_like(grid)})
                                 for n in ("damper_x", "damper_y", "disk_x")), ())
-    s = result_figures(summarize(live, W1, theory_peaks(theory)), params, theory)
+    s = result_json_fields(summarize(live, W1, theory_peaks(theory)), params, theory)
 
     damper = next(c for c in s["critical_speeds"] if c["channel"] == "damper_x")
     w_peak = WN / math.sqrt(1.0 - 2.0 * ZETA**2)     # peak of r^2 |H|
@@ -108,7 +108,7 @@ def test_run_up_summary_names_the_shared_figures(params, node_result):
 def test_no_curve_gives_an_empty_summary(params):
     live = live_result(RunUp.Result().curve, {}, params)
     assert [c.name for c in live.channels] == [f"{p.name}_{a}" for p in params.probes for a in "xy"]
-    s = result_figures(summarize(live, W1), params, None)
+    s = result_json_fields(summarize(live, W1), params, None)
     assert s["critical_speeds"] == [] and s["peaks"] == [] and s["theory"] == []
     assert s["blocks"]["blocks_published"] == 0 and s["blocks"]["samples_lost"] == 0
 
@@ -124,7 +124,7 @@ def jump_rig_theory():
 
 
 def test_the_run_up_takes_the_nodes_theory_and_solves_none(jump_rig_theory, node_result, monkeypatch):
-    """The figures path of ``run-up`` (:func:`run_figures`) gets its theory from the node's
+    """The figures path of ``run-up`` (:func:`live_summary`) gets its theory from the node's
     TheoryCurve messages (through CDR, as the command receives them): no harmonic-balance solve
     in the command, and the per-channel tracked branches, jumps and peaks those of the node's solve."""
     params, solved = jump_rig_theory
@@ -138,7 +138,7 @@ def test_the_run_up_takes_the_nodes_theory_and_solves_none(jump_rig_theory, node
 
     for name in ("harmonic_balance", "harmonic_balance_curve", "ring_harmonic_balance", "single_mode_curve"):
         monkeypatch.setattr(steady_state, name, counted)
-    live, theory, figures = run_figures(msg, DIAGNOSTICS, params, W1)
+    live, theory, figures = live_summary(msg, DIAGNOSTICS, params, W1)
     assert solves == []
 
     np.testing.assert_array_equal(theory.speeds, solved.speeds)
@@ -162,5 +162,5 @@ def test_the_run_up_takes_the_nodes_theory_and_solves_none(jump_rig_theory, node
 
 
 def test_a_curve_without_theory_gives_no_comparison(params, node_result):
-    live, theory, figures = run_figures(curve_message(node_result, []), DIAGNOSTICS, params, W1)
+    live, theory, figures = live_summary(curve_message(node_result, []), DIAGNOSTICS, params, W1)
     assert theory is None and all(p.theory is None for p in figures.peaks) and len(live.peaks) == 6

@@ -14,8 +14,8 @@ def rotor():
     return RotorModel.from_parameters(load_parameters())
 
 
-def test_linear_figures_equal_model_md(rotor):
-    f = linear.linear_figures(rotor)
+def test_linear_summary_equals_model_md(rotor):
+    f = linear.linear_summary(rotor)
     assert f.omega_0 == pytest.approx(124.708, abs=5e-4)
     assert f.rest_frequencies == pytest.approx((122.827, 802.59), abs=5e-3)
     assert f.w1 == pytest.approx(122.914, abs=5e-4)

@@ -19,7 +19,8 @@ import math
 import numpy as np
 from numba import njit
 
-TWO_PI = 2.0 * np.pi
+from ersfd_rig.physics.units import TWO_PI
+
 INV_PI = 1.0 / (np.pi + 0.0 * (0.0 / np.pi))   # numpy's scale factor for a complex division by pi + 0i
 
 

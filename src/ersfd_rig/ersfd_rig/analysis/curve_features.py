@@ -28,11 +28,12 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.signal import find_peaks, savgol_filter
 
+from ersfd_rig.physics.units import RAD_S_PER_RPM
+
 from ._validate import finite_array, positive
 
 HALF_POWER_RATIO = 1.0 / np.sqrt(2.0)  # API 684's "0.707 of the peak"
 AF_MARGIN_THRESHOLD = 2.5  # below this AF, API 684 requires no separation margin
-RAD_S_PER_RPM = 2.0 * np.pi / 60.0
 
 
 def rpm_to_rad_s(rpm):

@@ -27,7 +27,7 @@ import numpy as np
 
 from .vibration_zones import Severity, ZoneLimits, classify
 
-DEFAULT_WINDOW = 0.1   # s of signal over which the overall pk-pk is taken
+DEFAULT_LEVEL_WINDOW = 0.1   # s of signal over which the overall pk-pk is taken
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ class ChannelStatus:
 class ProbeMonitor:
     """Follows the probe channels block by block; :meth:`status` judges them."""
 
-    def __init__(self, channel_names: Sequence[str], limits: ZoneLimits, window: float = DEFAULT_WINDOW,
+    def __init__(self, channel_names: Sequence[str], limits: ZoneLimits, window: float = DEFAULT_LEVEL_WINDOW,
                  gap_voltages=None, sensitivities=None, ok_band: tuple[float, float] | None = None):
         """``gap_voltages`` [V], ``sensitivities`` [V/m] per channel and the OK band (lo, hi) [V]
         of the probe output enable the out-of-range check."""

@@ -26,12 +26,15 @@ from typing import Mapping
 
 import numpy as np
 
+from ersfd_rig.physics.units import UM_PER_M
+
 from ._validate import positive
 from .curve_features import CriticalSpeed, rad_s_to_rpm
 from .run_up import ChannelPeak, RunUpResult
 
-PP_UM_PER_M = 2e6    # um pk-pk per m 0-peak
-BOTH = "both"        # direction of the whole curve (the analysis node's), as opposed to "run_up"/"run_down"
+PP_UM_PER_M = 2.0 * UM_PER_M   # um pk-pk per m 0-peak
+DIRECTIONS = ("run_up", "run_down")   # the ramp directions: speed rising, speed falling
+BOTH = "both"        # direction of the whole curve (the analysis node's), as opposed to DIRECTIONS
 
 
 def margin_range(speed_range) -> tuple[float, float] | None:
@@ -55,7 +58,7 @@ class TheoryPeak:
 
 
 @dataclass(frozen=True)
-class CriticalFigures:
+class CriticalSummary:
     """One critical speed of the curve of ``direction`` (``BOTH``, ``"run_up"`` or ``"run_down"``)."""
 
     direction: str
@@ -65,7 +68,7 @@ class CriticalFigures:
 
 
 @dataclass(frozen=True)
-class PeakFigures:
+class PeakSummary:
     """The largest 1X response of one channel, measured and (if known) in theory."""
 
     peak: ChannelPeak
@@ -88,14 +91,14 @@ class RunSummary:
     operating_range: tuple[float, float] | None  # rad/s, of the separation margins
     speed_range: tuple[float, float] | None     # rad/s, lowest and highest measured curve point
     directions: tuple[str, ...]                 # ramp directions with a curve of their own, sorted
-    critical_speeds: tuple[CriticalFigures, ...]  # the whole curve's (BOTH) first, then each direction's
-    peaks: tuple[PeakFigures, ...]              # one per channel, in the result's order
+    critical_speeds: tuple[CriticalSummary, ...]  # the whole curve's (BOTH) first, then each direction's
+    peaks: tuple[PeakSummary, ...]              # one per channel, in the result's order
     revolutions: int
     blocks_received: int
     blocks_lost: int
     samples_received: int                       # per channel
 
-    def critical_speeds_of(self, direction: str = BOTH) -> tuple[CriticalFigures, ...]:
+    def critical_speeds_of(self, direction: str = BOTH) -> tuple[CriticalSummary, ...]:
         return tuple(c for c in self.critical_speeds if c.direction == direction)
 
     @property
@@ -112,13 +115,13 @@ class RunSummary:
         return self.blocks_lost * self.samples_per_block
 
 
-def _critical(direction: str, c: CriticalSpeed, w1: float) -> CriticalFigures:
-    return CriticalFigures(direction=direction, critical=c, omega_1=c.speed / w1,
+def _critical(direction: str, c: CriticalSpeed, w1: float) -> CriticalSummary:
+    return CriticalSummary(direction=direction, critical=c, omega_1=c.speed / w1,
                            peak_pp_um=PP_UM_PER_M * c.peak_amplitude)
 
 
-def _peak(p: ChannelPeak, theory: TheoryPeak | None, w1: float) -> PeakFigures:
-    return PeakFigures(
+def _peak(p: ChannelPeak, theory: TheoryPeak | None, w1: float) -> PeakSummary:
+    return PeakSummary(
         peak=p, speed_rpm=float(rad_s_to_rpm(p.speed)), omega_1=p.speed / w1,
         amplitude_pp_um=PP_UM_PER_M * p.amplitude, theory=theory,
         theory_omega_1=None if theory is None else theory.speed / w1,

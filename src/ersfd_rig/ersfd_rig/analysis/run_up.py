@@ -32,6 +32,8 @@ from typing import Sequence
 
 import numpy as np
 
+from ersfd_rig.physics.units import TWO_PI
+
 from ._validate import finite_array, positive
 from .curve_features import BodeCurve, CriticalSpeed, find_critical_speeds
 from .order_tracking import OrderTracker
@@ -39,7 +41,6 @@ from .order_tracking import OrderTracker
 ORDERS = (1, 2)
 DEFAULT_SPEED_RESOLUTION = 0.1  # rad/s, grid cell of the accumulated curve
 DEFAULT_MIN_PROMINENCE = 0.1    # critical-speed peak prominence, fraction of the largest amplitude
-TWO_PI = 2.0 * np.pi
 
 
 def _lag_rad(vectors: np.ndarray) -> np.ndarray:

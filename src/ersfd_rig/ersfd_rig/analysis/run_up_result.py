@@ -2,7 +2,7 @@
 
 The live analysis node sends its final curve (an AmplitudeFrequencyCurve message, with the
 harmonic-balance theory it solved over the goal's speed range as TheoryCurve messages) and its
-block counts on ``/diagnostics``. :func:`run_figures` rebuilds the node's
+block counts on ``/diagnostics``. :func:`live_summary` rebuilds the node's
 :class:`~ersfd_rig.analysis.run_up.RunUpResult` from them (:func:`live_result`) and its theory
 without solving again (:func:`node_theory`), and summarizes both by
 :func:`~ersfd_rig.analysis.run_summary.summarize`: the same rule ``ersfd-rig analyze`` applies to
@@ -10,7 +10,7 @@ a recording. :func:`run_up_summary_record` is that summary in the one schema eve
 prints, with the run's injected faults (as ``analyze`` lists them from a recording).
 
 :class:`RunUpReport` is the schema of ``result.json`` and of ``run-up --json``: its field names
-(:func:`result_figures`' critical speeds, peaks, theory rows and block counts; the goal, the pace,
+(:func:`result_json_fields`' critical speeds, peaks, theory rows and block counts; the goal, the pace,
 the outputs) are a contract with the scripts that read them.
 
 The message arguments are duck-typed (``curve.speeds``, ``curve.channels[i].amplitude_1x``, ...),
@@ -63,7 +63,7 @@ def node_theory(curve, params, warn: Callable[[str], None] | None = None) -> The
         return None
 
 
-def run_figures(curve, diagnostics: dict, params, w1: float, min_prominence: float | None = None,
+def live_summary(curve, diagnostics: dict, params, w1: float, min_prominence: float | None = None,
                 warn: Callable[[str], None] | None = None) -> tuple[RunUpResult, TheoryCurves | None, RunSummary]:
     """(RunUpResult, TheoryCurves or None, RunSummary) of a run: the live analysis node's result
     (:func:`live_result`) against the node's own theory over the run's speed range
@@ -87,20 +87,20 @@ def ramp_direction(start_speed: float, end_speed: float) -> str:
     return "run_down" if end_speed < start_speed else "run_up"
 
 
-def run_up_summary_record(figures: RunSummary, params, theory: TheoryCurves | None,
+def run_up_summary_record(summary: RunSummary, params, theory: TheoryCurves | None,
                           faults: Sequence[FaultEventSample] = (), keyphasor_lost_blocks: int = 0,
                           direction: str | None = None) -> dict:
     """The run's :func:`~ersfd_rig.analysis.run_summary.summary_record` (what ``analyze`` and the
     report print): the live node's curve, the rig from the command line, the injected ``faults``
     as the simulator announced them (times s, speeds rad/s), the probe blocks the keyphasor loss
     paused and the ramp's ``direction`` (the node's curve is not split by direction)."""
-    return summary_record(figures, source=None, complete_file=True, parameters_from="command line",
+    return summary_record(summary, source=None, complete_file=True, parameters_from="command line",
                           damper_type=params.damper.type, theory=None if theory is None else theory.to_dict(),
                           contacts=None, faults=[f.to_dict() for f in faults],
                           keyphasor_lost_blocks=keyphasor_lost_blocks, ramp_direction=direction)
 
 
-def result_figures(s: RunSummary, params, theory: TheoryCurves | None) -> dict:
+def result_json_fields(s: RunSummary, params, theory: TheoryCurves | None) -> dict:
     """result.json's critical speeds, per-channel peaks, measured vs theory (x probe of each station)
     and block counts: the figures ``s`` (the live result against ``theory``) under result.json's names."""
     crit = [dict(channel=c.channel, speed=c.speed, speed_rpm=c.speed_rpm, omega_1=row.omega_1,

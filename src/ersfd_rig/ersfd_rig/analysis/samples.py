@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ersfd_rig.physics.ring_states import CONTACT_STATE_LABELS, contact_state_label  # noqa: F401 (views use them)
+# BearingForces contact_state codes (ersfd_msgs/msg/BearingForces.msg) are the ring-state table's;
+# its labels are re-exported for the views, which import no physics
+from ersfd_rig.physics.ring_states import CONTACT_STATE_LABELS, contact_state_label  # noqa: F401
 
-# BearingForces contact_state codes (ersfd_msgs/msg/BearingForces.msg): the ring-state table's labels
-CONTACT_STATE_NAMES = CONTACT_STATE_LABELS
 # SpeedSetpoint phase codes (ersfd_msgs/msg/SpeedSetpoint.msg; tests/views check they agree)
 SETPOINT_PHASES = ("hold", "spin_up", "ramp", "dwell")
 PHASE_SPIN_UP = 1

@@ -47,15 +47,15 @@ import numpy as np
 
 from ersfd_rig.analysis.orbit import probes_to_machine_xy
 from ersfd_rig.analysis.order_tracking import track_orders
+from ersfd_rig.analysis.run_summary import DIRECTIONS
 from ersfd_rig.analysis.run_up import DEFAULT_SPEED_RESOLUTION, RunUpResult
 from ersfd_rig.analysis.spectrum import full_spectrum
+from ersfd_rig.physics.units import TWO_PI
 
 from .buffers import RecentSamples, Segmenter
-from .samples import CONTACT_STATE_NAMES, ForceSample, ProbeBlockData, ProbePair, SetpointSample
+from .samples import CONTACT_STATE_LABELS, ForceSample, ProbeBlockData, ProbePair, SetpointSample
 from .shared_analyzers import FollowingAnalyzer, LeadAnalyzer
 
-DIRECTIONS = ("run_up", "run_down")
-TWO_PI = 2.0 * np.pi
 DEFAULT_ORBIT_STEP = 10.0          # rad/s between orbit snapshots (about 95 rpm)
 DEFAULT_CASCADE_SECONDS = 0.5      # s of samples per cascade spectrum (rounded to a power of 2)
 DEFAULT_CASCADE_SPEED_STEP = 2.0   # rad/s between kept cascade spectra
@@ -355,7 +355,7 @@ class RunUpSession:
             last_count, last_rub = max(last_count, f.contact_event_count), f.rub
         states = np.array([f.contact_state for f in forces], dtype=int)
         fractions = {name: float(np.mean(states == code)) if states.size else 0.0
-                     for code, name in enumerate(CONTACT_STATE_NAMES)}
+                     for code, name in enumerate(CONTACT_STATE_LABELS)}
         return ContactSummary(
             samples=len(forces), events=max(events, last_count), rub_samples=sum(f.rub for f in forces),
             first_event_time=first,

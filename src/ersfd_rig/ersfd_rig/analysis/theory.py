@@ -28,13 +28,12 @@ from typing import Sequence
 
 import numpy as np
 
-from ersfd_rig.analysis.run_summary import TheoryPeak
+from ersfd_rig.analysis.run_summary import DIRECTIONS, TheoryPeak
 from ersfd_rig.analysis.run_up import channel_peak
 from ersfd_rig.physics import linear, steady_state
 from ersfd_rig.physics.rotor import RotorModel
+from ersfd_rig.physics.units import TWO_PI
 
-DIRECTIONS = ("run_up", "run_down")
-TWO_PI = 2.0 * np.pi
 
 
 @dataclass(frozen=True)

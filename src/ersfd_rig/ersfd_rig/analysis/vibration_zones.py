@@ -28,7 +28,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+from ersfd_rig.physics.units import RPM_PER_RAD_S
+
 ZONES = ("A", "B", "C", "D")
 
 OK, WARN, ERROR = 0, 1, 2

@@ -21,13 +21,12 @@ from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
 from ersfd_rig.nodes._common import finite, time_msg
+from ersfd_rig.physics.ring_states import CONTACT_STATES  # noqa: F401 (BearingForces contact_state names by code)
 
 HARDWARE_ID = "ersfd_rig"
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 ORDER_FIELDS = ("amplitude_1x_um_pp", "phase_1x_deg", "amplitude_2x_um_pp", "phase_2x_deg")
 """Per channel, in this order, the entries of an ``order_tracking`` JointState; then ``speed_rpm``."""
-CONTACT_STATES = ("suspension", "inner_bosses", "outer_bosses", "both_bosses")
-"""BearingForces contact_state values 0..3 by name."""
 
 
 def wrench(frame_id: str, stamp_ns: int, fx: float, fy: float) -> WrenchStamped:

@@ -23,8 +23,8 @@ import numpy as np
 import scipy.linalg
 
 from ersfd_rig.physics.rotor import RotorModel
+from ersfd_rig.physics.units import RPM_PER_RAD_S
 
-RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 """rev/min per rad/s."""
 
 
@@ -267,7 +267,7 @@ def first_critical_speed(rotor: RotorModel) -> float:
 
 
 @dataclass(frozen=True)
-class LinearFigures:
+class LinearSummary:
     """The linear numbers the paper and model.md quote for a rig."""
 
     omega_0: float                      # [rad/s] sqrt(sum k / m)
@@ -293,13 +293,13 @@ class LinearFigures:
                     B=self.B, eta=self.eta, support_damping=list(self.support_damping))
 
 
-def linear_figures(rotor: RotorModel) -> LinearFigures:
+def linear_summary(rotor: RotorModel) -> LinearSummary:
     """omega_0, rest frequencies, w1, U and B (eq. 21, 24; model.md) of the rig."""
     p = rotor.params
     d, r = p.damper, p.rotor
     w0 = omega_0(rotor)
     crit = synchronous_critical_speeds(rotor, "forward")
-    return LinearFigures(
+    return LinearSummary(
         omega_0=w0, rest_frequencies=tuple(float(v) for v in rotor.rest_frequencies()),
         w1=first_critical_speed(rotor), forward_criticals=tuple(float(v) for v in crit),
         U=p.unbalance.delta / (r.mass * d.clearance),

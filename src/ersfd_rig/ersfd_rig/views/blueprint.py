@@ -15,7 +15,7 @@ from typing import Sequence
 
 import rerun.blueprint as rrb
 
-from ersfd_rig.analysis.session import DIRECTIONS
+from ersfd_rig.analysis.run_summary import DIRECTIONS
 
 from . import paths
 

@@ -21,10 +21,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ersfd_rig.analysis.curve_features import rad_s_to_rpm  # noqa: E402
-from ersfd_rig.analysis.samples import CONTACT_STATE_NAMES  # noqa: E402
-from ersfd_rig.analysis.session import DIRECTIONS  # noqa: E402
+from ersfd_rig.analysis.samples import CONTACT_STATE_LABELS  # noqa: E402
+from ersfd_rig.analysis.run_summary import DIRECTIONS, PP_UM_PER_M, UM_PER_M  # noqa: E402
 
-UM = 1e6
 DPI = 110
 # measured: thick translucent lines; theory: thin black dashes drawn on top, so both stay visible
 STYLE = {"run_up": dict(color="tab:blue", lw=3.0, alpha=0.55, label="measured run-up"),
@@ -55,17 +54,17 @@ def bode_figure(analysis, pair, path: Path) -> Path:
         curve = None if theory is None else theory.channel(name)
         if curve is not None:
             rpm = rad_s_to_rpm(theory.speeds)
-            amp_ax.plot(rpm, 2 * UM * curve.amplitude["run_up"], **THEORY_STYLE)
+            amp_ax.plot(rpm, PP_UM_PER_M * curve.amplitude["run_up"], **THEORY_STYLE)
             ph_ax.plot(rpm, np.degrees(curve.phase["run_up"]), **THEORY_STYLE)
         for d, res in results.items():
             ch = res.channel(name)
             rpm = rad_s_to_rpm(res.speeds)
-            amp_ax.plot(rpm, 2 * UM * ch.amplitude_1x, **STYLE[d])
+            amp_ax.plot(rpm, PP_UM_PER_M * ch.amplitude_1x, **STYLE[d])
             ph_ax.plot(rpm, np.degrees(ch.phase_1x), ".", ms=2.5, color=STYLE[d]["color"], label=STYLE[d]["label"])
             for c in res.critical_speeds_of(name):
-                amp_ax.plot(c.speed_rpm, 2 * UM * c.peak_amplitude, "D", color=STYLE[d]["color"], ms=7, mfc="none")
+                amp_ax.plot(c.speed_rpm, PP_UM_PER_M * c.peak_amplitude, "D", color=STYLE[d]["color"], ms=7, mfc="none")
                 af = "" if c.amplification_factor is None else f", AF {c.amplification_factor:.1f}"
-                amp_ax.annotate(f"{c.speed_rpm:.0f} rpm{af}", (c.speed_rpm, 2 * UM * c.peak_amplitude),
+                amp_ax.annotate(f"{c.speed_rpm:.0f} rpm{af}", (c.speed_rpm, PP_UM_PER_M * c.peak_amplitude),
                                 textcoords="offset points", xytext=(8, -4 - 12 * DIRECTIONS.index(d)),
                                 color=STYLE[d]["color"], fontsize=9)
         amp_ax.set_title(f"{name}: 1X Bode")
@@ -89,10 +88,10 @@ def polar_figure(analysis, pair, path: Path) -> Path:
     for ax, name in zip(axes, (pair.x_name, pair.y_name)):
         curve = None if theory is None else theory.channel(name)
         if curve is not None:
-            ax.plot(curve.phase["run_up"], 2 * UM * curve.amplitude["run_up"], **THEORY_STYLE)
+            ax.plot(curve.phase["run_up"], PP_UM_PER_M * curve.amplitude["run_up"], **THEORY_STYLE)
         for d, res in results.items():
             ch = res.channel(name)
-            ax.plot(ch.phase_1x, 2 * UM * ch.amplitude_1x, **STYLE[d])
+            ax.plot(ch.phase_1x, PP_UM_PER_M * ch.amplitude_1x, **STYLE[d])
         ax.set_theta_zero_location("E")
         ax.set_theta_direction(-1)   # phase lag grows clockwise, against the (counter-clockwise) rotation
         ax.set_title(f"{name}: 1X polar, radius um pk-pk\nangle = phase lag [deg], against rotation", fontsize=10)
@@ -121,15 +120,15 @@ def orbits_figure(analysis, pair, path: Path) -> Path:
     fig, axes = plt.subplots(rows, cols, figsize=(12, 4.8 * rows), constrained_layout=True, squeeze=False)
     clearance = analysis.squeezed_clearance if pair.station == "damper" else None
     for ax, snap in zip(axes.ravel(), snaps):
-        ax.plot(UM * snap.x, UM * snap.y, color="tab:gray", lw=3.0, alpha=0.5, label="unfiltered")
-        ax.plot(UM * snap.x_1x, UM * snap.y_1x, color="tab:green", lw=1.2, label="1X filtered")
-        ax.plot(UM * snap.kp[0], UM * snap.kp[1], "o", color="black", ms=7, label="keyphasor (unfiltered)")
-        ax.plot(UM * snap.kp_1x[0], UM * snap.kp_1x[1], "o", color="black", ms=5, mfc="white",
+        ax.plot(UM_PER_M * snap.x, UM_PER_M * snap.y, color="tab:gray", lw=3.0, alpha=0.5, label="unfiltered")
+        ax.plot(UM_PER_M * snap.x_1x, UM_PER_M * snap.y_1x, color="tab:green", lw=1.2, label="1X filtered")
+        ax.plot(UM_PER_M * snap.kp[0], UM_PER_M * snap.kp[1], "o", color="black", ms=7, label="keyphasor (unfiltered)")
+        ax.plot(UM_PER_M * snap.kp_1x[0], UM_PER_M * snap.kp_1x[1], "o", color="black", ms=5, mfc="white",
                 label="keyphasor (1X)")
-        reach = 1.3 * UM * max(np.abs(np.concatenate((snap.x, snap.y, snap.x_1x, snap.y_1x))).max(), 1e-12)
+        reach = 1.3 * UM_PER_M * max(np.abs(np.concatenate((snap.x, snap.y, snap.x_1x, snap.y_1x))).max(), 1e-12)
         if clearance is not None:
             a = np.linspace(0, 2 * np.pi, 200)
-            ax.plot(UM * clearance * np.cos(a), UM * clearance * np.sin(a), color="tab:red", lw=0.8, ls=":",
+            ax.plot(UM_PER_M * clearance * np.cos(a), UM_PER_M * clearance * np.sin(a), color="tab:red", lw=0.8, ls=":",
                     label="squeezed clearance c_s")
         ax.set_xlim(-reach, reach)
         ax.set_ylim(-reach, reach)
@@ -174,7 +173,7 @@ def cascade_figure(analysis, pair, path: Path) -> Path:
         freq = recs[0].frequency_hz
         band = np.abs(freq) <= 3.0 * top
         rpm = rad_s_to_rpm([r.speed for r in recs])
-        amp = np.stack([r.amplitude[band] for r in recs]) * UM
+        amp = np.stack([r.amplitude[band] for r in recs]) * UM_PER_M
         mesh = ax.pcolormesh(freq[band], rpm, amp, shading="nearest", cmap="viridis",
                              norm=matplotlib.colors.PowerNorm(0.5, vmin=0, vmax=max(amp.max(), 1e-12)))
         fig.colorbar(mesh, ax=ax, label="amplitude [um 0-pk]")
@@ -193,7 +192,7 @@ def waveforms_figure(analysis, path: Path) -> Path:
     fig, axes = plt.subplots(2, 1, figsize=(12, 7), constrained_layout=True)
     ax = axes[0]
     for name, row in zip(names, x):
-        ax.plot(t, UM * row, lw=0.4, label=name)
+        ax.plot(t, UM_PER_M * row, lw=0.4, label=name)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("displacement [um]")
     ax.set_title("probe waveforms, whole run (shaft speed on the right axis)")
@@ -209,7 +208,7 @@ def waveforms_figure(analysis, path: Path) -> Path:
         span = 3 * 2 * np.pi / max(float(w[i]), 1e-9)
         sel = (t >= t[i] - span / 2) & (t <= t[i] + span / 2)
         for name, row in zip(names, x):
-            zoom.plot(t[sel], UM * row[sel], lw=1.0, label=name)
+            zoom.plot(t[sel], UM_PER_M * row[sel], lw=1.0, label=name)
         zoom.set_title(f"three revolutions at {rad_s_to_rpm(w[i]):.0f} rpm (largest 1X)")
     zoom.set_xlabel("time [s]")
     zoom.set_ylabel("displacement [um]")
@@ -257,8 +256,8 @@ def contact_figure(analysis, path: Path) -> Path:
     axes[0].set_title(f"damper eccentricity and contact ({analysis.session.contacts().events} rub events)")
     axes[0].legend(fontsize=8, loc="upper left")
     axes[1].step(t, [f.contact_state for f in forces], where="post", color="tab:purple")
-    axes[1].set_yticks(range(len(CONTACT_STATE_NAMES)), CONTACT_STATE_NAMES, fontsize=8)
-    axes[1].set_ylim(-0.5, len(CONTACT_STATE_NAMES) - 0.5)
+    axes[1].set_yticks(range(len(CONTACT_STATE_LABELS)), CONTACT_STATE_LABELS, fontsize=8)
+    axes[1].set_ylim(-0.5, len(CONTACT_STATE_LABELS) - 0.5)
     axes[1].set_ylabel("ring state")
     axes[1].set_xlabel("time [s]")
     for ax in axes:
@@ -303,15 +302,15 @@ def ring_figure(analysis, path: Path) -> Path:
             ax.text(0.5, 0.5, "not modelled here\n(damper.ring_state = dynamic models it)", ha="center",
                     va="center", transform=ax.transAxes, fontsize=9)
         reach = max(reach, np.abs(xy).max(initial=0.0))
-        ax.scatter(UM * xy[:, 0], UM * xy[:, 1], c=rad_s_to_rpm(speeds), s=4, cmap="viridis")
+        ax.scatter(UM_PER_M * xy[:, 0], UM_PER_M * xy[:, 1], c=rad_s_to_rpm(speeds), s=4, cmap="viridis")
         ax.set_title(name)
         ax.set_xlabel("x [um]")
         ax.set_ylabel("y [um]")
         ax.set_aspect("equal")
         ax.grid(alpha=0.3)
     for ax in axes[1:]:
-        ax.set_xlim(-1.1 * UM * reach, 1.1 * UM * reach)
-        ax.set_ylim(-1.1 * UM * reach, 1.1 * UM * reach)
+        ax.set_xlim(-1.1 * UM_PER_M * reach, 1.1 * UM_PER_M * reach)
+        ax.set_ylim(-1.1 * UM_PER_M * reach, 1.1 * UM_PER_M * reach)
     if not forces:
         axes[0].text(0.5, 0.5, "no BearingForces recorded", ha="center", transform=axes[0].transAxes)
     return _save(fig, path)
