@@ -49,7 +49,7 @@ def _analyze(recording: str, rrd):
         from ersfd_rig.commands.analyze import analyze_with_views
     except ImportError:
         from ersfd_rig.offline import analyze_recording as analyze_with_views
-    return analyze_with_views(recording, rrd=rrd or False, theory=False, quiet=True)
+    return analyze_with_views(recording, rrd=rrd or False, theory=False)
 
 
 def child(recording: str, rrd: str | None, repeat: int, decode_only: bool) -> None:

@@ -141,7 +141,7 @@ def test_analyze_until_ignores_set_points_stamped_after_it(tmp_path):
         SetpointSample(t=0.0, speed=60.0, acceleration=30.0, phase=spin_up), ramp_setpoint(),
         SetpointSample(t=6.0, speed=60.0, acceleration=30.0, phase=spin_up),
         SetpointSample(t=6.5, speed=110.0, acceleration=10.0, phase=samples.PHASE_RAMP)])
-    result = analyze_recording(tmp_path / "run.mcap", rrd=False, theory=False, quiet=True, until=until).result
+    result = analyze_recording(tmp_path / "run.mcap", rrd=False, theory=False, until=until).result
     ref = RunUpSession(CHANNELS)
     for b in blocks():
         if b.t0 >= T_RAMP and b.t0 + (b.n - 1) / b.sample_rate <= until:

@@ -46,7 +46,7 @@ def _seen(nodes, statuses, curves) -> str:
 # window of blocks ahead of what the node has taken, so no queue can overflow; a starved node
 # makes the replay slower, not lossy. The test runs with a CPU burner beside it.
 def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
-    offline = analyze_recording(SAMPLE, rrd=False, theory=False, quiet=True).result
+    offline = analyze_recording(SAMPLE, rrd=False, theory=False).result
     assert offline.revolutions > 0 and offline.blocks_lost == 0
     recorded = sum(BagReader(SAMPLE).topics[t].message_count for t in TOPICS)
 

@@ -146,7 +146,7 @@ def test_the_fast_curve_is_its_recording_s_and_the_10x_run_s(report_max, report)
     grid cell and peaks to 0.5 %."""
     from ersfd_rig.analysis.offline import analyze_recording
 
-    offline = analyze_recording(report_max.recording_paths[0], rrd=False, theory=False, quiet=True)
+    offline = analyze_recording(report_max.recording_paths[0], rrd=False, theory=False)
     assert offline.live_check is not None and offline.live_check.equal, offline.live_check
     assert offline.result.blocks_lost == 0
     fast = {c["channel"]: c for c in report_max.critical_speeds}

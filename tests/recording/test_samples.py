@@ -163,7 +163,7 @@ def test_the_live_check_is_at_the_newest_curve_the_probe_blocks_reach(tmp_path):
                                message.sequence)
         writer.finish()
 
-    check = analyze_recording(out, rrd=False, theory=False, quiet=True).live_check
+    check = analyze_recording(out, rrd=False, theory=False).live_check
     assert check is not None
     assert check.stamp == pytest.approx(cut, abs=1e-9) and check.equal, check
     assert check.newer_curves == sum(s > cut + 1e-9 for s in stamps) > 0

@@ -37,8 +37,7 @@ def _rows(rrd) -> Counter:
 def test_a_recording_analysed_through_background_views_logs_the_same_rows(recording, tmp_path):
     direct, background = tmp_path / "direct.rrd", tmp_path / "background.rrd"
     for rrd, wrap in ((direct, lambda v: v), (background, BackgroundViews)):
-        analysis = analyze_recording(recording["path"], views=lambda: wrap(RunUpViews.open(rrd)), theory_points=21,
-                                     quiet=True)
+        analysis = analyze_recording(recording["path"], views=lambda: wrap(RunUpViews.open(rrd)), theory_points=21)
         analysis.views.close()
     expected, got = _rows(direct), _rows(background)
     assert sum(expected.values()) > 1000

@@ -16,7 +16,7 @@ from ersfd_rig.analysis.theory import theory_curves
 @pytest.fixture(scope="module")
 def analyzed(recording, tmp_path_factory):
     rrd = tmp_path_factory.mktemp("rrd") / "run.rrd"
-    return analyze_with_views(recording["path"], rrd=rrd, theory_points=THEORY_POINTS, quiet=True), rrd
+    return analyze_with_views(recording["path"], rrd=rrd, theory_points=THEORY_POINTS), rrd
 
 
 def _series(rrd, entity: str, timeline: str = "speed_rpm") -> tuple[np.ndarray, np.ndarray]:

@@ -32,26 +32,27 @@ import copy
 import functools
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import yaml
 
+from ersfd_rig.analysis.contact_states import history_state_sequence, sample_speeds
 from ersfd_rig.analysis.run_summary import TheoryPeak, margin_range, summarize, summary_record
 from ersfd_rig.analysis.run_up import RunUpResult
 from ersfd_rig.analysis.samples import FaultEventSample, ForceSample, ProbeBlockData, SetpointSample, stamp_seconds
 from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import theory_curves
 from ersfd_rig.physics import linear
+from ersfd_rig.physics.oil_film import FilmModel
 from ersfd_rig.physics.parameters import load_parameters, with_default_sections
 from ersfd_rig.physics.rotor import RotorModel
-from ersfd_rig.progress import Progress
 from ersfd_rig.recording import BagReader, RecordingError
+from ersfd_rig.recording.message_types import CURVE_TYPE, FAULT_TYPE, FORCES_TYPE, PROBE_TYPE, SETPOINT_TYPE
 
-PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
-FORCES_TYPE = "ersfd_msgs/msg/BearingForces"
-SETPOINT_TYPE = "ersfd_msgs/msg/SpeedSetpoint"
-FAULT_TYPE = "ersfd_msgs/msg/FaultEvent"
-CURVE_TYPE = "ersfd_msgs/msg/AmplitudeFrequencyCurve"
+ReplayProgress = Callable[[int, int], None]
+"""``progress(done, total)``: messages replayed so far and in all (a terminal bar in the commands)."""
+
 PARAMETERS_KEY = "ersfd_rig.parameters"
 DEFAULT_THEORY_POINTS = 121
 STAMP_TOLERANCE = 1e-6      # s: a curve's stamp against its last block's newest sample time (headers round to ns)
@@ -178,14 +179,14 @@ class OfflineAnalysis:
     live_check: LiveCheck | None = None
 
     @functools.cached_property
-    def summary_figures(self):
+    def run_summary(self):
         """The run's :class:`~ersfd_rig.analysis.run_summary.RunSummary`, computed once."""
         return summarize(self.result, self.w1, theory_peaks(self.theory), self.direction_results)
 
     @functools.cached_property
     def _summary(self) -> dict:
         return summary_record(
-            self.summary_figures, source=str(self.source), complete_file=self.complete_file,
+            self.run_summary, source=str(self.source), complete_file=self.complete_file,
             parameters_from=self.parameters_from, damper_type=self.params.damper.type,
             theory=None if self.theory is None else self.theory.to_dict(),
             contacts=self.session.contacts().to_dict(), rrd=None if self.rrd is None else str(self.rrd),
@@ -196,28 +197,22 @@ class OfflineAnalysis:
 
     def force_speeds(self) -> np.ndarray:
         """Shaft speed [rad/s] at each BearingForces sample (from the probe blocks' speeds)."""
-        from ersfd_rig.analysis.contact_states import sample_speeds
-
         t, w, _ = self.session.history.waveforms()
         times = np.array([f.t for f in self.session.history.forces])
         return sample_speeds(times, t, w) if t.size else np.zeros(times.size)
 
     def state_sequence(self):
         """The ring's contact-state fractions against speed (:mod:`contact_states`)."""
-        from ersfd_rig.analysis.contact_states import history_state_sequence
-
         return history_state_sequence(self.session.history)
 
     @property
     def squeezed_clearance(self) -> float:
         """c_s [m]: the clearance the journal's film squeezes in the rig's ring state (eps = e / c_s)."""
-        from ersfd_rig.physics.oil_film import FilmModel
-
         return FilmModel.from_parameters(self.params.damper).squeezed_clearance
 
     def summary(self) -> dict:
-        """The run's figures as the text output, the report and ``analyze --json`` print them
-        (from :attr:`summary_figures`; built once, a fresh copy each call)."""
+        """The run's summary record as the text output, the report and ``analyze --json`` print it
+        (from :attr:`run_summary`; built once, a fresh copy each call)."""
         return copy.deepcopy(self._summary)
 
     def to_dict(self) -> dict:
@@ -310,8 +305,8 @@ def _rig_parameters(reader: BagReader, params):
 
 
 def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None, theory: bool = True,
-                      theory_points: int = DEFAULT_THEORY_POINTS, theory_result=None, quiet: bool = False,
-                      until: float | None = None) -> OfflineAnalysis:
+                      theory_points: int = DEFAULT_THEORY_POINTS, theory_result=None,
+                      progress: ReplayProgress | None = None, until: float | None = None) -> OfflineAnalysis:
     """Analyze the recording at ``path`` (``.mcap`` file or bag directory).
 
     Args:
@@ -324,7 +319,8 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
         theory_result: the run's theory curve already solved (a TheoryCurves of this rig, e.g.
             the analysis node's, ``theory.theory_from_stations``): used as it is, on its own grid,
             instead of solving one, when it has this run's channels.
-        quiet: no progress bar.
+        progress: told ``(done, total)`` messages as the replay goes (the command's progress bar;
+            None: nobody is told).
         until: simulated time (s): probe blocks ending after it and set-points stamped after it are
             not analysed (None: all).
     """
@@ -342,7 +338,7 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
     live, newer_curves = _live_curve(reader, covered)
     opened = views() if views is not None else None
     try:
-        replay = _replay(reader, topics, params, opened, live, until, quiet)
+        replay = _replay(reader, topics, params, opened, live, until, progress)
         session = replay.session
         result = session.result()
         theory_overlay = _theory(params, session, result, theory_points, theory_result) if theory else None
@@ -373,14 +369,15 @@ def _theory(params, session: RunUpSession, result: RunUpResult, points: int, sol
     return theory_curves(params, grid, first.channel_names, first.axial_positions, first.orientations)
 
 
-def _replay(reader: BagReader, topics: _Topics, params, views, live, until, quiet: bool) -> _Replay:
-    """Every message of ``topics`` through a :class:`_Replay`, with a progress bar."""
+def _replay(reader: BagReader, topics: _Topics, params, views, live, until,
+            progress: ReplayProgress | None) -> _Replay:
+    """Every message of ``topics`` through a :class:`_Replay`, telling ``progress`` how far it is."""
     replay = _Replay(topics, params, views, live, until)
     total = sum(reader.topics[t].message_count for t in topics.names)
-    with Progress("analyze", total, quiet=quiet) as bar:
-        for raw, msg in reader.decoded(topics.names):
-            bar.update()
-            replay.feed(raw.topic, msg)
+    for done, (raw, msg) in enumerate(reader.decoded(topics.names), 1):
+        if progress is not None:
+            progress(done, total)
+        replay.feed(raw.topic, msg)
     if replay.session is None:
         raise RecordingError(f"{reader.path}: topic {topics.probes} has no readable messages")
     return replay

@@ -31,11 +31,12 @@ from typing import Sequence
 
 import numpy as np
 
+from ersfd_rig.physics.units import TWO_PI
+
 from . import _order_tracking_kernels as _kernels
 from ._validate import finite_array, monotonic, positive, same_length
 from .curve_features import BodeCurve
 
-TWO_PI = 2.0 * np.pi
 _NO_SAMPLE = np.zeros(0)  # the kernel's previous sample when there is none
 
 
@@ -391,9 +392,9 @@ class _NumpyOrderTracker(OrderTracker):
 def compile_kernels() -> None:
     """Compile (or load from numba's cache) the order-tracking kernels now, on a tiny record.
 
-    They compile on first use otherwise: about 2.6 s on a fresh machine, 0.13 s from the cache.
-    The analysis node calls this before it subscribes, so its first probe blocks do not queue
-    behind the compiler.
+    They compile on first use otherwise (seconds on a fresh machine, far less from numba's cache:
+    README, Benchmarks). The analysis node calls this before it subscribes, so its first probe
+    blocks do not queue behind the compiler.
     """
     t = np.arange(64) / 1000.0
     tracker = OrderTracker(1)

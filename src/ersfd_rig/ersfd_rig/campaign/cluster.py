@@ -18,6 +18,7 @@
 """
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import hashlib
 import json
@@ -29,15 +30,18 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import dask
+from distributed import Client, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from ersfd_rig.campaign.studies import Study
-from ersfd_rig.campaign.variant import (DEFAULT_RAMP_RATE, SEARCH_POINTS, SearchSpec, VariantSpec, combine, compute_runups,
-                                        compute_search, compute_steady)
+from ersfd_rig.campaign.variant import (DEFAULT_RAMP_RATE_PER_W1_SQ, SEARCH_POINTS, SearchSpec, VariantSpec, combine, compute_runups,
+                                        compute_search, compute_steady, warm_up)
+from ersfd_rig.physics.parameters import ParameterError
 
 CACHE_VERSION = 3          # bump when a change alters results, so old cache files are not reused
 MAX_BATCH = 64
-CONNECT_TIMEOUT = 3.0      # s to reach a scheduler (the issue: a clear error within 10 s)
+CONNECT_TIMEOUT = 3.0      # s to reach a scheduler: an unreachable one is a clear error, not a hang
 
 
 class ClusterError(RuntimeError):
@@ -50,7 +54,7 @@ class Options:
 
     points: int = 201
     time_domain: bool = True
-    ramp_rate: float = DEFAULT_RAMP_RATE
+    ramp_rate: float = DEFAULT_RAMP_RATE_PER_W1_SQ
     omega_1_range: tuple | None = None     # None: the study's own
 
     def to_dict(self) -> dict:
@@ -64,8 +68,6 @@ def _digest(payload: dict) -> str:
 
 def variant_specs(study: Study, base, options: Options) -> list:
     """The :class:`VariantSpec` of every variant, keyed by the hash of its resolved parameters."""
-    from ersfd_rig.physics.parameters import ParameterError
-
     base_dict = base.to_dict()
     rng = tuple(options.omega_1_range or study.omega_1_range)
     specs = []
@@ -124,8 +126,6 @@ class Cache:
 def dask_client(scheduler: str | None = None, workers: int | None = None):
     """A ``distributed.Client``: on ``scheduler`` if given (ClusterError if it does not answer
     within CONNECT_TIMEOUT s), else on a new LocalCluster of ``workers`` processes."""
-    from distributed import Client
-
     if scheduler:
         try:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT)
@@ -165,10 +165,6 @@ class WarmUp(WorkerPlugin):
     idempotent = True
 
     async def setup(self, worker):
-        import asyncio
-
-        from ersfd_rig.campaign.variant import warm_up
-
         await asyncio.get_running_loop().run_in_executor(None, warm_up)
 
 
@@ -176,10 +172,6 @@ class WarmUp(WorkerPlugin):
 def local_cluster(workers: int | None = None):
     """A ``distributed.LocalCluster`` of ``workers`` processes (default: one per core), one thread
     each, numba, OpenMP and OpenBLAS pinned to one thread per worker, scheduler on 127.0.0.1 only."""
-    from distributed import LocalCluster
-
-    import dask
-
     n = workers or os.cpu_count() or 1
     # no statistical profiler in the workers: its 100 Hz stack sampling takes the GIL from the tasks
     with dask.config.set({"distributed.worker.profile.enabled": False}):
@@ -253,8 +245,6 @@ def _with_key(result: dict, spec) -> dict:
 def _compute(client, pending, searches, n_workers, cache, done, progress) -> None:
     """Submit the harmonic-balance batches, the searches, then the run-up batches (smaller tasks
     last, so the workers finish together), and merge each variant's parts as they arrive."""
-    from distributed import as_completed
-
     size = batch_size(len(pending), n_workers)
     timed = [s for s in pending if s.time_domain]
     owner = {}

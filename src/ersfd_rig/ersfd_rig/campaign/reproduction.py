@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ersfd_rig.campaign.studies import FIG5D_DYNAMIC
+
 DOC_NAME = "paper-reproduction.md"
 ORDER = ("fig4", "fig5a", "fig5b", "fig5c", "fig5d", "fig5e", "fig6a", "fig6b")
 ABOUT_10 = (0.88, 0.92)   # an ERSFD/SFD peak ratio counted as "about 10 % lower" (10 +- 2 %)
@@ -109,8 +111,6 @@ def _verdict_trend(doc, expect: str, what: str) -> str:
 
 def _verdict_fig5d(doc) -> str:
     """The paper's claim on its clearance-change model (group ""), then the dynamic ring's trend."""
-    from ersfd_rig.campaign.studies import FIG5D_DYNAMIC
-
     paper = dict(doc, variants=[v for v in doc["variants"] if v["group"] != FIG5D_DYNAMIC])
     text = _verdict_trend(paper, "increasing", "c")
     ring = [(v["value"], _peak(v)) for v in _ok(doc) if v["group"] == FIG5D_DYNAMIC]

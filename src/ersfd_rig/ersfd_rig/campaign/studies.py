@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import yaml
 
 from ersfd_rig.physics.parameters import ParameterError, RigParameters
 
@@ -243,8 +244,6 @@ def paper_study(name: str, base: RigParameters) -> Study:
 
 def parse_values(key: str, text: str) -> list:
     """``a:b:n`` (n values from a to b, linspace) or ``v1,v2,...`` (YAML values) -> list."""
-    import yaml
-
     text = text.strip()
     where = f"--vary {key}={text}"
     if ":" in text and not text.startswith("["):

@@ -31,15 +31,23 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-UM = 1e6
-DEFAULT_RAMP_RATE = 1.0 / 122.914 ** 2     # alpha / w1^2 [-]: 1 rad/s^2 at Table 1's w1
+from ersfd_rig.analysis.orbit import forward_backward
+from ersfd_rig.analysis.order_tracking import OrderTracker
+from ersfd_rig.physics import linear, steady_state
+from ersfd_rig.physics.integrator import BatchSimulation, DivergenceError
+from ersfd_rig.physics.oil_film import FilmModel
+from ersfd_rig.physics.parameters import load_parameters
+from ersfd_rig.physics.rotor import RotorModel
+from ersfd_rig.physics.units import UM_PER_M
+
+DEFAULT_RAMP_RATE_PER_W1_SQ = 1.0 / 122.914 ** 2     # alpha / w1^2 [-]: 1 rad/s^2 at Table 1's w1
 CHUNK_SECONDS = 4.0                        # s of run-up per integrator call (fewer Python round trips)
 SEARCH_POINTS = 41                         # speeds per curve inside the fig. 4 zeta1 search
 # The run-ups' numerics, the loosest that keep every paper-study variant's run-up peak (journal and
-# disk) within 1e-3 relative of a tight reference (rtol 1e-9, 80 samples per revolution; worst
-# 8e-4, tests/campaign/test_runup_accuracy.py): the step is mostly bound by stability (the rotor's
-# ~930 rad/s mode), not by rtol; the 1X tracker's trapezoid over the revolution sets the rest.
-RUNUP_RTOL = 1e-4                          # integrator tolerance (1e-3 misses the smallest unbalances by 1 %)
+# disk) within 1e-3 relative of a tight reference (rtol 1e-9, 80 samples per revolution;
+# tests/campaign/test_runup_accuracy.py checks it): the step is mostly bound by stability (the
+# rotor's ~930 rad/s mode), not by rtol; the 1X tracker's trapezoid over the revolution sets the rest.
+RUNUP_RTOL = 1e-4                          # integrator tolerance (the loosest that keeps the 1e-3 above)
 SAMPLES_PER_REVOLUTION = 20                # at the highest speed of the batch, fed to the 1X tracker
 
 
@@ -65,8 +73,8 @@ class VariantSpec:
 
 
 def _peak_dict(omega: float, w1: float, amplitude: float) -> dict:
-    return dict(omega=float(omega), omega_1=float(omega / w1), um_0pk=float(amplitude * UM),
-                um_pp=float(2.0 * amplitude * UM))
+    return dict(omega=float(omega), omega_1=float(omega / w1), um_0pk=float(amplitude * UM_PER_M),
+                um_pp=float(2.0 * amplitude * UM_PER_M))
 
 
 def _branch_orbits(curve, branch) -> list:
@@ -81,7 +89,6 @@ def refine_peak(rotor, curve, film, amplitude) -> tuple[float, float]:
     """(omega [rad/s], amplitude [m]) of the run-up branch's maximum of ``amplitude(orbit)``,
     refined between the grid neighbours of the grid maximum (bounded Brent on the branch: at each
     trial speed the root nearest the grid maximum's orbit)."""
-    from ersfd_rig.physics import steady_state
 
     speeds = curve.speeds
     orbits = _branch_orbits(curve, curve.run_up)
@@ -110,18 +117,14 @@ def _speeds(spec: VariantSpec, w1: float) -> np.ndarray:
 
 
 def _dynamic_ring(params) -> bool:
-    from ersfd_rig.physics.oil_film import FilmModel
-
     return FilmModel.from_parameters(params.damper).dynamic
 
 
 def steady_state_result(params, spec: VariantSpec) -> dict:
     """The harmonic-balance part of a variant's result (see the module docstring)."""
-    from ersfd_rig.physics import linear, steady_state
-    from ersfd_rig.physics.rotor import RotorModel
 
     rotor = RotorModel.from_parameters(params)
-    fig = linear.linear_figures(rotor)
+    fig = linear.linear_summary(rotor)
     film = None if _dynamic_ring(params) else steady_state.default_film(rotor)   # None: the ring's own balance
     speeds = _speeds(spec, fig.w1)
     curve = steady_state.harmonic_balance_curve(rotor, speeds, film)
@@ -139,7 +142,7 @@ def steady_state_result(params, spec: VariantSpec) -> dict:
     rows = []
     for s, u, d in zip(curve.solutions, up, down):
         for k, o in enumerate(s.orbits):
-            rows.append([s.omega, s.omega_1, k, o.e * UM, o.disk_amplitude * UM, int(bool(o.stable)),
+            rows.append([s.omega, s.omega_1, k, o.e * UM_PER_M, o.disk_amplitude * UM_PER_M, int(bool(o.stable)),
                          int(o is u), int(o is d), o.state, int(o.contact)])
     linear_fig = dict(w1=fig.w1, omega_0=fig.omega_0, U=fig.U, B=fig.B)
     return dict(linear=linear_fig, hb=hb, hb_rows=rows)
@@ -175,9 +178,6 @@ def sample_rate(ramps: list, samples_per_revolution: float) -> float:
 
 def _track(ramps: list, rtol: float, samples_per_revolution: float, chunk_seconds: float) -> tuple[dict, float]:
     """Run the ramps together and order-track each; returns (index -> per-revolution arrays, fs)."""
-    from ersfd_rig.analysis.orbit import forward_backward
-    from ersfd_rig.analysis.order_tracking import OrderTracker
-    from ersfd_rig.physics.integrator import BatchSimulation
 
     sim = BatchSimulation([r.params for r in ramps], start="orbit", omega0=[r.w_lo for r in ramps], rtol=rtol)
     fs = sample_rate(ramps, samples_per_revolution)
@@ -213,7 +213,6 @@ def run_ups(items: list, rtol: float = RUNUP_RTOL, samples_per_revolution: float
     ``rtol``: the integrator's tolerance; ``samples_per_revolution`` at the highest speed, fed to
     the tracker; ``chunk_seconds`` [s] per integrator call. A rig whose integration diverges is
     dropped with its reason and the rest run again."""
-    from ersfd_rig.physics.integrator import DivergenceError
 
     ramps = [_Ramp(*it) for it in items]
     failed = {}
@@ -236,8 +235,6 @@ def _fail(spec: VariantSpec, reason: str, seconds: float) -> dict:
 
 
 def _params(spec: VariantSpec):
-    from ersfd_rig.physics.parameters import load_parameters
-
     return load_parameters(spec.base, spec.overrides)
 
 
@@ -263,8 +260,6 @@ def compute_runups(specs: list) -> list:
     """The run-ups of a batch of :class:`VariantSpec`, integrated together (one dict per spec, in
     order): ``status``, and if ok the revolutions array ``revolutions`` (t, omega, Omega_1,
     journal, disk [m]), ``sample_rate`` [Hz], ``ramp`` (w_lo, w_hi, alpha, w1); or the ``reason``."""
-    from ersfd_rig.physics import linear
-    from ersfd_rig.physics.rotor import RotorModel
 
     t0 = time.perf_counter()
     results, todo = {}, []
@@ -299,7 +294,7 @@ def combine(spec: VariantSpec, steady: dict, runup: dict | None) -> dict:
         return _fail(spec, runup["reason"], seconds)
     arr, fs, ramp = runup["revolutions"], runup["sample_rate"], runup["ramp"]
     return dict(steady, runup=_runup_summary(steady, arr, fs, *ramp),
-                runup_rows=(arr * np.array([1, 1, 1, UM, UM])).tolist(), seconds=seconds)
+                runup_rows=(arr * np.array([1, 1, 1, UM_PER_M, UM_PER_M])).tolist(), seconds=seconds)
 
 
 def ramp_of(spec: VariantSpec, w1: float) -> tuple:
@@ -340,7 +335,6 @@ class SearchSpec:
 
 def peak_ratio(spec: SearchSpec, zeta1: float) -> dict:
     """ERSFD over SFD journal peak (harmonic balance, refined) at support damping ``zeta1``."""
-    from ersfd_rig.physics.parameters import load_parameters
 
     peaks = {}
     for name, ov in (("sfd", spec.sfd), ("ersfd", spec.ersfd)):
@@ -385,10 +379,9 @@ def compute_search(spec: SearchSpec) -> dict:
 def warm_up() -> float:
     """Load (or compile, the first time on a machine) every numba kernel a variant uses, by a
     3-speed harmonic-balance curve and a 0.1 s run-up of Table 1's rig; returns the seconds taken."""
-    from ersfd_rig.physics.parameters import load_parameters
 
     t0 = time.perf_counter()
-    spec = VariantSpec("", "", "", "", None, {}, {}, 3, (0.9, 1.1), True, DEFAULT_RAMP_RATE)
+    spec = VariantSpec("", "", "", "", None, {}, {}, 3, (0.9, 1.1), True, DEFAULT_RAMP_RATE_PER_W1_SQ)
     params = load_parameters()
     result = steady_state_result(params, spec)
     w1 = result["linear"]["w1"]

@@ -6,10 +6,12 @@ uses (:mod:`ersfd_rig.analysis.offline`), so the curve equals the live one. Writ
 """
 from __future__ import annotations
 
+import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ersfd_rig.commands.common import CommandError, add_json_flag, add_rig_options, load_rig
+from ersfd_rig.commands.common import CommandError, add_json_flag, add_rig_options, load_rig, progress_bar
 
 
 def add_analysis_options(parser) -> None:
@@ -24,14 +26,17 @@ def add_analysis_options(parser) -> None:
 
 def analyze(args, rrd, live: bool = False) -> "AnalyzeResult":
     """Run the offline analysis for ``args``; RecordingError becomes a CommandError."""
+    # lazy: analysis loads numba and scipy, the recording core mcap (commands' --help stays fast)
     from ersfd_rig.analysis.offline import DEFAULT_THEORY_POINTS
     from ersfd_rig.recording.errors import RecordingError
 
     try:
-        return AnalyzeResult(analyze_with_views(
-            args.path, load_rig(args), rrd=rrd, theory=not args.no_theory,
-            theory_points=DEFAULT_THEORY_POINTS if args.theory_points is None else args.theory_points,
-            quiet=args.json, spawn=live and args.spawn, serve=live and args.serve, port=getattr(args, "port", 9876)))
+        with progress_bar("analyze", quiet=args.json) as progress:
+            return AnalyzeResult(analyze_with_views(
+                args.path, load_rig(args), rrd=rrd, theory=not args.no_theory,
+                theory_points=DEFAULT_THEORY_POINTS if args.theory_points is None else args.theory_points,
+                progress=progress, spawn=live and args.spawn, serve=live and args.serve,
+                port=getattr(args, "port", 9876)))
     except RecordingError as exc:
         raise CommandError(str(exc)) from exc
 
@@ -45,6 +50,7 @@ def analyze_with_views(path, params=None, *, rrd=True, spawn: bool = False, serv
     in the result's ``views`` until the caller closes them; otherwise they are closed here.
     ``options``: the other keywords of ``analyze_recording``.
     """
+    # lazy: analysis loads numba and scipy, the views rerun (commands' --help stays fast)
     from ersfd_rig.analysis.offline import analyze_recording, default_rrd
     from ersfd_rig.views.rerun_views import RunUpViews
 
@@ -70,7 +76,7 @@ class AnalyzeResult:
         return self.analysis.to_dict()
 
     def format_text(self) -> str:
-        from ersfd_rig.views.report import summary_text
+        from ersfd_rig.views.report import summary_text   # lazy: scipy behind it (--help stays fast)
 
         return summary_text(self.analysis.summary())
 
@@ -95,9 +101,6 @@ def register(subparsers) -> None:
 
 
 def run(args):
-    import sys
-    import time
-
     rrd = False if args.no_rrd else (args.rrd or True)
     result = analyze(args, rrd, live=True)
     views = result.analysis.views

@@ -4,7 +4,10 @@ from __future__ import annotations
 import json
 import math
 import sys
-from typing import Any
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator
+
+from ersfd_rig.progress import Progress
 
 
 class CommandError(Exception):
@@ -55,6 +58,24 @@ def add_rig_options(parser) -> None:
 
 def load_rig(args):
     """Load the rig parameters named by ``--config``/``--set`` (raises ParameterError on bad input)."""
-    from ersfd_rig.physics.parameters import load_parameters, parse_overrides
+    from ersfd_rig.physics.parameters import load_parameters, parse_overrides   # lazy: physics loads numba
 
     return load_parameters(args.config, parse_overrides(args.overrides))
+
+
+@contextmanager
+def progress_bar(label: str, quiet: bool = False) -> Iterator[Callable[[float, float], None]]:
+    """A ``progress(done, total)`` callback that draws a terminal :class:`Progress` bar (none when
+    ``quiet`` or stderr is not a terminal), ended when the ``with`` block is left."""
+    bars: list[Progress] = []
+
+    def progress(done: float, total: float) -> None:
+        if not bars:
+            bars.append(Progress(label, total, quiet=quiet))
+        bars[0].set(done)
+
+    try:
+        yield progress
+    finally:
+        for bar in bars:
+            bar.close()

@@ -99,6 +99,7 @@ def _speeds(args, w1: float) -> np.ndarray:
 
 
 def run(args) -> CurveReport:
+    # lazy: physics loads numba and scipy (commands' --help stays fast)
     from ersfd_rig.physics import linear, steady_state
     from ersfd_rig.physics.rotor import RotorModel
 
@@ -106,7 +107,7 @@ def run(args) -> CurveReport:
     if args.damper is not None:
         params = params.replace(**{"damper.type": args.damper})
     rotor = RotorModel.from_parameters(params)
-    figures = linear.linear_figures(rotor)
+    figures = linear.linear_summary(rotor)
     speeds = _speeds(args, figures.w1)
     return CurveReport(damper=params.damper.type, figures=figures,   # the rig's own damper, dynamic ring too
                        harmonic_balance=steady_state.harmonic_balance_curve(rotor, speeds),

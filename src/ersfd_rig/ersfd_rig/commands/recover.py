@@ -17,6 +17,7 @@ def register(subparsers) -> None:
 
 
 def run(args):
+    # lazy: the recording core loads mcap and numpy (commands' --help stays fast)
     from ersfd_rig.recording.errors import RecordingError
     from ersfd_rig.recording.recover import recover_file
 

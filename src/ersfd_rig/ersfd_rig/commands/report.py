@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ersfd_rig.commands.analyze import add_analysis_options, analyze
 from ersfd_rig.commands.common import _jsonable
+from ersfd_rig.progress import Progress
 
 
 def register(subparsers) -> None:
@@ -53,7 +54,7 @@ def run(args) -> ReportResult:
 
 def write_report(analysis, out: Path, quiet: bool = False) -> ReportResult:
     """Figures, report.md, report.html and summary.json of an :class:`~ersfd_rig.analysis.offline.OfflineAnalysis`."""
-    from ersfd_rig.progress import Progress
+    # lazy: the figures load matplotlib, the report scipy (commands' --help stays fast)
     from ersfd_rig.views.figures import write_figures
     from ersfd_rig.views.report import summary_html, summary_markdown
 

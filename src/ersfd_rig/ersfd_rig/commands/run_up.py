@@ -18,6 +18,7 @@ from the recording by the same code as ``ersfd-rig report``, unless --no-report)
 """
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -26,17 +27,15 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
-from ersfd_rig.analysis.run_up_result import (RunUpReport, curve_dict, differs_from_node, pace_record,
-                                             ramp_direction, result_figures, run_figures, run_up_summary_record)
-from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options
-from ersfd_rig.launcher import NodeFailed
-from ersfd_rig.physics.units import RPM_PER_RAD_S
-from ersfd_rig.recording.message_types import PROBE_TYPE
-from ersfd_rig.views.report import run_up_text
+import yaml
+
+from ersfd_rig.back_pressure import probe_sequence
+from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options, progress_bar
+from ersfd_rig.launcher import NodeFailed, NodeSet, rig_nodes
 
 DEFAULT_SPAN = (0.5, 1.5)        # x w1: the default run goes through the first critical speed
-DEFAULT_RAMP_RATE = 1.0          # rad/s^2: slow enough for the steady-state peak within ~2 %
-DEFAULT_REAL_TIME_FACTOR = 10.0  # sustained with zero lost blocks on 2 shared cores (bench_nodes.py)
+DEFAULT_RAMP_RATE = 1.0          # rad/s^2: slow enough that the peak is close to the steady state's (README)
+DEFAULT_REAL_TIME_FACTOR = 10.0  # what 2 shared cores sustain without a lost block (bench_nodes.py, README)
 STARTUP_TIMEOUT = 90.0           # s (wall) for the nodes to come up
 BLOCK_WALL_PERIOD = 0.02         # s: probe blocks span about this wall time (0.02 s blocks up to 1x, 0.4 s at 20x, 1 s from 50x)
 RECORDER_CATCH_UP = 30.0         # s (wall) the recorder may take to write the blocks the final curve used
@@ -44,8 +43,6 @@ RECORDER_CATCH_UP = 30.0         # s (wall) the recorder may take to write the b
 
 def real_time_factor_arg(text: str) -> float:
     """``--real-time-factor``: a number in [0, 10000] or ``max`` (= 0: as fast as the consumers allow)."""
-    import argparse
-
     if text.strip().lower() == "max":
         return 0.0
     try:
@@ -132,7 +129,7 @@ class RunUpPrintout:
     """What the command prints of a report: :func:`~ersfd_rig.views.report.run_up_text`, or its
     JSON (the report's ``to_dict``), and its exit code."""
 
-    report: RunUpReport
+    report: "RunUpReport"
 
     @property
     def exit_code(self) -> int:
@@ -142,6 +139,8 @@ class RunUpPrintout:
         return self.report.to_dict()
 
     def format_text(self) -> str:
+        from ersfd_rig.views.report import run_up_text   # lazy: scipy behind it (commands' --help stays fast)
+
         return run_up_text(self.report)
 
 
@@ -153,6 +152,7 @@ def _warn(text: str) -> None:
 
 def goal_for(options: RunUpOptions, w1: float):
     """The RunUp goal of the options (defaults from w1), or CommandError naming the bad value."""
+    # lazy: the ROS side loads rclpy and the message types (commands' --help stays fast)
     from ersfd_msgs.action import RunUp
     from ersfd_rig.nodes.ramp_controller import DEFAULT_MAX_RAMP_RATE, DEFAULT_MAX_SPEED, goal_error
 
@@ -169,11 +169,15 @@ def goal_for(options: RunUpOptions, w1: float):
 
 
 def _progress_line(fb) -> str:
+    # lazy: physics and analysis load numba and scipy (commands' --help stays fast)
+    from ersfd_rig.analysis.run_summary import PP_UM_PER_M
+    from ersfd_rig.physics.units import RPM_PER_RAD_S
+
     return (f"\r  {fb.speed:8.2f} rad/s ({fb.speed * RPM_PER_RAD_S:6.0f} rpm)  {100 * fb.progress:5.1f} %  "
-            f"1X {fb.channel_name} {2e6 * fb.amplitude_1x:7.1f} um pk-pk   ")
+            f"1X {fb.channel_name} {PP_UM_PER_M * fb.amplitude_1x:7.1f} um pk-pk   ")
 
 
-def execute(options: RunUpOptions) -> RunUpReport:
+def execute(options: RunUpOptions) -> "RunUpReport":
     """Run one run-up through the node set; write result.json; return the report."""
     params = _rig_parameters(options)
     w1 = _first_critical(params)
@@ -194,6 +198,7 @@ def execute(options: RunUpOptions) -> RunUpReport:
 
 def _rig_parameters(options: RunUpOptions):
     """The run's rig (file, --set, --damper), with every --fault spec checked against it."""
+    # lazy: physics loads numba (commands' --help stays fast)
     from ersfd_rig.physics.faults import parse_fault
     from ersfd_rig.physics.parameters import load_parameters, parse_overrides
 
@@ -208,6 +213,7 @@ def _rig_parameters(options: RunUpOptions):
 
 def _first_critical(params) -> float:
     """w1, rad/s: the first forward synchronous critical speed without film (eq. 24)."""
+    # lazy: physics loads numba and scipy (commands' --help stays fast)
     from ersfd_rig.physics import linear
     from ersfd_rig.physics.rotor import RotorModel
 
@@ -216,10 +222,7 @@ def _first_critical(params) -> float:
 
 def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Path | None):
     """The launcher's NodeSet of the run (not started): the nodes with this run's parameters."""
-    import yaml
-
-    from ersfd_rig.analysis.offline import PARAMETERS_KEY
-    from ersfd_rig.launcher import NodeSet, rig_nodes
+    from ersfd_rig.analysis.offline import PARAMETERS_KEY   # lazy: analysis loads numba and scipy
 
     lo, hi = sorted((goal.start_speed, goal.end_speed))
     extra = options.node_parameters
@@ -242,6 +245,8 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
 
 def _drive(nodes, goal, options: RunUpOptions):
     """Start the nodes, run the goal through a RunUpClient, stop them: the :class:`_Run`."""
+    # lazy: the ROS side loads rclpy; analysis numba and scipy (commands' --help stays fast)
+    from ersfd_rig.analysis.run_up_result import pace_record
     from ersfd_rig.nodes.run_up_client import RunUpClient
 
     client = None
@@ -315,9 +320,13 @@ class _Run:
 
 
 def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: Path,
-            views_path: Path | None) -> RunUpReport:
+            views_path: Path | None) -> "RunUpReport":
     """The run's figures from the node's final curve and its theory (also for the report written
     from the recording) as a RunUpReport; after a node died, from the last curve heard."""
+    # lazy: analysis loads numba and scipy (commands' --help stays fast)
+    from ersfd_rig.analysis.run_up_result import (RunUpReport, curve_dict, differs_from_node, live_summary,
+                                                 ramp_direction, result_json_fields, run_up_summary_record)
+
     if run.failure is not None:
         recordings = _partial_recordings(run_dir / "recording") if options.record else []
         success = False
@@ -326,17 +335,17 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
         recordings = list(run.result.recording_paths)
         success, message = run.result.success, run.result.message
     min_prominence = options.node_parameters.get("analysis", {}).get("min_prominence")
-    live, theory, figures = run_figures(run.curve, run.diagnostics, params, w1, min_prominence, warn=_warn)
+    live, theory, run_summary = live_summary(run.curve, run.diagnostics, params, w1, min_prominence, warn=_warn)
     if differs_from_node(run.curve, live):
         _warn("the critical speeds recomputed from the node's curve differ from the node's own; the summary "
               "uses the recomputed ones")
     report_dir = None
     if options.report and recordings:
         report_dir = _write_report(recordings[0], run_dir / "report", theory, options.progress)
-    record = run_up_summary_record(figures, params, theory, run.faults,
+    record = run_up_summary_record(run_summary, params, theory, run.faults,
                                    int(run.diagnostics.get("blocks_paused", 0)),
                                    ramp_direction(goal.start_speed, goal.end_speed))
-    summary = result_figures(figures, params, theory)
+    summary = result_json_fields(run_summary, params, theory)
     if recordings:
         summary["blocks"]["recording"] = recorded_blocks(recordings[0], run.analysis_taken)
     return RunUpReport(success=success, message=message, damper=params.damper.type, w1=w1,
@@ -354,12 +363,14 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
 def _write_report(recording: str, out: Path, theory, progress: bool) -> Path | None:
     """The run's report (figures, report.md/.html) from its recording, as ``ersfd-rig report`` makes
     it, with the run's ``theory`` (the node's TheoryCurves; None: the report solves one)."""
+    # lazy: analysis loads numba and scipy, the report matplotlib (commands' --help stays fast)
     from ersfd_rig.analysis.offline import analyze_recording
     from ersfd_rig.commands.report import write_report
 
     try:
-        write_report(analyze_recording(recording, theory_result=theory, quiet=not progress), out,
-                     quiet=not progress)
+        with progress_bar("analyze", quiet=not progress) as bar:
+            analysis = analyze_recording(recording, theory_result=theory, progress=bar)
+        write_report(analysis, out, quiet=not progress)
     except (OSError, ValueError) as exc:   # the run itself is done: say why there is no report
         print(f"ersfd-rig run-up: warning: no report: {exc}", file=sys.stderr)
         return None
@@ -399,6 +410,7 @@ def _run_goal(client, goal, nodes, progress: bool):
 def _partial_recordings(bag_dir: Path) -> list[str]:
     """The recording of a run whose node set failed: the bag directory if whole, else each cut
     file rewritten whole beside it (``recover``), so ``info``, ``analyze`` and ``report`` read it."""
+    # lazy: the recording core loads mcap and numpy (commands' --help stays fast)
     from ersfd_rig.recording import BagReader, RecordingError
     from ersfd_rig.recording.recover import recover_file
 
@@ -423,8 +435,9 @@ def recorded_blocks(recording: str, used: int = 0) -> dict:
     """Probe blocks in the recording: count, first and last sequence, lost, corrupt chunks. Lost:
     the gaps, and at the end the blocks before sequence ``used`` (those the analysis node had
     taken when the goal ended) that the recording does not reach."""
-    from ersfd_rig.back_pressure import probe_sequence
+    # lazy: the recording core loads mcap and numpy (commands' --help stays fast)
     from ersfd_rig.recording import BagReader
+    from ersfd_rig.recording.message_types import PROBE_TYPE
 
     reader = BagReader(recording)
     topics = [t.name for t in reader.topics.values() if t.type == PROBE_TYPE]

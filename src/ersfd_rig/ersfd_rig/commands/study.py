@@ -9,12 +9,14 @@ are cached in ``DIR/cache`` so a rerun computes only what is missing.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 from ersfd_rig.commands.common import CommandError, add_json_flag, add_rig_options, load_rig
+from ersfd_rig.progress import Progress
 
 MAX_POINTS = 5000
 DEFAULT_OUTPUT = "studies"
@@ -68,7 +70,7 @@ class StudyReport:
                     paper_reproduction=self.doc_path)
 
     def format_text(self) -> str:
-        from ersfd_rig.campaign.reproduction import study_text
+        from ersfd_rig.campaign.reproduction import study_text   # lazy: campaign loads numba, scipy, dask
 
         parts = [study_text(d) + f"\nfiles: {p} (+ curves/*.csv, {Path(p).with_suffix('.png').name})"
                  for d, p in zip(self.documents, self.paths)]
@@ -78,14 +80,15 @@ class StudyReport:
 
 
 def _options(args):
+    # lazy: campaign loads numba, scipy and dask (commands' --help stays fast)
     from ersfd_rig.campaign.cluster import Options
-    from ersfd_rig.campaign.variant import DEFAULT_RAMP_RATE
+    from ersfd_rig.campaign.variant import DEFAULT_RAMP_RATE_PER_W1_SQ
 
     if not 3 <= args.points <= MAX_POINTS:
         raise CommandError(f"--points = {args.points} must be in [3, {MAX_POINTS}]", exit_code=2)
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise CommandError(f"--workers = {args.workers} must be in [1, 256]", exit_code=2)
-    rate = DEFAULT_RAMP_RATE if args.ramp_rate is None else args.ramp_rate
+    rate = DEFAULT_RAMP_RATE_PER_W1_SQ if args.ramp_rate is None else args.ramp_rate
     if not 1e-8 <= rate <= 1e-2:
         raise CommandError(f"--ramp-rate = {rate:g} must be in [1e-08, 0.01] (alpha / w1^2)", exit_code=2)
     rng = None
@@ -98,7 +101,7 @@ def _options(args):
 
 
 def _studies(args, base) -> list:
-    from ersfd_rig.campaign import studies
+    from ersfd_rig.campaign import studies   # lazy: campaign loads numba and scipy
 
     if args.name == "all":
         return [studies.paper_study(n, base) for n in studies.PAPER_STUDIES]
@@ -110,7 +113,7 @@ def _studies(args, base) -> list:
 
 
 def _figure_curves(campaign) -> list:
-    from ersfd_rig.campaign.variant import HB_COLUMNS, RUNUP_COLUMNS
+    from ersfd_rig.campaign.variant import HB_COLUMNS, RUNUP_COLUMNS   # lazy: campaign loads numba and scipy
 
     curves = []
     for r in campaign.variants:
@@ -128,8 +131,8 @@ def _figure_curves(campaign) -> list:
 
 
 def run(args) -> StudyReport:
+    # lazy: campaign loads numba, scipy and dask, the study figure matplotlib (--help stays fast)
     from ersfd_rig.campaign import cluster, output, reproduction
-    from ersfd_rig.progress import Progress
     from ersfd_rig.views.study_figure import study_figure
 
     out_dir = Path(args.output)
@@ -191,13 +194,11 @@ class _LazyClient:
     campaign starts no cluster; ``--scheduler`` is still checked by the first study)."""
 
     def __init__(self, args):
-        import contextlib
-
         self.args, self._stack, self._client = args, contextlib.ExitStack(), None
         self._lock = threading.Lock()
 
     def get(self):
-        from ersfd_rig.campaign import cluster
+        from ersfd_rig.campaign import cluster   # lazy: dask.distributed (commands' --help stays fast)
 
         with self._lock:
             if self._client is None:

@@ -109,8 +109,8 @@ def _row(rp, r, w, y, linear):
     return s
 
 
-# inlined at numba IR level: with v_d in its return LLVM stopped inlining it into rhs, and every
-# right-hand side call got measurably slower (bench_integrator.py --ring)
+# inlined at numba IR level: with v_d in its return LLVM does not inline it into rhs by itself,
+# and every right-hand side call pays the call (bench_integrator.py --ring measures the kernel)
 @njit(cache=True, error_model="numpy", inline="always")
 def damper(rp, fp, t, y):
     """The damper at state y, time t [s]: (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, v_d).

@@ -71,7 +71,7 @@ from ersfd_rig.physics.rotor import RotorModel
 MAX_SAMPLE_RATE = 50_000.0
 """Highest output rate [Hz]."""
 MAX_CHUNK_SAMPLES = 20_000_000
-MAX_STEPS_PER_SECOND = 50_000_000  # guard per simulated second of a chunk (plus a floor): a rub needs ~1e7
+MAX_STEPS_PER_SECOND = 50_000_000  # guard per simulated second of a chunk (plus a floor), above a stiff rub's
 DEFAULT_RTOL = 1e-7
 DEFAULT_MAX_STEP = 0.01            # s
 

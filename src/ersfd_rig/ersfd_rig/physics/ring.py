@@ -51,10 +51,9 @@ m_r -> 0 it is the massless balance, and for m_r / |B| << dt it keeps the slow m
 the scheme is first order: on a whirl at omega its lag estimate is a backward difference over
 the step, off by about ``omega h / 2`` of the lag ``omega tau`` (tau = m_r / |B|), i.e. ~1e-5 of
 the ring's orbit at Table 1 with a steel ring (tau ~ 1 us), where the inertia itself is below
-1e-4. Where tau is not small (tests/physics/test_ring_mass.py: thin oil, omega tau = 0.06) it
-resolves a 13 % transient effect to 1.1 % against Radau on the full ODE, and its steady orbit
-lies 0.8 % from the harmonic balance's (whose inertia term is exact). A run starts on the
-massless balance.
+1e-4. Where tau is not small (thin oil) tests/physics/test_ring_mass.py checks it against Radau
+on the full ODE and its steady orbit against the harmonic balance's (whose inertia term is
+exact). A run starts on the massless balance.
 
 Boss contacts
 -------------

@@ -42,15 +42,14 @@ import rerun as rr
 
 from ersfd_rig.analysis.contact_states import history_state_sequence
 from ersfd_rig.analysis.curve_features import rad_s_to_rpm
-from ersfd_rig.analysis.samples import CONTACT_STATE_NAMES, contact_state_label
-from ersfd_rig.analysis.session import DIRECTIONS
+from ersfd_rig.analysis.samples import CONTACT_STATE_LABELS, contact_state_label
+from ersfd_rig.analysis.run_summary import DIRECTIONS, PP_UM_PER_M, UM_PER_M
 
 from . import paths
 from .blueprint import SPEED_TIMELINE, TIME_TIMELINE, run_up_blueprint
 
 APPLICATION_ID = "ersfd_rig"
 LOOPBACK = "127.0.0.1"
-UM = 1e6  # m -> um
 COLORS = {"run_up": (31, 119, 180), "run_down": (214, 39, 40),
           "theory_run_up": (120, 120, 120), "theory_run_down": (188, 130, 60)}
 CASCADE_MAX_ORDER = 4.0   # the cascade tensor spans +-4X of the top speed
@@ -74,7 +73,7 @@ def cascade_axes(records, frequency_hz: np.ndarray) -> list[str]:
 
 
 def _flip(x, y) -> np.ndarray:
-    return np.column_stack((np.asarray(x, float) * UM, -np.asarray(y, float) * UM))
+    return np.column_stack((np.asarray(x, float) * UM_PER_M, -np.asarray(y, float) * UM_PER_M))
 
 
 class RunUpViews:
@@ -113,8 +112,8 @@ class RunUpViews:
             raise ValueError("rrd: give an output .rrd file, or spawn=True / serve=True for a live view")
         if not 0 < int(port) < 65536:
             raise ValueError(f"port: must be in 1..65535, got {port!r}")
-        # rerun's first bar chart or tensor imports pyarrow.compute (0.06-0.2 s); live, that stalled
-        # the probe blocks at the start of the ramp (the first spectrum): pay it here, once, instead
+        # rerun's first bar chart or tensor imports pyarrow.compute, long enough to stall the live
+        # probe blocks at the start of the ramp (the first spectrum): pay it here, once, instead
         import pyarrow.compute  # noqa: F401
 
         rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
@@ -151,7 +150,7 @@ class RunUpViews:
 
     def prepare(self, channels) -> None:
         """Series styles and the theory overlay of ``channels``: what needs no probe block. The live
-        node calls it when it starts, so the first block does not wait for it (some 40 ms)."""
+        node calls it when it starts, so the first block does not wait for it."""
         channels = tuple(channels)
         if channels == self._channel_names:
             return
@@ -192,7 +191,7 @@ class RunUpViews:
             for d in DIRECTIONS:
                 name = f"theory_{d}"
                 label = f"theory {d.replace('_', '-')} ({th.method.replace('_', ' ')})"
-                for base, values in ((paths.amplitude(ch), 2.0 * UM * curve.amplitude[d]),
+                for base, values in ((paths.amplitude(ch), PP_UM_PER_M * curve.amplitude[d]),
                                      (paths.phase(ch), np.degrees(curve.phase[d]))):
                     self.rec.log(f"{base}/{name}", rr.SeriesLines(colors=COLORS[name], names=label, widths=1.0),
                                  static=True)
@@ -262,7 +261,7 @@ class RunUpViews:
         index = [rr.TimeColumn(TIME_TIMELINE, duration=t), rr.TimeColumn(SPEED_TIMELINE, sequence=speed_index(omega))]
         self.rec.send_columns(paths.SPEED, indexes=index, columns=rr.Scalars.columns(scalars=rad_s_to_rpm(omega)))
         for ch, row in zip(self._channel_names, x):
-            self.rec.send_columns(paths.waveform(ch), indexes=index, columns=rr.Scalars.columns(scalars=row * UM))
+            self.rec.send_columns(paths.waveform(ch), indexes=index, columns=rr.Scalars.columns(scalars=row * UM_PER_M))
 
     def _send_forces(self) -> None:
         if not self._forces:
@@ -307,7 +306,7 @@ class RunUpViews:
         seq = history_state_sequence(session.history)
         filled = seq.counts > 0
         index = [rr.TimeColumn(SPEED_TIMELINE, sequence=speed_index(seq.centres[filled]))]
-        for code, name in enumerate(CONTACT_STATE_NAMES):
+        for code, name in enumerate(CONTACT_STATE_LABELS):
             entity = f"{paths.RING_STATES}/{name.replace(' ', '_')}"
             self.rec.log(entity, rr.SeriesLines(names=seq.labels[code]), static=True)
             self.rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=seq.fractions[code, filled]))
@@ -332,7 +331,7 @@ class RunUpViews:
         rec.set_time(TIME_TIMELINE, duration=record.t)
         rec.set_time(SPEED_TIMELINE, sequence=int(speed_index(record.speed)))
         rec.log(f"{paths.spectrum(record.pair)}/{record.direction}",
-                rr.BarChart(record.amplitude * UM, abscissa=record.frequency_hz, color=COLORS[record.direction]))
+                rr.BarChart(record.amplitude * UM_PER_M, abscissa=record.frequency_hz, color=COLORS[record.direction]))
 
     def curve_points(self, session, direction: str, speeds: np.ndarray, channels, index: np.ndarray) -> None:
         """New points of a direction's Bode curve: ``channels[c].*[index]`` at ``speeds`` (rad/s)."""
@@ -351,7 +350,7 @@ class RunUpViews:
                 amp = np.concatenate([rows[c][1] for _, rows in batches])
                 lag = np.concatenate([rows[c][2] for _, rows in batches])
                 self.rec.send_columns(f"{paths.amplitude(name)}/{direction}", indexes=times,
-                                      columns=rr.Scalars.columns(scalars=2.0 * UM * amp))
+                                      columns=rr.Scalars.columns(scalars=PP_UM_PER_M * amp))
                 self.rec.send_columns(f"{paths.phase(name)}/{direction}", indexes=times,
                                       columns=rr.Scalars.columns(scalars=np.degrees(lag)))
                 vector = 2.0 * amp * np.exp(-1j * lag)
@@ -368,11 +367,11 @@ class RunUpViews:
         for direction, result in results.items():
             for c in result.critical_speeds:
                 rec.set_time(SPEED_TIMELINE, sequence=int(speed_index(c.speed)))
-                rec.log(f"{paths.amplitude(c.channel)}/critical_{direction}", rr.Scalars(2.0 * UM * c.peak_amplitude))
+                rec.log(f"{paths.amplitude(c.channel)}/critical_{direction}", rr.Scalars(PP_UM_PER_M * c.peak_amplitude))
                 af = "n/a" if c.amplification_factor is None else f"{c.amplification_factor:.2f}"
                 rec.log(paths.EVENTS, rr.TextLog(
                     f"{direction}: critical speed on {c.channel} at {c.speed_rpm:.0f} rpm ({c.speed:.2f} rad/s), "
-                    f"{2.0 * UM * c.peak_amplitude:.1f} um pk-pk, AF {af}", level=rr.TextLogLevel.INFO))
+                    f"{PP_UM_PER_M * c.peak_amplitude:.1f} um pk-pk, AF {af}", level=rr.TextLogLevel.INFO))
         for pair in session.pairs:
             for direction in DIRECTIONS:
                 self._log_cascade(session, pair.name, direction)
@@ -389,6 +388,6 @@ class RunUpViews:
         band = np.abs(freq) <= CASCADE_MAX_ORDER * top / (2.0 * np.pi)
         if band.sum() < 2:
             band = np.ones_like(freq, dtype=bool)
-        amplitude = np.stack([r.amplitude[band] for r in records]) * UM
+        amplitude = np.stack([r.amplitude[band] for r in records]) * UM_PER_M
         self.rec.log(f"{paths.cascade(pair)}/{direction}",
                      rr.Tensor(amplitude, dim_names=cascade_axes(records, freq[band])), static=True)
