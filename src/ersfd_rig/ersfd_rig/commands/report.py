@@ -54,6 +54,7 @@ def run(args) -> ReportResult:
 
 def write_report(analysis, out: Path, quiet: bool = False) -> ReportResult:
     """Figures, report.md, report.html and summary.json of an :class:`~ersfd_rig.analysis.offline.OfflineAnalysis`."""
+    # lazy: the figures load matplotlib, the report scipy (commands' --help stays fast)
     from ersfd_rig.views.figures import write_figures
     from ersfd_rig.views.report import summary_html, summary_markdown
 
