@@ -1,10 +1,11 @@
 """The layer rule (docs/design.md, Layers), for every package and top-level module of ersfd_rig.
 
 Every import statement of every module (module top or inside a function, relative ones resolved)
-is read from the source with :mod:`ast`. Each package or top-level module belongs to one layer
-(UNITS); it may import only the units listed for it (ALLOWED), and a ROS-free unit imports no ROS
-(rclpy, ersfd_msgs or any other ROS interface package) except where OPTIONAL_ROS says why. A
-module the rule does not place fails the test, so a new package has to be placed. The modules'
+is read from the source with :mod:`ast`. Each package or top-level module of ersfd_rig is a unit
+with its place in ALLOWED: it may import only the units listed for it, and a ROS-free unit
+(ROS_FREE) imports no ROS (rclpy, ersfd_msgs or any other ROS interface package) except where
+OPTIONAL_ROS says why. A module the rule does not place fails the test, so a new package has to
+be placed; a listed package that does not exist yet is skipped. The modules'
 imports of one another (the whole package, function-local imports included) must form no cycle.
 A subprocess also imports every module of the ROS-free units and checks that no ROS package was
 loaded along the way.
