@@ -50,6 +50,15 @@ def test_directory_without_mcap_files(tmp_path, cli):
     assert result.returncode != 0 and "no .mcap files" in result.stderr
 
 
-def test_play_rejects_bad_rate(tmp_path, cli):
-    result = cli("play", tmp_path / "x.mcap", "--rate", "0")
-    assert result.returncode == 2 and "--rate = 0.0; must be > 0" in result.stderr
+@pytest.mark.parametrize("flag, value, error", [
+    ("--rate", "0", "--rate = 0.0; must be > 0"),
+    ("--start", "-1", "--start = -1.0; must be >= 0 s"),
+    ("--clock", "0", "--clock = 0.0; must be > 0 Hz"),
+    ("--window", "0", "--window = 0 blocks; must be an integer >= 1"),
+    ("--delay", "-2", "--delay = -2.0; must be >= 0 s"),
+])
+def test_play_rejects_an_option_out_of_range_naming_it_as_given(tmp_path, cli, flag, value, error):
+    """Checked before the file is opened (it does not exist here), by playback's and the window's
+    own checks, named with the command's flag."""
+    result = cli("play", tmp_path / "x.mcap", flag, value)
+    assert result.returncode == 2 and error in result.stderr and "Traceback" not in result.stderr

@@ -2,7 +2,7 @@
 import pytest
 
 from ersfd_rig.recording import RawMessage, RecordingError
-from ersfd_rig.recording.playback import play_messages
+from ersfd_rig.recording.playback import PlaybackOptionError, check_options, play_messages
 
 LOG_TIMES = [1_000_000_000 + t for t in (0, 10_000_000, 15_000_000, 80_000_000, 80_000_000, 200_000_000)]
 
@@ -57,6 +57,21 @@ def test_loop_restarts_until_stopped():
                           should_stop=lambda: len(published) >= stop_after, now=clock.now, sleep=clock.sleep)
     assert published == (list(range(len(LOG_TIMES))) * 4)[:stop_after]
     assert stats.loops == 3
+
+
+@pytest.mark.parametrize("kwargs, option, allowed", [
+    (dict(rate=-2.0), "rate", "> 0"), (dict(rate=float("nan")), "rate", "> 0"),
+    (dict(start_offset=-0.5), "start_offset", ">= 0 s"), (dict(clock_hz=0.0), "clock_hz", "> 0 Hz")])
+def test_check_options_names_the_option_its_value_and_the_allowed_range(kwargs, option, allowed):
+    with pytest.raises(PlaybackOptionError) as caught:
+        check_options(**kwargs)
+    assert (caught.value.option, caught.value.allowed) == (option, allowed)
+    assert str(caught.value).startswith(f"{option} = ") and str(caught.value).endswith(f"must be {allowed}")
+
+
+def test_check_options_accepts_the_edges_of_its_ranges():
+    check_options(rate=1e-9, start_offset=0.0, clock_hz=None)
+    check_options(clock_hz=1e-3)
 
 
 def test_bad_rate_and_offsets_are_rejected():
