@@ -1,9 +1,9 @@
 """One module per ``ersfd-rig`` subcommand (see :mod:`ersfd_rig.cli`).
 
-The deferred imports that keep ``ersfd-rig --help`` fast: a command module imports only the
-standard library and :mod:`.common` at its top, and everything else (numpy, physics, analysis,
-views with matplotlib and rerun, ROS: rclpy, ersfd_msgs, the launcher and the nodes) inside the
-function that runs the command, because ``--help`` imports every command module to list them.
+``--help`` imports every command module to list them, so a command imports what loads numba,
+scipy, rerun, matplotlib, dask or the ROS side inside the function that runs it, with a
+``# lazy:`` reason; the standard library, yaml and the light helpers go at the top
+(docs/design.md, Imports).
 """
 
 HELPERS = ("common", "progress")

@@ -36,7 +36,7 @@ def ros_arguments(host: str, port: int, topics: list[str] | None) -> list[str]:
 
 
 def run(args) -> int:
-    # ROS and the node only here: every command's --help builds this module's parser
+    # lazy: the ROS side (rclpy, foxglove-sdk) only when the bridge runs
     from ersfd_rig.ros.node_process import run as run_node
     from ersfd_rig.nodes.foxglove_bridge import FoxgloveBridge
 

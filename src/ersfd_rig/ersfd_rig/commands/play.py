@@ -5,15 +5,16 @@ import threading
 from dataclasses import dataclass
 
 from ersfd_rig.commands.common import CommandError, add_json_flag
+from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, check_window
+from ersfd_rig.recording.errors import RecordingError
+from ersfd_rig.recording.playback import DEFAULT_CLOCK_HZ, PlaybackOptionError, check_options
+from ersfd_rig.recording.reader import BagReader
 
 OPTIONS = {"rate": "rate", "start_offset": "start", "clock_hz": "clock"}
 """playback's option names -> this command's flags."""
 
 
 def register(subparsers) -> None:
-    from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS
-    from ersfd_rig.recording.playback import DEFAULT_CLOCK_HZ
-
     parser = subparsers.add_parser(
         "play", help="replay a recording into ROS 2 (original timing scaled by --rate, recorded QoS)",
         description="Publish the recorded serialized messages on their topics at their recorded "
@@ -79,9 +80,6 @@ def _spin(executor, stop, done) -> None:
 
 def check_arguments(args) -> None:
     """The replay's options, checked by playback and the back-pressure window; ``--delay`` here."""
-    from ersfd_rig.pacing.back_pressure import check_window
-    from ersfd_rig.recording.playback import PlaybackOptionError, check_options
-
     try:
         check_options(rate=args.rate, start_offset=args.start, clock_hz=args.clock)
     except PlaybackOptionError as exc:
@@ -95,15 +93,13 @@ def check_arguments(args) -> None:
 
 
 def run(args):
-    from ersfd_rig.recording.errors import RecordingError
-    from ersfd_rig.recording.reader import BagReader
-
     check_arguments(args)
     try:
         reader = BagReader(args.path)
     except RecordingError as exc:
         raise CommandError(str(exc)) from exc
 
+    # lazy: the ROS side (rclpy, the player's message types) only for a replay
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
