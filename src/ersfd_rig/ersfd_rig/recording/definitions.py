@@ -48,7 +48,7 @@ class DefinitionNotFound(LookupError):
 def package_share_directory(package: str) -> Path:
     """``share/<package>`` from the ament index, else beside the importable Python package."""
     if os.environ.get("AMENT_PREFIX_PATH"):
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory   # ROS only
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory   # lazy: ROS only
         try:
             return Path(get_package_share_directory(package))
         except PackageNotFoundError:

@@ -35,7 +35,7 @@ def _decompress(compression: str, data: bytes, uncompressed_size: int, partial: 
     if compression == "":
         return data
     if compression == "zstd":
-        import zstandard   # a codec only the files that use it need
+        import zstandard   # lazy: a codec only the files that use it need
         if not partial:
             return zstandard.ZstdDecompressor().decompress(data, max_output_size=uncompressed_size)
         try:  # yields the content of every whole zstd block received
@@ -43,7 +43,7 @@ def _decompress(compression: str, data: bytes, uncompressed_size: int, partial: 
         except zstandard.ZstdError:
             return b""
     if compression == "lz4":
-        import lz4.frame   # a codec only the files that use it need
+        import lz4.frame   # lazy: a codec only the files that use it need
         if not partial:
             return lz4.frame.decompress(data)
         decompressor = lz4.frame.LZ4FrameDecompressor()

@@ -412,13 +412,13 @@ class BagReader:
                                  f"only '{MESSAGE_ENCODING}' can be decoded")
         cls = message_class(info.type)
         if cls is not None and self._installed_matches(info):
-            from rclpy.serialization import deserialize_message   # there only where ROS is installed
+            from rclpy.serialization import deserialize_message   # lazy: ROS, there only where it is installed
             return lambda data: deserialize_message(data, cls)
         if info.schema_encoding != "ros2msg" or not info.schema_text:
             raise RecordingError(f"{self.path}: type {info.type} of topic {topic} is not installed and the "
                                  f"file has no ros2msg schema for it (schema encoding "
                                  f"'{info.schema_encoding}')")
-        # only for a type not installed, or recorded with another definition
+        # lazy: only for a type not installed, or recorded with another definition
         from mcap_ros2._dynamic import generate_dynamic
         try:
             return generate_dynamic(info.type, info.schema_text)[info.type]
