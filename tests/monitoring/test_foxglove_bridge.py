@@ -1,28 +1,22 @@
-"""`ersfd-rig bridge` against a plain WebSocket client speaking Foxglove's WebSocket protocol (not
-the SDK; foxglove-sdk 0.30 names it ``foxglove.sdk.v1``, the successor of
-``foxglove.websocket.v1`` with the same serverInfo / advertise / subscribe / binary message-data
-operations, and refuses the old name, so the client offers both): the server advertises the rig's topic with its ros2msg schema, accepts a subscription and
-sends the CDR bytes, which the advertised schema alone (mcap_ros2's dynamic decoder, no
-ersfd_msgs) decodes to the ProbeBlock that was published."""
+"""`ersfd-rig bridge` against a plain client of Foxglove's WebSocket protocol (_foxglove_client):
+the server advertises the rig's topic with its ros2msg schema, accepts a subscription and sends
+the CDR bytes, which the advertised schema alone (mcap_ros2's dynamic decoder, no ersfd_msgs)
+decodes to the ProbeBlock that was published; and every topic that appears while a client is
+connected reaches it."""
 import asyncio
-import json
 import os
 import socket
-import struct
 import subprocess
 import sys
 import time
 
 import numpy as np
-import pytest
-import websockets
 from mcap_ros2._dynamic import generate_dynamic
+from std_msgs.msg import String
 
+from _foxglove_client import Client, connect
 from ersfd_msgs.msg import ProbeBlock
 from ersfd_rig.nodes._common import PROBE_QOS, float_array
-
-SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
-MESSAGE_DATA = 0x01   # binary opcode of a server message: uint32 subscription id, uint64 log time, payload
 
 
 def _free_port() -> int:
@@ -45,30 +39,28 @@ def _probe_block(sequence: int) -> ProbeBlock:
     return msg
 
 
-async def _receive_probe_block(url: str, deadline: float):
-    async with websockets.connect(url, subprotocols=SUBPROTOCOLS) as ws:
-        assert ws.subprotocol in SUBPROTOCOLS
-        channel = None
-        while channel is None:
-            frame = await asyncio.wait_for(ws.recv(), deadline - time.monotonic())
-            if isinstance(frame, str):
-                op = json.loads(frame)
-                if op["op"] == "advertise":
-                    channel = next((c for c in op["channels"] if c["topic"] == "/probes"), None)
-        await ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel["id"]}]}))
-        while True:
-            frame = await asyncio.wait_for(ws.recv(), deadline - time.monotonic())
-            if isinstance(frame, bytes) and frame[0] == MESSAGE_DATA:
-                subscription, log_time = struct.unpack_from("<IQ", frame, 1)
-                assert subscription == 7 and log_time > 0
-                return channel, frame[13:]
+def _start_bridge(port: int, tmp_path):
+    log = open(tmp_path / "bridge.log", "wb")
+    bridge = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", "bridge", "--port", str(port)],
+                              stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ), start_new_session=True)
+    return bridge, log
+
+
+def _stop_bridge(bridge, log, tmp_path) -> str:
+    """SIGINT the bridge and wait for it; returns its log."""
+    bridge.send_signal(2)
+    try:
+        bridge.wait(10.0)
+    finally:
+        if bridge.poll() is None:
+            bridge.kill()
+        log.close()
+    return (tmp_path / "bridge.log").read_text()
 
 
 def test_bridge_serves_a_probe_block_that_its_advertised_schema_decodes(ros, tmp_path):
     port = _free_port()
-    log = open(tmp_path / "bridge.log", "wb")
-    bridge = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", "bridge", "--port", str(port)],
-                              stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ), start_new_session=True)
+    bridge, log = _start_bridge(port, tmp_path)
     try:
         node = ros.node("probe_talker")
         pub = node.create_publisher(ProbeBlock, "probes", PROBE_QOS)
@@ -76,32 +68,20 @@ def test_bridge_serves_a_probe_block_that_its_advertised_schema_decodes(ros, tmp
 
         async def publish_until_received():
             deadline = time.monotonic() + 60.0
-            task = asyncio.ensure_future(_connect_and_receive(deadline))
+            client = Client(await connect(f"ws://127.0.0.1:{port}", deadline), wanted={"/probes"})
+            task = asyncio.ensure_future(client.run_until(lambda c: "/probes" in c.received, deadline))
             while not task.done():
                 pub.publish(sent)
                 await asyncio.sleep(0.1)
-            return task.result()
-
-        async def _connect_and_receive(deadline):
-            while True:   # the server may still be starting
-                try:
-                    return await _receive_probe_block(f"ws://127.0.0.1:{port}", deadline)
-                except OSError:
-                    if time.monotonic() > deadline:
-                        raise
-                    await asyncio.sleep(0.2)
+            await client.ws.close()
+            task.result()
+            return client.received["/probes"]
 
         channel, payload = asyncio.run(publish_until_received())
         assert bridge.poll() is None, (tmp_path / "bridge.log").read_text()
     finally:
-        bridge.send_signal(2)
-        try:
-            bridge.wait(10.0)
-        finally:
-            if bridge.poll() is None:
-                bridge.kill()
-            log.close()
-    assert bridge.returncode == 0, (tmp_path / "bridge.log").read_text()
+        text = _stop_bridge(bridge, log, tmp_path)
+    assert bridge.returncode == 0, text
     assert (channel["encoding"], channel["schemaEncoding"], channel["schemaName"]) == \
         ("cdr", "ros2msg", "ersfd_msgs/msg/ProbeBlock")
     assert "MSG: std_msgs/Header" in channel["schema"]   # dependencies flattened as in MCAP
@@ -111,3 +91,45 @@ def test_bridge_serves_a_probe_block_that_its_advertised_schema_decodes(ros, tmp
     np.testing.assert_array_equal(np.asarray(got.displacements), np.asarray(sent.displacements))
     np.testing.assert_array_equal(np.asarray(got.shaft_angles), np.asarray(sent.shaft_angles))
     assert got.gap_voltages == [-10.0, -10.0] and got.sample_rate == 10_000.0
+
+
+FANOUT_TOPICS = 60
+"""Topics that appear while the client is connected. foxglove-sdk rejects a subscription that
+races its channel's advertisement for a few percent of the channels it advertises to a
+connected client: with 60 of them, code that does not repair a rejection fails this test in
+far more runs than it passes."""
+
+
+def test_every_topic_that_appears_while_a_client_is_subscribed_reaches_it(ros, tmp_path):
+    port = _free_port()
+    bridge, log = _start_bridge(port, tmp_path)
+    topics = {f"/fanout_{i}" for i in range(FANOUT_TOPICS)}
+    try:
+        node = ros.node("fanout_talker")
+
+        async def publish_until_all_received():
+            deadline = time.monotonic() + 30.0
+            client = Client(await connect(f"ws://127.0.0.1:{port}", deadline), wanted=topics)
+            await client.run_until(lambda c: c.server_info is not None, deadline)
+            publishers = [node.create_publisher(String, name, 10) for name in sorted(topics)]
+            task = asyncio.ensure_future(client.run_until(lambda c: topics <= set(c.received), deadline))
+            try:
+                while not task.done():
+                    for publisher in publishers:
+                        publisher.publish(String(data=publisher.topic_name))
+                    await asyncio.sleep(0.1)
+                task.result()
+            except asyncio.TimeoutError:
+                raise AssertionError(f"never delivered: {sorted(topics - set(client.received))}; "
+                                     f"rejected subscriptions: {client.rejections}") from None
+            finally:
+                await client.ws.close()
+            return client
+
+        client = asyncio.run(publish_until_all_received())
+        assert bridge.poll() is None, (tmp_path / "bridge.log").read_text()
+    finally:
+        text = _stop_bridge(bridge, log, tmp_path)
+    assert bridge.returncode == 0, text
+    assert {topic: channel["schemaName"] for topic, (channel, _) in client.received.items()} == \
+        {topic: "std_msgs/msg/String" for topic in topics}

@@ -17,9 +17,20 @@ Parameters
 Subscriptions take serialized messages (``raw=True``) with the QoS the publishers offer
 (:func:`~ersfd_rig.recording.qos.subscription_profile`, as the recorder), drained in bursts
 (``create_draining_subscription``) with keep_last ``QUEUE_DEPTH``; each is logged with its receive time (ns, wall).
+
+A channel created while a client is connected can lose that client: foxglove-sdk sends the
+channel's advertisement before it enters the channel in the client's table, so a client that
+subscribes the moment the advertisement arrives (as Foxglove does) may find its subscription
+rejected as "unknown channel", and no client subscribes twice to one advertisement. The SDK
+logs each rejection (logger ``foxglove.websocket.connected_client``); :class:`FoxgloveChannels`
+hears it and advertises that topic anew under a new channel id, to which the client subscribes
+again, so every topic reaches every client that asks for it.
 """
 from __future__ import annotations
 
+import logging
+import queue
+import re
 from functools import partial
 
 from rclpy.node import Node
@@ -36,6 +47,83 @@ QUEUE_DEPTH = 100
 """keep_last depth of each subscription: a viewer falling behind loses old messages rather than
 making a reliable publisher (the simulator) wait, as keep_all would."""
 
+SDK_CLIENT_LOGGER = "foxglove.websocket.connected_client"
+"""foxglove-sdk's logger of per-client events, where it reports a rejected subscription."""
+_REJECTED = re.compile(r"unknown channel:?\s*(\d+)", re.IGNORECASE)
+
+
+class _RejectedSubscriptions(logging.Handler):
+    """Collects the channel ids whose subscription foxglove-sdk rejected as unknown.
+
+    ``emit`` runs in the SDK's connection thread, inside its lock on the client's channel
+    table: it only queues the id and calls ``wake``; the channels are replaced elsewhere."""
+
+    def __init__(self, wake):
+        super().__init__(level=logging.ERROR)
+        self._ids = queue.SimpleQueue()
+        self._wake = wake
+
+    def emit(self, record: logging.LogRecord) -> None:
+        match = _REJECTED.search(record.getMessage())
+        if match:
+            self._ids.put(int(match.group(1)))
+            self._wake()
+
+    def take(self) -> set[int]:
+        ids = set()
+        while not self._ids.empty():
+            ids.add(self._ids.get_nowait())
+        return ids
+
+
+class FoxgloveChannels:
+    """The bridge's Foxglove channels, one per topic, re-advertised when a subscription to one was
+    rejected (see the module docstring). ROS-free: ``wake()`` is called from the SDK's thread
+    when :meth:`repair` has work; call :meth:`repair` from the thread that opens channels."""
+
+    def __init__(self, foxglove, wake=lambda: None, context=None):
+        self._fg = foxglove
+        self._context = context
+        self._channels: dict[str, object] = {}
+        self.readvertised: list[str] = []
+        self._rejected = _RejectedSubscriptions(wake)
+        logging.getLogger(SDK_CLIENT_LOGGER).addHandler(self._rejected)
+
+    @property
+    def topics(self) -> list[str]:
+        return sorted(self._channels)
+
+    def __contains__(self, topic: str) -> bool:
+        return topic in self._channels
+
+    def open(self, topic: str, schema_name: str, schema_text: str) -> None:
+        """Advertise ``topic`` with a ros2msg schema and CDR messages."""
+        schema = self._fg.Schema(name=schema_name, encoding="ros2msg", data=schema_text.encode())
+        kwargs = {} if self._context is None else {"context": self._context}
+        self._channels[topic] = self._fg.Channel(topic, message_encoding="cdr", schema=schema, **kwargs)
+
+    def log(self, topic: str, data: bytes, log_time: int | None = None) -> None:
+        """Send one message (CDR bytes) to the clients subscribed to ``topic``; log_time in ns."""
+        channel = self._channels[topic]
+        channel.log(data, log_time=log_time) if log_time else channel.log(data)
+
+    def repair(self) -> list[str]:
+        """Advertise anew (new channel id, same schema) each topic whose subscription was
+        rejected since the last call; returns those topics."""
+        ids = self._rejected.take()
+        topics = [t for t, c in self._channels.items() if c.id() in ids]
+        for topic in topics:
+            schema = self._channels[topic].schema()
+            self._channels.pop(topic).close()   # unadvertised first: a client then sees the new id only
+            self.open(topic, schema.name, bytes(schema.data).decode())
+        self.readvertised.extend(topics)
+        return topics
+
+    def close(self) -> None:
+        logging.getLogger(SDK_CLIENT_LOGGER).removeHandler(self._rejected)
+        for channel in self._channels.values():
+            channel.close()
+
 
 class FoxgloveBridge(Node):
     """Serves every (wanted) ROS topic as a Foxglove channel of CDR messages with a ros2msg schema."""
@@ -48,9 +136,9 @@ class FoxgloveBridge(Node):
         port = declare(self, "port", DEFAULT_PORT, "WebSocket port; 0 = any free port", 0, 65535, read_only=True)
         self._wanted = set(declare(self, "topics", [""], "topics to serve; empty = all", read_only=True)) - {""}
         period = declare(self, "discovery_period", 0.5, "topic discovery period, s", 0.01, 10.0, read_only=True)
-        self._foxglove = foxglove
         self._definitions = DefinitionSource()
-        self._channels: dict[str, object] = {}
+        repair = self.create_guard_condition(self._repair)
+        self._channels = FoxgloveChannels(foxglove, wake=repair.trigger)
         self._subscriptions_by_topic = {}
         self._warned: set[str] = set()
         self.server = foxglove.start_server(name=SERVER_NAME, host=host, port=port)
@@ -62,7 +150,7 @@ class FoxgloveBridge(Node):
 
     @property
     def served_topics(self) -> list[str]:
-        return sorted(self._channels)
+        return self._channels.topics
 
     def discover(self) -> None:
         """Open a channel and a subscription for every wanted topic that appeared since the last poll."""
@@ -81,26 +169,24 @@ class FoxgloveBridge(Node):
                 self._warned.add(name)
                 self.get_logger().warning(f"not serving {name}: no installed ros2msg definition of {type_name}")
             return
-        fg = self._foxglove
-        schema = fg.Schema(name=type_name, encoding="ros2msg", data=definition.text.encode())
-        channel = fg.Channel(name, message_encoding="cdr", schema=schema)
-        self._channels[name] = channel
         offers = tuple(from_rclpy(e.qos_profile) for e in self.get_publishers_info_by_topic(name))
+        self._channels.open(name, type_name, definition.text)
         self._subscriptions_by_topic[name] = create_draining_subscription(
-            self, cls, name, partial(self._on_message, channel), to_rclpy(subscription_profile(offers, QUEUE_DEPTH)),
+            self, cls, name, partial(self._on_message, name), to_rclpy(subscription_profile(offers, QUEUE_DEPTH)),
             raw=True, with_info=True)
         self.get_logger().info(f"serving {name} ({type_name})")
 
-    @staticmethod
-    def _on_message(channel, data: bytes, info: dict) -> None:
-        stamp = info.get("received_timestamp")
-        channel.log(data, log_time=stamp) if stamp else channel.log(data)
+    def _on_message(self, topic: str, data: bytes, info: dict) -> None:
+        self._channels.log(topic, data, info.get("received_timestamp"))
+
+    def _repair(self) -> None:
+        for topic in self._channels.repair():
+            self.get_logger().info(f"advertised {topic} anew: a client's subscription raced its advertisement")
 
     def close(self) -> None:
         """Stop the server (clients are disconnected); called once at shutdown."""
         self._discovery.cancel()
-        for channel in self._channels.values():
-            channel.close()
+        self._channels.close()
         self.server.stop()
 
 
