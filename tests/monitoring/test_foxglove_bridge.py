@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 from mcap_ros2._dynamic import generate_dynamic
+from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
 
 from _foxglove_client import Client, connect
@@ -133,3 +134,38 @@ def test_every_topic_that_appears_while_a_client_is_subscribed_reaches_it(ros, t
     assert bridge.returncode == 0, text
     assert {topic: channel["schemaName"] for topic, (channel, _) in client.received.items()} == \
         {topic: "std_msgs/msg/String" for topic in topics}
+
+
+def test_a_topic_seen_first_from_its_subscribers_reaches_a_client_from_a_best_effort_publisher(ros, tmp_path):
+    """A monitoring tool subscribed before the publisher started: the bridge must take the QoS
+    from the publisher (best effort, as sensor drivers publish), not guess it from the topic's
+    subscribers (a reliable subscription never matches a best-effort publisher)."""
+    port = _free_port()
+    bridge, log = _start_bridge(port, tmp_path)
+    try:
+        node = ros.node("sensor_node")
+        node.create_subscription(String, "sensor", lambda _: None, qos_profile_sensor_data)
+        marker = node.create_publisher(String, "marker", 10)   # discovered with the subscription
+
+        async def publish_until_received():
+            deadline = time.monotonic() + 30.0
+            client = Client(await connect(f"ws://127.0.0.1:{port}", deadline), wanted={"/marker", "/sensor"})
+            task = asyncio.ensure_future(client.run_until(lambda c: "/marker" in c.received, deadline))
+            while not task.done():
+                marker.publish(String(data="m"))
+                await asyncio.sleep(0.1)
+            task.result()   # the bridge has polled the graph since it could see /sensor's subscriber
+            sensor = node.create_publisher(String, "sensor", qos_profile_sensor_data)
+            task = asyncio.ensure_future(client.run_until(lambda c: "/sensor" in c.received, deadline))
+            while not task.done():
+                sensor.publish(String(data="s"))
+                await asyncio.sleep(0.1)
+            await client.ws.close()
+            task.result()
+            return client
+
+        client = asyncio.run(publish_until_received())
+    finally:
+        text = _stop_bridge(bridge, log, tmp_path)
+    assert bridge.returncode == 0, text
+    assert client.received["/sensor"][1][4:10] == b"\x02\x00\x00\x00s\x00"   # CDR string "s" (+ padding)

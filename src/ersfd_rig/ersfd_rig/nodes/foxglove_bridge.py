@@ -17,6 +17,9 @@ Parameters
 Subscriptions take serialized messages (``raw=True``) with the QoS the publishers offer
 (:func:`~ersfd_rig.recording.qos.subscription_profile`, as the recorder), drained in bursts
 (``create_draining_subscription``) with keep_last ``QUEUE_DEPTH``; each is logged with its receive time (ns, wall).
+A topic is served once it has a publisher (as ``ros2 bag record`` records by default): the QoS
+is then chosen from real offers, where a guess made from subscribers alone (reliable) would
+never match a best-effort publisher that appears later.
 
 A channel created while a client is connected can lose that client: foxglove-sdk sends the
 channel's advertisement before it enters the channel in the client's table, so a client that
@@ -170,6 +173,8 @@ class FoxgloveBridge(Node):
                 self.get_logger().warning(f"not serving {name}: no installed ros2msg definition of {type_name}")
             return
         offers = tuple(from_rclpy(e.qos_profile) for e in self.get_publishers_info_by_topic(name))
+        if not offers:   # only subscribers so far: wait for a publisher to say its QoS
+            return
         self._channels.open(name, type_name, definition.text)
         self._subscriptions_by_topic[name] = create_draining_subscription(
             self, cls, name, partial(self._on_message, name), to_rclpy(subscription_profile(offers, QUEUE_DEPTH)),
