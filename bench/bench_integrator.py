@@ -76,20 +76,24 @@ def scipy_run(method, rtol, fs, duration):
     fp = film.vector
     pr = ig._Profile.make(0.0, W_START, 0.0, W_END, ALPHA)
     tr = pr[kn.PR_TR]
+    # the kernel reads and writes N_ALLOC-long states; scipy integrates the model's own states
+    n_state = int(rp[kn.RP_NSTATE])
+    full, dy = np.zeros(kn.N_ALLOC), np.zeros(kn.N_ALLOC)
+    full[kn.Y_TW] = np.nan   # no ring velocity carried, as the rig integrator starts
 
     def fun(t, y):
-        dy = np.empty(8)
-        kn.rhs(rp, fp, pr, 0 if t < tr else 1, t, y, dy)
-        return dy
+        full[:n_state] = y
+        kn.rhs(rp, fp, pr, 0 if t < tr else 1, t, full, dy)
+        return dy[:n_state].copy()
 
     q, qd = ig.linear_orbit(PARAMS, W_START)
+    y0 = np.concatenate([q, qd, np.zeros(n_state - kn.N_STATE)])
     n = int(round(duration * fs))
     t_eval = np.arange(1, n + 1) / fs
-    atol = rtol * ig.tolerance_scale(rotor, film)
-    fun(0.0, np.concatenate([q, qd]))
+    atol = rtol * ig.tolerance_scale(rotor, film)[:n_state]
+    fun(0.0, y0)
     t0 = time.perf_counter()
-    sol = solve_ivp(fun, (0.0, t_eval[-1]), np.concatenate([q, qd]), method=method, t_eval=t_eval,
-                    rtol=rtol, atol=atol)
+    sol = solve_ivp(fun, (0.0, t_eval[-1]), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
     wall = time.perf_counter() - t0
     if not sol.success:
         raise RuntimeError(f"{method}: {sol.message}")
