@@ -24,7 +24,10 @@ time (50 blocks per simulated second).
    cache (an empty ``NUMBA_CACHE_DIR``) and then warm (the same directory again).
 
     source scripts/env.sh
-    python bench/bench_analysis.py [--repeat 3] [--seconds 123] [--before REV]
+    python bench/bench_analysis.py [--repeat 3] [--seconds 123] [--before REV] [--smoke]
+
+``--smoke`` checks that the bench runs (2 s of the run, one repeat, the numba cache warm only);
+its figures are not the README's.
 """
 from __future__ import annotations
 
@@ -47,6 +50,7 @@ FS = 10_000.0               # Hz, the simulator's default probe rate
 BLOCK = 200                 # samples per block (20 ms)
 BLOCK_AT_20X = BLOCK / FS / 20.0       # s: a 20 ms block lasts 1 ms at 20x real time
 RAMP_RATE = 1.0             # rad/s^2, ersfd-rig run-up's default
+SMOKE_SECONDS = 2.0         # s of the run for --smoke: 100 blocks, enough for the sessions' warm-up
 
 
 def run_up_messages(seconds: float | None) -> tuple[list[str], list[bytes]]:
@@ -181,10 +185,14 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3, help="runs per case; the fastest counts")
     parser.add_argument("--seconds", type=float, help="simulated seconds of the run (default: all of it, ~123 s)")
     parser.add_argument("--before", default=BEFORE, help=f"git revision of the old files (default {BEFORE})")
+    parser.add_argument("--smoke", action="store_true",
+                        help="check that the bench runs: 2 s of the run, one repeat, no numba compile from cold")
     parser.add_argument("--child-feed", help=argparse.SUPPRESS)
     parser.add_argument("--child-first-call", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--curve-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.smoke:
+        args.repeat, args.seconds = 1, args.seconds or SMOKE_SECONDS
     if args.repeat < 1:
         parser.error(f"--repeat: must be >= 1, got {args.repeat}")
     if args.seconds is not None and args.seconds <= 0.1:
@@ -230,8 +238,9 @@ def main() -> None:
             print(_row(label, seconds, old_s))
 
         print("first OrderTracker.update in a fresh process (numba kernels loaded from the cache or compiled):")
-        cache = {"NUMBA_CACHE_DIR": str(tmp / "numba_cache")}
-        for label in ("cold cache (compiles)", "warm cache"):
+        # --smoke: the default cache, warmed by this process, instead of compiling into a new one
+        cache = {} if args.smoke else {"NUMBA_CACHE_DIR": str(tmp / "numba_cache")}
+        for label in ("warm cache",) if args.smoke else ("cold cache (compiles)", "warm cache"):
             first = in_child(after, ["--child-first-call"], cache)
             print(f"  {label:34s} {first['first_update_s']:8.3f} s   (import of numba + order_tracking "
                   f"{first['import_s']:.3f} s)")

@@ -21,6 +21,9 @@ linearised orbit, with 10 kHz output:
    the whole run-up (steps, wall time).
 
 ``--ring`` runs part 4 alone (also with the ring's seepage holes and with a steel ring's mass).
+``--smoke`` runs every part on the same code paths at a small size (0.9 -> 1.1 w1, 2 kHz, a short
+tolerance ladder, batches of 1 and 4, single repeats) to check that the bench runs; its figures
+are not the README's.
 
 numba compile (or cache load) time is excluded from the ratios and printed. The machine may be
 shared: the load average is printed beside the figures, each timing is the best of a few, and
@@ -50,6 +53,19 @@ DURATION = (W_END - W_START) / ALPHA
 ACCURACY = 1e-4   # the 1X accuracy asked: max |1X - reference 1X| / reference peak
 LADDER = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10)
 FS = 10000
+CHECK_SECONDS = 1.0          # s: the scipy DOP853 cross-check of the reference
+BATCH_SIZES = (1, 16, 256)
+REPEATS = 3                  # best of this many timings
+RING_LOOPS = 20              # passes of the right-hand side loop per timing
+
+
+def use_smoke_size() -> None:
+    """``--smoke``: the same parts at a small size, through the critical speed still."""
+    global W_START, W_END, DURATION, LADDER, FS, CHECK_SECONDS, BATCH_SIZES, REPEATS, RING_LOOPS
+    W_START, W_END = 0.9 * W1, 1.1 * W1
+    DURATION = (W_END - W_START) / ALPHA
+    LADDER, FS, CHECK_SECONDS = (1e-3, 1e-4, 1e-5, 1e-6), 2000, 0.05
+    BATCH_SIZES, REPEATS, RING_LOOPS = (1, 4), 1, 2
 RTOL = ig.DEFAULT_RTOL   # part 4 runs at the rig's own tolerance (the simulator node's)
 PARAMS = load_parameters()
 
@@ -62,8 +78,9 @@ def one_x(t, phi, xd, yd):
     return np.array([abs(seg.mean()) for seg in np.split(z, edges)[1:-1]])
 
 
-def rig_run(rtol, fs, duration=DURATION):
+def rig_run(rtol, fs, duration=None):
     """One run-up (or its first ``duration`` s) of the rig integrator: (chunk, wall time [s])."""
+    duration = DURATION if duration is None else duration
     sim = ig.Simulation(PARAMS, start="orbit", omega0=W_START, rtol=rtol)
     t0 = time.perf_counter()
     c = sim.advance(duration, W_END, ALPHA, fs, stations=("damper",))
@@ -130,8 +147,8 @@ def ring_cost():
         if film.dynamic:
             ys[:, 8:10] = ig.ring_split(film) * ig.station_displacement(c.q, PARAMS.rotor.l2)
         _rhs_loop(rp, fp, pr, ys[:2], 1)
-        best = min(_timed(_rhs_loop, rp, fp, pr, ys, 20) for _ in range(5))
-        per_call[name] = best / (20 * ys.shape[0])
+        best = min(_timed(_rhs_loop, rp, fp, pr, ys, RING_LOOPS) for _ in range(REPEATS + 2))
+        per_call[name] = best / (RING_LOOPS * ys.shape[0])
     print(f"\nright-hand side per call, over the {c.t.size} states of the reduced run-up "
           f"(load average {os.getloadavg()[0]:.2f}):")
     for name, _ in variants:
@@ -139,10 +156,10 @@ def ring_cost():
               + (" (target <= 3x)" if name == "dynamic" else ""))
     for name, params in (("reduced", PARAMS), ("dynamic", dynamic)):
         best = None
-        for _ in range(3):
+        for _ in range(REPEATS):
             sim = ig.Simulation(params, start="orbit", omega0=W_START, rtol=RTOL)
             t0 = time.perf_counter()
-            run = sim.advance(DURATION, W_END, ALPHA, 10000, stations=("damper",))
+            run = sim.advance(DURATION, W_END, ALPHA, FS, stations=("damper",))
             wall = time.perf_counter() - t0
             best = (wall, run) if best is None or wall < best[0] else best
         wall, run = best
@@ -190,23 +207,23 @@ def main():
     ig.Simulation(PARAMS).advance(0.01, 10.0, 10.0, 1000)
     ig.BatchSimulation([PARAMS, PARAMS]).advance(0.01, 10.0, 10.0, 1000)
     print(f"numba compile / cache load: {time.perf_counter() - t0:.2f} s (excluded below)")
-    print(f"run-up 0.5 -> 1.5 w1 at {ALPHA:g} rad/s^2: {DURATION:.2f} s simulated, {FS} Hz output; "
+    print(f"run-up {W_START / W1:g} -> {W_END / W1:g} w1 at {ALPHA:g} rad/s^2: {DURATION:.2f} s simulated, {FS} Hz output; "
           f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores\n")
 
     ref, ref_wall = rig_run(1e-11, FS)
     ref_1x = one_x(ref.t, ref.phi, ref.stations[:, 0, 0], ref.stations[:, 0, 1])
     peak = ref_1x.max()
-    check, _ = scipy_run("DOP853", 1e-11, FS, 1.0)
+    check, _ = scipy_run("DOP853", 1e-11, FS, CHECK_SECONDS)
     n_check = check.t.size
     scale = np.max(np.abs(ref.q[:n_check, :2]))
     cross = np.max(np.abs(check.y[:2].T - ref.q[:n_check, :2])) / scale
     print(f"reference: rig integrator rtol 1e-11 ({DURATION / ref_wall:.0f}x real time, {ref_1x.size} "
-          f"revolutions, 1X peak {peak * 1e6:.2f} um); vs scipy DOP853 rtol 1e-11 on the first 1 s: "
+          f"revolutions, 1X peak {peak * 1e6:.2f} um); vs scipy DOP853 rtol 1e-11 on the first {CHECK_SECONDS:g} s: "
           f"max x, y difference {cross:.1e} of the amplitude")
 
     print(f"\nequal accuracy, whole run-up: each at the loosest rtol with 1X error <= {ACCURACY:g} of the peak "
           f"(load average {os.getloadavg()[0]:.2f}):")
-    results = {"rig DP5": loosest(lambda r: rig_error_and_wall(r, ref_1x, peak), 3)}
+    results = {"rig DP5": loosest(lambda r: rig_error_and_wall(r, ref_1x, peak), REPEATS)}
     for method in ("LSODA", "DOP853"):
         results[method] = loosest(lambda r, m=method: scipy_error_and_wall(m, r, ref, ref_1x, peak), 1)
     base = results["rig DP5"][2]
@@ -220,11 +237,11 @@ def main():
 
     print(f"\nbatch, whole run-up, 1 kHz output, 1 s chunks, rtol {results['rig DP5'][0]:g}:")
     base = None
-    for n in (1, 16, 256):
+    for n in BATCH_SIZES:
         rigs = [PARAMS.replace(**{"unbalance.delta": PARAMS.unbalance.delta * f})
                 for f in np.linspace(0.9, 1.1, n)]
         best = None
-        for _ in range(2 if n > 16 else 3):
+        for _ in range(min(REPEATS, 2) if n > 16 else REPEATS):
             sim = ig.BatchSimulation(rigs, start="orbit", omega0=W_START, rtol=results["rig DP5"][0])
             t0, c0 = time.perf_counter(), time.process_time()
             left = DURATION
@@ -244,6 +261,8 @@ def main():
 
 
 if __name__ == "__main__":
+    if "--smoke" in sys.argv[1:]:
+        use_smoke_size()
     if "--ring" in sys.argv[1:]:   # only part 4: the dynamic ring against the reduced film
         ring_cost()
     else:

@@ -24,12 +24,16 @@ the critical speed, 10 kHz probes, 6 channels, blocks of about 20 ms wall) at on
 The bench claims its ROS domain the way the tests do (tests/conftest.py: a lock file per domain
 and a free discovery port), so it never talks to a test session's nodes.
 
-    source scripts/env.sh && python bench/bench_nodes.py [--factors 20 max] [--no-views]
+    source scripts/env.sh && python bench/bench_nodes.py [--factors 20 max] [--no-views] [--smoke]
+
+``--smoke`` checks that the bench runs: one step at ``max`` over a short ramp through the critical
+speed (SMOKE_RAMP); its figures are not the README's. The exit code is 1 if a run-up failed.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import sys
 import tempfile
 import threading
@@ -37,6 +41,7 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+SMOKE_RAMP = {"start": 118.0, "end": 128.0, "rate": 5.0}   # rad/s, rad/s, rad/s^2: 2 s through w1
 sys.path.insert(0, str(REPO / "src" / "ersfd_rig"))
 sys.path.insert(0, str(REPO / "tests"))
 import conftest  # noqa: E402,F401  (claims a ROS domain as the tests do, before rclpy loads)
@@ -124,7 +129,11 @@ def main() -> int:
     ap.add_argument("--factors", nargs="+", default=["20", "max"],
                     help="requested real-time factors, a number or max (default: 20 max)")
     ap.add_argument("--no-views", action="store_true", help="without the analysis node's Rerun views")
+    ap.add_argument("--smoke", action="store_true", help="check that the bench runs: one short run-up at max")
     opts = ap.parse_args()
+    ramp = SMOKE_RAMP if opts.smoke else {}
+    if opts.smoke:
+        opts.factors = ["max"]
     factors = [(f, real_time_factor_arg(f)) for f in opts.factors]
 
     states, updates = [], []
@@ -150,11 +159,13 @@ def main() -> int:
     spinner = threading.Thread(target=spin)
     spinner.start()
 
-    print(f"the default run-up (0.5 -> 1.5 w1 at 1 rad/s^2, 10 kHz x 6 channels, blocks of ~20 ms wall), recorded, "
+    what = ("a short run-up ({start:g} -> {end:g} rad/s at {rate:g} rad/s^2".format(**ramp) if ramp else
+            "the default run-up (0.5 -> 1.5 w1 at 1 rad/s^2")
+    print(f"{what}, 10 kHz x 6 channels, blocks of ~20 ms wall), recorded, "
           f"views {'off' if opts.no_views else 'on'}; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} (locked)")
     print(f"{'requested':>9} {'achieved':>8} {'held back by':>12} {'published':>9} {'received':>8} {'lost':>5} "
           f"{'recorded':>8} {'lost':>5} {'update p50 ms':>13} {'p99 ms':>7} {'other CPU %':>11}")
-    rows, cpu_rows = {}, {}
+    rows, cpu_rows, failed = {}, {}, []
     out = Path(tempfile.mkdtemp(prefix="bench_nodes_"))
     for text, factor in factors:
         del states[:], updates[:]
@@ -163,11 +174,12 @@ def main() -> int:
         own0 = own.user + own.system + own.children_user + own.children_system
         sampler = NodeCpu()
         report = execute(RunUpOptions(real_time_factor=factor, output=str(out), record=True,
-                                      views=not opts.no_views, report=False))
+                                      views=not opts.no_views, report=False, **ramp))
         sampler.stop()
         other = machine_other_cpu(t0, all0, own0)
         if not report.success or "recording" not in report.blocks:
             print(f"{text:>9} run-up failed: {report.message} (logs in {report.output_dir})", flush=True)
+            failed.append(text)
             continue
         b, r, pace = report.blocks, report.blocks["recording"], report.pace
         first = min((u[0] for u in updates), default=float("inf"))   # the curve starts with the ramp
@@ -197,7 +209,9 @@ def main() -> int:
               f"-> a quiet 2-core machine allows <= {min(2e3 / total, 1e3 / largest):.0f}x")
     print(f"targets: >= 50x with zero lost blocks at the analysis node and in the recording; update p99 "
           f"< 50 ms at 20x. Runs in {out}")
-    return 0
+    if opts.smoke and not failed:
+        shutil.rmtree(out)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -21,7 +21,11 @@ recorded at 9x in 20 ms blocks).
 
 The load average of the machine is printed beside each section (the machine may be shared).
 
-    source scripts/env.sh && python bench/bench_recording.py [--passes 5] [--rates 1 2 5] [--sample FILE]
+    source scripts/env.sh && python bench/bench_recording.py [--passes 5] [--rates 1 2 5] [--sample FILE] [--smoke]
+
+``--smoke`` checks that the bench runs: the committed sample recording (SMOKE_SAMPLE), one pass,
+only the recorder paced by the player; its figures are not the README's. A failed play ends the
+bench with exit code 1.
 """
 from __future__ import annotations
 
@@ -40,7 +44,8 @@ sys.path.insert(0, str(REPO / "src" / "ersfd_rig"))
 sys.path.insert(0, str(REPO / "tests"))
 import conftest  # noqa: E402,F401  (claims a ROS domain as the tests do)
 
-PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
+from ersfd_rig.recording.message_types import PROBE_TYPE  # noqa: E402
+SMOKE_SAMPLE = REPO / "recordings" / "table1_sfd_run_up.mcap"
 
 
 def load() -> str:
@@ -139,8 +144,7 @@ def record_replay(sample: Path, simulated: float, tmp: Path, rate: float, paced:
     recorder.send_signal(signal.SIGINT)
     recorder.communicate(timeout=120)
     if played.returncode != 0:
-        print(f"  play failed: {played.stderr.strip()[-300:]}")
-        return
+        raise SystemExit(f"  play failed: {played.stderr.strip()[-300:]}")
     result = json.loads(played.stdout)
     wall = result["wall_time_s"]
     sent = probe_sequences(sample)
@@ -164,7 +168,11 @@ def main() -> None:
     ap.add_argument("--passes", type=int, default=5, help="passes over the sample for the writer core (default 5)")
     ap.add_argument("--rates", type=float, nargs="+", default=[1, 2, 5], help="play rates (default 1 2 5)")
     ap.add_argument("--sample", type=Path, help="recording to use (default: record the main job at max pace first)")
+    ap.add_argument("--smoke", action="store_true", help="check that the bench runs: the committed sample, one pass, "
+                                                         "the paced recorder only")
     opts = ap.parse_args()
+    if opts.smoke:
+        opts.sample, opts.passes, opts.rates = opts.sample or SMOKE_SAMPLE, 1, []
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         sample = opts.sample or record_sample(tmp)

@@ -1,6 +1,6 @@
-"""The study campaigns' speed figures (issue 10), measured side by side in one run.
+"""The study campaigns' speed figures, measured side by side in one run.
 
-    source scripts/env.sh && python bench/bench_studies.py [--all] [--quick]
+    source scripts/env.sh && python bench/bench_studies.py [--all] [--quick] [--smoke]
 
 1. One harmonic-balance curve of 201 speeds (Table 1, 0.5-1.5 w1, with stability), against the
    same curve through a generic film callable (no kernel fast path): target < 0.5 s.
@@ -18,7 +18,8 @@
 
 Beside each figure it prints the CPU the rest of the machine used meanwhile (% of one core,
 from /proc/stat less this process and its children): figures measured while other jobs ran are
-lower bounds. ``--quick`` uses 61 speeds and 16 variants to check the script itself.
+lower bounds. ``--quick`` uses 61 speeds and 16 variants; ``--smoke`` (what CI runs, to check that
+the bench runs) 21 speeds and 4 variants: neither gives the README's figures.
 """
 from __future__ import annotations
 
@@ -95,7 +96,8 @@ def bench_curve(points: int) -> None:
           f"target < 0.5 s: {'met' if fast.wall < 0.5 else 'NOT met'}")
 
 
-PREVIOUS_NUMERICS = dict(rtol=1e-6, samples_per_revolution=40, chunk_seconds=1.0)   # before issue 10's tuning
+PREVIOUS_NUMERICS = dict(rtol=1e-6, samples_per_revolution=40, chunk_seconds=1.0)
+"""Tighter numerics than the studies': the side-by-side shows what the study numerics save."""
 
 
 def bench_batch(n: int) -> None:
@@ -181,8 +183,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--all", action="store_true", help="also time study all (minutes)")
     ap.add_argument("--quick", action="store_true", help="61 speeds, 16 variants: a check of the script")
+    ap.add_argument("--smoke", action="store_true", help="21 speeds, 4 variants: that the bench runs (CI)")
     args = ap.parse_args()
-    points, n = (61, 16) if args.quick else (201, 64)
+    points, n = (21, 4) if args.smoke else (61, 16) if args.quick else (201, 64)
     print(f"bench_studies on {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
     bench_curve(points)
     bench_batch(n)

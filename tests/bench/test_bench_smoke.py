@@ -1,0 +1,47 @@
+"""Every bench in bench/ runs: each is started as a user starts it, with ``--smoke`` (the same
+code paths at a small size), and must exit 0 and print the lines that carry its figures, so a
+bench broken by a change fails CI instead of rotting until someone measures again. The figures
+themselves are not checked here (a loaded CI machine gives any timing), except what a bench
+states as the rig's contract whatever the load: no probe block lost."""
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[2] / "bench"
+HANG = 600.0
+"""s: a smoke that has not finished by then hangs (each takes well under a minute); the limit only
+turns a hang into a failure with the bench's output."""
+
+EXPECTED = {
+    "bench_integrator.py": [r"^reference: rig integrator rtol 1e-11", r"^  rig DP5\s+rtol", r"^  DOP853\s+rtol",
+                            r"^  N =\s+4:", r"^  dynamic\s+\d+ ns = [\d.]+x reduced", r"^  run-up, dynamic :",
+                            r"^total bench time"],
+    "bench_analysis.py": [r"^  numba kernels\s+[\d.]+ us/block", r"^  after \(working tree\)\s+[\d.]+ us/block",
+                          r"^  after, curve_only=True", r"^  warm cache\s+[\d.]+ s"],
+    "bench_nodes.py": [r"^\s+max\s+[\d.]+\s+\S+\s+\d+\s+\d+\s+0\s+\d+\s+0\s",   # nothing lost, node or file
+                       r"^\s+max: node CPU ms per simulated s over the ramp: .*simulator"],
+    "bench_recording.py": [r"^writer core", r"^  \d+ messages \(\d+ probe blocks", r"--paced-by recorder\).*: +0 of \d+ "
+                           r"probe blocks lost", r"^  \d+ messages in [\d.]+ s = \d+ msg/s"],
+    "bench_studies.py": [r"^1\. harmonic-balance curve, 21 speeds", r"^2\. study numerics",
+                         r"^3\. fig5c campaign \(\d+ variants, 21 speeds"],
+    "bench_views.py": [r"^recording .*: 250 probe blocks", r"^  MCAP read \+ decode only",
+                       r"^  working tree, without \.rrd", r"^  working tree, with \.rrd"],
+}
+
+
+def test_every_bench_has_a_smoke_test():
+    assert sorted(p.name for p in BENCH.glob("bench_*.py")) == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("bench", sorted(EXPECTED))
+def test_bench_smoke_runs_and_prints_its_figures(bench):
+    result = subprocess.run([sys.executable, str(BENCH / bench), "--smoke"], capture_output=True, text=True,
+                            timeout=HANG, env=dict(os.environ))
+    output = f"stdout:\n{result.stdout[-3000:]}\nstderr:\n{result.stderr[-3000:]}"
+    assert result.returncode == 0, output
+    missing = [p for p in EXPECTED[bench] if not re.search(p, result.stdout, re.MULTILINE)]
+    assert not missing, f"lines missing: {missing}\n{output}"
