@@ -185,8 +185,9 @@ def test_views_never_show_the_marked_spin_up():
             session.feed_setpoint(ramp_setpoint())
         session.feed_block(b)
     session.finish()
-    assert views.curve_speeds and views.orbit_speeds
+    assert views.curve_speeds and views.orbit_speeds and views.spectrum_speeds   # each view was fed
     assert min(views.curve_speeds) >= 60.0 - 0.1
     assert min(views.orbit_speeds) >= 60.0 - 0.1
-    assert not views.spectrum_speeds or min(views.spectrum_speeds) >= 60.0 - 0.1
+    assert min(views.spectrum_speeds) >= 60.0 - 0.1
+    assert max(views.spectrum_speeds) >= 105.0       # the cascade follows the ramp to 110 rad/s
     assert sorted(views.curve_speeds) == pytest.approx(session.result().speeds.tolist())
