@@ -2,9 +2,10 @@
 
     python _subscriber.py TOPIC COUNT TIMEOUT_S OUT.json
 Stops once the last COUNT messages received carried data[0] = 0, 1, ... COUNT-1 (one whole
-pass of a looping player, however late discovery completed), or after TIMEOUT_S.
-Records (monotonic receive time s, data[0]) for std_msgs/Float64MultiArray on TOPIC and the
-/clock times (ns) received. Prints ``ready`` once subscribed."""
+pass of a looping player, however late discovery completed) and /clock already flowed before
+that pass began, or after TIMEOUT_S. Records (monotonic receive time s, data[0]) for
+std_msgs/Float64MultiArray on TOPIC and (monotonic receive time s, clock ns) for /clock.
+Prints ``ready`` once subscribed."""
 import json
 import sys
 import time
@@ -23,15 +24,19 @@ def main():
     received, clock = [], []
     node.create_subscription(Float64MultiArray, topic,
                              lambda m: received.append((time.monotonic(), m.data[0])), 100)
-    node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
-                             QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    # best effort as the player offers (rclcpp's ClockQoS), with a history deep enough that a
+    # moment without CPU here loses no tick the middleware delivered
+    node.create_subscription(Clock, "/clock",
+                             lambda m: clock.append((time.monotonic(), m.clock.sec * 10**9 + m.clock.nanosec)),
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT))
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     print("ready", flush=True)
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         executor.spin_once(timeout_sec=0.01)
-        if len(received) >= count and [int(v) for _, v in received[-count:]] == list(range(count)):
+        if (len(received) >= count and [int(v) for _, v in received[-count:]] == list(range(count))
+                and clock and clock[0][0] < received[-count][0]):
             break
     with open(out, "w") as f:
         json.dump({"received": received, "clock": clock}, f)

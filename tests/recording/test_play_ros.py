@@ -13,6 +13,7 @@ from ersfd_rig.recording.definitions import MessageDefinition
 
 RATE = 2.0
 TIMING_TOLERANCE_S = 0.025  # loopback DDS on a shared 2-core machine
+CLOCK_PERIOD = 0.01         # s (wall) between /clock ticks: --clock 100 Hz
 
 
 def _recording(path):
@@ -39,7 +40,8 @@ def test_play_reproduces_order_timing_and_clock(tmp_path):
     out = tmp_path / "received.json"
     subscriber = start(HERE / "_subscriber.py", "/rig/probes", len(log_times), 60.0, out)
     assert subscriber.stdout.readline().strip() == "ready"
-    player = start("-m", "ersfd_rig.cli", "play", path, "--rate", RATE, "--clock", 100, "--loop", "--json")
+    player = start("-m", "ersfd_rig.cli", "play", path, "--rate", RATE, "--clock", 1 / CLOCK_PERIOD, "--loop",
+                   "--json")
     subscriber.communicate(timeout=90)
     player.send_signal(signal.SIGINT)
     stdout, stderr = player.communicate(timeout=30)
@@ -57,8 +59,20 @@ def test_play_reproduces_order_timing_and_clock(tmp_path):
     # Against the pass's median latency, so that one late first arrival does not shift them all.
     latency = arrival - expected
     assert np.max(np.abs(latency - np.median(latency))) < TIMING_TOLERANCE_S
-    clock = np.array(data["clock"])
-    assert len(clock) >= 0.5 * 100 * span
-    assert log_times[0] <= clock.min() and clock.max() <= log_times[-1] + 0.05e9
+    clock = np.array(data["clock"]).reshape(-1, 2)
+    assert log_times[0] <= clock[:, 1].min() and clock[:, 1].max() <= log_times[-1] + 0.05e9
     # Within a pass the clock only moves forward; it jumps back once per loop.
-    assert np.count_nonzero(np.diff(clock) < 0) <= played["loops"]
+    assert np.count_nonzero(np.diff(clock[:, 1]) < 0) <= played["loops"]
+    # The ticks of the whole pass: the player publishes one each CLOCK_PERIOD of wall time and
+    # each arrives within the timing tolerance of its schedule, so the pass holds at least its
+    # length over (period + tolerance) of them and no two consecutive ones are further apart
+    # than a period plus twice the tolerance (a clock that stalls, or ticks lost in a row,
+    # fail); the clock moves forward throughout, and each tick reads the bag time at which it
+    # was received (the pass's own timing, at rate RATE).
+    inside = clock[(clock[:, 0] >= arrival[0]) & (clock[:, 0] <= arrival[-1])]
+    received_s, bag_s = inside[:, 0] - arrival[0], (inside[:, 1] - log_times[0]) / 1e9 / RATE
+    assert inside.shape[0] >= span / (CLOCK_PERIOD + TIMING_TOLERANCE_S)
+    assert np.all(np.diff(inside[:, 1]) > 0)
+    gaps = np.diff(np.concatenate([[0.0], received_s, [arrival[-1] - arrival[0]]]))
+    assert gaps.max() < CLOCK_PERIOD + 2 * TIMING_TOLERANCE_S, f"clock gap of {gaps.max():.3f} s in the pass"
+    assert np.max(np.abs(bag_s - received_s - np.median(bag_s - received_s))) < TIMING_TOLERANCE_S + CLOCK_PERIOD
