@@ -6,7 +6,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -42,19 +41,28 @@ def test_limits_force_a_to_c_crossing():
     assert peak_pp > 1.2 * LIMITS["monitoring.zone_bc"] / np.sqrt(123.0 * RPM) * 1e-6
 
 
+def _wait_for_ready(sub) -> None:
+    before = []
+    for line in iter(sub.stderr.readline, b""):
+        if line.strip() == b"ready":
+            return
+        before.append(line.decode(errors="replace"))
+    raise AssertionError(f"the subscriber exited before it was ready: {''.join(before)}")
+
+
 @pytest.fixture(scope="module")
 def seen(tmp_path_factory):
     out = tmp_path_factory.mktemp("standard")
     sub = subprocess.Popen([sys.executable, str(SUBSCRIBER)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                            env=dict(os.environ), start_new_session=True)
     try:
+        _wait_for_ready(sub)   # subscribed before the rig starts
         report = execute(RunUpOptions(start=W_START, end=W_END, rate=RATE, real_time_factor=5.0, output=str(out),
                                       overrides=[f"{k}={v}" for k, v in LIMITS.items()], record=False,
                                       views=False, report=False,
                                       node_parameters={"analysis": {"diagnostics_period": 0.2}}))
         assert report.success, report.message
-        time.sleep(0.5)
-    finally:
+    finally:   # the rig has stopped: the subscriber takes what is left for it, then prints
         sub.send_signal(signal.SIGINT)
         stdout, stderr = sub.communicate(timeout=30)
     assert sub.returncode == 0, stderr.decode()
