@@ -17,6 +17,11 @@ from ersfd_rig.nodes.analysis import UPDATE_QOS
 from ros_harness import analysis_status, wait_until
 
 NODE_NAMES = ("simulator", "ramp_controller", "analysis")
+HOLD_CHECK = 5.0   # s of simulated time over which a cancelled run's rig must hold its speed
+
+
+def _sim_seconds(state) -> float:
+    return state.sim_time.sec + state.sim_time.nanosec * 1e-9
 
 
 @pytest.fixture(scope="module")
@@ -108,13 +113,19 @@ def test_cancelled_run_up_holds_speed_and_returns_a_partial_result(ros, rig):
     assert wrapped.status == GoalStatus.STATUS_CANCELED
     result = wrapped.result
     assert not result.success and "cancelled" in result.message
-    time.sleep(1.0)                                  # let this collector catch up with the rig
-    held = states.messages[-1].speed
+    # the collector has caught up with the rig once two states in a row hold one speed (the ramp
+    # at 2 rad/s^2 changes it from one state to the next)
+    wait_until(lambda: len(states.messages) >= 2 and states.messages[-1].speed == states.messages[-2].speed,
+               10.0, "two states at the held speed", poll=0.05)
+    held_state = states.messages[-1]
+    held = held_state.speed
     assert f"cancelled at {held:.6g} rad/s" in result.message
     assert 52.0 < held < 140.0                       # stopped part-way up the ramp
     assert len(result.curve.speeds) > 10             # the partial curve up to the cancel
     assert max(result.curve.speeds) <= held + 0.5   # ends at the hold (speed grid cells of 0.1 rad/s)
-    time.sleep(1.0)                                  # 5 s of simulated time at real-time factor >= 5
+    later = _sim_seconds(held_state) + HOLD_CHECK
+    wait_until(lambda: _sim_seconds(states.messages[-1]) >= later, 30.0, f"{HOLD_CHECK} s more of simulated time",
+               poll=0.05)
     assert states.messages[-1].speed == pytest.approx(held, abs=1e-9)
 
 
@@ -130,15 +141,18 @@ def test_curve_updates_rebuild_the_published_curve(ros, rig):
                           node=node)
     curves = ros.collect("amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS, node=node)
     # volatile topic: be matched before the run starts, or its first update (sequence 0) is not ours
-    wait_until(lambda: updates.subscription.get_publisher_count() > 0, 10.0, "the update publisher")
-    time.sleep(0.5)
+    # matched on both sides once an update of the spinning rig (it holds a speed) has arrived
+    wait_until(lambda: updates.subscription.get_publisher_count() > 0 and updates.messages, 30.0,
+               "an update from the update publisher", poll=0.05)
     goal = RunUp.Goal(start_speed=60.0, end_speed=70.0, ramp_rate=2.0)
     handle = ros.wait_future(client.send_goal_async(goal), 10.0, "goal response")
     assert handle.accepted
     wrapped = ros.wait_future(handle.get_result_async(), 60.0, "run-up result")
     assert wrapped.result.success, wrapped.result.message
-    time.sleep(0.5)            # the rig holds 70 rad/s: curves and updates go on (that cell grows)
-    wait_until(lambda: curves.messages and updates.messages, 10.0, "a full curve and an update")
+    # the rig holds 70 rad/s: curves and updates go on (that cell grows); take a curve published
+    # after the result, so that the run's last updates are older than it
+    done = len(curves.messages)
+    wait_until(lambda: len(curves.messages) > done, 10.0, "a full curve after the run", poll=0.05)
     curve = curves.messages[-1]
     wait_until(lambda: stamp_ns(updates.messages[-1]) >= stamp_ns(curve), 10.0, "updates past the last curve")
     i = max(k for k, u in enumerate(updates.messages) if u.sequence == 0)    # this run's first update
