@@ -22,7 +22,7 @@ from ersfd_rig.physics.parameters import ParameterError, load_parameters
 
 HERE = Path(__file__).resolve().parent
 POINTS = 9                 # speeds per curve (the peak is refined between grid points anyway)
-RUNUP_TOLERANCE = 0.02     # slow-ramp run-up peak vs harmonic-balance peak, relative (the 2 %)
+RUNUP_TOLERANCE = 0.02     # slow-ramp run-up peak vs harmonic-balance peak, relative: what the slow ramp's lag leaves
 LINEAR_TOLERANCE = 1e-6    # viscosity 0: harmonic-balance peak vs the closed-form linear peak
 
 

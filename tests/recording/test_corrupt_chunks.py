@@ -20,7 +20,7 @@ from ersfd_rig.recording.recover import recover_file
 from ersfd_rig.recording.scan import TolerantScan
 
 SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "table1_ersfd_run_up.mcap"
-FLIPPED = 64          # bytes, as in the report of issue 12
+FLIPPED = 64          # bytes flipped inside one chunk: damage smaller than a chunk, as a bad write leaves
 CHUNK = 2             # a chunk in the middle of the ramp, holding probe blocks
 
 
