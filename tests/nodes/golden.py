@@ -1,8 +1,7 @@
 """A run-up's output directory against a stored golden one: same schema, same figures.
 
 The golden (``golden_run_up/``: result.json, report/summary.json, report/report.md) was written by
-``ersfd-rig run-up --from 112 --to 134 --rate 1 --real-time-factor 10`` (noise seed 0) before issue
-13's restructuring, then normalized by :func:`normalize` (times and paths replaced by
+``ersfd-rig run-up --from 112 --to 134 --rate 1 --real-time-factor 10`` (noise seed 0), then normalized by :func:`normalize` (times and paths replaced by
 placeholders, numbers to 10 digits). Regenerate only for an intended change of the output, and say so in the commit::
 
     python tests/nodes/golden.py RUN_DIR    # RUN_DIR: recordings/run_up_<UTC time>
@@ -13,10 +12,20 @@ ends depends on when the ramp controller's set-points reach the simulator (sim t
 of the same command measured 1.8e-3 rad/s apart in critical speed, 1.3e-5 relative in amplitude,
 9e-5 in AF, up to 8e-3 percentage points in the measured-vs-theory errors (a difference of two
 close numbers: 1e-4 relative in the measured amplitude, the noise at the peak not being the same
-samples), and by up to 17 % in the counts of blocks, revolutions and force samples. So:
+samples); the counts of blocks, revolutions and force samples move with how long the spin-up
+before the goal took and with the wall-clock pace (tens of percent on a loaded machine). So:
 
 - keys, list lengths (outside the curve), strings, booleans and None are compared exactly;
-- the counts and the spans that depend on that timing (:data:`TIMING`) only as present and >= 0;
+- the counts and the spans that depend on that timing (:data:`TIMING`) against a floor,
+  :data:`TIMING_FLOOR` of the golden's: the ramp itself is in every run, whatever the spin-up
+  before it took, so less means lost samples, revolutions or force samples. There is no
+  ceiling: the spin-up lasts as long as the nodes take to come up, which a loaded machine
+  stretches. Block counts (:data:`BLOCK_COUNTS`) follow the wall-clock pace (a block lasts about
+  20 ms of wall time), so they need only be positive. The curve's point count and speed range
+  are set by the ramp, not by timing: they are compared to two points and to
+  :data:`RANGE_TOLERANCE`. And within the new run the counts must agree with
+  each other (:func:`check_counts`): every block and sample published was received, and the
+  recording holds every probe block from sequence 0;
 - speeds to 0.02 rad/s (0.2 rpm, Omega_1 2e-4), the measured-vs-theory errors to 0.05
   percentage points, every other number to 1e-3 relative: about ten times the run-to-run spread, and below what a changed rule (another peak, another theory
   branch or grid, another summary field) would move;
@@ -49,6 +58,13 @@ SPEED_KEYS = {"speed", "speed_rad_s", "theory_speed", "measured_speed", "theory_
 RPM_KEYS = {"speed_rpm", "w1_rpm"}
 OMEGA_KEYS = {"omega_1", "theory_omega_1"}
 ERROR_KEYS = {"speed_error_percent", "amplitude_error_percent"}
+BLOCK_COUNTS = {"blocks_published", "blocks_received", "probe_blocks", "last_sequence"}
+TIMING_FLOOR = 0.7
+"""A timing-dependent count or span is at least this share of the golden's (whose ramp is about
+three quarters of its simulated time)."""
+RANGE_TOLERANCE = 0.2
+"""rad/s: the measured speed range's ends against the golden's: where the curve starts depends
+on which /clock step (0.1 s of simulated time, 0.1 rad/s at 1 rad/s^2) the RAMP set-point meets."""
 TIMING_LINES = ("- recording:", "- measured speeds:", "- revolutions analysed:", "- contact:")
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
@@ -99,13 +115,27 @@ def _close(key: str, a: float, b: float) -> bool:
     return math.isclose(a, b, rel_tol=1e-3, abs_tol=1e-12)
 
 
+def _timing_close(key: str, golden, new) -> bool:
+    if isinstance(golden, list):
+        return isinstance(new, list) and len(new) == len(golden) and all(
+            _timing_close(key, g, n) for g, n in zip(golden, new))
+    if not isinstance(golden, (int, float)) or isinstance(golden, bool):
+        return golden == new   # placeholders ("<time>")
+    if type(golden) is not type(new):
+        return False
+    if key in BLOCK_COUNTS:   # blocks last ~20 ms of wall time: their number follows the pace
+        return new > 0
+    if key == "points":
+        return abs(new - golden) <= 2
+    if key == "speed_range_rad_s":
+        return abs(new - golden) <= RANGE_TOLERANCE
+    return new >= TIMING_FLOOR * golden
+
+
 def compare_json(golden, new, path: str = "", key: str = "") -> list[str]:
     """Differences of ``new`` from ``golden`` beyond the rules of the module docstring."""
     if key in TIMING:
-        ok = type(golden) is type(new) and (not isinstance(new, (int, float)) or new >= 0)
-        if isinstance(new, list):
-            ok = ok and all(isinstance(v, (int, float)) and v >= 0 for v in new)
-        return [] if ok else [f"{path}: {new!r} (golden {golden!r})"]
+        return [] if _timing_close(key, golden, new) else [f"{path}: {new!r} (golden {golden!r})"]
     if isinstance(golden, dict) and isinstance(new, dict):
         if golden.keys() != new.keys():
             return [f"{path}: keys {sorted(new)} (golden {sorted(golden)})"]
@@ -179,6 +209,20 @@ def compare_run(run_dir: Path, golden_dir: Path = GOLDEN) -> list[str]:
     out += compare_json(json.loads(old["report/summary.json"]), json.loads(new["report/summary.json"]),
                         "summary.json")
     out += compare_report(old["report/report.md"], new["report/report.md"])
+    return out + check_counts(result_new)
+
+
+def check_counts(result: dict) -> list[str]:
+    """The run's block counts agree with each other: nothing published was lost on the way to the
+    analysis node, and the recording holds every probe block from sequence 0 on."""
+    blocks, out = result["blocks"], []
+    for sent, got in (("blocks_published", "blocks_received"), ("samples_published", "samples_received")):
+        if blocks[got] != blocks[sent] or blocks[sent] <= 0:
+            out.append(f"result.json.blocks: {got} {blocks[got]} of {sent} {blocks[sent]}")
+    recording = blocks.get("recording")
+    if recording is not None and recording["last_sequence"] != recording["probe_blocks"] - 1:
+        out.append(f"result.json.blocks.recording: {recording['probe_blocks']} probe blocks, last sequence "
+                   f"{recording['last_sequence']}")
     return out
 
 

@@ -105,8 +105,8 @@ def test_with_seepage_holes_the_forces_carry_the_flow_of_each_sample(tmp_path):
 
 
 def test_the_output_directory_is_the_golden_one(report):
-    """result.json, summary.json and report.md as before issue 13's restructuring, apart from times,
-    paths and the run-to-run timing spread (tests/nodes/golden.py says what is compared how). The
+    """result.json, summary.json and report.md as the golden run's, apart from times, paths and
+    the run-to-run timing spread (tests/nodes/golden.py says what is compared how). The
     golden was made by ``ersfd-rig run-up`` with this module's W_START, W_END, RATE and real-time
     factor, so the CLI path and this in-process one must give the same directory."""
     from golden import compare_run
