@@ -8,7 +8,6 @@ amplitudes to 1e-9 of the peak, with no probe block lost on the way.
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,6 @@ SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "table1_ersfd_run_
 TOPICS = ("/probes", "/speed_setpoint", "/bearing_forces")
 RATE = 2.0            # x the recorded pace (~10x real time): 20x real time at 2 kHz, well within the node's reach
 DISCOVERY_DELAY = 4.0  # s the player waits after creating its publishers (see below)
-SETTLE = 0.5          # s after the last revolution arrived: the curve published with it is in
 RELATIVE = 1e-9       # amplitude agreement, relative to the largest 1X amplitude
 
 
@@ -45,8 +43,23 @@ def _seen(nodes, statuses, curves) -> str:
 # waits for the node's progress (--paced-by analysis, ersfd_rig.back_pressure): never more than a
 # window of blocks ahead of what the node has taken, so no queue can overflow; a starved node
 # makes the replay slower, not lossy. The test runs with a CPU burner beside it.
+def _stamp_s(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def _last_probe_sample_s(path) -> float:
+    """Simulated time [s] of the last probe sample in the recording (its last block's last sample)."""
+    from rclpy.serialization import deserialize_message
+
+    from ersfd_msgs.msg import ProbeBlock
+
+    block = deserialize_message(BagReader(path).last_message("/probes").data, ProbeBlock)
+    return _stamp_s(block) + (block.samples_per_channel - 1) / block.sample_rate
+
+
 def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
     offline = analyze_recording(SAMPLE, rrd=False, theory=False, quiet=True).result
+    last_sample = _last_probe_sample_s(SAMPLE)
     assert offline.revolutions > 0 and offline.blocks_lost == 0
     recorded = sum(BagReader(SAMPLE).topics[t].message_count for t in TOPICS)
 
@@ -83,7 +96,9 @@ def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
         except AssertionError as exc:
             raise AssertionError(f"{exc}; player: {played['subscribers_at_start']} subscriber(s) matched at "
                                  f"start; {_seen(nodes, statuses(), curves)}") from None
-        time.sleep(SETTLE)
+        # the curve published with the last revolution: stamped at the sample's last probe sample
+        wait_until(lambda: curves.messages and _stamp_s(curves.messages[-1]) >= last_sample - 1e-6, 10.0,
+                   f"a curve stamped at the last probe sample ({last_sample:.3f} s)", poll=0.05)
         final = statuses()[-1]
         live = curves.messages[-1]
         seen = _seen(nodes, statuses(), curves)

@@ -1,7 +1,6 @@
 """RunUpClient as a user's script drives it (README): real nodes started with the launcher's
 NodeSet on this session's isolated domain, a run-up sent, followed by its feedback, cancelled,
 and the partial result read back."""
-import time
 
 import pytest
 
@@ -44,8 +43,10 @@ def test_a_cancelled_run_up_returns_its_partial_result(rig):
     assert seen and seen[-1].speed <= reached + 1.0           # feedback followed the ramp up to the cancel
     assert all(0.0 <= fb.progress <= 1.0 for fb in seen)
     assert len(result.curve.speeds) > 0 and result.curve.speeds[-1] <= reached + 1.0
-    time.sleep(0.5)
-    assert client.state is not None and abs(client.state.speed - reached) < 2.0   # the rig holds its speed
+    # the rig holds its speed: a state from 2 s of simulated time after the cancel still shows it
+    cancelled_at = client.sim_time()
+    client.wait_for(lambda: client.sim_time() >= cancelled_at + 2.0, 30.0, "2 s more of simulated time", nodes.check)
+    assert client.state is not None and abs(client.state.speed - reached) < 2.0
 
 
 def test_waiting_for_a_consumer_to_catch_up_follows_its_progress_reports(rig):

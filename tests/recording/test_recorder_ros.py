@@ -2,12 +2,12 @@
 SIGKILL leaves a file readable up to its last chunk. Checked with the independent ``mcap``
 reader against the publishers' own sequence numbers."""
 import signal
-import time
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from conftest import HERE, start
+from ros_harness import wait_until
 from ersfd_rig.recording import BagReader
 from ersfd_rig.recording.qos import parse_profiles
 from ersfd_rig.recording.recover import recover_file
@@ -86,10 +86,11 @@ def test_sigkill_leaves_a_file_readable_up_to_the_last_chunk(tmp_path):
     output = tmp_path / "killed.mcap"
     recorder = _recorder(output, ["/hr"], chunk_interval=0.2, env=UDP_ONLY)
     publisher = _publisher("/hr", "array", 3000, 1000.0, env=UDP_ONLY)  # 3 s
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and (not output.exists() or output.stat().st_size < 20_000):
-        time.sleep(0.05)
-    time.sleep(0.5)
+    def size():
+        return output.stat().st_size if output.exists() else 0
+
+    # chunks on disk while the publisher still has most of its 3 s to go: the kill lands mid-recording
+    wait_until(lambda: size() >= 20_000, 30.0, "the recording's first chunks on disk", poll=0.05)
     recorder.send_signal(signal.SIGKILL)
     recorder.wait(timeout=10)
     publisher.terminate()  # it would wait for acknowledgements from the dead recorder
