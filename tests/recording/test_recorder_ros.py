@@ -2,6 +2,7 @@
 SIGKILL leaves a file readable up to its last chunk. Checked with the independent ``mcap``
 reader against the publishers' own sequence numbers."""
 import signal
+import time
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -16,6 +17,7 @@ from ersfd_rig.recording.recover import recover_file
 # A SIGKILLed Fast DDS participant leaves its shared-memory segments in /dev/shm. The kill
 # test therefore runs recorder and publisher on the UDP transport only: nothing left behind.
 UDP_ONLY = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+SENSOR_MESSAGES = 50
 
 
 def _recorder(output, topics, chunk_interval=0.2, env=None):
@@ -39,7 +41,7 @@ def _sequence_numbers(path):
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for _, channel, message, value in reader.iter_decoded_messages(log_time_order=True):
-            n = int(value.data[0]) if channel.topic == "/hr" else int.from_bytes(bytes(value.data[:4]), "little")
+            n = int(value.data[0]) if channel.topic in ("/hr", "/sensor") else int.from_bytes(bytes(value.data[:4]), "little")
             numbers.setdefault(channel.topic, []).append(n)
             assert message.publish_time <= message.log_time  # source stamp precedes reception
     return numbers
@@ -118,3 +120,34 @@ def test_all_discovered_topics_into_a_split_bag_directory(tmp_path):
     reader = BagReader(bag_dir)
     assert reader.complete and "/rosout" in reader.topics  # discovered without being named
     assert sorted(int(m.data[0]) for _, m in reader.decoded(topics=["/hr"])) == list(range(600))
+
+
+def _recorder_subscribed(node, topic):
+    return any(i.node_name == "recorder" for i in node.get_subscriptions_info_by_topic(topic))
+
+
+def test_a_topic_seen_first_from_its_subscribers_is_recorded_from_a_best_effort_publisher(ros, tmp_path):
+    """A monitoring tool subscribed to /sensor before its driver started: the recorder, which
+    subscribes as soon as it sees the topic, must still take the best-effort publisher (sensor-data
+    QoS) that appears later, whose QoS a reliable subscription never matches."""
+    from rclpy.qos import qos_profile_sensor_data
+    from std_msgs.msg import Float64MultiArray
+
+    node = ros.node("sensor_monitor")
+    node.create_subscription(Float64MultiArray, "/sensor", lambda _: None, qos_profile_sensor_data)
+    output = tmp_path / "sensor.mcap"
+    recorder = _recorder(output, ["/sensor"])
+    try:
+        wait_until(lambda: _recorder_subscribed(node, "/sensor"), 30.0, "the recorder's subscription to /sensor")
+        pub = node.create_publisher(Float64MultiArray, "/sensor", qos_profile_sensor_data)
+        wait_until(lambda: pub.get_subscription_count() >= 2, 30.0, "the recorder matching the best-effort publisher")
+        for i in range(SENSOR_MESSAGES):
+            pub.publish(Float64MultiArray(data=[float(i)]))
+            time.sleep(0.01)   # 100 Hz, as a sensor driver publishes
+        wait_until(lambda: output.exists(), 10.0, "the recording")
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        rc, _, err = _finish(recorder)
+    assert rc == 0, err
+    numbers = _sequence_numbers(output)
+    assert numbers["/sensor"] == list(range(SENSOR_MESSAGES))   # best effort on loopback at 100 Hz: none lost

@@ -18,6 +18,14 @@ Parameters
     ``custom_data`` (str[]): ``KEY=VALUE`` pairs stored in the bag metadata's ``custom_data``
         (rosbag2 ``--custom-data``); the run-up stores the rig parameters there.
 
+A topic seen before any publisher (only subscribers so far) is subscribed at once, so that its
+first messages are recorded, with the QoS guessed for no offers (reliable, volatile); once
+publishers appear, it is made again, best effort, if one of them offers only best effort (it
+never matches a reliable subscription: the topic would be lost). The volatile durability is kept
+(it matches every publisher; a transient-local history would repeat what was recorded). The
+recorded offered QoS of such a topic stays empty, as rosbag2's for a topic it subscribed without
+publishers.
+
 The first ProbeBlock topic is the one whose progress the recorder reports on ``probe_progress``
 (ersfd_msgs/ConsumerProgress, consumer = the node's name), for the simulator's back-pressure: a
 block counts as taken once the writer thread has written it (the writer thread reports it).
@@ -34,6 +42,7 @@ from __future__ import annotations
 import sys
 import time
 from collections import deque
+from dataclasses import replace
 from datetime import datetime, timezone
 from functools import partial
 
@@ -102,6 +111,8 @@ class Recorder(Node):
         self.writer = QueuedBagWriter(bag, poll_interval=chunk_interval / 4, on_written=self._report_written)
         self._definitions = DefinitionSource()
         self._subscriptions_by_topic = {}
+        self._guessed: dict[str, object] = {}   # topic -> QosProfile chosen before any publisher offered
+        self._probe_topic = None
         self._warned: set[str] = set()
         self._discovery = self.create_timer(float(p("discovery_period", 0.1).value), self.discover)
         self.get_logger().info(f"recording to {bag.uri} "
@@ -115,6 +126,8 @@ class Recorder(Node):
     def discover(self) -> None:
         """Subscribe to every wanted topic that has appeared since the last poll."""
         for name, types in self.get_topic_names_and_types():
+            if name in self._guessed:
+                self._adapt(name, types[0])
             if name in self._subscriptions_by_topic:
                 continue
             if self._wanted and name not in self._wanted:
@@ -122,7 +135,7 @@ class Recorder(Node):
             if not self._wanted and name.split("/")[-1].startswith("_"):
                 continue
             self._subscribe(name, types[0])
-        if self._wanted and self._wanted <= set(self._subscriptions_by_topic):
+        if self._wanted and self._wanted <= set(self._subscriptions_by_topic) and not self._guessed:
             self._discovery.cancel()
 
     def _subscribe(self, name: str, type_name: str) -> None:
@@ -137,14 +150,34 @@ class Recorder(Node):
         topic = TopicMetadata(name, type_name, "cdr", offers, _type_hash(endpoints))
         self.writer.create_topic(topic, self._definitions.definition(type_name))
         probes = type_name == PROBE_TYPE and self.progress.subscription is None
-        callback = self._on_probes if probes else partial(self._on_message, name)
-        self._subscriptions_by_topic[name] = create_draining_subscription(
-            self, cls, name, callback, to_rclpy(subscription_profile(offers, self._depth)),
-            raw=True, with_info=True)
         if probes:
             self._probe_topic = name
-            self.progress.subscription = self._subscriptions_by_topic[name]
+        profile = subscription_profile(offers, self._depth)
+        self._create_subscription(name, cls, profile)
+        if not offers:
+            self._guessed[name] = profile
         self.get_logger().info(f"subscribed to {name} ({type_name})")
+
+    def _create_subscription(self, name: str, cls, profile) -> None:
+        probes = name == self._probe_topic
+        callback = self._on_probes if probes else partial(self._on_message, name)
+        self._subscriptions_by_topic[name] = create_draining_subscription(
+            self, cls, name, callback, to_rclpy(profile), raw=True, with_info=True)
+        if probes:
+            self.progress.subscription = self._subscriptions_by_topic[name]
+
+    def _adapt(self, name: str, type_name: str) -> None:
+        """Once publishers of a topic subscribed without offers appear: subscribe again, best
+        effort, if the guessed reliable subscription cannot match one of them."""
+        offers = tuple(from_rclpy(e.qos_profile) for e in self.get_publishers_info_by_topic(name))
+        if not offers:
+            return
+        guess = self._guessed.pop(name)
+        if subscription_profile(offers, self._depth).reliability == guess.reliability:
+            return
+        self.destroy_subscription(self._subscriptions_by_topic.pop(name))
+        self._create_subscription(name, message_class(type_name), replace(guess, reliability="best_effort"))
+        self.get_logger().info(f"subscribed to {name} again, best effort: a publisher offers no more")
 
     def _on_probes(self, data: bytes, info: dict) -> None:
         try:   # noted before it is queued: the writer thread may write it at once
