@@ -52,7 +52,7 @@ making a reliable publisher (the simulator) wait, as keep_all would."""
 
 SDK_CLIENT_LOGGER = "foxglove.websocket.connected_client"
 """foxglove-sdk's logger of per-client events, where it reports a rejected subscription."""
-_REJECTED = re.compile(r"unknown channel:?\s*(\d+)", re.IGNORECASE)
+_REJECTED = re.compile(r"subscribe to unknown channel:?\s*(\d+)", re.IGNORECASE)
 
 
 class _RejectedSubscriptions(logging.Handler):
