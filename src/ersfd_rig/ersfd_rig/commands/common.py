@@ -7,7 +7,7 @@ import sys
 from contextlib import contextmanager
 from typing import Any, Callable, Iterator
 
-from ersfd_rig.progress import Progress
+from ersfd_rig.commands.progress import Progress
 
 
 class CommandError(Exception):

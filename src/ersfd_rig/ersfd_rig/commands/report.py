@@ -11,7 +11,7 @@ from pathlib import Path
 
 from ersfd_rig.commands.analyze import add_analysis_options, analyze
 from ersfd_rig.commands.common import _jsonable
-from ersfd_rig.progress import Progress
+from ersfd_rig.commands.progress import Progress
 
 
 def register(subparsers) -> None:

@@ -1,7 +1,7 @@
 """``ersfd-rig run-up``: the main job. Start the node set, run one run-up, print what it found.
 
 The simulator, ramp controller, analysis and recorder nodes run as separate processes
-(:mod:`ersfd_rig.launcher`) on the environment's ROS_DOMAIN_ID. This command waits until they
+(:mod:`ersfd_rig.ros.launcher`) on the environment's ROS_DOMAIN_ID. This command waits until they
 are up, sends one ``RunUp`` goal, shows progress on stderr (a terminal only, not with --json),
 shuts the nodes down (SIGINT, wait, kill) and prints the summary. Ctrl-C during the ramp cancels
 the goal (the rig holds its speed) and reports the partial result. The summary's figures are
@@ -29,9 +29,9 @@ from pathlib import Path
 
 import yaml
 
-from ersfd_rig.back_pressure import probe_sequence
 from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options, progress_bar
-from ersfd_rig.launcher import NodeFailed, NodeSet, rig_nodes
+from ersfd_rig.pacing.back_pressure import probe_sequence
+from ersfd_rig.ros.launcher import NodeFailed, NodeSet, rig_nodes
 
 DEFAULT_SPAN = (0.5, 1.5)        # x w1: the default run goes through the first critical speed
 DEFAULT_RAMP_RATE = 1.0          # rad/s^2: slow enough that the peak is close to the steady state's (README)

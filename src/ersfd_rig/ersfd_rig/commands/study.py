@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ersfd_rig.commands.common import CommandError, add_json_flag, add_rig_options, load_rig
-from ersfd_rig.progress import Progress
+from ersfd_rig.commands.progress import Progress
 
 MAX_POINTS = 5000
 DEFAULT_OUTPUT = "studies"

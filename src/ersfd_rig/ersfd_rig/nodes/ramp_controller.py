@@ -53,7 +53,10 @@ from rclpy.task import Future
 
 from ersfd_msgs.action import RunUp
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, RigState, SpeedSetpoint
-from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS, as_numpy, declare, duration_msg, run, seconds
+from ersfd_rig.ros.message_fields import as_numpy, duration_msg, seconds
+from ersfd_rig.ros.node_process import run
+from ersfd_rig.ros.parameters import declare
+from ersfd_rig.ros.qos_profiles import LATCHED_QOS, STATE_QOS
 
 DEFAULT_MAX_SPEED = 400.0      # rad/s, about 3.25 w1 of Table 1 (the rig's overspeed limit)
 DEFAULT_MAX_RAMP_RATE = 200.0  # rad/s^2
@@ -77,8 +80,8 @@ _NUMERIC_PARAMETERS = ("max_speed", "max_ramp_rate", "approach_rate", "settle_ti
                        "state_timeout", "curve_timeout", "feedback_period")
 COVERAGE_SLACK = 0.05  # s (simulated): the final curve may end this much before the goal's end (a block)
 WAKE_PERIOD = 0.02     # s (wall): a running goal checks cancel, timeouts and feedback at least this often
-RECORDER_DISCOVERY = 10.0  # s (wall) a record goal waits for the recorder node to appear: > a 3 s announcement
-                           # period, and a recorder process started beside the goal took 5 s to come up under load
+RECORDER_DISCOVERY = 10.0  # s (wall) a record goal waits for the recorder node to appear: several 3 s
+                           # announcement periods, as a recorder process started beside the goal is slow under load
 RECORDER_POLL = 0.1        # s (wall) between looks at the graph meanwhile
 
 

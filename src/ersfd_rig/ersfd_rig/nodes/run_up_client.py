@@ -5,7 +5,7 @@ follows ``rig_state``, the latched ``amplitude_frequency_curve``, the analysis n
 ``/diagnostics`` and the injected faults (``fault_events``, kept in ``faults``), and sends
 ``RunUp`` goals to the ramp controller's ``run_up`` action. From a
 user's script, with the rig running (``ros2 launch ersfd_rig rig.launch.py`` or
-:class:`~ersfd_rig.launcher.NodeSet`) on the same ROS_DOMAIN_ID::
+:class:`~ersfd_rig.ros.launcher.NodeSet`) on the same ROS_DOMAIN_ID::
 
     from ersfd_rig.nodes.run_up_client import RunUpClient
 
@@ -37,7 +37,7 @@ from rclpy.executors import SingleThreadedExecutor
 from ersfd_msgs.action import RunUp
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, ConsumerProgress, FaultEvent, RigState
 from ersfd_rig.analysis.samples import FaultEventSample
-from ersfd_rig.nodes._common import EVENT_QOS, LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
+from ersfd_rig.ros.qos_profiles import EVENT_QOS, LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
 from ersfd_rig.nodes.action_client import ThreadSafeActionClient
 
 SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn
