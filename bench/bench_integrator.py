@@ -74,7 +74,7 @@ def scipy_run(method, rtol, fs, duration):
     """solve_ivp on the rig's numba right-hand side from the same start: (solution, wall [s])."""
     rp, rotor, film = ig.rig_vector(PARAMS)
     fp = film.vector
-    pr = ig._Profile.make(0.0, W_START, 0.0, W_END, ALPHA)
+    pr = ig.SpeedProfile.make(0.0, W_START, 0.0, W_END, ALPHA)
     tr = pr[kn.PR_TR]
 
     def fun(t, y):
@@ -119,7 +119,7 @@ def ring_cost():
     for name, params in variants:
         rp, _, film = ig.rig_vector(params)
         fp = film.vector
-        pr = ig._Profile.make(0.0, W1, 0.0, W1, 0.0)
+        pr = ig.SpeedProfile.make(0.0, W1, 0.0, W1, 0.0)
         ys = np.zeros((c.t.size, kn.N_ALLOC))
         ys[:, :4], ys[:, 4:8] = c.q, c.q_dot
         ys[:, kn.Y_TW] = -1e-4   # a ring with mass: its velocity carried from one step (0.1 ms) back

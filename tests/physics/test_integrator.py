@@ -34,7 +34,7 @@ def exact_linear(params, w, t):
 def test_fixed_step_dormand_prince_is_fifth_order():
     rp, _, film = ig.rig_vector(FILM_OFF)
     fp = film.vector
-    pr = ig._Profile.make(0.0, W, 0.0, W, 0.0)
+    pr = ig.SpeedProfile.make(0.0, W, 0.0, W, 0.0)
     t_end = 0.2
     ref = exact_linear(FILM_OFF, W, [t_end])[0]
     errors = []
