@@ -35,8 +35,8 @@ from distributed import Client, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from ersfd_rig.campaign.studies import Study
-from ersfd_rig.campaign.variant import (DEFAULT_RAMP_RATE_PER_W1_SQ, SEARCH_POINTS, SearchSpec, VariantSpec, combine, compute_runups,
-                                        compute_search, compute_steady, warm_up)
+from ersfd_rig.campaign.variant import (DEFAULT_RAMP_RATE_PER_W1_SQ, SEARCH_POINTS, SearchSpec, VariantSpec, combine,
+                                        compute_runups, compute_search, compute_steady, warm_up)
 from ersfd_rig.physics.parameters import ParameterError
 
 CACHE_VERSION = 3          # bump when a change alters results, so old cache files are not reused

@@ -4,11 +4,13 @@ The simulator, ramp controller, analysis and recorder nodes run as separate proc
 (:mod:`ersfd_rig.ros.launcher`) on the environment's ROS_DOMAIN_ID. This command waits until they
 are up, sends one ``RunUp`` goal, shows progress on stderr (a terminal only, not with --json),
 shuts the nodes down (SIGINT, wait, kill) and prints the summary. Ctrl-C during the ramp cancels
-the goal (the rig holds its speed) and reports the partial result. The summary's figures are
-:func:`~ersfd_rig.analysis.run_summary.summarize`'s of the analysis node's final curve (rebuilt as
-a RunUpResult) against the harmonic-balance theory the node solved over the goal's speed range
-(rebuilt from its TheoryCurve messages, not solved again): the same rule ``ersfd-rig analyze``
-applies to a recording, where the theory spans the measured speeds.
+the goal (the rig holds its speed) and reports the partial result. The summary is
+:func:`~ersfd_rig.analysis.run_up_result.live_summary`'s: the analysis node's final curve
+(rebuilt as a RunUpResult) against the harmonic-balance theory the node solved over the goal's
+speed range (rebuilt from its TheoryCurve messages, not solved again), with the injected faults
+the simulator announced: the same rule and text ``ersfd-rig analyze`` applies to a recording,
+where the theory spans the measured speeds. This module drives the nodes; the result and its
+schema are :mod:`~ersfd_rig.analysis.run_up_result`'s, the text :func:`~ersfd_rig.views.report.run_up_text`.
 
 Every run writes ``<output>/run_up_<UTC time>/``: ``result.json`` (summary and measured curve),
 ``recording/`` (the MCAP bag of every topic with the rig parameters in its ``custom_data``,
@@ -37,7 +39,8 @@ DEFAULT_SPAN = (0.5, 1.5)        # x w1: the default run goes through the first 
 DEFAULT_RAMP_RATE = 1.0          # rad/s^2: slow enough that the peak is close to the steady state's (README)
 DEFAULT_REAL_TIME_FACTOR = 10.0  # what 2 shared cores sustain without a lost block (bench_nodes.py, README)
 STARTUP_TIMEOUT = 90.0           # s (wall) for the nodes to come up
-BLOCK_WALL_PERIOD = 0.02         # s: probe blocks span about this wall time (0.02 s blocks up to 1x, 0.4 s at 20x, 1 s from 50x)
+# s: probe blocks span about this wall time (simulated: 0.02 s blocks up to 1x, 0.4 s at 20x, 1 s from 50x)
+BLOCK_WALL_PERIOD = 0.02
 RECORDER_CATCH_UP = 30.0         # s (wall) the recorder may take to write the blocks the final curve used
 
 

@@ -124,8 +124,9 @@ def run_up_text(report) -> str:
                  f"lost {b['samples_lost']} ({b['blocks_lost']} of {b['blocks_published']} blocks)")
     r = b.get("recording")
     if r is not None:
-        lines.append(f"recording: {r['probe_blocks']} probe blocks (sequences {r['first_sequence']}..{r['last_sequence']}), "
-                     f"lost {r['blocks_lost']}" + (f", corrupt chunks {r['corrupt_chunks']}" if r["corrupt_chunks"] else ""))
+        corrupt = f", corrupt chunks {r['corrupt_chunks']}" if r["corrupt_chunks"] else ""
+        lines.append(f"recording: {r['probe_blocks']} probe blocks (sequences {r['first_sequence']}.."
+                     f"{r['last_sequence']}), lost {r['blocks_lost']}{corrupt}")
     lines.append(f"output: {report.output_dir}" + "".join(f"\nrecording: {p}" for p in report.recording_paths))
     if report.views_path:
         lines.append(f"rerun views: {report.views_path}  (open with: rerun {report.views_path})")
