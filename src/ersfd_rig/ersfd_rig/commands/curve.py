@@ -1,7 +1,7 @@
-"""``ersfd-rig curve``: the steady-state amplitude-frequency curve and the rig's linear figures.
+"""``ersfd-rig curve``: the steady-state amplitude-frequency curve and the rig's linear summary.
 
 Prints, for each speed, every steady circular orbit of the harmonic balance (with its stability)
-beside the paper's single-mode averaging curve, and the linear figures (omega_0, natural
+beside the paper's single-mode averaging curve, and the linear summary (omega_0, natural
 frequencies at rest, w1, U, B) of :mod:`ersfd_rig.physics.linear`.
 """
 from __future__ import annotations
@@ -37,22 +37,22 @@ def register(subparsers) -> None:
 
 @dataclass(frozen=True)
 class CurveReport:
-    """What ``curve`` prints: linear figures, both curves and their peaks."""
+    """What ``curve`` prints: the linear summary, both curves and their peaks."""
 
     damper: str
-    figures: object
+    linear: object                 # physics.linear.LinearSummary
     harmonic_balance: object
     averaging: object
 
     def to_dict(self) -> dict:
         hb, av = self.harmonic_balance.peak(), self.averaging.peak()
-        return dict(damper=self.damper, linear=self.figures.to_dict(),
+        return dict(damper=self.damper, linear=self.linear.to_dict(),
                     peaks=dict(harmonic_balance=hb, averaging=av,
                                averaging_minus_harmonic_balance_eps=av["eps"] - hb["eps"]),
                     harmonic_balance=self.harmonic_balance.to_dict(), averaging=self.averaging.to_dict())
 
     def format_text(self) -> str:
-        f = self.figures
+        f = self.linear
         hb, av = self.harmonic_balance, self.averaging
         lines = [
             f"damper: {self.damper}",
@@ -107,8 +107,8 @@ def run(args) -> CurveReport:
     if args.damper is not None:
         params = params.replace(**{"damper.type": args.damper})
     rotor = RotorModel.from_parameters(params)
-    figures = linear.linear_summary(rotor)
-    speeds = _speeds(args, figures.w1)
-    return CurveReport(damper=params.damper.type, figures=figures,   # the rig's own damper, dynamic ring too
+    summary = linear.linear_summary(rotor)
+    speeds = _speeds(args, summary.w1)
+    return CurveReport(damper=params.damper.type, linear=summary,   # the rig's own damper, dynamic ring too
                        harmonic_balance=steady_state.harmonic_balance_curve(rotor, speeds),
                        averaging=steady_state.single_mode_curve(rotor, speeds))
