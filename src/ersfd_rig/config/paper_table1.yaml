@@ -45,6 +45,7 @@ damper:
 unbalance:
   delta: 3.5e-3             # delta [kg m], rotor unbalance (Table 1)
   phase: 0.0                # [rad] angle of the unbalance from the keyphasor mark (not in the paper)
+  masses: []                # plane masses (balancing, trial): [{plane: disk | z [m], mass_radius: m r [kg m], angle_deg: [deg] from the keyphasor mark with rotation}] (not in the paper)
 operation:
   speed_range: [160.0, 185.0]  # [rad/s] continuous operating speed range for API 684 separation margins (not in the paper: 1.3-1.5 w1, supercritical)
 monitoring:                 # vibration severity of the probes' shaft displacement (not in the paper)

@@ -32,6 +32,7 @@ from ersfd_rig.analysis.run_summary import TheoryPeak
 from ersfd_rig.analysis.run_up import channel_peak
 from ersfd_rig.physics import linear, steady_state
 from ersfd_rig.physics.rotor import RotorModel
+from ersfd_rig.physics.unbalance import UnbalanceForcing
 
 DIRECTIONS = ("run_up", "run_down")
 TWO_PI = 2.0 * np.pi
@@ -184,7 +185,7 @@ def theory_curves(params, speeds: Sequence[float], channel_names: Sequence[str],
 def station_roots(rotor, curve) -> tuple[StationRoots, ...]:
     """Every root of the harmonic-balance ``curve`` at each probe station of ``rotor``'s rig."""
     params = rotor.params
-    u_phase = np.exp(-1j * params.unbalance.phase)
+    u_phase = np.exp(-1j * rotor.unbalance.reference_phase)
     tracked = {d: [tracked_orbit(s, e) for s, e in zip(curve.solutions, getattr(curve, d).e)] for d in DIRECTIONS}
     out = []
     for probe in params.probes:
@@ -237,7 +238,8 @@ def theory_from_stations(params, stations: Sequence[StationRoots]) -> TheoryCurv
         for name, theta in zip(names[2 * i:2 * i + 2], angles[2 * i:2 * i + 2]):
             channels.append(ChannelTheory(
                 name=name, amplitude={d: roots.amplitudes[index[d]] for d in DIRECTIONS},
-                phase={d: np.mod(theta - params.unbalance.phase + roots.phases[index[d]], TWO_PI)
+                phase={d: np.mod(theta - UnbalanceForcing.from_parameters(params).reference_phase
+                                 + roots.phases[index[d]], TWO_PI)
                        for d in DIRECTIONS}))
     return TheoryCurves(method=first.method, speeds=speeds, w1=w1, clearance=float(params.damper.clearance),
                         channels=tuple(channels), jumps=_jumps(first, speeds, w1), stations=tuple(stations))

@@ -9,8 +9,9 @@ Layouts (float64 vectors, one row per rig):
   ``N_ALLOC`` long, the rest unused; the right-hand side writes the ring's velocity at the
   evaluation to ``dy[Y_WX], dy[Y_WY]`` (a ring with mass only);
 - rig vector ``rp`` (``RP_*``): M^-1, K (linear supports), C, G (4x4 each, row major), l2,
-  z_i, k_i, c_i, delta, phase, support model, damper-station effective mass, three bearing
-  rows and the state length; the film vector ``fp`` (:attr:`ersfd_rig.physics.oil_film.FilmModel.vector`) is a
+  z_i, k_i, c_i, delta, phase (the static unbalance |U_s|, arg U_s), support model,
+  damper-station effective mass, three bearing rows, the state length and the couple unbalance
+  |U_c|, arg U_c (:mod:`ersfd_rig.physics.unbalance`); the film vector ``fp`` (:attr:`ersfd_rig.physics.oil_film.FilmModel.vector`) is a
   separate argument (slicing it out of rp on every call costs more than the film itself).
 - speed profile ``pr`` (``PR_*``): anchor time t_a [s], speed w_a [rad/s], angle phi_a [rad],
   signed acceleration [rad/s^2], time the target is reached t_r [s] (inf: never), target
@@ -41,7 +42,8 @@ RP_CS = 71         # 3 support dampings c_i [N s/m]
 RP_DELTA, RP_PHASE, RP_SUPMODEL, RP_MEFF = 74, 75, 76, 77
 RP_BEAR = 78
 RP_NSTATE = RP_BEAR + 3 * BP_SIZE   # state length: N_STATE, or N_MAX with the dynamic ring
-RP_SIZE = RP_NSTATE + 1
+RP_COUPLE, RP_COUPLE_PHASE = RP_NSTATE + 1, RP_NSTATE + 2   # couple unbalance |U_c| [kg m^2], arg [rad]
+RP_SIZE = RP_NSTATE + 3
 SUP_LINEAR, SUP_ROLLING = 0, 1
 
 OF_FX, OF_FY, OF_FR, OF_FT, OF_EPS, OF_E, OF_WHIRL, OF_RUB, OF_XD, OF_YD, OF_VD = range(11)
@@ -149,6 +151,11 @@ def rhs(rp, fp, pr, seg, t, y, dy):
     g1 = dl * (w * w * math.sin(a) - acc * math.cos(a)) - _row(rp, 1, w, y, linear)
     g2 = -_row(rp, 2, w, y, linear)
     g3 = -_row(rp, 3, w, y, linear)
+    uc = rp[RP_COUPLE]
+    if uc != 0.0:   # the plane masses' moments: M_thx = -C_y, M_thy = C_x
+        b = phi + rp[RP_COUPLE_PHASE]
+        g2 -= uc * (w * w * math.sin(b) - acc * math.cos(b))
+        g3 += uc * (w * w * math.cos(b) + acc * math.sin(b))
     if not linear:
         for i in range(3):
             z = rp[RP_Z + i]

@@ -11,7 +11,8 @@ M, K, C, G and the station maps come from :class:`ersfd_rig.physics.rotor.RotorM
 the term ``K q`` is replaced by the three supports' reactions of :mod:`rolling_bearing` (the
 support damping c_i stays in C). Unbalance with the angular-acceleration term (model.md):
 ``F_x = delta (w^2 cos a + alpha sin a)``, ``F_y = delta (w^2 sin a - alpha cos a)``,
-``a = phi + unbalance.phase``.
+``a = phi + unbalance.phase``; with plane masses delta and phase are the static unbalance's
+|U_s|, arg U_s and a couple unbalance U_c adds the moments (:mod:`ersfd_rig.physics.unbalance`).
 
 Speed profile
 -------------
@@ -55,6 +56,7 @@ transient otherwise. Or an explicit ``(q, q_dot)`` pair.
 """
 from __future__ import annotations
 
+import cmath
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -182,7 +184,9 @@ def rig_vector(params: RigParameters) -> tuple[np.ndarray, RotorModel, FilmModel
     rp[kn.RP_Z:kn.RP_Z + 3] = rotor.support_z
     rp[kn.RP_KS:kn.RP_KS + 3] = rotor.support_stiffness
     rp[kn.RP_CS:kn.RP_CS + 3] = rotor.support_damping
-    rp[kn.RP_DELTA], rp[kn.RP_PHASE] = params.unbalance.delta, params.unbalance.phase
+    u = rotor.unbalance
+    rp[kn.RP_DELTA], rp[kn.RP_PHASE] = abs(u.static), cmath.phase(u.static)
+    rp[kn.RP_COUPLE], rp[kn.RP_COUPLE_PHASE] = abs(u.couple), cmath.phase(u.couple)
     Td = rotor.damper_matrix
     rp[kn.RP_MEFF] = 1.0 / float(Td[0] @ Minv @ Td[0])
     rp[kn.RP_NSTATE] = kn.N_MAX if film.dynamic else kn.N_STATE
@@ -215,8 +219,9 @@ def ring_split(film: FilmModel) -> float:
 def linear_orbit(params: RigParameters, omega: float, phi: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """(q, q_dot) on the steady synchronous orbit of the linearised rig at speed omega [rad/s].
 
-    Solves ``(K - w^2 M + i w (C + C_film + w G)) Q = delta w^2 e^{i phase} [1, -i, 0, 0]`` with
-    the film's centred damping C_film at the damper station; ``q = Re(Q e^{i phi})``.
+    Solves ``(K - w^2 M + i w (C + C_film + w G)) Q = F`` (F = w^2 [U_s, -i U_s, i U_c, U_c], the
+    synchronous unbalance of :mod:`ersfd_rig.physics.unbalance`) with the film's centred damping
+    C_film at the damper station; ``q = Re(Q e^{i phi})``.
     """
     rotor = RotorModel.from_parameters(params)
     film = FilmModel.from_parameters(params.damper)
@@ -224,8 +229,7 @@ def linear_orbit(params: RigParameters, omega: float, phi: float = 0.0) -> tuple
     Cf = film.centred_damping * (Td.T @ Td)
     w = float(omega)
     Z = rotor.K - w * w * rotor.M + 1j * w * (rotor.C + Cf + w * rotor.G)
-    u = params.unbalance
-    F = u.delta * w * w * np.exp(1j * u.phase) * np.array([1.0, -1j, 0.0, 0.0])
+    F = rotor.unbalance.synchronous_amplitude(w)
     Q = np.linalg.solve(Z, F) * np.exp(1j * phi)
     return Q.real.copy(), (1j * w * Q).real.copy()
 

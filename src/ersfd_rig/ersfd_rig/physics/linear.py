@@ -223,9 +223,10 @@ def synchronous_dynamic_stiffness(rotor: RotorModel, omega: float, film_stiffnes
 
 
 def unbalance_vector(rotor: RotorModel, omega: float) -> np.ndarray:
-    """(2,) complex unbalance force ``delta w^2 exp(i phase) [1, 0]`` [N] (eq. 17's F_u)."""
-    u = rotor.params.unbalance
-    return np.array([u.delta * omega ** 2 * np.exp(1j * u.phase), 0.0])
+    """(2,) complex unbalance force ``w^2 [U_s, U_c / l2]`` [N] (eq. 17's F_u; without plane masses
+    ``delta w^2 exp(i phase) [1, 0]``): U_s the static, U_c the couple unbalance of
+    :mod:`ersfd_rig.physics.unbalance`."""
+    return rotor.unbalance.complex_vector(omega, rotor.damper_z)
 
 
 def receptance(rotor: RotorModel, omega, z_out: float | None = None, z_in: float | None = None):

@@ -104,11 +104,27 @@ class DamperParameters:
 
 
 @dataclass(frozen=True)
+class PlaneMass:
+    """A mass at an axial plane of the rotor (a balancing or trial mass; not in the paper).
+
+    ``plane``: a station name (``disk``, ...) or an axial position z [m] (disk at 0);
+    ``mass_radius``: m r [kg m]; ``angle_deg``: its angle [deg] in the rotor-fixed frame of
+    ``unbalance.phase``, in the direction of rotation from the keyphasor mark.
+    """
+
+    plane: Any = _p("m or station name", -100.0, 100.0)
+    mass_radius: float = _p("kg m", 0.0, 10.0, symbol="m r")
+    angle_deg: float = _p("deg", -360.0, 360.0)
+
+
+@dataclass(frozen=True)
 class UnbalanceParameters:
-    """Rotor unbalance (eq. 15 right-hand side)."""
+    """Rotor unbalance (eq. 15 right-hand side): the disk's delta at phase, plus plane masses
+    (:mod:`ersfd_rig.physics.unbalance` turns both into the rotor's forcing)."""
 
     delta: float = _p("kg m", 0.0, 10.0, symbol="delta")
     phase: float = _p("rad", -2 * math.pi, 2 * math.pi)
+    masses: tuple = _p("list of {plane, mass_radius, angle_deg}", absent=())
 
 
 @dataclass(frozen=True)
@@ -260,7 +276,12 @@ def _check_field(section: str, f: dataclasses.Field, value: Any, key: str) -> An
         if not isinstance(value, (list, tuple)) or len(value) != length:
             _fail(key, value, meta, f"must be a list of {length} numbers")
         return tuple(_check_number(f"{key}[{i}]", v, meta) for i, v in enumerate(value))
-    if f.name == "station":
+    if f.name == "masses":
+        if not isinstance(value, (list, tuple)):
+            raise ParameterError(f"parameter {key} = {value!r} must be a list of {{plane: disk | z in m, "
+                                 f"mass_radius: kg m, angle_deg: deg}}")
+        return tuple(_build(PlaneMass, m, f"{key}.{i}", "unbalance") for i, m in enumerate(value))
+    if f.name in ("station", "plane"):
         if isinstance(value, str):
             if value not in STATIONS:
                 raise ParameterError(f"parameter {key} = {value!r} is not a station; allowed: "

@@ -19,12 +19,14 @@ film pushes the rotor with ``-(F_x, F_y)``.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
 from ersfd_rig.physics.parameters import RigParameters
+from ersfd_rig.physics.unbalance import UnbalanceForcing
 
 N_DOF = 4
 """Degrees of freedom: x, y, theta_x, theta_y."""
@@ -123,19 +125,16 @@ class RotorModel:
         """(..., 4) generalized unbalance force [N, N, N m, N m] (eq. 15 right-hand side, model.md).
 
         ``phi``: spin angle [rad]; ``omega``: speed [rad/s]; ``alpha``: acceleration [rad/s^2].
-        ``F_x = delta (omega^2 cos a + alpha sin a)``, ``F_y = delta (omega^2 sin a - alpha cos a)``
-        with ``a = phi + unbalance.phase``, acting on the disk (x, y) only.
+        The disk's ``F_x = delta (omega^2 cos a + alpha sin a)``, ``F_y = delta (omega^2 sin a -
+        alpha cos a)`` with ``a = phi + unbalance.phase``, plus the plane masses' forces and
+        moments (:mod:`ersfd_rig.physics.unbalance`).
         """
-        u = self.params.unbalance
-        phi, omega, alpha = np.broadcast_arrays(np.asarray(phi, float), np.asarray(omega, float),
-                                                np.asarray(alpha, float))
-        a = phi + u.phase
-        cos, sin = np.cos(a), np.sin(a)
-        w2 = omega * omega
-        out = np.zeros(phi.shape + (N_DOF,))
-        out[..., 0] = u.delta * (w2 * cos + alpha * sin)
-        out[..., 1] = u.delta * (w2 * sin - alpha * cos)
-        return out
+        return self.unbalance.force(phi, omega, alpha)
+
+    @functools.cached_property
+    def unbalance(self) -> UnbalanceForcing:
+        """The rig's :class:`~ersfd_rig.physics.unbalance.UnbalanceForcing` (static + couple)."""
+        return UnbalanceForcing.from_parameters(self.params)
 
     def rest_frequencies(self) -> np.ndarray:
         """The two distinct undamped natural frequencies at rest [rad/s], ascending."""

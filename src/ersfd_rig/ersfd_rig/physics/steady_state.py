@@ -473,7 +473,7 @@ def _steady_orbit(rotor: RotorModel, omega: float, ud: complex, q: np.ndarray, f
     c_s = squeezed_clearance(rotor)
     return SteadyOrbit(
         omega=float(omega), e=float(abs(ud)), eps=float(abs(ud) / c_s),
-        phase_lag=float(-np.angle(ud * np.exp(-1j * rotor.params.unbalance.phase))),
+        phase_lag=float(-np.angle(ud * np.exp(-1j * rotor.unbalance.reference_phase))),
         disk_amplitude=float(abs(q[0])),
         station_amplitudes={n: float(abs(linear.station_vector(rotor, z) @ q)) for n, z in probes.items()},
         fr=float(force.fx), ft=float(force.fy), state=int(force.state), contact=bool(force.contact),
@@ -859,7 +859,7 @@ def single_mode_averaging(rotor: RotorModel, omega: float, film: FilmForceFuncti
     c = squeezed_clearance(rotor)
     circ = _Circular(film, omega)
     lin = mode.stiffness - omega ** 2 * mode.mass + 1j * omega * mode.damping
-    f_n = mode.disk * complex(linear.unbalance_vector(rotor, omega)[0])
+    f_n = complex(mode.shape @ linear.unbalance_vector(rotor, omega))   # phi^T F_u: disk and couple
     H1, G1 = 1.0 / lin, f_n / lin
     sysw = linear.complex_system(rotor, omega)
     phi = mode.shape
@@ -894,7 +894,7 @@ def ring_single_mode_averaging(rotor: RotorModel, omega: float, mode: ModalModel
     c_f = model.inner_clearance + model.boss_height
     circ = _RingCircular.of(rotor, omega)
     lin = mode.stiffness - omega ** 2 * mode.mass + 1j * omega * mode.damping
-    f_n = mode.disk * complex(linear.unbalance_vector(rotor, omega)[0])
+    f_n = complex(mode.shape @ linear.unbalance_vector(rotor, omega))   # phi^T F_u: disk and couple
     sysw = linear.complex_system(rotor, omega)
     phi = mode.shape
     mu = phi @ (2j * omega * sysw.Mc + sysw.Cc + omega * sysw.Gc) @ phi
