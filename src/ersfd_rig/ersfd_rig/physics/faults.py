@@ -15,6 +15,11 @@ A fault is written as ``KIND[:key=value,...][@time=S | @speed=W]``:
     a probe channel fails: *stuck* holds the reading it had when the fault came; *out_of_range*
     reads as if the probe output were ``V`` [V] (default 0 V, an open circuit), far outside the
     probe's linear range.
+``plane_mass:plane=P,mass_radius=MR,angle=A``
+    a mass is fitted to the rotor (a balancing trial or correction): the mass at axial plane
+    ``P`` (a station name such as ``disk``, or z [m]) becomes ``MR`` [kg m] at ``A`` [deg]
+    (rotor-fixed, with rotation from the keyphasor mark), replacing the one there
+    (``unbalance.masses``); ``mass_radius=0`` removes it.
 ``keyphasor_loss[:duration=T]``
     the once-per-turn reference stops for ``T`` [s] (default: for good): no shaft angle or speed
     is published, so the order tracking cannot work; the analysis pauses the curve and says so.
@@ -29,16 +34,17 @@ import cmath
 import math
 from dataclasses import dataclass, field
 
-from .parameters import ParameterError, RigParameters
+from .parameters import STATIONS, ParameterError, RigParameters
 
-KINDS = ("blade_loss", "rub", "oil_loss", "probe", "keyphasor_loss")
+KINDS = ("blade_loss", "rub", "oil_loss", "probe", "keyphasor_loss", "plane_mass")
 _KEYS = {"blade_loss": {"delta": ("kg m", 0.0, 10.0), "angle": ("deg", -360.0, 360.0)},
          "rub": {"clearance": ("m", 0.0, 0.1)},
          "oil_loss": {"duration": ("s", 0.0, 1e6)},
          "probe": {"channel": None, "mode": ("stuck", "out_of_range"), "voltage": ("V", -50.0, 50.0)},
-         "keyphasor_loss": {"duration": ("s", 0.0, 1e6)}}
+         "keyphasor_loss": {"duration": ("s", 0.0, 1e6)},
+         "plane_mass": {"plane": "plane", "mass_radius": ("kg m", 0.0, 10.0), "angle": ("deg", -360.0, 360.0)}}
 _REQUIRED = {"blade_loss": ("delta", "angle"), "rub": ("clearance",), "oil_loss": ("duration",),
-             "probe": ("channel", "mode"), "keyphasor_loss": ()}
+             "probe": ("channel", "mode"), "keyphasor_loss": (), "plane_mass": ("plane", "mass_radius", "angle")}
 _TRIGGERS = {"time": ("s", 0.0, 1e6), "speed": ("rad/s", 0.0, 1e5)}
 
 
@@ -63,6 +69,8 @@ class Fault:
             "probe": lambda: f"probe fault: {v['channel']} {v['mode'].replace('_', ' ')}"
                              + (f" ({v.get('voltage', 0.0):g} V)" if v["mode"] == "out_of_range" else ""),
             "keyphasor_loss": lambda: "keyphasor lost" + (f" for {v['duration']:g} s" if "duration" in v else ""),
+            "plane_mass": lambda: (f"plane mass at {v['plane']}: " + (f"{v['mass_radius']:g} kg m at {v['angle']:g} deg"
+                                                                      if v["mass_radius"] > 0 else "removed")),
         }[self.kind]()
         return text
 
@@ -75,6 +83,16 @@ def _number(spec: str, key: str, text: str, unit: str, lo: float, hi: float) -> 
     if not (math.isfinite(value) and lo <= value <= hi):
         raise ParameterError(f"fault {spec!r}: {key} = {text!r} {unit}; allowed: a number in [{lo:g}, {hi:g}] {unit}")
     return value
+
+
+def _plane(spec: str, text: str) -> str | float:
+    if text in STATIONS:
+        return text
+    try:
+        return _number(spec, "plane", text, "m", -100.0, 100.0)
+    except ParameterError:
+        raise ParameterError(f"fault {spec!r}: plane = {text!r}; allowed: a station ({', '.join(STATIONS)}) "
+                             f"or an axial position z in [-100, 100] m") from None
 
 
 def parse_fault(spec: str, channel_names=()) -> Fault:
@@ -94,7 +112,9 @@ def parse_fault(spec: str, channel_names=()) -> Fault:
             raise ParameterError(f"fault {spec!r}: {item!r} is not KEY=VALUE with a key of {kind}: "
                                  f"{', '.join(allowed) or 'none'}")
         rule = allowed[key]
-        if rule is None:
+        if rule == "plane":
+            values[key] = _plane(spec, value)
+        elif rule is None:
             if channel_names and value not in channel_names:
                 raise ParameterError(f"fault {spec!r}: channel {value!r} is not a probe channel; allowed: "
                                      f"{', '.join(channel_names)}")
@@ -132,6 +152,11 @@ def faulted_parameters(params: RigParameters, fault: Fault, original: RigParamet
         return params.replace(**{"unbalance.delta": abs(total), "unbalance.phase": cmath.phase(total)})
     if fault.kind == "rub":
         return params.replace(**{"damper.clearance": v["clearance"]})
+    if fault.kind == "plane_mass":
+        z = params.station_z(v["plane"])
+        kept = [m for m in params.to_dict()["unbalance"]["masses"] if params.station_z(m["plane"]) != z]
+        new = [dict(plane=v["plane"], mass_radius=v["mass_radius"], angle_deg=v["angle"])] if v["mass_radius"] > 0 else []
+        return params.replace(**{"unbalance.masses": kept + new})
     if fault.kind == "oil_loss":
         T = v["duration"]
         left = 0.0 if T <= 0 else max(0.0, 1.0 - elapsed / T)
@@ -230,7 +255,7 @@ class FaultSchedule:
             self._pending.remove(fault)
             self._active.append((fault, t))
             events.append(FaultEventRecord(fault, t, speed, True))
-            if fault.kind in ("blade_loss", "rub"):
+            if fault.kind in ("blade_loss", "rub", "plane_mass"):
                 self.params = faulted_parameters(self.params, fault, self.original)
                 changed = True
             elif fault.kind == "keyphasor_loss":
