@@ -1,0 +1,81 @@
+"""The settled 1X vector of each probe channel at a constant speed, and the dwell rule.
+
+1X of a channel over whole revolutions: with samples x_n at shaft angles phi_n (keyphasor at
+phi = 0 mod 2 pi, phi growing with rotation), X = 2 mean(x_n exp(-i phi_n)) over the last K
+whole revolutions, so x = |X| cos(phi + arg X): arg X is the angle, in the direction of
+rotation, from the keyphasor mark to the channel's positive peak (the rotor-fixed sense of the
+plane masses' angle_deg, so a mass and the 1X it causes are in one convention).
+
+Dwell rule (when is the response settled): at the balance speed, read the 1X over successive
+windows of ``revolutions`` turns (default 10) after ``min_dwell`` (default 1 s, the transient of
+the speed change); the response is settled when two successive windows differ by less than
+``tolerance`` (default 0.5 %) of the largest 1X in the window, in every channel; at most
+``max_dwell`` (default 30 s) of dwell, after which the last window is taken and marked
+unsettled. The first mode of Table 1's rig decays with zeta1 = 0.02 at w1 = 123 rad/s
+(time constant 0.4 s), so 0.5 % takes about 2 s; the squeeze film's damping shortens it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ersfd_rig.physics.units import TWO_PI
+
+
+def one_x(x: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """(C,) complex 1X [m] of signals ``x`` (C, n) [m] at shaft angles ``phi`` (n,) [rad], over
+    the last whole revolutions the samples cover (at least one)."""
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    phi = np.asarray(phi, dtype=float)
+    turns = math.floor((phi[-1] - phi[0]) / TWO_PI + 1e-9)
+    if turns < 1:
+        raise ValueError(f"1X needs at least one whole revolution; the samples cover "
+                         f"{(phi[-1] - phi[0]) / TWO_PI:.3g}")
+    keep = phi > phi[-1] - turns * TWO_PI + 1e-12
+    return 2.0 * np.mean(x[:, keep] * np.exp(-1j * phi[keep]), axis=1)
+
+
+@dataclass(frozen=True)
+class DwellRule:
+    """When the 1X at a balance speed counts as settled (module docstring)."""
+
+    revolutions: int = 10
+    min_dwell: float = 1.0        # s
+    tolerance: float = 0.005      # fraction of the largest 1X
+    max_dwell: float = 30.0       # s
+
+    def window(self, omega: float) -> float:
+        """Duration [s] of one reading window at ``omega`` [rad/s]."""
+        return self.revolutions * TWO_PI / omega
+
+    def settled(self, previous: np.ndarray | None, current: np.ndarray) -> bool:
+        if previous is None:
+            return False
+        scale = max(float(np.max(np.abs(current))), 1e-300)
+        return float(np.max(np.abs(current - previous))) <= self.tolerance * scale
+
+
+@dataclass(frozen=True)
+class SpeedReading:
+    """The settled 1X (C,) [m] of every channel at ``omega`` [rad/s], after ``dwell`` [s]."""
+
+    omega: float
+    vectors: np.ndarray
+    dwell: float
+    settled: bool
+
+
+def settle(read_window, omega: float, rule: DwellRule) -> SpeedReading:
+    """Call ``read_window(duration)`` -> (x (C, n), phi (n,)) for successive windows at ``omega``
+    until the 1X settles by ``rule``; the first ``min_dwell`` is read and discarded."""
+    read_window(rule.min_dwell)
+    dwell, previous = rule.min_dwell, None
+    while True:
+        x, phi = read_window(rule.window(omega))
+        dwell += rule.window(omega)
+        current = one_x(x, phi)
+        if rule.settled(previous, current) or dwell >= rule.max_dwell:
+            return SpeedReading(float(omega), current, dwell, rule.settled(previous, current))
+        previous = current

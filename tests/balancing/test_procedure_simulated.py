@@ -1,0 +1,104 @@
+"""The balancing procedure (reference, trials, correction, verification, iteration) driven by the
+batched integrator as the rig: the same session logic as over ROS, at test speed.
+
+Truths: the applied unbalance (a correction must be its negative), the reference run (the
+fall of the 1X), and the dwell rule's settling."""
+import math
+
+import numpy as np
+import pytest
+
+from ersfd_rig.analysis.balancing.one_x import DwellRule, one_x
+from ersfd_rig.analysis.balancing.procedure import BalancingSession, suggest_trial
+from ersfd_rig.analysis.balancing.simulated_rig import SimulatedRig, linear_influence
+from ersfd_rig.physics.parameters import load_parameters
+from ersfd_rig.physics.rotor import RotorModel
+from ersfd_rig.physics.steady_state import harmonic_balance
+
+SPEEDS = [100.0, 123.0, 150.0]   # rad/s: below, at and above the first critical speed (w1 = 123)
+
+
+def session(params, planes, speeds=SPEEDS, **kw):
+    rig = SimulatedRig(params)
+    return BalancingSession(rig, planes, speeds, rotor_mass=params.rotor.mass,
+                            service_speed=params.operation.speed_range[1],
+                            plane_z=[params.station_z(p) for p in planes],
+                            suggest=lambda plane, sp, ref: suggest_trial(params, plane, sp, ref, len(rig.channel_names)),
+                            **kw)
+
+
+def per_speed_largest(vectors, n_channels):
+    return np.abs(vectors).reshape(-1, n_channels).max(axis=1)
+
+
+def test_one_x_of_a_known_signal():
+    phi = np.linspace(0.0, 7.3 * 2 * math.pi, 3001)
+    x = np.stack([2.0 * np.cos(phi + 0.4), 0.5 * np.cos(phi - 2.0) + 0.3 * np.cos(2 * phi)])
+    got = one_x(x, phi)
+    np.testing.assert_allclose(got, [2.0 * np.exp(0.4j), 0.5 * np.exp(-2.0j)], atol=2e-3)
+
+
+def test_single_plane_on_the_sfd_is_minus_the_applied_unbalance():
+    """Near-linear film (SFD type, e/c < 0.2 at the balance speeds, checked by the harmonic
+    balance): the correction from the trial run, with the trial from the 30 % rule, equals minus
+    the rig's unbalance within 2 % and 2 deg."""
+    p = load_parameters(None, {"damper.type": "sfd", "unbalance.phase": 1.0})
+    speeds = [100.0, 150.0]
+    rotor = RotorModel.from_parameters(p)
+    assert all(o.eps < 0.2 for w in speeds for o in harmonic_balance(rotor, w).orbits)
+    s = session(p, ["disk"], speeds=speeds, max_corrections=1)
+    result = s.run().to_dict()
+    c = result["corrections"][0]
+    assert c["mass_radius"] == pytest.approx(p.unbalance.delta, rel=0.02)
+    assert (c["angle_deg"] - (math.degrees(1.0) + 180.0) + 180.0) % 360.0 - 180.0 == pytest.approx(0.0, abs=2.0)
+    # the trial changed the largest 1X by about 30 % (the rule, through the linear model)
+    change = np.max(np.abs(s.runs[1].vectors - s.runs[0].vectors)) / s.runs[0].largest
+    assert 0.2 < change < 0.45
+    assert all(r["settled"] == [True] * len(speeds) for r in result["runs"])
+
+
+def test_two_planes_static_plus_couple_one_correction_lowers_every_speed_by_90_percent():
+    couple = [{"plane": 0.8, "mass_radius": 1.5e-3, "angle_deg": 30.0},
+              {"plane": -0.6, "mass_radius": 1.5e-3, "angle_deg": 210.0}]
+    p = load_parameters(None, {"unbalance.phase": 1.0, "unbalance.masses": couple})
+    s = session(p, ["disk", -0.62], max_corrections=1, trials=[1e-3 + 0j])
+    s.run()
+    n = len(s.rig.channel_names)
+    before = per_speed_largest(s.runs[0].vectors, n)
+    after = per_speed_largest(s.iterations[0].measured, n)
+    assert np.all(after <= 0.10 * before), after / before
+
+
+@pytest.mark.parametrize("delta", [3.5e-3, 7.0e-3])
+def test_ersfd_iteration_reaches_95_percent_within_three_corrections(delta):
+    """Table 1's unbalance and twice it, where the film is strongly nonlinear at w1: the
+    verification departs from the linear prediction and the Broyden update recovers."""
+    p = load_parameters(None, {"unbalance.phase": 1.0, "unbalance.delta": delta})
+    s = session(p, ["disk"])
+    result = s.run().to_dict()
+    assert result["iterations"] <= 3
+    assert result["reduction_percent"] >= 95.0
+    # the result's reduction is the fall from the reference run to the kept verification
+    kept = min((r for r in s.runs if r.label.startswith("verification")), key=lambda r: r.largest)
+    assert result["reduction_percent"] == pytest.approx(100 * (1 - kept.largest / s.runs[0].largest))
+
+
+def test_linear_influence_matches_the_sfd_trial_coefficients():
+    """The trial-mass rule's linear model against the coefficients measured in the time domain,
+    away from the critical speed where the film is near linear (at w1 they differ by 12 %)."""
+    p = load_parameters(None, {"damper.type": "sfd"})
+    speeds = [100.0, 150.0]
+    s = session(p, ["disk"], speeds=speeds, max_corrections=1)
+    s.reference()
+    s.trial(0)
+    h = s.coefficients()[:, 0]
+    model = np.concatenate([linear_influence(p, "disk", w) for w in speeds])
+    np.testing.assert_allclose(h, model, rtol=0.02, atol=0.02 * np.abs(model).max())
+
+
+def test_dwell_rule_needs_two_agreeing_windows():
+    rule = DwellRule(tolerance=0.01)
+    a = np.array([1.0 + 0j, 0.5j])
+    assert not rule.settled(None, a)
+    assert rule.settled(a, a * 1.005)
+    assert not rule.settled(a, a * 1.02)
