@@ -2,15 +2,27 @@
 
 ``balance solve FILE.yaml`` solves field data (a physical rig's reference and trial runs, or
 its influence coefficients): see :mod:`ersfd_rig.analysis.balancing.field_data` for the schema.
+``balance run`` balances the virtual rig: the procedure of
+:mod:`ersfd_rig.analysis.balancing.procedure` over the node set
+(:mod:`ersfd_rig.nodes.balancing_client`), or with ``--engine integrator`` on the batched
+integrator without ROS. It writes ``<output>/balance_<UTC time>/``: ``result.json``,
+``report.txt``, the polar plots ``balance_<speed>.png``, and (over ROS) ``recording/`` (every
+run, its plane masses as fault events) and ``logs/``.
 """
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
+
+import numpy as np
 
 import yaml
 
-from ersfd_rig.commands.common import CommandError, add_json_flag
+from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options
+
+STARTUP_TIMEOUT = 90.0   # s (wall) for the nodes to come up
+DEFAULT_REAL_TIME_FACTOR = 0.0   # as fast as the consumers allow: a balancing job is many dwells
 
 SOLVE_EPILOG = """\
 The file (YAML; 1X vectors and masses as amplitude@phase_deg, e.g. "170@112"):
@@ -49,7 +61,69 @@ def register(subparsers) -> None:
     solve.add_argument("file", metavar="FILE.yaml", help="the balancing problem (schema below)")
     add_json_flag(solve)
     solve.set_defaults(func=run_solve)
+    _register_run(sub)
     parser.set_defaults(func=lambda args: _missing(parser))
+
+
+RUN_EPILOG = """\
+Procedure: a reference run, one trial run per plane (trial removed before the next), the
+influence coefficients per balance speed and probe channel from the 1X vectors (slow-roll
+vector subtracted with --slow-roll), the correction, a verification run with it, the measured
+residual beside the predicted one, and, for the nonlinear damper, more corrections with the
+coefficients updated from the runs made (Broyden's secant update), until the largest 1X at the
+balance speeds has fallen by --target-reduction, the residual unbalance meets --grade, a
+correction no longer helps, or --max-corrections were made.
+
+Dwell: at each balance speed the 1X is read over windows of 10 revolutions after 1 s at speed,
+until two successive windows agree within 0.5 % of the largest 1X (at most 30 s).
+Trial mass without --trial: the one the rig's linear model says changes the largest reference
+1X by 30 % (the field's 30 % rule), at 0 deg.
+Angles (trial, corrections) are in the rotor-fixed frame of unbalance.phase, in the direction of
+rotation from the keyphasor mark; masses as m r in kg m (the report adds g mm).
+ISO 21940-11: U_per = 9549 G m / n [g mm] with the rotor mass and n the top of
+operation.speed_range; two planes share it by the lever rule about the disk (0.3..0.7 each).
+"""
+
+
+def _register_run(sub) -> None:
+    from ersfd_rig.commands.run_up import real_time_factor_arg
+
+    run = sub.add_parser(
+        "run", help="balance the virtual rig: reference, trial and verification runs over ROS 2",
+        description="Influence-coefficient balancing of the virtual rig at fixed balance speeds, the "
+                    "field procedure, aware of the squeeze film's nonlinearity.",
+        epilog=RUN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    run.add_argument("--planes", required=True, metavar="P[,P...]",
+                     help="correction planes: station names (disk, damper, support1..3) or axial positions z [m]")
+    run.add_argument("--trial", metavar="MASS_RADIUS@ANGLE_DEG[,...]", default=None,
+                     help="trial m r [kg m] @ angle [deg]: one for all planes or one per plane "
+                          "(default: the 30 %% rule)")
+    where = run.add_mutually_exclusive_group()
+    where.add_argument("--speeds", metavar="W,...", default=None, help="balance speeds [rad/s]")
+    where.add_argument("--run-up", action="store_true",
+                       help="balance speeds as read off a run-up's Bode plot: the first critical speed (the "
+                            "peak of the rig's harmonic-balance curve over 0.5..1.5 w1) and the top of "
+                            "operation.speed_range")
+    run.add_argument("--grade", type=float, default=None, metavar="G",
+                     help="ISO 21940-11 balance quality grade [mm/s] to reach (stops when met)")
+    run.add_argument("--target-reduction", type=float, default=95.0, metavar="PCT",
+                     help="stop when the largest 1X has fallen by this much [%%] (default 95)")
+    run.add_argument("--max-corrections", type=int, default=3, metavar="N", help="at most N corrections (default 3)")
+    run.add_argument("--method", choices=("least_squares", "min_max"), default="least_squares",
+                     help="correction solver (default least_squares)")
+    run.add_argument("--slow-roll", type=float, default=None, metavar="W",
+                     help="slow-roll speed [rad/s]: its 1X is subtracted from every vector")
+    add_rig_options(run)
+    run.add_argument("--real-time-factor", type=real_time_factor_arg, default=DEFAULT_REAL_TIME_FACTOR,
+                     metavar="R", help="pace bound of the simulator (default max: as fast as it can)")
+    run.add_argument("--ramp-rate", type=float, default=5.0, metavar="A",
+                     help="approach and ramp rate between speeds [rad/s^2] (default 5)")
+    run.add_argument("--engine", choices=("ros", "integrator"), default="ros",
+                     help="ros: the node set over ROS 2 (default); integrator: the batched integrator, no ROS")
+    run.add_argument("--no-record", action="store_true", help="do not record the runs (ros engine)")
+    run.add_argument("--output", required=True, metavar="DIR", help="output directory")
+    add_json_flag(run)
+    run.set_defaults(func=run_balance)
 
 
 def _missing(parser) -> int:
@@ -71,3 +145,179 @@ def run_solve(args):
         return problem_from_mapping(data).solve()
     except ValueError as exc:
         raise CommandError(f"{path}: {exc}", exit_code=2) from None
+
+
+def _plane(text: str):
+    from ersfd_rig.physics.parameters import STATIONS
+
+    t = text.strip()
+    if t in STATIONS:
+        return t
+    try:
+        z = float(t)
+    except ValueError:
+        raise CommandError(f"--planes: {t!r} is not a station ({', '.join(STATIONS)}) or an axial position z [m]",
+                           exit_code=2) from None
+    if not (math.isfinite(z) and -100.0 <= z <= 100.0):
+        raise CommandError(f"--planes: z = {t} m is outside [-100, 100] m", exit_code=2)
+    return z
+
+
+def _speeds(text: str) -> list[float]:
+    out = []
+    for item in text.split(","):
+        try:
+            w = float(item)
+        except ValueError:
+            raise CommandError(f"--speeds: {item!r} is not a speed in rad/s", exit_code=2) from None
+        if not (math.isfinite(w) and 0.0 < w <= 1e4):
+            raise CommandError(f"--speeds: {item} rad/s is outside (0, 10000] rad/s", exit_code=2)
+        out.append(w)
+    return out
+
+
+def _trials(text: str | None, n_planes: int):
+    from ersfd_rig.analysis.balancing.notation import parse_vector
+
+    if text is None:
+        return None
+    trials = [parse_vector(t, f"--trial[{i}]") for i, t in enumerate(text.split(","))]
+    if len(trials) not in (1, n_planes):
+        raise CommandError(f"--trial: give one trial for all planes or one per plane ({n_planes}), got {len(trials)}",
+                           exit_code=2)
+    if any(abs(t) == 0 or abs(t) > 10.0 for t in trials):
+        raise CommandError("--trial: each trial m r must be in (0, 10] kg m", exit_code=2)
+    return trials
+
+
+def _run_up_speeds(params) -> list[float]:
+    from ersfd_rig.physics import linear, steady_state
+    from ersfd_rig.physics.rotor import RotorModel
+
+    rotor = RotorModel.from_parameters(params)
+    w1 = linear.first_critical_speed(rotor)
+    grid = np.linspace(0.5 * w1, 1.5 * w1, 101)
+    amp = [max(o.e for o in steady_state.harmonic_balance(rotor, w).orbits) for w in grid]
+    return sorted({round(float(grid[int(np.argmax(amp))]), 3), float(params.operation.speed_range[1])})
+
+
+def _options(args, params):
+    planes = [_plane(p) for p in args.planes.split(",")]
+    if len({params.station_z(p) for p in planes}) != len(planes):
+        raise CommandError(f"--planes: {args.planes} names one plane twice", exit_code=2)
+    speeds = _speeds(args.speeds) if args.speeds else _run_up_speeds(params) if args.run_up else None
+    if speeds is None:
+        raise CommandError("give the balance speeds: --speeds W,... or --run-up", exit_code=2)
+    if len(speeds) * len(params.probe_channels()[0]) < len(planes):
+        raise CommandError(f"{len(planes)} planes need at least as many measurement points (speeds x channels)",
+                           exit_code=2)
+    if not (0.0 < args.target_reduction <= 100.0):
+        raise CommandError(f"--target-reduction = {args.target_reduction:g} % is outside (0, 100] %", exit_code=2)
+    if args.grade is not None and not (math.isfinite(args.grade) and args.grade > 0):
+        raise CommandError(f"--grade = {args.grade:g} mm/s must be > 0", exit_code=2)
+    if not 1 <= args.max_corrections <= 10:
+        raise CommandError(f"--max-corrections = {args.max_corrections} is outside [1, 10]", exit_code=2)
+    if args.slow_roll is not None and not (math.isfinite(args.slow_roll) and 0 < args.slow_roll < min(speeds)):
+        raise CommandError(f"--slow-roll = {args.slow_roll:g} rad/s must lie in (0, {min(speeds):g}) rad/s "
+                           f"(below the balance speeds)", exit_code=2)
+    if not (math.isfinite(args.ramp_rate) and 0 < args.ramp_rate <= 100):
+        raise CommandError(f"--ramp-rate = {args.ramp_rate:g} rad/s^2 is outside (0, 100] rad/s^2", exit_code=2)
+    return planes, speeds, dict(trials=_trials(args.trial, len(planes)), method=args.method,
+                                slow_roll_speed=args.slow_roll, target_reduction=args.target_reduction,
+                                grade=args.grade, max_corrections=args.max_corrections)
+
+
+def run_balance(args):
+    from datetime import datetime, timezone
+
+    from ersfd_rig.commands.common import load_rig
+
+    params = load_rig(args)
+    planes, speeds, session = _options(args, params)
+    run_dir = Path(args.output) / f"balance_{datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%S_%fZ')}"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    if args.engine == "integrator":
+        result = _simulated(params, planes, speeds, session)
+    else:
+        result = _over_ros(args, params, planes, speeds, session, run_dir)
+    return _write(result, run_dir)
+
+
+def _simulated(params, planes, speeds, session):
+    from ersfd_rig.analysis.balancing.procedure import BalancingSession, suggest_trial
+    from ersfd_rig.analysis.balancing.simulated_rig import SimulatedRig
+
+    rig = SimulatedRig(params)
+    s = BalancingSession(rig, planes, speeds, rotor_mass=params.rotor.mass,
+                         service_speed=params.operation.speed_range[1],
+                         plane_z=[params.station_z(p) for p in planes],
+                         suggest=lambda plane, sp, ref: suggest_trial(params, plane, sp, ref, len(rig.channel_names)),
+                         **session)
+    return s.run()
+
+
+def _over_ros(args, params, planes, speeds, session, run_dir: Path):
+    import yaml
+
+    from ersfd_rig.analysis.offline import PARAMETERS_KEY
+    from ersfd_rig.ros.launcher import NodeFailed, NodeSet, rig_nodes
+
+    record = not args.no_record
+    specs = rig_nodes(args.config, args.overrides, "",
+                      simulator={"real_time_factor": float(args.real_time_factor), "block_wall_period": 0.02,
+                                 "required_consumers": ["analysis"] + (["recorder"] if record else [])},
+                      analysis={"theory_speed_min": max(min(speeds) * 0.9, 1e-3),
+                                "theory_speed_max": max(speeds) * 1.1},
+                      recorder={"output": str(run_dir / "recording"),
+                                "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"]}
+                      if record else None)
+    nodes = NodeSet(specs, run_dir / "logs")
+    client = None
+    try:
+        from ersfd_rig.nodes.balancing_client import BalancingClient
+
+        nodes.start()
+        client = BalancingClient(params, planes, speeds, ramp_rate=args.ramp_rate, record=record,
+                                 check=nodes.check, **session)
+        client.wait_until_ready(STARTUP_TIMEOUT)
+        return client.run()
+    except (NodeFailed, TimeoutError, RuntimeError) as exc:
+        raise CommandError(str(exc).splitlines()[0]) from None
+    finally:
+        try:
+            if client is not None:
+                client.close()
+        finally:
+            nodes.stop()
+
+
+def _write(result, run_dir: Path):
+    import json
+
+    from ersfd_rig.views.balance_figures import polar_figures
+
+    s = result.session
+    um = 1e6
+    vectors = {"original": s.runs[0].vectors * um}
+    for k in range(len(s.planes)):
+        vectors[f"trial {k + 1}"] = s.runs[1 + k].vectors * um
+    vectors["predicted"] = s.iterations[-1].predicted * um
+    vectors["measured"] = s.iterations[-1].measured * um
+    figures = polar_figures(run_dir, s.speeds, list(s.rig.channel_names), vectors)
+    data = result.to_dict()
+    data["output"] = str(run_dir)
+    data["figures"] = [str(p) for p in figures]
+    (run_dir / "result.json").write_text(json.dumps(_jsonable(data), indent=2, allow_nan=False))
+    (run_dir / "report.txt").write_text(result.format_text() + "\n")
+    return _Report(data, result.format_text() + f"\noutput: {run_dir}")
+
+
+class _Report:
+    def __init__(self, data: dict, text: str):
+        self.data, self.text = data, text
+
+    def to_dict(self) -> dict:
+        return self.data
+
+    def format_text(self) -> str:
+        return self.text

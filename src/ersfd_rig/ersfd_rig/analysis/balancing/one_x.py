@@ -1,9 +1,8 @@
 """The settled 1X vector of each probe channel at a constant speed, and the dwell rule.
 
-1X of a channel over whole revolutions: with samples x_n at shaft angles phi_n (keyphasor at
-phi = 0 mod 2 pi, phi growing with rotation), X = 2 mean(x_n exp(-i phi_n)) over the last K
-whole revolutions, so x = |X| cos(phi + arg X): arg X is the angle, in the direction of
-rotation, from the keyphasor mark to the channel's positive peak (the rotor-fixed sense of the
+1X of a channel: with samples x_n at shaft angles phi_n (from the keyphasor mark, phi growing
+with rotation), the X with x = |X| cos(phi + arg X) + DC (:func:`one_x`): arg X is the angle, in
+the direction of rotation, from the keyphasor mark to the channel's positive peak (the rotor-fixed sense of the
 plane masses' angle_deg, so a mass and the 1X it causes are in one convention).
 
 Dwell rule (when is the response settled): at the balance speed, read the 1X over successive
@@ -16,7 +15,6 @@ unsettled. The first mode of Table 1's rig decays with zeta1 = 0.02 at w1 = 123 
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,16 +23,21 @@ from ersfd_rig.physics.units import TWO_PI
 
 
 def one_x(x: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    """(C,) complex 1X [m] of signals ``x`` (C, n) [m] at shaft angles ``phi`` (n,) [rad], over
-    the last whole revolutions the samples cover (at least one)."""
+    """(C,) complex 1X [m] of signals ``x`` (C, n) [m] at shaft angles ``phi`` (n,) [rad].
+
+    Least squares of x = a cos(phi) + b sin(phi) + d per channel, X = a - i b (so that
+    x = Re(X e^{i phi}) + d): exact for a 1X sinusoid over any span, blind to a DC gap, and,
+    over whole revolutions of uniform samples, the DFT's 2 mean(x e^{-i phi}); it takes the
+    samples of several blocks with gaps between them alike. The samples must span at least one
+    revolution."""
     x = np.atleast_2d(np.asarray(x, dtype=float))
     phi = np.asarray(phi, dtype=float)
-    turns = math.floor((phi[-1] - phi[0]) / TWO_PI + 1e-9)
-    if turns < 1:
-        raise ValueError(f"1X needs at least one whole revolution; the samples cover "
-                         f"{(phi[-1] - phi[0]) / TWO_PI:.3g}")
-    keep = phi > phi[-1] - turns * TWO_PI + 1e-12
-    return 2.0 * np.mean(x[:, keep] * np.exp(-1j * phi[keep]), axis=1)
+    span = (phi.max() - phi.min()) / TWO_PI if phi.size else 0.0
+    if span < 1.0 - 1e-9:
+        raise ValueError(f"1X needs samples over at least one revolution; they cover {span:.3g}")
+    basis = np.stack([np.cos(phi), np.sin(phi), np.ones_like(phi)], axis=1)
+    coef, *_ = np.linalg.lstsq(basis, x.T, rcond=None)
+    return coef[0] - 1j * coef[1]
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,213 @@
+"""Influence-coefficient balancing over the node set, in the manner of nav2_simple_commander.
+
+:class:`BalancingClient` runs the field procedure of
+:mod:`ersfd_rig.analysis.balancing.procedure` on a running rig: a :class:`RosBalancingRig` fits
+the run's plane masses through the simulator's ``inject_fault`` service (``plane_mass`` specs,
+recorded on ``fault_events``), visits each balance speed with a ``RunUp`` goal (start = end =
+the speed: the controller's approach and settle, then a dwell) and reads the 1X from the
+``probes`` topic by the dwell rule of :mod:`~ersfd_rig.analysis.balancing.one_x`; once settled
+the goal is cancelled (the rig holds its speed) and the next speed follows. From a script, with
+the rig running::
+
+    from ersfd_rig.nodes.balancing_client import BalancingClient
+
+    with BalancingClient(params, planes=["disk"], speeds=[110.0, 150.0]) as bal:
+        bal.wait_until_ready(timeout=90.0)
+        bal.reference()
+        bal.trial(0, 2e-3 + 0j)          # trial m r [kg m] at 0 deg in plane 1
+        correction = bal.solve()        # (N,) complex [kg m]
+        check = bal.verify(correction)  # the verification run with it installed
+        result = bal.run()              # or the whole procedure with its iteration at once
+
+Speeds rad/s, masses kg m (complex: m r e^{i angle}), timeouts s.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+from ersfd_msgs.msg import ProbeBlock
+from ersfd_msgs.srv import InjectFault
+from ersfd_rig.analysis.balancing.notation import angle_deg
+from ersfd_rig.analysis.balancing.one_x import DwellRule, settle
+from ersfd_rig.analysis.balancing.procedure import BalancingSession, suggest_trial
+from ersfd_rig.nodes.run_up_client import RunUpClient
+from ersfd_rig.ros.qos_profiles import PROBE_QOS
+
+SPEED_MATCH = 1e-6       # relative: a sample belongs to a balance speed within this of it
+SERVICE_TIMEOUT = 30.0   # s (wall) for inject_fault to answer
+READ_TIMEOUT = 600.0     # s (wall) for one window of probe samples at a speed
+DWELL_MARGIN = 5.0       # s (simulated) of goal dwell beyond the rule's longest
+
+
+class RosBalancingRig:
+    """``measure(label, masses, speeds)`` over ROS (module docstring)."""
+
+    def __init__(self, client: RunUpClient, params, rule: DwellRule = DwellRule(), ramp_rate: float = 5.0,
+                 record: bool = True, check=None):
+        self.client, self.params, self.rule = client, params, rule
+        self.ramp_rate, self.record, self.check = float(ramp_rate), bool(record), check
+        self.channel_names = params.probe_channels()[0]
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node("balancing_probes", context=self.context)
+        self.node.create_subscription(ProbeBlock, "probes", self._on_probes, PROBE_QOS)
+        self.inject = self.node.create_client(InjectFault, "inject_fault")
+        self._lock = threading.Lock()
+        self._samples: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []   # (x (C, n), phi, omega)
+        self._installed: dict[float, complex] = {}
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name="balancing_probes", daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def _on_probes(self, msg) -> None:
+        n = int(msg.samples_per_channel)
+        if n == 0 or len(msg.shaft_angles) != n:   # keyphasor lost: no angle, no 1X
+            return
+        x = np.asarray(msg.displacements, dtype=float).reshape(-1, n)
+        phi = np.asarray(msg.shaft_angles, dtype=float) - float(msg.keyphasor_angle)
+        with self._lock:
+            self._samples.append((x, phi, np.asarray(msg.shaft_speeds, dtype=float)))
+
+    # --- plane masses ------------------------------------------------------------------------
+
+    def _base(self, z: float) -> complex:
+        """The rig file's own mass at plane z (a fitted mass there adds to it)."""
+        return sum((m.mass_radius * np.exp(1j * math.radians(m.angle_deg)) for m in self.params.unbalance.masses
+                    if self.params.station_z(m.plane) == z), 0j)
+
+    def install(self, masses) -> None:
+        """Fit ``masses`` ((plane, complex m r [kg m]), ...) and remove the last run's others."""
+        wanted = {self.params.station_z(p): (p, m) for p, m in masses}
+        for z in set(self._installed) | set(wanted):
+            plane, m = wanted.get(z, (z, 0j))
+            total = self._base(z) + m
+            if self._installed.get(z) == total:
+                continue
+            self._call(f"plane_mass:plane={plane},mass_radius={abs(total):.12g},angle={angle_deg(total):.12g}")
+            self._installed[z] = total
+
+    def _call(self, spec: str) -> None:
+        if not self.inject.wait_for_service(timeout_sec=SERVICE_TIMEOUT):
+            raise TimeoutError("the simulator's inject_fault service did not appear")
+        future = self.inject.call_async(InjectFault.Request(spec=spec))
+        self.client.wait_for(future.done, SERVICE_TIMEOUT, f"inject_fault {spec!r}", self.check)
+        if not future.result().accepted:
+            raise RuntimeError(f"the simulator refused {spec!r}: {future.result().message}")
+
+    # --- reading the 1X ------------------------------------------------------------------------
+
+    def _read_window(self, omega: float, duration: float):
+        """The next ``duration`` [s] of probe samples at ``omega``: (x (C, n), phi (n,))."""
+        with self._lock:
+            self._samples.clear()
+        deadline = time.monotonic() + READ_TIMEOUT
+        while True:
+            with self._lock:
+                blocks = list(self._samples)
+            at = [(x[:, np.abs(w - omega) <= SPEED_MATCH * omega], phi[np.abs(w - omega) <= SPEED_MATCH * omega])
+                  for x, phi, w in blocks]
+            phis = np.concatenate([p for _, p in at]) if at else np.zeros(0)
+            if phis.size > 1 and (phis.max() - phis.min()) / omega >= duration:
+                return np.concatenate([x for x, _ in at], axis=1), phis
+            if self.check is not None:
+                self.check()
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no {duration:g} s of probe samples at {omega:g} rad/s within {READ_TIMEOUT:g} s")
+            time.sleep(0.02)
+
+    def measure(self, label, masses, speeds):
+        self.install(masses)
+        readings, recordings = [], []
+        for w in speeds:
+            dwell = self.rule.max_dwell + DWELL_MARGIN
+            if not self.client.run_up(w, w, self.ramp_rate, dwell, self.record, check=self.check):
+                raise RuntimeError(f"the ramp controller rejected the {label} goal at {w:g} rad/s: "
+                                   f"{self.client.rejection or 'no reason given'}")
+            self.client.wait_for(lambda: self._at_speed(w), READ_TIMEOUT, f"the rig to reach {w:g} rad/s", self.check)
+            readings.append(settle(lambda d: self._read_window(w, d), w, self.rule))
+            self.client.cancel()
+            self.client.wait_for(self.client.is_task_complete, READ_TIMEOUT, "the dwell goal to end", self.check)
+            result = self.client.get_result()
+            recordings += [p for p in (result.recording_paths if result is not None else []) if p not in recordings]
+        return readings, ", ".join(recordings)
+
+    def _at_speed(self, omega: float) -> bool:
+        s = self.client.state
+        return s is not None and abs(s.speed - omega) <= SPEED_MATCH * omega
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+        if not self._thread.is_alive():
+            self.executor.shutdown()
+            self.node.destroy_node()
+            self.context.try_shutdown()
+
+
+class BalancingClient:
+    """The procedure's steps over ROS: reference, trial, solve, verify, run (module docstring).
+
+    ``planes``: station names or z [m]; ``speeds`` [rad/s]; keyword options as
+    :class:`~ersfd_rig.analysis.balancing.procedure.BalancingSession` (trials, method,
+    target_reduction, grade, max_corrections, slow_roll_speed, max_mass) and the rig's
+    (``rule``, ``ramp_rate``, ``record``)."""
+
+    def __init__(self, params, planes, speeds, *, rule: DwellRule = DwellRule(), ramp_rate: float = 5.0,
+                 record: bool = True, check=None, **session):
+        self.params = params
+        self.client = RunUpClient("balancing_client")
+        self.rig = RosBalancingRig(self.client, params, rule, ramp_rate, record, check)
+        self.check = check
+        n = len(self.rig.channel_names)
+        self.session = BalancingSession(
+            self.rig, list(planes), list(speeds), rotor_mass=params.rotor.mass,
+            service_speed=params.operation.speed_range[1], plane_z=[params.station_z(p) for p in planes],
+            suggest=lambda plane, sp, ref: suggest_trial(params, plane, sp, ref, n), **session)
+
+    def wait_until_ready(self, timeout: float = math.inf) -> None:
+        self.client.wait_until_ready(timeout, recorder=self.rig.record, check=self.check)
+
+    def reference(self):
+        return self.session.reference()
+
+    def trial(self, plane: int, mass: complex | None = None):
+        if mass is not None:
+            trials = list(self.session.trials or [0j] * len(self.session.planes))
+            trials[plane] = complex(mass)
+            self.session.trials = trials
+        return self.session.trial(plane)
+
+    def solve(self) -> np.ndarray:
+        """The correction (N,) complex [kg m] from the reference and trial runs made."""
+        self.session.coefficients()
+        return self.session.solve(self.session.runs[0].vectors)
+
+    def verify(self, corrections):
+        return self.session.verify(np.asarray(corrections, dtype=complex))
+
+    def run(self):
+        return self.session.run()
+
+    def close(self) -> None:
+        try:
+            self.rig.close()
+        finally:
+            self.client.close()
+
+    def __enter__(self) -> "BalancingClient":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
