@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -127,7 +128,7 @@ def _register_run(sub) -> None:
 
 
 def _missing(parser) -> int:
-    parser.print_help()
+    parser.print_help(sys.stderr)
     return 2
 
 

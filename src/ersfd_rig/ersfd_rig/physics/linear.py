@@ -275,7 +275,7 @@ class LinearFigures:
     rest_frequencies: tuple             # [rad/s] undamped natural frequencies at rest
     w1: float                           # [rad/s] first forward synchronous critical speed, no film
     forward_criticals: tuple            # [rad/s] all forward synchronous critical speeds
-    U: float                            # [-] delta / (m c), eq. 21
+    U: float                            # [-] delta / (m c), eq. 21 (delta: the static unbalance |U_s|)
     B: float                            # [-] mu R L^3 / (m c^3 omega_0), eq. 21
     eta: float                          # [-] J_p / J_d
     support_damping: tuple              # [N s/m] c_i
@@ -303,6 +303,6 @@ def linear_figures(rotor: RotorModel) -> LinearFigures:
     return LinearFigures(
         omega_0=w0, rest_frequencies=tuple(float(v) for v in rotor.rest_frequencies()),
         w1=first_critical_speed(rotor), forward_criticals=tuple(float(v) for v in crit),
-        U=p.unbalance.delta / (r.mass * d.clearance),
+        U=abs(rotor.unbalance.static) / (r.mass * d.clearance),   # delta with any plane masses summed in
         B=d.viscosity * d.radius * d.length ** 3 / (r.mass * d.clearance ** 3 * w0),
         eta=r.inertia_polar / r.inertia_diametral, support_damping=rotor.support_damping)

@@ -40,6 +40,7 @@ def polar_figures(out: Path, speeds, channels, vectors: dict) -> list[Path]:
         for c in range(n, rows * cols):
             axes[c // cols][c % cols].set_visible(False)
         fig.suptitle(f"1X vectors [um] at {w:g} rad/s")
+        fig.tight_layout(rect=(0, 0.06, 1, 0.95))
         fig.legend(loc="lower center", ncol=len(vectors), fontsize=8)
         path = out / f"balance_{w:g}.png"
         fig.savefig(path, dpi=90)
