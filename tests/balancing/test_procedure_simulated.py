@@ -32,10 +32,15 @@ def per_speed_largest(vectors, n_channels):
 
 
 def test_one_x_of_a_known_signal():
+    """1X + DC over any span is fitted exactly; a 2X is orthogonal over whole revolutions."""
     phi = np.linspace(0.0, 7.3 * 2 * math.pi, 3001)
-    x = np.stack([2.0 * np.cos(phi + 0.4), 0.5 * np.cos(phi - 2.0) + 0.3 * np.cos(2 * phi)])
-    got = one_x(x, phi)
-    np.testing.assert_allclose(got, [2.0 * np.exp(0.4j), 0.5 * np.exp(-2.0j)], atol=2e-3)
+    x = np.stack([2.0 * np.cos(phi + 0.4) + 0.7, 0.5 * np.cos(phi - 2.0)])
+    np.testing.assert_allclose(one_x(x, phi), [2.0 * np.exp(0.4j), 0.5 * np.exp(-2.0j)], atol=1e-12)
+    phi = np.arange(7 * 400) * (2 * math.pi / 400)
+    x = 0.5 * np.cos(phi - 2.0) + 0.3 * np.cos(2 * phi + 1.0)
+    np.testing.assert_allclose(one_x(x, phi), [0.5 * np.exp(-2.0j)], atol=1e-12)
+    with pytest.raises(ValueError, match="at least one revolution"):
+        one_x(x[:100], phi[:100])
 
 
 def test_single_plane_on_the_sfd_is_minus_the_applied_unbalance():
@@ -78,9 +83,12 @@ def test_ersfd_iteration_reaches_95_percent_within_three_corrections(delta):
     result = s.run().to_dict()
     assert result["iterations"] <= 3
     assert result["reduction_percent"] >= 95.0
-    # the result's reduction is the fall from the reference run to the kept verification
-    kept = min((r for r in s.runs if r.label.startswith("verification")), key=lambda r: r.largest)
-    assert result["reduction_percent"] == pytest.approx(100 * (1 - kept.largest / s.runs[0].largest))
+    # the result's reduction is the fall from the reference run to the last verification run,
+    # which is of the corrections reported
+    last = s.runs[-1]
+    assert last.label.startswith("verification")
+    assert result["reduction_percent"] == pytest.approx(100 * (1 - last.largest / s.runs[0].largest))
+    assert result["corrections"][0]["mass_radius"] == pytest.approx(abs(last.masses[0]), rel=1e-12)
 
 
 def test_linear_influence_matches_the_sfd_trial_coefficients():
@@ -102,3 +110,36 @@ def test_dwell_rule_needs_two_agreeing_windows():
     assert not rule.settled(None, a)
     assert rule.settled(a, a * 1.005)
     assert not rule.settled(a, a * 1.02)
+
+
+class ScatterRig:
+    """A linear rig, 1X = h (u0 + W), plus run-to-run scatter s (-1)^run: a correction can only
+    bring the 1X down to |s|, and chasing the scatter makes the next run worse."""
+
+    channel_names = ("x",)
+
+    def __init__(self):
+        self.h, self.u0, self.scatter, self.count = 2.0 + 1.0j, 1.0 + 0j, 0.05, 0
+
+    def measure(self, label, masses, speeds):
+        from ersfd_rig.analysis.balancing.one_x import SpeedReading
+
+        w = sum(m for _, m in masses)
+        self.count += 1
+        v = self.h * (self.u0 + w) + self.scatter * (-1) ** self.count
+        return [SpeedReading(float(speeds[0]), np.array([v]), 1.0, True)], ""
+
+
+def test_a_correction_that_does_not_help_is_undone_and_the_better_one_verified_again():
+    rig = ScatterRig()
+    s = BalancingSession(rig, ["disk"], [100.0], trials=[0.5 + 0j], target_reduction=99.9, max_corrections=3)
+    result = s.run().to_dict()
+    assert result["stop_reason"].startswith("no improvement")
+    # two corrections improve (down to the scatter), the third chases the scatter and is undone
+    assert result["iterations"] == 3
+    kept = s.iterations[1].corrections[0]
+    assert result["corrections"][0]["mass_radius"] == pytest.approx(abs(kept), rel=1e-12)
+    assert s.runs[-1].label == "verification 4" and s.runs[-1].masses[0] == kept
+    assert s.runs[-1].largest == pytest.approx(s.runs[3].largest)   # verification 2 again: the same run
+    assert s.iterations[2].measured[0] != pytest.approx(s.runs[-1].vectors[0])
+    assert result["reduction_percent"] == pytest.approx(100 * (1 - s.runs[-1].largest / s.runs[0].largest))

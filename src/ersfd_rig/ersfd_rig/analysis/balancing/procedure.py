@@ -17,7 +17,8 @@ influence model. Iteration (the damper makes H depend on the amplitude): Broyden
 update through the last two runs, H += ((V_k - V_{k-1}) - H dW) dW^H / (dW^H dW), then the next
 increment dW = argmin |V_k + H dW|; it stops when the largest 1X at the balance speeds has
 fallen by ``target_reduction`` from the reference run, the residual unbalance meets ``grade``,
-a verification did not improve on the one before (the better correction is kept), or after
+a verification did not improve on the one before (the better correction is put back and
+verified again, so the last verification run is always of the corrections reported), or after
 ``max_corrections`` corrections.
 
 Trial mass when none is given (:func:`suggest_trial`): the field's 30 % rule (a trial must change
@@ -110,6 +111,7 @@ class BalancingSession:
     influence: np.ndarray | None = None
     slow_roll: np.ndarray | None = None
     stop_reason: str = ""
+    kept: tuple = ()
 
     # --- the steps ---------------------------------------------------------------------------
 
@@ -170,8 +172,11 @@ class BalancingSession:
             self.iterations.append(Iteration(total + step, residual(self.influence, before.vectors, step),
                                              check.vectors, before.vectors))
             if check.largest >= before.largest and len(self.iterations) > 1:
-                self.stop_reason = "no improvement: the last correction did not lower the largest 1X; the one before is kept"
+                # put the better correction back and check it: the last verification is of what is reported
+                self.kept = (total, self.verify(total))
+                self.stop_reason = "no improvement: the last correction raised the largest 1X; the one before is kept"
                 break
+            self.kept = (total + step, check)
             if self.reduction(check) >= self.target_reduction:
                 self.stop_reason = f"target reduction {self.target_reduction:g} % reached"
                 break
@@ -190,11 +195,9 @@ class BalancingSession:
 
     # --- figures -----------------------------------------------------------------------------
 
-    def best(self) -> tuple[Iteration, Run]:
-        """The iteration with the lowest largest measured 1X and its verification run."""
-        checks = [r for r in self.runs if r.label.startswith("verification")]
-        k = int(np.argmin([c.largest for c in checks]))
-        return self.iterations[k], checks[k]
+    def best(self) -> tuple[np.ndarray, Run]:
+        """The corrections to install (N,) [kg m] and the last verification run, which is theirs."""
+        return self.kept
 
     def reduction(self, run: Run) -> float:
         """Fall [%] of the largest 1X at the balance speeds from the reference run to ``run``."""
@@ -205,7 +208,8 @@ class BalancingSession:
         return -least_squares(self.influence, run.vectors)
 
     def shares(self) -> np.ndarray:
-        return iso21940.plane_shares(self.plane_z, 0.0)
+        z = list(self.plane_z) or [0.0] * len(self.planes)   # unknown positions: equal shares
+        return iso21940.plane_shares(z, 0.0)
 
     def grade_achieved(self, run: Run) -> float:
         u = self.residual_unbalance(run) * G_MM_PER_KG_M
@@ -224,14 +228,15 @@ class BalanceResult:
 
     def to_dict(self) -> dict:
         s = self.session
-        best, check = s.best()
+        corrections, check = s.best()
         n_rpm = s.service_speed * RPM_PER_RAD_S
-        u_per = {g: iso21940.permissible_residual_unbalance(g, s.rotor_mass, n_rpm) for g in [s.grade or 1.0]}
+        grade = s.grade or 1.0
+        u_per = iso21940.permissible_residual_unbalance(grade, s.rotor_mass, n_rpm)
         channels = list(s.rig.channel_names)
         points = [f"{c}@{w:g}" for w in s.speeds for c in channels]
         return dict(
             corrections=[dict(plane=_plane_name(p), mass_radius=abs(w), angle_deg=angle_deg(w))
-                         for p, w in zip(s.planes, best.corrections)],
+                         for p, w in zip(s.planes, corrections)],
             reduction_percent=s.reduction(check),
             iterations=len(s.iterations),
             stop_reason=s.stop_reason,
@@ -249,8 +254,8 @@ class BalanceResult:
             influence_um_per_kg_m=[[format_vector(h * UM_PER_M) for h in row] for row in s.influence],
             slow_roll_um=None if s.slow_roll is None else [format_vector(v * UM_PER_M) for v in s.slow_roll],
             iso=dict(rotor_mass_kg=s.rotor_mass, service_speed_rpm=n_rpm,
-                     permissible_residual_unbalance_gmm=u_per[s.grade or 1.0], grade=s.grade or 1.0,
-                     plane_allocation_gmm=(s.shares() * u_per[s.grade or 1.0]).tolist(),
+                     permissible_residual_unbalance_gmm=u_per, grade=grade,
+                     plane_allocation_gmm=(s.shares() * u_per).tolist(),
                      residual_unbalance_gmm=(np.abs(s.residual_unbalance(check)) * G_MM_PER_KG_M).tolist(),
                      grade_achieved=s.grade_achieved(check)),
             runs=[r.to_dict() for r in s.runs])
