@@ -1,9 +1,11 @@
 """The settled 1X vector of each probe channel at a constant speed, and the dwell rule.
 
 1X of a channel: with samples x_n at shaft angles phi_n (from the keyphasor mark, phi growing
-with rotation), the X with x = |X| cos(phi + arg X) + DC (:func:`one_x`): arg X is the angle, in
-the direction of rotation, from the keyphasor mark to the channel's positive peak (the rotor-fixed sense of the
-plane masses' angle_deg, so a mass and the 1X it causes are in one convention).
+with rotation), the X with x = Re(X e^{i phi}) + DC (:func:`one_x`). For a forward orbit
+u = U e^{i phi} seen by a probe at angle theta, X = U e^{-i theta}: arg X is the rotor-fixed
+angle of the high spot (from the keyphasor mark, with rotation) less the probe's angle, the
+frame and sense of the plane masses' angle_deg, so a mass and the 1X it causes are in one
+convention (and a trial's influence coefficient is the rig's transfer, not a sign flip of it).
 
 Dwell rule (when is the response settled): at the balance speed, read the 1X over successive
 windows of ``revolutions`` turns (default 10) after ``min_dwell`` (default 1 s, the transient of
