@@ -143,3 +143,19 @@ def test_a_correction_that_does_not_help_is_undone_and_the_better_one_verified_a
     assert s.runs[-1].largest == pytest.approx(s.runs[3].largest)   # verification 2 again: the same run
     assert s.iterations[2].measured[0] != pytest.approx(s.runs[-1].vectors[0])
     assert result["reduction_percent"] == pytest.approx(100 * (1 - s.runs[-1].largest / s.runs[0].largest))
+
+
+def test_slow_roll_subtraction_removes_the_probes_runout():
+    """Runout (a 1X pattern fixed to the shaft, 20 um at every probe) biases the reference 1X;
+    read at a slow-roll speed and subtracted, the correction is the one of the runout-free rig."""
+    base = {"damper.type": "sfd", "unbalance.phase": 1.0}
+    runout = {f"probes.{i}.runout": 2e-5 for i in range(3)}
+    clean = session(load_parameters(None, base), ["disk"], speeds=[100.0, 150.0], max_corrections=1,
+                    trials=[2e-3 + 0j])
+    dirty = session(load_parameters(None, {**base, **runout}), ["disk"], speeds=[100.0, 150.0],
+                    max_corrections=1, trials=[2e-3 + 0j], slow_roll_speed=30.0)
+    w_clean = clean.run().to_dict()["corrections"][0]
+    w_dirty = dirty.run().to_dict()["corrections"][0]
+    assert np.max(np.abs(dirty.slow_roll)) == pytest.approx(2e-5, rel=0.02)
+    assert w_dirty["mass_radius"] == pytest.approx(w_clean["mass_radius"], rel=0.01)
+    assert w_dirty["angle_deg"] == pytest.approx(w_clean["angle_deg"], abs=0.5)
