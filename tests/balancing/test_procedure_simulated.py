@@ -159,3 +159,14 @@ def test_slow_roll_subtraction_removes_the_probes_runout():
     assert np.max(np.abs(dirty.slow_roll)) == pytest.approx(2e-5, rel=0.02)
     assert w_dirty["mass_radius"] == pytest.approx(w_clean["mass_radius"], rel=0.01)
     assert w_dirty["angle_deg"] == pytest.approx(w_clean["angle_deg"], abs=0.5)
+
+
+def test_the_grade_stops_the_iteration_when_met():
+    """ISO 21940-11 on ScatterRig (1 kg rotor, n = 1 rad/s): the first correction leaves the
+    residual unbalance |V| / |H| kg m, i.e. G = U [g mm] n [r/min] / (9549 m)."""
+    s = BalancingSession(ScatterRig(), ["disk"], [100.0], trials=[0.5 + 0j], target_reduction=99.9,
+                         grade=1000.0, rotor_mass=1.0, service_speed=1.0)
+    result = s.run().to_dict()
+    assert result["iterations"] == 1 and result["stop_reason"] == "grade G 1000 met"
+    left = abs(s.runs[-1].vectors[0] / s.influence[0, 0]) * 1e6          # g mm
+    assert result["iso"]["grade_achieved"] == pytest.approx(left * (60 / (2 * math.pi)) / 9549.0, rel=1e-9)
