@@ -30,9 +30,8 @@ import numpy as np
 
 from ersfd_rig.analysis.run_summary import TheoryPeak
 from ersfd_rig.analysis.run_up import channel_peak
-from ersfd_rig.physics import linear, steady_state
+from ersfd_rig.physics import linear, steady_state, unbalance
 from ersfd_rig.physics.rotor import RotorModel
-from ersfd_rig.physics.unbalance import UnbalanceForcing
 
 DIRECTIONS = ("run_up", "run_down")
 TWO_PI = 2.0 * np.pi
@@ -238,7 +237,7 @@ def theory_from_stations(params, stations: Sequence[StationRoots]) -> TheoryCurv
         for name, theta in zip(names[2 * i:2 * i + 2], angles[2 * i:2 * i + 2]):
             channels.append(ChannelTheory(
                 name=name, amplitude={d: roots.amplitudes[index[d]] for d in DIRECTIONS},
-                phase={d: np.mod(theta - UnbalanceForcing.from_parameters(params).reference_phase
+                phase={d: np.mod(theta - unbalance.UnbalanceForcing.from_parameters(params).reference_phase
                                  + roots.phases[index[d]], TWO_PI)
                        for d in DIRECTIONS}))
     return TheoryCurves(method=first.method, speeds=speeds, w1=w1, clearance=float(params.damper.clearance),
