@@ -267,6 +267,8 @@ def _over_ros(args, params, planes, speeds, session, run_dir: Path):
     specs = rig_nodes(args.config, args.overrides, "",
                       simulator={"real_time_factor": float(args.real_time_factor), "block_wall_period": 0.02,
                                  "required_consumers": ["analysis"] + (["recorder"] if record else [])},
+                      # the dwell rule waits for the 1X to settle: the controller's own settle would add to it
+                      ramp_controller={"settle_time": 0.0},
                       analysis={"theory_speed_min": max(min(speeds) * 0.9, 1e-3),
                                 "theory_speed_max": max(speeds) * 1.1},
                       recorder={"output": str(run_dir / "recording"),
