@@ -38,9 +38,9 @@ The file (YAML; 1X vectors and masses as amplitude@phase_deg, e.g. "170@112"):
   split: [{plane: 1, hole_angles_deg: [0, 30, ...], weights: [0.5, 1.0]}]
   iso: {grade: 2.5, rotor_mass: 643, speed_rpm: 1767, unbalance_per_mass: 250}
 
-The solver is convention-free: it uses consistent complex arithmetic, so the corrections come
-out in whatever sense the phases and trial angles were given (the usual field convention: phase
-lag from the keyphasor, mass angles against rotation, or both with rotation). Corrections are
+The solver is convention-free: it uses consistent complex arithmetic, so with the phases and
+the mass angles counted in one sense (both against rotation, as with the usual phase lag from
+the keyphasor, or both with rotation) the corrections come out in that sense. Corrections are
 relative to the initial rotor with the trial masses removed, in the trial masses' unit, angles
 in [0, 360). The rig's own vectors (balance run) use one sense for both: phases and mass angles
 in the rotor-fixed frame of unbalance.phase, counted in the direction of rotation from the
