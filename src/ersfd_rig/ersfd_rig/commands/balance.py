@@ -235,6 +235,8 @@ def run_balance(args):
 
     params = load_rig(args)
     planes, speeds, session = _options(args, params)
+    if sys.stderr.isatty() and not args.json:
+        session["on_run"] = lambda run: print(f"{run.label}: largest 1X {run.largest * 1e6:.3g} um", file=sys.stderr)
     run_dir = Path(args.output) / f"balance_{datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%S_%fZ')}"
     run_dir.mkdir(parents=True, exist_ok=True)
     if args.engine == "integrator":

@@ -106,6 +106,7 @@ class BalancingSession:
     service_speed: float = 1.0
     plane_z: Sequence[float] = ()
     suggest: object = None
+    on_run: object = None          # called with each Run as it completes (a command's progress line)
     runs: list = field(default_factory=list)
     iterations: list = field(default_factory=list)
     influence: np.ndarray | None = None
@@ -121,6 +122,8 @@ class BalancingSession:
         vectors = np.concatenate([r.vectors - (0 if self.slow_roll is None else self.slow_roll) for r in readings])
         run = Run(label, np.asarray(masses, complex), vectors, tuple(readings), recording)
         self.runs.append(run)
+        if self.on_run is not None:
+            self.on_run(run)
         return run
 
     def reference(self) -> Run:
