@@ -37,16 +37,18 @@ ALLOWED = {   # unit -> the ersfd_rig units it may import (besides itself); bott
     "campaign": ("physics", "analysis"),
     # fitting the model to a recording: campaigns' machinery on recorded data
     "identification": ("physics", "recording", "analysis", "campaign"),
+    # fleets: FLEET.yaml, profiles, wear, the ground-truth log, per-rig timelines (no ROS)
+    "fleet": ("physics", "recording", "analysis"),
     # the ROS side: shared parts below the nodes, then the nodes
     "ros": ("physics", "recording", "pacing"),
     "nodes": ("physics", "recording", "pacing", "analysis", "views", "ros"),
     # on top: one module per subcommand, and the console script
     "commands": ("physics", "recording", "pacing", "analysis", "daq", "views", "campaign", "identification",
-                 "ros", "nodes"),
+                 "fleet", "ros", "nodes"),
     "cli": ("commands",),
     "__init__": (),   # ersfd_rig/__init__.py: the version
 }
-ROS_FREE = ("physics", "recording", "pacing", "analysis", "daq", "views", "campaign", "identification")
+ROS_FREE = ("physics", "recording", "pacing", "analysis", "daq", "views", "campaign", "identification", "fleet")
 OPTIONAL_ROS = {
     # decodes a message with its installed type when ROS is there; without it, from the stored schema
     ("ersfd_rig.recording.reader", "rclpy.serialization"),
