@@ -40,3 +40,17 @@ def test_bad_wear_names_key_value_unit_range():
         parse_wear({"rust": {}})
     with pytest.raises(ParameterError, match=r"oil temperature = 199 C.*below the 2 mm\^2/s"):
         parse_wear({"oil_temperature": {"start": 40.0, "end": 199.0, "time_constant": 10.0, "grade": "VG10"}})
+
+
+def test_a_wear_step_as_a_fault_brings_the_rig_to_the_laws_values():
+    from ersfd_rig.fleet.wear import wear_fault
+    from ersfd_rig.physics.faults import FaultSchedule
+    wear = parse_wear({"unbalance_growth": {"rate": 1e-7}, "clearance_growth": {"rate": 1e-11},
+                       "oil_temperature": {"start": 40.0, "end": 60.0, "time_constant": 300.0}})
+    schedule = FaultSchedule(BASE)
+    values = wear.values(BASE, 600.0)
+    schedule.add(wear_fault(values))
+    _, rig = schedule.step(600.0, 170.0)
+    assert rig.unbalance.delta == pytest.approx(values["unbalance.delta"], rel=1e-12)
+    assert rig.damper.clearance == pytest.approx(values["damper.clearance"], rel=1e-12)
+    assert rig.damper.viscosity == pytest.approx(values["damper.viscosity"], rel=1e-12)

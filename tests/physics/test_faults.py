@@ -117,3 +117,39 @@ def test_next_change_is_when_stepping_at_every_block_would_fire_or_end_a_fault()
     assert changes == pytest.approx([1.3, 1.8, 2.25], abs=dt + 1e-9)
     asked = [d for d in due if d is not None]
     assert sorted(set(round(d, 6) for d in asked)) == pytest.approx([1.3, 1.8, 2.25], abs=1e-6)
+
+
+def test_wear_steps_add_their_growth_on_top_of_earlier_faults():
+    """A blade loss, then two wear steps: the unbalance magnitude grows by the wear's increments
+    along the present angle (closed form of the vector sum), the clearance by its increments;
+    the viscosity is set, but not while an oil loss drains the damper."""
+    from ersfd_rig.physics.faults import FaultSchedule
+    rig = load_parameters()
+    schedule = FaultSchedule(rig)
+    schedule.add("blade_loss:delta=1e-3,angle=90")
+    _, after_loss = schedule.step(0.0, 100.0)
+    combined = abs(3.5e-3 + 1e-3j)
+    assert after_loss.unbalance.delta == pytest.approx(combined, rel=1e-12)
+    schedule.add("wear:delta=3.6e-3,clearance=3.01e-4,viscosity=5e-3")
+    events, worn = schedule.step(1.0, 100.0)
+    assert [e.fault.kind for e in events] == ["wear"]
+    assert worn.unbalance.delta == pytest.approx(combined + 1e-4, rel=1e-12)
+    assert worn.unbalance.phase == pytest.approx(math.atan2(1e-3, 3.5e-3), rel=1e-12)
+    assert worn.damper.clearance == pytest.approx(3.01e-4, rel=1e-12)
+    assert worn.damper.viscosity == 5e-3
+    schedule.add("wear:delta=3.7e-3")
+    _, worn = schedule.step(2.0, 100.0)
+    assert worn.unbalance.delta == pytest.approx(combined + 2e-4, rel=1e-12)
+    schedule.add("oil_loss:duration=0")
+    schedule.step(3.0, 100.0)
+    schedule.add("wear:viscosity=6e-3")
+    _, worn = schedule.step(4.0, 100.0)
+    assert worn.damper.viscosity == 0.0
+    assert not any(f.kind == "wear" for f, _ in schedule._active)
+
+
+def test_wear_spec_needs_a_value():
+    with pytest.raises(ParameterError, match="wear needs one of delta"):
+        parse_fault("wear")
+    with pytest.raises(ParameterError, match=r"viscosity = '-1' Pa s; allowed"):
+        parse_fault("wear:viscosity=-1")

@@ -20,7 +20,7 @@ from ersfd_rig.physics.parameters import ParameterError, RigParameters, load_par
 
 from .profiles import CoastDown, Profile, DRAG_FRICTION, DRAG_VISCOUS
 from .schema import DEFAULT_PROFILE, FleetSpec, RigSpec
-from .wear import Wear, parse_wear
+from .wear import Wear, parse_wear, wear_fault
 
 SPREAD_CUT = 3.0
 """A relative spread's z ~ N(0, 1) is cut at +-3 (a rig built outside 3 sigma is not built)."""
@@ -29,7 +29,8 @@ SPREAD_CUT = 3.0
 @dataclass(frozen=True)
 class TimelineEvent:
     """At simulated ``time`` [s]: ``event`` (ground_truth.EVENTS) with its ``values`` (SI);
-    ``fault``: the fault of a fault event."""
+    ``fault``: what a live rig is sent through inject_fault (a fault event's fault, a wear
+    event's ``wear`` step), else None."""
 
     time: float
     event: str
@@ -137,7 +138,7 @@ def rig_timeline(spec: FleetSpec, base: RigParameters, index: int, duration: flo
     channels = params.probe_channels()[0]
     events = [TimelineEvent(0.0, "start", {"parameters": params.to_dict()})]
     events += _profile_events(profile, duration)
-    events += [TimelineEvent(t, "wear", values) for t, values in wear.updates(params, duration)]
+    events += [TimelineEvent(t, "wear", values, wear_fault(values)) for t, values in wear.updates(params, duration)]
     for t, text in sorted(list(rig.faults) + _random_faults(spec, index, duration, channels)):
         if t <= duration:
             try:

@@ -14,20 +14,25 @@ Three laws, each optional (FLEET.yaml's ``wear``):
     equation (:mod:`ersfd_rig.fleet.viscosity`; ``damper.viscosity``). TAU [s]; RHO [kg/m^3].
 
 A live rig takes the values in steps: every ``update_interval`` [s] of simulated time (default
-10 s) the laws' values are sent to the simulator as one parameter change, so a slow drift costs
-a handful of messages an hour and every step is one line of the ground-truth log.
+10 s) the laws' values are sent to the simulator as one ``wear`` fault (physics/faults.py, through
+the simulator's inject_fault service, so it is published as a FaultEvent like any fault), so a
+slow drift costs a handful of messages an hour and every step is one line of the ground-truth
+log.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
+from ersfd_rig.physics.faults import Fault, parse_fault
 from ersfd_rig.physics.parameters import ParameterError, RigParameters
 
 from .viscosity import Oil, TEMPERATURE_RANGE, iso_vg_oil
 
 UPDATE_INTERVAL = 10.0
 """s: default simulated time between two wear updates of a live rig."""
+FAULT_KEYS = {"unbalance.delta": "delta", "damper.clearance": "clearance", "damper.viscosity": "viscosity"}
+"""The rig parameter each wear law sets -> its key in a ``wear`` fault spec."""
 LAWS = ("unbalance_growth", "clearance_growth", "oil_temperature", "update_interval")
 
 
@@ -82,6 +87,11 @@ class Wear:
             return []
         count = int(math.floor(duration / self.update_interval + 1e-9))
         return [(k * self.update_interval, self.values(base, k * self.update_interval)) for k in range(1, count + 1)]
+
+
+def wear_fault(values: dict) -> Fault:
+    """The ``wear`` fault (physics/faults.py) that brings a live rig to ``values`` (dotted keys)."""
+    return parse_fault("wear:" + ",".join(f"{FAULT_KEYS[k]}={v:.17g}" for k, v in values.items()))
 
 
 def parse_wear(spec) -> Wear:

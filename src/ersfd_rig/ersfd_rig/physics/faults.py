@@ -20,6 +20,12 @@ A fault is written as ``KIND[:key=value,...][@time=S | @speed=W]``:
     ``P`` (a station name such as ``disk``, or z [m]) becomes ``MR`` [kg m] at ``A`` [deg]
     (rotor-fixed, with rotation from the keyphasor mark), replacing the one there
     (``unbalance.masses``); ``mass_radius=0`` removes it.
+``wear:delta=D,clearance=C,viscosity=MU`` (each key optional, one at least)
+    slow degradation reaches a new step (a fleet's wear laws send one every few seconds): the
+    values the wear laws give now, the disk's unbalance ``D`` [kg m], the damper's clearance
+    ``C`` [m] and the oil's viscosity ``MU`` [Pa s]. Unbalance and clearance change by what the
+    wear added since its last step (along the present unbalance angle), so a blade loss or a
+    rub before it stays; the viscosity is set, except while an oil loss drains the damper.
 ``keyphasor_loss[:duration=T]``
     the once-per-turn reference stops for ``T`` [s] (default: for good): no shaft angle or speed
     is published, so the order tracking cannot work; the analysis pauses the curve and says so.
@@ -36,15 +42,16 @@ from dataclasses import dataclass, field
 
 from .parameters import STATIONS, ParameterError, RigParameters
 
-KINDS = ("blade_loss", "rub", "oil_loss", "probe", "keyphasor_loss", "plane_mass")
+KINDS = ("blade_loss", "rub", "oil_loss", "probe", "keyphasor_loss", "plane_mass", "wear")
 _KEYS = {"blade_loss": {"delta": ("kg m", 0.0, 10.0), "angle": ("deg", -360.0, 360.0)},
          "rub": {"clearance": ("m", 0.0, 0.1)},
          "oil_loss": {"duration": ("s", 0.0, 1e6)},
          "probe": {"channel": None, "mode": ("stuck", "out_of_range"), "voltage": ("V", -50.0, 50.0)},
          "keyphasor_loss": {"duration": ("s", 0.0, 1e6)},
-         "plane_mass": {"plane": "plane", "mass_radius": ("kg m", 0.0, 10.0), "angle": ("deg", -360.0, 360.0)}}
+         "plane_mass": {"plane": "plane", "mass_radius": ("kg m", 0.0, 10.0), "angle": ("deg", -360.0, 360.0)},
+         "wear": {"delta": ("kg m", 0.0, 10.0), "clearance": ("m", 0.0, 0.1), "viscosity": ("Pa s", 0.0, 100.0)}}
 _REQUIRED = {"blade_loss": ("delta", "angle"), "rub": ("clearance",), "oil_loss": ("duration",),
-             "probe": ("channel", "mode"), "keyphasor_loss": (), "plane_mass": ("plane", "mass_radius", "angle")}
+             "probe": ("channel", "mode"), "keyphasor_loss": (), "plane_mass": ("plane", "mass_radius", "angle"), "wear": ()}
 _TRIGGERS = {"time": ("s", 0.0, 1e6), "speed": ("rad/s", 0.0, 1e5)}
 
 
@@ -69,6 +76,7 @@ class Fault:
             "probe": lambda: f"probe fault: {v['channel']} {v['mode'].replace('_', ' ')}"
                              + (f" ({v.get('voltage', 0.0):g} V)" if v["mode"] == "out_of_range" else ""),
             "keyphasor_loss": lambda: "keyphasor lost" + (f" for {v['duration']:g} s" if "duration" in v else ""),
+            "wear": lambda: "wear: " + ", ".join(f"{k} {v[k]:g} {_KEYS['wear'][k][0]}" for k in v),
             "plane_mass": lambda: (f"plane mass at {v['plane']}: " + (f"{v['mass_radius']:g} kg m at {v['angle']:g} deg"
                                                                       if v["mass_radius"] > 0 else "removed")),
         }[self.kind]()
@@ -128,8 +136,10 @@ def parse_fault(spec: str, channel_names=()) -> Fault:
     missing = [k for k in _REQUIRED[kind] if k not in values]
     if missing:
         raise ParameterError(f"fault {spec!r}: {kind} needs {', '.join(f'{k}=...' for k in missing)}")
-    if kind == "rub" and values["clearance"] <= 0.0:
+    if kind in ("rub", "wear") and values.get("clearance", 1.0) <= 0.0:
         raise ParameterError(f"fault {spec!r}: clearance must be > 0 m")
+    if kind == "wear" and not values:
+        raise ParameterError(f"fault {spec!r}: wear needs one of delta=..., clearance=..., viscosity=...")
     trigger, trigger_value = "", 0.0
     if trigger_text:
         key, sep, value = trigger_text.partition("=")
@@ -199,6 +209,7 @@ class FaultSchedule:
         self._last_speed: float | None = None
         self._oil_updated = -math.inf
         self._stuck: dict[int, float] = {}             # channel index -> held reading [m]
+        self._worn = {"delta": params.unbalance.delta, "clearance": params.damper.clearance}  # wear's last values
         self.keyphasor_lost = False
 
     def add(self, fault: Fault | str) -> Fault:
@@ -253,11 +264,14 @@ class FaultSchedule:
         events, changed = [], False
         for fault in [f for f in self._pending if self._fires(f, t, speed)]:
             self._pending.remove(fault)
-            self._active.append((fault, t))
+            if fault.kind != "wear":      # a wear step is done once applied: nothing lasts (nor piles up)
+                self._active.append((fault, t))
             events.append(FaultEventRecord(fault, t, speed, True))
             if fault.kind in ("blade_loss", "rub", "plane_mass"):
                 self.params = faulted_parameters(self.params, fault, self.original)
                 changed = True
+            elif fault.kind == "wear":
+                self.params, changed = self._worn_parameters(fault), True
             elif fault.kind == "keyphasor_loss":
                 self.keyphasor_lost = True
         for fault, fired in list(self._active):
@@ -271,6 +285,18 @@ class FaultSchedule:
                 events.append(FaultEventRecord(fault, t, speed, False))
         self._last_speed = speed
         return events, (self.params if changed else None)
+
+    def _worn_parameters(self, fault: Fault) -> RigParameters:
+        """The rig after a wear step (module docstring): increments on unbalance and clearance."""
+        v, p, changes = fault.values, self.params, {}
+        if "delta" in v:
+            changes["unbalance.delta"] = max(0.0, p.unbalance.delta + v["delta"] - self._worn["delta"])
+        if "clearance" in v:
+            changes["damper.clearance"] = max(1e-9, p.damper.clearance + v["clearance"] - self._worn["clearance"])
+        if "viscosity" in v and not any(f.kind == "oil_loss" for f, _ in self._active):
+            changes["damper.viscosity"] = v["viscosity"]
+        self._worn.update({k: v[k] for k in ("delta", "clearance") if k in v})
+        return p.replace(**changes)
 
     def probe_readings(self, x, gap_voltages, sensitivities):
         """The probe readings (C, n) [m] as the failed probes give them (a copy if any failed).
