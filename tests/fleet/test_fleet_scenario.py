@@ -104,3 +104,16 @@ def test_schema_errors_name_the_key():
         fleet_timelines(parse_fleet({"rigs": [{"faults": [{"at": 1, "fault": "rub:gap=1"}]}]}))
     with pytest.raises(ParameterError, match=r"spreads key 'damper.gap'"):
         fleet_timelines(parse_fleet({"rigs": 1, "spreads": {"damper.gap": {"relative": 0.1}}}))
+
+
+def test_the_documented_example_fleet_builds():
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[2] / "docs" / "fleet_example.yaml"
+    rigs = fleet_timelines(load_fleet(path))
+    assert [r.name for r in rigs] == ["north", "south", "east", "west"]
+    south = rigs[1]
+    assert [s.kind for s in south.profile.segments] == ["ramp", "hold", "change", "hold", "coast", "ramp", "hold"]
+    east = [e for e in rigs[2].events if e.event == "fault" and e.time == 1200.0]
+    assert east and east[0].fault.kind == "blade_loss"
+    assert sum(e.event == "wear" for e in rigs[0].events) == 360
+    assert [e for e in rigs[3].events if e.event == "wear"][-1].values.keys() == {"damper.clearance"}

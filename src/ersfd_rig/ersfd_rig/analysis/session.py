@@ -19,7 +19,11 @@ or from a recording (:mod:`ersfd_rig.analysis.offline`), and does in one place w
   neither during a marked spin-up (a SPIN_UP set-point came last): the ramp's restart drops its
   speed domain, and its slow first turns made the orbits' order tracking span seconds of samples;
 - a history of waveforms and bearing forces at most ``history_rate`` Hz (for figures), and the
-  contact (rub) events.
+  contact (rub) events. The history is bounded for runs of hours: when it holds
+  ``history_samples`` waveform samples (or ``force_samples`` force samples) every other one is
+  dropped and from then on half as many are kept, so it always spans the whole run, at a
+  resolution that halves each time it fills (a trend recorder's compaction). The contact
+  statistics (:meth:`RunUpSession.contacts`) are counted as the samples come, over all of them.
 
 Where the curve starts: the ramp controller marks the measured ramp with ``SpeedSetpoint``
 phase RAMP. :meth:`RunUpSession.feed_setpoint` restarts everything in the speed domain (curves,
@@ -62,6 +66,8 @@ DEFAULT_CASCADE_SPEED_STEP = 2.0   # rad/s between kept cascade spectra
 DEFAULT_HISTORY_RATE = 1000.0      # Hz, most samples per second kept for the waveform figures
 DWELL_TOLERANCE = 1e-9             # rad/s: a smaller speed change across a block is a dwell
 RECENT_BLOCKS = 500                # blocks kept for a curve restart (10 s at 20 ms blocks)
+HISTORY_SAMPLES = 2 ** 17          # waveform samples kept at most (131 s at 1 kHz before the first halving)
+FORCE_SAMPLES = 2 ** 15            # force samples kept at most (655 s at the simulator's 50 Hz)
 
 
 @dataclass(frozen=True)
@@ -94,18 +100,85 @@ class SpectrumRecord:
 
 @dataclass
 class History:
-    """Decimated waveforms, speeds and all force samples of the run (for figures)."""
+    """Decimated waveforms, speeds and force samples of the whole run (for figures), bounded: at
+    most ``max_samples`` waveform samples and ``max_forces`` force samples, halved when full
+    (module docstring). ``waveform_stride`` / ``force_stride``: the extra decimation so far."""
 
     t: list = field(default_factory=list)        # arrays of sample times, s
     speed: list = field(default_factory=list)    # arrays of omega, rad/s
     x: list = field(default_factory=list)        # arrays (n_channels, k), m
     forces: list = field(default_factory=list)   # ForceSample
+    max_samples: int = HISTORY_SAMPLES
+    max_forces: int = FORCE_SAMPLES
+    waveform_stride: int = 1
+    force_stride: int = 1
+    _held: int = 0
+    _forces_seen: int = 0
 
     def waveforms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(t (n,) s, omega (n,) rad/s, displacements (n_channels, n) m)."""
         if not self.t:
             return np.zeros(0), np.zeros(0), np.zeros((0, 0))
         return np.concatenate(self.t), np.concatenate(self.speed), np.concatenate(self.x, axis=1)
+
+    def keep_waveforms(self, t: np.ndarray, speed: np.ndarray, x: np.ndarray) -> None:
+        """Add kept samples; halve the history if it is full."""
+        self.t.append(t)
+        self.speed.append(speed)
+        self.x.append(x)
+        self._held += t.size
+        if self._held > self.max_samples:
+            t, w, x = self.waveforms()
+            self.t, self.speed, self.x = [t[::2].copy()], [w[::2].copy()], [x[:, ::2].copy()]
+            self._held = self.t[0].size
+            self.waveform_stride *= 2
+
+    def keep_force(self, sample) -> None:
+        """Add a force sample if it is one the present decimation keeps; halve the list if full."""
+        seen, self._forces_seen = self._forces_seen, self._forces_seen + 1
+        if seen % self.force_stride:
+            return
+        self.forces.append(sample)
+        if len(self.forces) > self.max_forces:
+            self.forces = self.forces[::2]
+            self.force_stride *= 2
+
+
+class ContactTally:
+    """Rub and contact statistics counted sample by sample (the history may drop samples)."""
+
+    def __init__(self):
+        self.samples = self.events = self.rub_samples = 0
+        self._last_count, self._last_rub = 0, False
+        self.first_event_time: float | None = None
+        self.max_eccentricity_ratio: float | None = None
+        self.max_rub_force = 0.0
+        self.state_counts = np.zeros(len(CONTACT_STATE_LABELS), dtype=np.int64)
+
+    def add(self, f) -> bool:
+        """Count one ForceSample; True if a rub event begins with it (a rising edge of
+        contact_event_count or of rub)."""
+        event = f.contact_event_count > self._last_count or (f.rub and not self._last_rub)
+        if event:
+            self.events += 1
+            self.first_event_time = f.t if self.first_event_time is None else self.first_event_time
+        self._last_count, self._last_rub = max(self._last_count, f.contact_event_count), f.rub
+        self.samples += 1
+        self.rub_samples += bool(f.rub)
+        ratio = f.eccentricity_ratio
+        self.max_eccentricity_ratio = ratio if self.max_eccentricity_ratio is None else max(self.max_eccentricity_ratio, ratio)
+        self.max_rub_force = max(self.max_rub_force, f.rub_force)
+        if 0 <= f.contact_state < self.state_counts.size:
+            self.state_counts[f.contact_state] += 1
+        return event
+
+    def summary(self) -> "ContactSummary":
+        fractions = {name: float(self.state_counts[code] / self.samples) if self.samples else 0.0
+                     for code, name in enumerate(CONTACT_STATE_LABELS)}
+        return ContactSummary(samples=self.samples, events=max(self.events, self._last_count),
+                              rub_samples=self.rub_samples, first_event_time=self.first_event_time,
+                              max_eccentricity_ratio=self.max_eccentricity_ratio,
+                              max_rub_force=self.max_rub_force, state_fractions=fractions)
 
 
 @dataclass(frozen=True)
@@ -139,13 +212,17 @@ class RunUpSession:
                  speed_resolution: float = DEFAULT_SPEED_RESOLUTION, min_prominence: float = 0.1,
                  orbit_step: float = DEFAULT_ORBIT_STEP, cascade_fft: int | None = None,
                  cascade_speed_step: float = DEFAULT_CASCADE_SPEED_STEP,
-                 history_rate: float = DEFAULT_HISTORY_RATE, views=None, curve_only: bool = False):
+                 history_rate: float = DEFAULT_HISTORY_RATE, views=None, curve_only: bool = False,
+                 history_samples: int = HISTORY_SAMPLES, force_samples: int = FORCE_SAMPLES):
         if curve_only and views is not None:
             raise ValueError("curve_only: the views need the whole session; pass curve_only=False with views")
         for name, value in (("orbit_step", orbit_step), ("cascade_speed_step", cascade_speed_step),
                             ("history_rate", history_rate)):
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: must be finite and > 0, got {value!r}")
+        for name, value in (("history_samples", history_samples), ("force_samples", force_samples)):
+            if int(value) != value or value < 2:
+                raise ValueError(f"{name}: must be an integer >= 2 samples, got {value!r}")
         if cascade_fft is not None and (int(cascade_fft) != cascade_fft or cascade_fft < 8):
             raise ValueError(f"cascade_fft: must be an integer >= 8 samples, got {cascade_fft!r}")
         self.channel_names = tuple(channel_names)
@@ -162,10 +239,9 @@ class RunUpSession:
         self.pairs: tuple[ProbePair, ...] = ()
         self.orbits: list[OrbitSnapshot] = []
         self.spectra: list[SpectrumRecord] = []
-        self.history = History()
+        self.history = History(max_samples=int(history_samples), max_forces=int(force_samples))
+        self._contacts = ContactTally()
         self._samples_seen = 0
-        self._last_event_count = 0
-        self._last_rub = False
         self.first_block: ProbeBlockData | None = None
         self.curve_start: float | None = None   # s: stamp of the RAMP set-point the curve starts at
         self._ramping = False
@@ -317,10 +393,8 @@ class RunUpSession:
 
     def feed_forces(self, sample: ForceSample) -> None:
         """Add one bearing-force sample (kept for the figures; rub events detected)."""
-        event = sample.contact_event_count > self._last_event_count or (sample.rub and not self._last_rub)
-        self._last_event_count = max(self._last_event_count, sample.contact_event_count)
-        self._last_rub = sample.rub
-        self.history.forces.append(sample)
+        event = self._contacts.add(sample)
+        self.history.keep_force(sample)
         if self.views is not None:
             self.views.forces(self, sample, event)
 
@@ -346,21 +420,8 @@ class RunUpSession:
         return {d: a.result() for d, a in self.directional.items() if a.revolutions}
 
     def contacts(self) -> ContactSummary:
-        forces = self.history.forces
-        events, last_count, last_rub, first = 0, 0, False, None
-        for f in forces:
-            if f.contact_event_count > last_count or (f.rub and not last_rub):
-                events += 1
-                first = f.t if first is None else first
-            last_count, last_rub = max(last_count, f.contact_event_count), f.rub
-        states = np.array([f.contact_state for f in forces], dtype=int)
-        fractions = {name: float(np.mean(states == code)) if states.size else 0.0
-                     for code, name in enumerate(CONTACT_STATE_LABELS)}
-        return ContactSummary(
-            samples=len(forces), events=max(events, last_count), rub_samples=sum(f.rub for f in forces),
-            first_event_time=first,
-            max_eccentricity_ratio=max((f.eccentricity_ratio for f in forces), default=None),
-            max_rub_force=max((f.rub_force for f in forces), default=0.0), state_fractions=fractions)
+        """Rub and contact statistics over every force sample of the run."""
+        return self._contacts.summary()
 
     # -- internals ---------------------------------------------------------------------------
     def _direction_of(self, block: ProbeBlockData) -> str:
@@ -371,16 +432,14 @@ class RunUpSession:
 
     def _keep_history(self, block: ProbeBlockData):
         """Keep samples at most ``history_rate`` Hz; return the kept (t, omega, x) or None."""
-        stride = max(1, math.ceil(block.sample_rate / self.history_rate - 1e-9))
+        stride = max(1, math.ceil(block.sample_rate / self.history_rate - 1e-9)) * self.history.waveform_stride
         first = -self._samples_seen % stride    # every stride-th sample of the whole stream
         self._samples_seen += block.n
         if first >= block.n:
             return None
         keep = slice(first, None, stride)
         kept = (block.times[keep].copy(), block.shaft_speeds[keep].copy(), block.displacements[:, keep].copy())
-        self.history.t.append(kept[0])
-        self.history.speed.append(kept[1])
-        self.history.x.append(kept[2])
+        self.history.keep_waveforms(*kept)
         return kept
 
     def _machine_xy(self, pair: ProbePair, x: np.ndarray):

@@ -1,0 +1,67 @@
+"""A long hold: the session's waveform and force history stay bounded and still span the whole
+run, and the contact statistics count every sample (against a direct count over all of them)."""
+import numpy as np
+import pytest
+
+from ersfd_rig.analysis.samples import CONTACT_STATE_LABELS, ForceSample, ProbeBlockData
+from ersfd_rig.analysis.session import RunUpSession
+
+FS, BLOCK, RATE = 1000.0, 100, 250.0   # Hz, samples per block, history Hz (stride 4)
+NAMES = ("a_x", "a_y")
+
+
+def _block(seq: int) -> ProbeBlockData:
+    t = (seq * BLOCK + np.arange(BLOCK)) / FS
+    omega = np.full(BLOCK, 50.0)
+    phi = omega * t
+    x = np.array([1e-5 * np.cos(phi), 1e-5 * np.sin(phi)])
+    return ProbeBlockData(t0=float(t[0]), sample_rate=FS, sequence=seq, channel_names=NAMES, station_names=("a", "a"),
+                          axial_positions=np.array([0.1, 0.1]), orientations=np.array([0.0, np.pi / 2]),
+                          displacements=x, shaft_angles=phi, shaft_speeds=omega, keyphasor_angle=0.0)
+
+
+def _force(k: int, rng) -> ForceSample:
+    rub = bool(rng.random() < 0.05)
+    return ForceSample(t=k * 0.02, support_force_x=(0.0,) * 3, support_force_y=(0.0,) * 3, damper_force_radial=0.0,
+                       damper_force_tangential=0.0, eccentricity=0.0, eccentricity_ratio=float(rng.random()),
+                       whirl_rate=0.0, contact_state=int(rng.integers(0, 3)), rub=rub,
+                       rub_force=float(rng.random()) * rub, contact_event_count=0)
+
+
+def test_history_is_bounded_spans_the_run_and_keeps_a_regular_grid():
+    session = RunUpSession(NAMES, history_rate=RATE, history_samples=1000, force_samples=500)
+    blocks = 400                          # 40 s: 10 000 history samples at 250 Hz before bounding
+    for seq in range(blocks):
+        session.feed_block(_block(seq))
+    t, w, x = session.history.waveforms()
+    assert t.size <= 1000 and session.history.waveform_stride == 16   # 10 000 -> halved 4 times
+    step = 4 * session.history.waveform_stride / FS
+    assert t[0] == 0.0 and t[-1] >= blocks * BLOCK / FS - step       # still the whole run
+    np.testing.assert_allclose(np.diff(t), step, rtol=1e-9)         # one grid, no seams
+    assert x.shape == (2, t.size) and np.all(w == 50.0)
+
+
+def test_contacts_count_every_sample_while_the_list_is_bounded():
+    rng = np.random.default_rng(4)
+    forces = [_force(k, rng) for k in range(5000)]
+    session = RunUpSession(NAMES, force_samples=500)
+    for f in forces:
+        session.feed_forces(f)
+    kept = session.history.forces
+    assert len(kept) <= 500 and kept[0] is forces[0]
+    assert [f.t for f in kept] == pytest.approx([f.t for f in forces[::session.history.force_stride]])
+    c = session.contacts()
+    rub = np.array([f.rub for f in forces])
+    states = np.array([f.contact_state for f in forces])
+    assert c.samples == 5000 and c.rub_samples == int(rub.sum())
+    assert c.events == int(np.sum(rub[1:] & ~rub[:-1]) + rub[0])                       # rising edges
+    assert c.first_event_time == forces[int(np.argmax(rub))].t
+    assert c.max_eccentricity_ratio == max(f.eccentricity_ratio for f in forces)
+    assert c.max_rub_force == max(f.rub_force for f in forces)
+    for code in range(3):
+        assert c.state_fractions[CONTACT_STATE_LABELS[code]] == pytest.approx(np.mean(states == code), abs=1e-12)
+
+
+def test_bounds_must_be_sample_counts():
+    with pytest.raises(ValueError, match="history_samples: must be an integer >= 2 samples, got 1"):
+        RunUpSession(NAMES, history_samples=1)
