@@ -1,0 +1,365 @@
+"""Fit the rig's parameters to measured 1X responses: bounded least squares, multi-start on Dask,
+confidence intervals and identifiability from the Jacobian.
+
+**Residual.** For every recording r, channel j and measured speed k the complex misfit
+``(C_model - C_measured) / A_rj`` as its real and imaginary parts, with ``A_rj`` the channel's
+largest measured 1X amplitude: each channel counts alike whatever its station's amplitude, and
+amplitude and phase are fitted together (a phase error at the peak weighs as much as the same
+distance in amplitude). The model is :mod:`model_response` on each recording's own ramp.
+
+**Solver.** ``scipy.optimize.least_squares`` (trust-region reflective, bounded) in the
+coordinates of :mod:`parameter_space` (log for scale parameters, radians for the phase). The
+Jacobian is a forward difference of step :data:`FD_STEP` in those coordinates, all its rigs
+integrated in one batch (one model solve per rig and recording is what the counts say).
+
+**Multi-start.** The squeeze film's jumps and the phase's periodicity make the cost multi-modal:
+the fit starts from the rig file's values (``--config`` / ``--set``) and from
+:data:`DEFAULT_STARTS` - 1 more points (the unbalance phase turned by multiples of 90 deg, the
+scale parameters a factor :data:`START_FACTOR` either way), each a Dask task (a LocalCluster by
+default, or the ``--scheduler``'s workers); the lowest cost wins.
+
+**Confidence intervals (95 %).** Linearised at the optimum: the covariance of the coordinates is
+the sandwich ``(J^T J)^+ J^T diag(s_j^2) J (J^T J)^+`` with ``s_j^2`` the residual variance of
+each channel (their noise may differ; with one variance for all it is ``s^2 (J^T J)^+``); the
+half-width is Student's t(0.975, m - n) times its standard error. A log coordinate's interval
+``exp(x +- h)`` is asymmetric in the value. The correlation matrix is the covariance's.
+
+**Identifiability.** From the singular values s_i and right singular vectors v_i of the weighted
+Jacobian: the condition number s_max / s_min; a direction v_i is *poorly determined* when its
+95 % half-width ``t s / s_i`` exceeds :data:`POOR_HALF_WIDTH` (10 % in a log coordinate, 0.1 rad
+in the phase) or ``s_i / s_max < RELATIVE_FLOOR`` (degenerate whatever the noise); the keys
+loading such a direction by more than :data:`LOADING` (and any key whose own half-width exceeds
+POOR_HALF_WIDTH) are the poorly determined keys. ``combinations`` are those directions, the
+coordinates' changes along which the response stays (nearly) the same; ``determined`` the
+others. For example, the film's damping goes as mu / c^3, so with viscosity and clearance
+fitted the response barely changes along (3, 1) in (log mu, log c): that direction is poorly
+determined and ``log mu - 3 log c`` is what the data fix.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import scipy.optimize
+import scipy.stats
+
+from ersfd_rig.identification.model_response import MODEL_RTOL, ModelError, model_responses
+from ersfd_rig.identification.parameter_space import LOG, PERIODIC, ParameterSpace, wrap_phase
+from ersfd_rig.physics.parameters import ParameterError, load_parameters
+
+FD_STEP = 1e-3               # forward-difference step in the fit's coordinates (log: 0.1 %; phase: 1 mrad)
+POOR_HALF_WIDTH = 0.1        # a direction with a wider 95 % half-width is poorly determined
+RELATIVE_FLOOR = 1e-6        # s_i / s_max below this: degenerate whatever the noise
+LOADING = 0.3                # |v_i| component above which a key belongs to a poorly determined direction
+DEFAULT_STARTS = 4
+START_FACTOR = 2.0
+PENALTY = 1e3                # residual of a parameter set whose rig is invalid or whose run-up diverges
+MAX_EVALUATIONS = 60         # least_squares max_nfev per start
+
+
+class FitError(RuntimeError):
+    """The fit cannot run (no effect of a key, every start failed, ...)."""
+
+
+@dataclass
+class FitProblem:
+    """Everything a start needs (plain data: it pickles to Dask workers).
+
+    ``base``: the start rig as a plain dict (``--config`` / ``--set``); ``keys``: the ``--fit``
+    keys; ``measured``: one :class:`~ersfd_rig.identification.measured_response.MeasuredResponse`
+    per recording; ``rtol``: the model's integrator tolerance.
+    """
+
+    base: dict
+    keys: list
+    measured: list
+    rtol: float = MODEL_RTOL
+    solves: int = field(default=0, compare=False)
+
+    @property
+    def space(self) -> ParameterSpace:
+        return ParameterSpace(self.base, self.keys, len(self.measured))
+
+    def weights(self) -> list[np.ndarray]:
+        return [1.0 / m.peak_amplitudes for m in self.measured]
+
+    def channel_index(self) -> np.ndarray:
+        """Channel label (recording, channel) index of every residual entry."""
+        labels, k = [], 0
+        for m in self.measured:
+            for _ in m.channels:
+                labels.append(np.full(2 * m.speeds.size, k))
+                k += 1
+        return np.concatenate(labels)
+
+    def responses(self, xs: Sequence[np.ndarray]) -> list[list[np.ndarray] | None]:
+        """The model's 1X of every recording at each point of ``xs`` (None: invalid rig or
+        diverged run-up), all in one batch where possible."""
+        space = self.space
+        cases, owners, out = [], [], [None] * len(xs)
+        for i, x in enumerate(xs):
+            try:
+                rigs = [load_parameters(self.base, space.overrides(x, r)) for r in range(len(self.measured))]
+            except ParameterError:
+                continue
+            owners.append(i)
+            cases.extend(zip(rigs, self.measured))
+        if not owners:
+            return out
+        self.solves += len(cases)
+        try:
+            flat = model_responses(cases, rtol=self.rtol)
+        except ModelError:
+            if len(owners) == 1:
+                return out
+            for i in owners:   # find the point that diverged: one at a time
+                out[i] = self.responses([xs[i]])[0]
+            return out
+        n = len(self.measured)
+        for k, i in enumerate(owners):
+            out[i] = flat[k * n:(k + 1) * n]
+        return out
+
+    def residual_of(self, response: list[np.ndarray] | None) -> np.ndarray:
+        size = sum(2 * m.response.size for m in self.measured)
+        if response is None:
+            return np.full(size, PENALTY)
+        parts = []
+        for m, c, w in zip(self.measured, response, self.weights()):
+            d = (c - m.response) * w[:, None]
+            parts.append(np.concatenate([d.real, d.imag], axis=1).ravel())
+        return np.concatenate(parts)
+
+    def residual_and_jacobian(self, x: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        points = [x] + [x + steps[i] * np.eye(x.size)[i] for i in range(x.size)]
+        res = [self.residual_of(r) for r in self.responses(points)]
+        jac = np.column_stack([(res[i + 1] - res[0]) / steps[i] for i in range(x.size)])
+        return res[0], jac
+
+
+def _steps(x: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Forward steps, backward where a forward one would leave the bounds."""
+    return np.where(x + FD_STEP <= upper, FD_STEP, -FD_STEP)
+
+
+@dataclass
+class StartResult:
+    """One start's outcome: its start ``x0``, optimum ``x``, ``cost`` (half the sum of squares),
+    ``status`` text, evaluations and model solves, seconds."""
+
+    x0: np.ndarray
+    x: np.ndarray
+    cost: float
+    message: str
+    evaluations: int
+    jacobians: int
+    solves: int
+    seconds: float
+
+
+def solve_from(problem: FitProblem, x0: np.ndarray) -> StartResult:
+    """Bounded least squares from ``x0`` (one start; a Dask task)."""
+    t0 = time.perf_counter()
+    problem.solves = 0
+    lower, upper = problem.space.bounds
+    cache: dict = {}
+
+    def both(x):
+        key = x.tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = problem.residual_and_jacobian(x, _steps(x, upper))
+        return cache[key]
+
+    x0 = np.clip(np.asarray(x0, float), lower, upper)
+    sol = scipy.optimize.least_squares(lambda x: both(x)[0], x0, jac=lambda x: both(x)[1], bounds=(lower, upper),
+                                       method="trf", x_scale=1.0, max_nfev=MAX_EVALUATIONS,
+                                       xtol=1e-8, ftol=1e-10, gtol=1e-10)
+    return StartResult(x0=x0, x=sol.x, cost=float(sol.cost), message=str(sol.message), evaluations=int(sol.nfev),
+                       jacobians=int(sol.njev or 0), solves=problem.solves, seconds=time.perf_counter() - t0)
+
+
+def start_points(space: ParameterSpace, n: int = DEFAULT_STARTS) -> list[np.ndarray]:
+    """``n`` starts: the rig file's values first, then the phase turned by 90, 180, 270 deg and
+    the scale parameters a factor START_FACTOR up or down (alternately), within the bounds."""
+    x0 = space.x0
+    lower, upper = space.bounds
+    out = [x0]
+    for k in range(1, n):
+        x = x0.copy()
+        for i, key in enumerate(space.keys):
+            if key.coordinate == PERIODIC:
+                x[i] += (k % 4) * math.pi / 2
+            elif key.coordinate == LOG:
+                x[i] += math.log(START_FACTOR) * (1 if k % 2 else -1) * (1 + (k - 1) // 4)
+        out.append(np.clip(x, lower, upper))
+    return out
+
+
+@dataclass
+class FitResult:
+    """The fit's answer (``to_dict`` is the JSON of ``ersfd-rig identify``)."""
+
+    problem: FitProblem
+    best: StartResult
+    starts: list
+    x: np.ndarray
+    jacobian: np.ndarray
+    residual: np.ndarray
+    response: list
+    seconds: float
+
+    # -- statistics -------------------------------------------------------------------------
+    @property
+    def dof(self) -> int:
+        return max(1, self.residual.size - self.x.size)
+
+    @property
+    def t95(self) -> float:
+        return float(scipy.stats.t.ppf(0.975, self.dof))
+
+    @property
+    def sigma(self) -> float:
+        """Pooled residual standard deviation [-] (weighted units)."""
+        return float(math.sqrt(self.residual @ self.residual / self.dof))
+
+    def covariance(self) -> np.ndarray:
+        """Sandwich covariance of the coordinates with per-channel residual variances."""
+        J, r = self.jacobian, self.residual
+        labels = self.problem.channel_index()
+        var = np.zeros(r.size)
+        scale = r.size / self.dof
+        for k in np.unique(labels):
+            sel = labels == k
+            var[sel] = scale * np.mean(r[sel] ** 2)
+        U, s, Vt = np.linalg.svd(J, full_matrices=False)
+        keep = s > s[0] * RELATIVE_FLOOR
+        inv = (Vt[keep].T / s[keep] ** 2) @ Vt[keep]        # (J^T J)^+
+        meat = J.T @ (var[:, None] * J)
+        cov = inv @ meat @ inv
+        if not keep.all():   # a degenerate direction: its variance is unbounded
+            for v in Vt[~keep]:
+                cov += np.outer(v, v) * 1e12
+        return cov
+
+    def intervals(self) -> dict:
+        space = self.problem.space
+        cov = self.covariance()
+        half = self.t95 * np.sqrt(np.maximum(np.diag(cov), 0.0))
+        out = {}
+        for i, key in enumerate(space.keys):
+            x, h = self.x[i], min(half[i], 700.0)
+            if key.coordinate == LOG:
+                value, lo, hi = math.exp(x), math.exp(x - h), math.exp(x + h)
+            elif key.coordinate == PERIODIC:
+                value = wrap_phase(x)
+                lo, hi = value - h, value + h
+            else:
+                value, lo, hi = x, x - h, x + h
+            out[key.name] = {"value": value, "ci95": [lo, hi], "unit": key.unit, "start": key.start,
+                             "coordinate": key.coordinate, "half_width": float(half[i])}
+        return out
+
+    def correlation(self) -> dict:
+        cov = self.covariance()
+        d = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+        corr = np.clip(cov / np.outer(d, d), -1.0, 1.0)
+        names = self.problem.space.names
+        return {"keys": names, "matrix": corr.tolist()}
+
+    def identifiability(self) -> dict:
+        space = self.problem.space
+        _, s, Vt = np.linalg.svd(self.jacobian, full_matrices=False)
+        sigma = self.sigma
+        half = self.t95 * sigma / np.maximum(s, 1e-300)
+        marginal = self.t95 * np.sqrt(np.maximum(np.diag(self.covariance()), 0.0))
+        poor_keys, combinations, determined = set(), [], []
+        for si, v, h in zip(s, Vt, half):
+            entry = _combination(space, v, si, s[0], h)
+            if h > POOR_HALF_WIDTH or si < s[0] * RELATIVE_FLOOR:
+                combinations.append(entry)
+                poor_keys.update(space.names[i] for i in np.flatnonzero(np.abs(v) > LOADING))
+            else:
+                determined.append(entry)
+        poor_keys.update(n for n, h in zip(space.names, marginal) if h > POOR_HALF_WIDTH)
+        return {"condition": float(s[0] / max(s[-1], 1e-300)), "singular_values": s.tolist(),
+                "poorly_determined": [n for n in space.names if n in poor_keys],
+                "combinations": combinations, "determined": determined}
+
+    def nrmse(self) -> dict:
+        """Per channel (``name`` or ``name@r`` with several recordings): RMS of |C_model - C_measured|
+        over the speeds, divided by the channel's peak measured amplitude [-]."""
+        out = {}
+        several = len(self.problem.measured) > 1
+        for r, (m, c) in enumerate(zip(self.problem.measured, self.response)):
+            for j, name in enumerate(m.channels):
+                rms = float(np.sqrt(np.mean(np.abs(c[j] - m.response[j]) ** 2)))
+                out[f"{name}@{r}" if several else name] = rms / float(m.peak_amplitudes[j])
+        return out
+
+    def to_dict(self) -> dict:
+        return {"parameters": self.intervals(), "correlation": self.correlation(),
+                "identifiability": self.identifiability(), "residuals": self.nrmse(),
+                "fit": {"cost": self.best.cost, "sigma": self.sigma, "residuals": int(self.residual.size),
+                        "degrees_of_freedom": self.dof, "message": self.best.message,
+                        "starts": [{"x0": s.x0.tolist(), "cost": s.cost, "evaluations": s.evaluations,
+                                    "solves": s.solves, "seconds": s.seconds} for s in self.starts],
+                        "model_solves": int(sum(s.solves for s in self.starts)) + self.problem.solves,
+                        "seconds": self.seconds,
+                        "weighting": "complex 1X misfit / channel's peak measured 1X amplitude",
+                        "model": "batched integrator on each recording's ramp",
+                        "recordings": [str(m.source) for m in self.problem.measured]}}
+
+    def overrides(self, recording: int = 0) -> dict:
+        """Dotted key -> fitted value of recording ``recording``'s rig (phase wrapped)."""
+        space = self.problem.space
+        out = space.overrides(self.x, recording)
+        if "unbalance.phase" in out:
+            out["unbalance.phase"] = wrap_phase(out["unbalance.phase"])
+        return out
+
+
+def _combination(space: ParameterSpace, v: np.ndarray, s: float, s_max: float, half: float) -> dict:
+    """A singular direction as text and numbers, scaled so its largest coefficient is +1."""
+    v = v / v[np.argmax(np.abs(v))]
+    terms = {space.coordinate_label(i): float(c) for i, c in enumerate(v) if abs(c) >= 0.05}
+    text = " ".join(f"{'+' if c >= 0 else '-'} {abs(c):.2f} {label}" for label, c in terms.items())
+    return {"terms": terms, "text": text.lstrip("+ ").strip(), "singular_value": float(s),
+            "relative": float(s / s_max), "ci95_half_width": float(half)}
+
+
+def check_effects(problem: FitProblem) -> tuple[np.ndarray, np.ndarray]:
+    """Residual and Jacobian at the start; FitError naming any key with no effect on the response."""
+    space = problem.space
+    x0 = space.x0
+    r, J = problem.residual_and_jacobian(x0, _steps(x0, space.bounds[1]))
+    if np.all(r == PENALTY):
+        raise FitError("the model cannot run at the start values (invalid rig or diverged run-up)")
+    norms = np.linalg.norm(J, axis=0)
+    for name, n in zip(space.names, norms):
+        if not n > 1e-9 * max(norms.max(), 1e-300):
+            raise FitError(f"--fit {name}: has no effect on the measured 1X response of this rig")
+    return r, J
+
+
+def fit(problem: FitProblem, starts: int = DEFAULT_STARTS, client=None) -> FitResult:
+    """Fit ``problem`` from ``starts`` start points (on ``client``'s Dask workers, else here)."""
+    t0 = time.perf_counter()
+    check_effects(problem)
+    points = start_points(problem.space, starts)
+    if client is not None:
+        futures = client.map(solve_from, [problem] * len(points), points, pure=False)
+        results = client.gather(futures)
+    else:
+        results = [solve_from(problem, x) for x in points]
+    best = min(results, key=lambda s: s.cost)
+    if best.cost >= 0.5 * PENALTY ** 2:
+        raise FitError("every start failed (invalid rigs or diverged run-ups)")
+    problem.solves = 0
+    r, J = problem.residual_and_jacobian(best.x, _steps(best.x, problem.space.bounds[1]))
+    response = problem.responses([best.x])[0]
+    return FitResult(problem=problem, best=best, starts=list(results), x=best.x, jacobian=J, residual=r,
+                     response=response, seconds=time.perf_counter() - t0)
