@@ -22,6 +22,8 @@ ABOVE = {   # layer -> ersfd_rig packages it must not import
     "views": ("physics", "nodes", "commands", "launcher", "cli"),
     # parameter campaigns: build on physics and analysis, below the views and the commands
     "campaign": ("views", "nodes", "commands", "launcher", "cli", "recording"),
+    # the digital twin: physics, analysis, campaign and the recording core, below views and commands
+    "identification": ("views", "nodes", "commands", "launcher", "cli"),
 }
 
 
@@ -46,7 +48,7 @@ def violations(layer: str, source: str, module: str) -> list[str]:
     bad = []
     for line, name in imported_modules(source, module):
         root = name.split(".")[0]
-        if layer in ("physics", "analysis", "campaign") and root in ROS:
+        if layer in ("physics", "analysis", "campaign", "identification") and root in ROS:
             bad.append(f"{module}:{line} imports {name} (ROS)")
         parts = name.split(".")
         if root == "ersfd_rig" and len(parts) > 1 and parts[1] in ABOVE[layer]:
