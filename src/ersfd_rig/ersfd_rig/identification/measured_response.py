@@ -13,7 +13,9 @@ The parameters the rig stored in the recording are deliberately not read here (t
 the answer of a fit).
 
 The **ramp**: the shaft speed omega(t) of the recorded samples inside the speed range, fitted
-by a straight line, gives the ramp rate alpha [rad/s^2] and the direction (run_up: alpha > 0).
+by a straight line, gives the ramp rate alpha [rad/s^2] and the direction (run_up: alpha > 0);
+the speed where the samples began to change at that rate is where the ramp began (the model
+ramps from there, out of the steady orbit, as a rig ramps out of a dwell).
 A recording that turns back (up and down) is reduced to the direction with more revolutions.
 """
 from __future__ import annotations
@@ -25,17 +27,21 @@ from typing import Sequence
 import numpy as np
 
 DWELL_TOLERANCE = 1e-9   # relative speed change per sample below which the shaft dwells
+RATE_TOLERANCE = 0.05     # a sample is on the ramp when its dw/dt is within 5 % of the ramp's rate
 MIN_POINTS = 8      # speed cells a fit needs per recording (three complex parameters and margin)
 
 
 @dataclass(frozen=True)
 class Ramp:
     """A recording's speed ramp: ``alpha`` [rad/s^2] (> 0 up, < 0 down), ``w_start`` and
-    ``w_end`` [rad/s] the first and last speed of the analysed band, in ramp order."""
+    ``w_end`` [rad/s] the first and last speed of the analysed band, in ramp order; ``origin``
+    [rad/s] the speed the recorded ramp began at (at this rate, out of a dwell or a faster
+    spin-up), None if unknown."""
 
     alpha: float
     w_start: float
     w_end: float
+    origin: float | None = None
 
     @property
     def direction(self) -> str:
@@ -88,11 +94,14 @@ def _ramp(t: np.ndarray, w: np.ndarray, lo: float, hi: float, direction: str) ->
     inside = (w >= lo) & (w <= hi) & moving     # a dwell at either end is no part of the ramp
     if inside.sum() < 2:
         raise ValueError(f"the recording has no ramp samples between {lo:g} and {hi:g} rad/s")
-    alpha = float(np.polyfit(t[inside], w[inside], 1)[0])
+    alpha = abs(float(np.polyfit(t[inside], w[inside], 1)[0]))
+    rate = np.abs(np.gradient(w, t)) if t.size > 1 else np.zeros(0)
+    on_ramp = np.abs(rate - alpha) <= RATE_TOLERANCE * alpha
     if direction == "run_down":
-        alpha = -abs(alpha)
-        return Ramp(alpha, hi, lo)
-    return Ramp(abs(alpha), lo, hi)
+        origin = float(w[on_ramp].max()) if on_ramp.any() else hi
+        return Ramp(-alpha, hi, lo, max(origin, hi))
+    origin = float(w[on_ramp].min()) if on_ramp.any() else lo
+    return Ramp(alpha, lo, hi, min(origin, lo))
 
 
 def measured_response(path, speed_range=None, channels: Sequence[str] | None = None) -> MeasuredResponse:
@@ -107,19 +116,29 @@ def measured_response(path, speed_range=None, channels: Sequence[str] | None = N
     analysis = analyze_recording(path, theory=False, quiet=True)
     results = analysis.direction_results or {"run_up": analysis.result}
     direction = max(results, key=lambda d: len(results[d].speeds))
-    result = results[direction]
     first = analysis.session.first_block
+    t, w, _ = analysis.session.history.waveforms()
+    return from_curve(results[direction], t, w, first.axial_positions, first.orientations, Path(path),
+                      band, channels, direction)
+
+
+def from_curve(result, t, omega, axial_positions, orientations, source: Path, band=None,
+               channels: Sequence[str] | None = None, direction: str = "run_up") -> MeasuredResponse:
+    """A :class:`MeasuredResponse` from a :class:`~ersfd_rig.analysis.run_up.RunUpResult`
+    (``result``), the shaft speed ``omega`` [rad/s] at times ``t`` [s], and the station map
+    (``axial_positions`` [m], ``orientations`` [rad] per channel of the result)."""
+    band = _check_range(band)
     idx = _select_channels([c.name for c in result.channels], channels)
     speeds = np.asarray(result.speeds, float)
     keep = np.ones(speeds.size, bool) if band is None else (speeds >= band[0]) & (speeds <= band[1])
     if keep.sum() < MIN_POINTS:
-        raise ValueError(f"{path}: {int(keep.sum())} measured speeds in the speed range "
-                         f"{'all' if band is None else f'{band[0]:g} .. {band[1]:g} rad/s'}; need >= {MIN_POINTS}")
+        where = "all speeds" if band is None else f"{band[0]:g} .. {band[1]:g} rad/s"
+        raise ValueError(f"{source}: {int(keep.sum())} measured speeds in {where}; need >= {MIN_POINTS}")
     curves = [result.channels[i] for i in idx]
     response = np.array([c.amplitude_1x[keep] * np.exp(-1j * c.phase_1x[keep]) for c in curves])
-    t, w, _ = analysis.session.history.waveforms()
     lo, hi = float(speeds[keep][0]), float(speeds[keep][-1])
-    return MeasuredResponse(source=Path(path), channels=tuple(curves[k].name for k in range(len(idx))),
-                            axial_positions=np.asarray(first.axial_positions, float)[idx],
-                            orientations=np.asarray(first.orientations, float)[idx],
-                            speeds=speeds[keep], response=response, ramp=_ramp(t, w, lo, hi, direction))
+    return MeasuredResponse(source=Path(source), channels=tuple(c.name for c in curves),
+                            axial_positions=np.asarray(axial_positions, float)[idx],
+                            orientations=np.asarray(orientations, float)[idx], speeds=speeds[keep],
+                            response=response, ramp=_ramp(np.asarray(t, float), np.asarray(omega, float), lo, hi,
+                                                          direction))

@@ -12,9 +12,11 @@ speeds costs about 0.2 s per rig.
 
 Per rig and recording:
 
-1. The ramp starts from the rig's steady linearised orbit (``start="orbit"``) one revolution's
-   worth of speed before the recording's first analysed speed (a rig ramps out of a dwell at
-   its start speed), and runs at ``|alpha|`` one revolution beyond the last;
+1. The ramp starts, after a dwell of one revolution on the rig's steady linearised orbit
+   (``start="orbit"``), where the
+   recorded ramp began (``Ramp.origin``, a rig ramps out of a dwell at its start speed) when
+   that is within a revolution of the first analysed speed, else one revolution's worth of
+   speed before it, and runs at ``|alpha|`` one revolution beyond the last;
 2. each probe channel reads the projection of its station's displacement on its direction (the
    recording's station map: z [m], direction [rad]), sampled at :data:`SAMPLES_PER_REVOLUTION`
    per revolution of the top speed;
@@ -22,8 +24,14 @@ Per rig and recording:
    (``analysis.order_tracking``) on the model's signal, ``C = (1/pi) int x exp(-i phi) dphi``
    over the one revolution centred where the model's ramp passes omega_k (the measured cell
    is the mean of the revolutions whose mean speed fell in it: the same to second order in the
-   cell width). The running integral in phi is the trapezoid rule, read at the window's ends by
-   linear interpolation.
+   cell width). The running integral in phi is the trapezoid rule, closed at the window's ends
+   by a trapezoid to the interpolated integrand, as the tracker closes a revolution. Where a
+   window sits matters: the probe's signal also holds the conjugate term ``conj(C) exp(-2i phi)
+   / 2``, and over a window on which C changes (a ramp) it leaves ``~ dC exp(-2i phi_c)``, phi_c
+   the window's centre (0.5 % of the peak at 2 rad/s^2 on Table 1). The tracker's revolutions
+   start at the keyphasor (phi = 0 mod 2 pi), so there ``exp(-2i phi_c) = 1``; the model's start
+   angle is chosen so that its windows sit likewise (:func:`_aligned_phase`; the start angle
+   does not change C, which is referred to the model's own keyphasor).
 
 Accuracy: :data:`MODEL_RTOL` keeps the 1X within about 1e-4 of a rtol 1e-9 integration at
 Table 1 (tests/identification), well below the 2 % and 5 % the fits are asked for.
@@ -40,6 +48,8 @@ from ersfd_rig.physics.units import TWO_PI
 MODEL_RTOL = 1e-6                 # integrator tolerance of the model's run-up
 SAMPLES_PER_REVOLUTION = 32       # at the top speed of the batch
 MAX_STEP = 0.01                   # s, the integrator's largest step
+DWELL_REVOLUTIONS = 1.0           # the model holds its start speed this long before the ramp (the first
+                                  # measured revolution's window reaches back half a revolution)
 
 
 class ModelError(RuntimeError):
@@ -58,6 +68,8 @@ def _plan(measured):
     lead = _lead(measured)
     sign = 1.0 if r.alpha > 0 else -1.0
     w0, target = r.w_start - sign * lead, r.w_end + sign * 2.0 * lead
+    if r.origin is not None and sign * (r.w_start - r.origin) <= lead:
+        w0 = r.origin     # the recorded ramp began within a revolution of the band: start there
     return w0, target, abs(r.alpha), abs(target - w0) / abs(r.alpha)
 
 
@@ -67,23 +79,40 @@ def _channel_signals(stations: np.ndarray, index: np.ndarray, orientations: np.n
     return ux * np.cos(orientations)[:, None] + uy * np.sin(orientations)[:, None]
 
 
-def one_x(t, phi, omega_start, alpha, x, speeds) -> np.ndarray:
+def _running_integral(phi: np.ndarray, z: np.ndarray, cum: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """``int_{phi[0]}^{at} z dphi`` (n_ch, len(at)): the trapezoid rule up to the sample before
+    ``at``, then a trapezoid to ``at`` with z interpolated there (the tracker's boundary rule;
+    interpolating the running integral itself is an order less accurate)."""
+    forward = phi[-1] >= phi[0]
+    p = phi if forward else -phi
+    a = at if forward else -at
+    i = np.clip(np.searchsorted(p, a, side="right") - 1, 0, phi.size - 2)
+    s = (at - phi[i]) / (phi[i + 1] - phi[i])
+    zb = z[:, i] + s * (z[:, i + 1] - z[:, i])
+    return cum[:, i] + (at - phi[i]) * 0.5 * (z[:, i] + zb)
+
+
+def one_x(t, phi, omega_start, alpha, x, speeds, t0: float | None = None) -> np.ndarray:
     """(n_ch, len(speeds)) 1X vectors [m] of signals ``x`` (n_ch, n) at shaft angles ``phi`` (n,)
-    [rad, increasing or decreasing], one revolution centred where the ramp ``omega_start +
-    alpha (t - t[0])`` reaches each of ``speeds`` [rad/s] (module docstring, step 3)."""
+    [rad, increasing], one revolution centred where the ramp ``omega_start + alpha (t - t0)``
+    (``t0`` [s] the ramp's start, default ``t[0]``) reaches each of ``speeds`` [rad/s] (module
+    docstring, step 3)."""
     z = x * np.exp(-1j * phi)[None, :]
     dphi = np.diff(phi)
     cum = np.concatenate([np.zeros((x.shape[0], 1), complex),
                           np.cumsum(0.5 * (z[:, 1:] + z[:, :-1]) * dphi[None, :], axis=1)], axis=1)
-    tk = t[0] + (np.asarray(speeds, float) - omega_start) / alpha
+    tk = (t[0] if t0 is None else t0) + (np.asarray(speeds, float) - omega_start) / alpha
     phik = np.interp(tk, t, phi)
-    lo, hi = phik - math.pi, phik + math.pi
-    out = np.empty((x.shape[0], tk.size), complex)
-    for j in range(x.shape[0]):
-        ends = np.interp(hi, phi, cum[j].real) + 1j * np.interp(hi, phi, cum[j].imag)
-        starts = np.interp(lo, phi, cum[j].real) + 1j * np.interp(lo, phi, cum[j].imag)
-        out[j] = (ends - starts) / math.pi
-    return out
+    return (_running_integral(phi, z, cum, phik + math.pi) - _running_integral(phi, z, cum, phik - math.pi)) / math.pi
+
+
+def _aligned_phase(w0: float, alpha: float, dwell: float, speeds) -> float:
+    """The start angle phi0 [rad] that puts the model's windows where the tracker's revolutions
+    sit (module docstring, step 3): 2 phi = 0 (mod 2 pi) at the window centres, for the ramp
+    that dwells ``dwell`` [s] at ``w0`` [rad/s] and then ramps at ``alpha`` [rad/s^2]."""
+    tau = (np.asarray(speeds, float) - w0) / alpha
+    phi = w0 * dwell + w0 * tau + 0.5 * alpha * tau * tau
+    return float(-0.5 * np.angle(np.mean(np.exp(2j * phi))))
 
 
 def model_responses(cases: Sequence[tuple], rtol: float = MODEL_RTOL,
@@ -97,34 +126,26 @@ def model_responses(cases: Sequence[tuple], rtol: float = MODEL_RTOL,
     top = max(max(p[0], p[1]) for p in plans)
     fs = 10.0 * math.ceil(samples_per_revolution * top / TWO_PI / 10.0)
     z_all = sorted({float(z) for _, m in cases for z in m.axial_positions})
+    dwell = round(DWELL_REVOLUTIONS * TWO_PI / min(min(p[0], p[1]) for p in plans) * fs) / fs
     duration = max(p[3] for p in plans)
+    w0 = [p[0] for p in plans]
+    phi0 = [_aligned_phase(p[0], math.copysign(p[2], m.ramp.alpha), dwell, m.speeds) for p, (_, m) in zip(plans, cases)]
     try:
-        sim = BatchSimulation([p for p, _ in cases], start="orbit", omega0=[p[0] for p in plans], rtol=rtol,
+        sim = BatchSimulation([p for p, _ in cases], start="orbit", omega0=w0, phi0=phi0, rtol=rtol,
                               max_step=MAX_STEP)
-        chunk = sim.advance(duration + 1.0 / fs, [p[1] for p in plans], [p[2] for p in plans], fs, stations=z_all)
+        held = sim.advance(dwell, w0, 0.0, fs, stations=z_all)
+        ramp = sim.advance(duration, [p[1] for p in plans], [p[2] for p in plans], fs, stations=z_all)
     except DivergenceError as exc:
         raise ModelError(f"the model's run-up diverged at t = {exc.time:.4g} s: {exc.reason}") from None
-    t = np.concatenate([[0.0], chunk.t])
+    t = np.concatenate([held.t, ramp.t])
+    t_ramp = float(held.t[-1])
     out = []
-    for r, ((params, m), plan) in enumerate(zip(cases, plans)):
+    for r, ((_, m), plan) in enumerate(zip(cases, plans)):
         index = np.array([z_all.index(float(z)) for z in m.axial_positions])
-        state0 = chunk.stations[r, :1] * 0.0
-        x = _channel_signals(chunk.stations[r], index, m.orientations)
-        # the first sample is at t = 1/fs: the start speed's phase is t = 0, phi = 0 (its orbit)
-        q0 = _start_station(params, plan[0], z_all)[None]
-        x0 = _channel_signals(q0, index, m.orientations)
-        x = np.concatenate([x0, x], axis=1)
-        phi = np.concatenate([[0.0], chunk.phi[r]])
-        n_ramp = int(np.searchsorted(t, plan[3] + 0.5 / fs)) + 1
-        del state0
-        out.append(one_x(t[:n_ramp], phi[:n_ramp], plan[0], math.copysign(plan[2], m.ramp.alpha),
-                         x[:, :n_ramp], m.speeds))
+        stations = np.concatenate([held.stations[r], ramp.stations[r]])
+        x = _channel_signals(stations, index, m.orientations)
+        phi = np.concatenate([held.phi[r], ramp.phi[r]])
+        n = int(np.searchsorted(t, t_ramp + plan[3] + 0.5 / fs))
+        alpha = math.copysign(plan[2], m.ramp.alpha)
+        out.append(one_x(t[:n] - t_ramp, phi[:n], plan[0], alpha, x[:, :n], m.speeds, t0=0.0))
     return out
-
-
-def _start_station(params, omega0: float, z_all) -> np.ndarray:
-    """(n_st, 2) station displacements [m] at t = 0 on the start orbit (phi = 0)."""
-    from ersfd_rig.physics.integrator import linear_orbit, station_displacements
-
-    q, _ = linear_orbit(params, omega0, 0.0)
-    return station_displacements(q, z_all)
