@@ -9,8 +9,9 @@ distance in amplitude). The model is :mod:`model_response` on each recording's o
 
 **Solver.** ``scipy.optimize.least_squares`` (trust-region reflective, bounded) in the
 coordinates of :mod:`parameter_space` (log for scale parameters, radians for the phase). The
-Jacobian is a forward difference of step :data:`FD_STEP` in those coordinates, all its rigs
-integrated in one batch (one model solve per rig and recording is what the counts say).
+Jacobian is a forward difference of step :data:`FD_STEP` in those coordinates while iterating
+and a central one at the optimum (for the statistics), all its rigs integrated in one batch
+(one model solve per rig and recording is what the counts say).
 
 **Multi-start.** The squeeze film's jumps and the phase's periodicity make the cost multi-modal:
 the fit starts from the rig file's values (``--config`` / ``--set``) and from
@@ -24,14 +25,18 @@ each channel (their noise may differ; with one variance for all it is ``s^2 (J^T
 half-width is Student's t(0.975, m - n) times its standard error. A log coordinate's interval
 ``exp(x +- h)`` is asymmetric in the value. The correlation matrix is the covariance's.
 
-**Identifiability.** From the singular values s_i and right singular vectors v_i of the weighted
-Jacobian: the condition number s_max / s_min; a direction v_i is *poorly determined* when its
-95 % half-width ``t s / s_i`` exceeds :data:`POOR_HALF_WIDTH` (10 % in a log coordinate, 0.1 rad
-in the phase) or ``s_i / s_max < RELATIVE_FLOOR`` (degenerate whatever the noise); the keys
-loading such a direction by more than :data:`LOADING` (and any key whose own half-width exceeds
-POOR_HALF_WIDTH) are the poorly determined keys. ``combinations`` are those directions, the
-coordinates' changes along which the response stays (nearly) the same; ``determined`` the
-others. For example, the film's damping goes as mu / c^3, so with viscosity and clearance
+**Identifiability.** From the singular values of the weighted Jacobian: ``condition`` is
+s_max / s_min in the fit's coordinates. The directions are the right singular vectors of the
+Jacobian with unit columns (each key's sensitivity normalised, so the answer does not depend on
+units or noise), mapped back to the fit's coordinates; the smallest such singular value's
+inverse is Brun, Reichert and Kuensch's (2001) collinearity index. A direction is *poorly
+determined* when its singular value is below 1 / :data:`COLLINEARITY_LIMIT` (the response's
+change along it is compensated to within 10 % by the other keys: collinear, whatever the
+noise). The keys carrying such a direction (a coefficient above
+:data:`LOADING` of its largest) and any key whose own half-width exceeds POOR_HALF_WIDTH are
+the ``poorly_determined`` keys (a key alone may be too noisy: 10 % in a log coordinate, 0.1 rad
+in the phase). ``combinations`` are those directions, the coordinates' changes
+along which the response stays (nearly) the same; ``determined`` the others. For example, the film's damping goes as mu / c^3, so with viscosity and clearance
 fitted the response barely changes along (3, 1) in (log mu, log c): that direction is poorly
 determined and ``log mu - 3 log c`` is what the data fix.
 """
@@ -52,8 +57,9 @@ from ersfd_rig.physics.parameters import ParameterError, load_parameters
 
 FD_STEP = 1e-3               # forward-difference step in the fit's coordinates (log: 0.1 %; phase: 1 mrad)
 POOR_HALF_WIDTH = 0.1        # a direction with a wider 95 % half-width is poorly determined
-RELATIVE_FLOOR = 1e-6        # s_i / s_max below this: degenerate whatever the noise
-LOADING = 0.3                # |v_i| component above which a key belongs to a poorly determined direction
+COLLINEARITY_LIMIT = 10.0    # Brun et al.'s collinearity index above which a direction is poorly determined
+RELATIVE_FLOOR = 1e-9        # s_i / s_max below this: a null direction of the covariance's pseudo-inverse
+LOADING = 0.3                # a key whose share of a poorly determined direction exceeds this (of the largest)
 DEFAULT_STARTS = 4
 START_FACTOR = 2.0
 PENALTY = 1e3                # residual of a parameter set whose rig is invalid or whose run-up diverges
@@ -134,10 +140,44 @@ class FitProblem:
         return np.concatenate(parts)
 
     def residual_and_jacobian(self, x: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        points = [x] + [x + steps[i] * np.eye(x.size)[i] for i in range(x.size)]
-        res = [self.residual_of(r) for r in self.responses(points)]
+        """Residual at ``x`` and its forward-difference Jacobian; a step onto an invalid rig (e.g.
+        J_p > 2 J_d past a thin disk's J_p = 2 J_d) is taken backwards instead."""
+        steps = np.array(steps, float)
+        eye = np.eye(x.size)
+        responses = self.responses([x] + [x + steps[i] * eye[i] for i in range(x.size)])
+        if responses[0] is not None:
+            invalid = [i for i in range(x.size) if responses[i + 1] is None]
+            if invalid:
+                steps[invalid] *= -1.0
+                for i, r in zip(invalid, self.responses([x + steps[i] * eye[i] for i in invalid])):
+                    responses[i + 1] = r
+        res = [self.residual_of(r) for r in responses]
         jac = np.column_stack([(res[i + 1] - res[0]) / steps[i] for i in range(x.size)])
         return res[0], jac
+
+    def central_jacobian(self, x: np.ndarray, step: float = FD_STEP) -> tuple[np.ndarray, np.ndarray]:
+        """Residual at ``x`` and its central-difference Jacobian (second order: the forward
+        difference's first-order error, ~1 % of a column near a sharp resonance, would hide an
+        exact degeneracy), one-sided where a point is an invalid rig; for the statistics."""
+        eye = np.eye(x.size)
+        points = [x] + [x + step * eye[i] for i in range(x.size)] + [x - step * eye[i] for i in range(x.size)]
+        responses = self.responses(points)
+        res = [None if r is None else self.residual_of(r) for r in responses]
+        if res[0] is None:
+            raise FitError("the model cannot run at the fitted values")
+        n = x.size
+        cols = []
+        for i in range(n):
+            up, down = res[1 + i], res[1 + n + i]
+            if up is not None and down is not None:
+                cols.append((up - down) / (2 * step))
+            elif up is not None:
+                cols.append((up - res[0]) / step)
+            elif down is not None:
+                cols.append((res[0] - down) / step)
+            else:
+                raise FitError(f"--fit {self.space.names[i]}: no valid rig either side of the fitted value")
+        return res[0], np.column_stack(cols)
 
 
 def _steps(x: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -160,7 +200,7 @@ class StartResult:
     seconds: float
 
 
-def solve_from(problem: FitProblem, x0: np.ndarray) -> StartResult:
+def solve_from(problem: FitProblem, x0: np.ndarray, max_evaluations: int = MAX_EVALUATIONS) -> StartResult:
     """Bounded least squares from ``x0`` (one start; a Dask task)."""
     t0 = time.perf_counter()
     problem.solves = 0
@@ -176,7 +216,7 @@ def solve_from(problem: FitProblem, x0: np.ndarray) -> StartResult:
 
     x0 = np.clip(np.asarray(x0, float), lower, upper)
     sol = scipy.optimize.least_squares(lambda x: both(x)[0], x0, jac=lambda x: both(x)[1], bounds=(lower, upper),
-                                       method="trf", x_scale=1.0, max_nfev=MAX_EVALUATIONS,
+                                       method="trf", x_scale=1.0, max_nfev=max_evaluations,
                                        xtol=1e-8, ftol=1e-10, gtol=1e-10)
     return StartResult(x0=x0, x=sol.x, cost=float(sol.cost), message=str(sol.message), evaluations=int(sol.nfev),
                        jacobians=int(sol.njev or 0), solves=problem.solves, seconds=time.perf_counter() - t0)
@@ -211,6 +251,7 @@ class FitResult:
     residual: np.ndarray
     response: list
     seconds: float
+    extra_solves: int = 0      # model solves outside the starts (the effect check, the final Jacobian)
 
     # -- statistics -------------------------------------------------------------------------
     @property
@@ -272,22 +313,27 @@ class FitResult:
 
     def identifiability(self) -> dict:
         space = self.problem.space
-        _, s, Vt = np.linalg.svd(self.jacobian, full_matrices=False)
-        sigma = self.sigma
-        half = self.t95 * sigma / np.maximum(s, 1e-300)
-        marginal = self.t95 * np.sqrt(np.maximum(np.diag(self.covariance()), 0.0))
-        poor_keys, combinations, determined = set(), [], []
-        for si, v, h in zip(s, Vt, half):
-            entry = _combination(space, v, si, s[0], h)
-            if h > POOR_HALF_WIDTH or si < s[0] * RELATIVE_FLOOR:
-                combinations.append(entry)
-                poor_keys.update(space.names[i] for i in np.flatnonzero(np.abs(v) > LOADING))
-            else:
-                determined.append(entry)
+        J = self.jacobian
+        s = np.linalg.svd(J, compute_uv=False)
+        norms = np.maximum(np.linalg.norm(J, axis=0), 1e-300)
+        _, s_unit, Vt = np.linalg.svd(J / norms, full_matrices=False)   # unit columns (Brun et al.)
+        cov = self.covariance()
+        marginal = self.t95 * np.sqrt(np.maximum(np.diag(cov), 0.0))
+        poor_keys, combinations, poor_dirs = set(), [], []
+        for su, v in zip(s_unit, Vt):
+            if su >= 1.0 / COLLINEARITY_LIMIT:
+                continue
+            dx = v / norms                       # the direction in the fit's coordinates
+            dx = dx / np.linalg.norm(dx)
+            poor_dirs.append(dx)
+            half = self.t95 * math.sqrt(max(float(dx @ cov @ dx), 0.0))
+            combinations.append(dict(_combination(space, dx), singular_value=float(su), ci95_half_width=half))
+            poor_keys.update(space.names[i] for i in np.flatnonzero(np.abs(dx) > LOADING * np.abs(dx).max()))
         poor_keys.update(n for n, h in zip(space.names, marginal) if h > POOR_HALF_WIDTH)
         return {"condition": float(s[0] / max(s[-1], 1e-300)), "singular_values": s.tolist(),
+                "collinearity_index": float(1.0 / max(s_unit[-1], 1e-300)),
                 "poorly_determined": [n for n in space.names if n in poor_keys],
-                "combinations": combinations, "determined": determined}
+                "combinations": combinations, "determined": _determined(space, poor_dirs)}
 
     def nrmse(self) -> dict:
         """Per channel (``name`` or ``name@r`` with several recordings): RMS of |C_model - C_measured|
@@ -307,7 +353,7 @@ class FitResult:
                         "degrees_of_freedom": self.dof, "message": self.best.message,
                         "starts": [{"x0": s.x0.tolist(), "cost": s.cost, "evaluations": s.evaluations,
                                     "solves": s.solves, "seconds": s.seconds} for s in self.starts],
-                        "model_solves": int(sum(s.solves for s in self.starts)) + self.problem.solves,
+                        "model_solves": int(sum(s.solves for s in self.starts)) + self.extra_solves,
                         "seconds": self.seconds,
                         "weighting": "complex 1X misfit / channel's peak measured 1X amplitude",
                         "model": "batched integrator on each recording's ramp",
@@ -322,13 +368,24 @@ class FitResult:
         return out
 
 
-def _combination(space: ParameterSpace, v: np.ndarray, s: float, s_max: float, half: float) -> dict:
-    """A singular direction as text and numbers, scaled so its largest coefficient is +1."""
+def _combination(space: ParameterSpace, v: np.ndarray) -> dict:
+    """A vector ``v`` over the fit's coordinates as text and numbers, scaled so that its largest
+    coefficient is +1."""
     v = v / v[np.argmax(np.abs(v))]
     terms = {space.coordinate_label(i): float(c) for i, c in enumerate(v) if abs(c) >= 0.05}
     text = " ".join(f"{'+' if c >= 0 else '-'} {abs(c):.2f} {label}" for label, c in terms.items())
-    return {"terms": terms, "text": text.lstrip("+ ").strip(), "singular_value": float(s),
-            "relative": float(s / s_max), "ci95_half_width": float(half)}
+    return {"terms": terms, "vector": v.tolist(), "text": text.lstrip("+ ").strip()}
+
+
+def _determined(space: ParameterSpace, poor: list) -> list:
+    """The combinations the data fix when ``poor`` directions are not: a basis of the linear
+    functionals that stay constant along every poor direction (their orthogonal complement in
+    the fit's coordinates); none when no direction is poor (every key is determined)."""
+    if not poor:
+        return []
+    _, sv, Vt = np.linalg.svd(np.array(poor))
+    rank = int(np.sum(sv > 1e-12))
+    return [_combination(space, v) for v in Vt[rank:]]
 
 
 def check_effects(problem: FitProblem) -> tuple[np.ndarray, np.ndarray]:
@@ -345,21 +402,26 @@ def check_effects(problem: FitProblem) -> tuple[np.ndarray, np.ndarray]:
     return r, J
 
 
-def fit(problem: FitProblem, starts: int = DEFAULT_STARTS, client=None) -> FitResult:
-    """Fit ``problem`` from ``starts`` start points (on ``client``'s Dask workers, else here)."""
+def fit(problem: FitProblem, starts: int = DEFAULT_STARTS, client=None,
+        max_evaluations: int = MAX_EVALUATIONS) -> FitResult:
+    """Fit ``problem`` from ``starts`` start points (on ``client``'s Dask workers, else here),
+    at most ``max_evaluations`` residual evaluations per start."""
     t0 = time.perf_counter()
+    problem.solves = 0
     check_effects(problem)
+    checked = problem.solves
     points = start_points(problem.space, starts)
     if client is not None:
-        futures = client.map(solve_from, [problem] * len(points), points, pure=False)
+        futures = client.map(solve_from, [problem] * len(points), points, max_evaluations=max_evaluations,
+                             pure=False)
         results = client.gather(futures)
     else:
-        results = [solve_from(problem, x) for x in points]
+        results = [solve_from(problem, x, max_evaluations) for x in points]
     best = min(results, key=lambda s: s.cost)
     if best.cost >= 0.5 * PENALTY ** 2:
         raise FitError("every start failed (invalid rigs or diverged run-ups)")
     problem.solves = 0
-    r, J = problem.residual_and_jacobian(best.x, _steps(best.x, problem.space.bounds[1]))
+    r, J = problem.central_jacobian(best.x)
     response = problem.responses([best.x])[0]
     return FitResult(problem=problem, best=best, starts=list(results), x=best.x, jacobian=J, residual=r,
-                     response=response, seconds=time.perf_counter() - t0)
+                     response=response, seconds=time.perf_counter() - t0, extra_solves=checked + problem.solves)
