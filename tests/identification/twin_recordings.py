@@ -1,8 +1,7 @@
 """Rig-format run-ups of known machines, made off ROS, for the identification tests.
 
 The "machine" is the batched integrator at a tight tolerance (:data:`MACHINE_RTOL`, looser
-model numerics in the fit), ramped from its steady orbit at the band's start (a rig ramps out of
-a dwell), read by the rig's probe model (projection, 1 um rms noise from a seeded generator)
+model numerics in the fit), ramped out of a dwell at the band's start (as a rig ramps), read by the rig's probe model (projection, 1 um rms noise from a seeded generator)
 at a modest sample rate. ``measured`` puts the signals through the rig's order tracker
 (:class:`~ersfd_rig.analysis.run_up.RunUpAnalyzer`) straight away; ``write_recording`` writes
 them as ProbeBlocks into an MCAP in the rig's format instead (its stored parameters are the
@@ -27,6 +26,7 @@ NOISE = 1e-6              # m rms per probe
 BLOCK = 100               # samples per ProbeBlock
 BAND = (110.0, 135.0)     # rad/s: around the first critical (w1 = 122.9 rad/s at Table 1)
 RATE = 2.0                # rad/s^2
+DWELL = 1.0               # s at the band's start before the ramp (the transient from the start orbit decays)
 
 
 def machine(overrides: dict, noise: float = NOISE):
@@ -36,20 +36,19 @@ def machine(overrides: dict, noise: float = NOISE):
     return load_parameters(None, {**noisy, **overrides})
 
 
-def run_up(rigs, band=BAND, rate=RATE, fs=SAMPLE_RATE, seeds=None):
-    """Run-ups of ``rigs`` in one batched integration: per rig (t, phi, omega, readings (n_ch, n))."""
+def run_up(rigs, band=BAND, rate=RATE, fs=SAMPLE_RATE, seeds=None, dwell=DWELL):
+    """Run-ups of ``rigs`` in one batched integration, each out of a ``dwell`` [s] at the band's
+    start (not recorded): per rig (t, phi, omega, readings (n_ch, n))."""
     lo, hi = band
+    stations = [p.station for p in rigs[0].probes]
     sim = BatchSimulation(rigs, start="orbit", omega0=lo, rtol=MACHINE_RTOL)
-    chunk = sim.advance((hi - lo) / rate, hi, rate, fs, stations=[p.station for p in rigs[0].probes])
-    t = np.concatenate([[0.0], chunk.t])
+    sim.advance(dwell, lo, 0.0, fs, stations=stations)
+    chunk = sim.advance((hi - lo) / rate, hi, rate, fs, stations=stations)
     out = []
     for r, params in enumerate(rigs):
         probes = ProbeModel(params, seed=0 if seeds is None else seeds[r])
-        stations = chunk.stations[r]
-        phi = chunk.phi[r]
-        x = probes.readings(stations, phi)
-        out.append((chunk.t, phi, chunk.omega[r], x))
-    del t
+        x = probes.readings(chunk.stations[r], chunk.phi[r])
+        out.append((chunk.t, chunk.phi[r], chunk.omega[r], x))
     return out
 
 

@@ -12,11 +12,11 @@ speeds costs about 0.2 s per rig.
 
 Per rig and recording:
 
-1. The ramp starts, after a dwell of one revolution on the rig's steady linearised orbit
+1. The ramp starts, after a dwell of ten revolutions from the rig's steady linearised orbit
    (``start="orbit"``), where the
    recorded ramp began (``Ramp.origin``, a rig ramps out of a dwell at its start speed) when
-   that is within a revolution of the first analysed speed, else one revolution's worth of
-   speed before it, and runs at ``|alpha|`` one revolution beyond the last;
+   the first analysed speed is among the ramp's first revolutions, else one revolution's worth
+   of speed before it, and runs at ``|alpha|`` one revolution beyond the last;
 2. each probe channel reads the projection of its station's displacement on its direction (the
    recording's station map: z [m], direction [rad]), sampled at :data:`SAMPLES_PER_REVOLUTION`
    per revolution of the top speed;
@@ -48,8 +48,9 @@ from ersfd_rig.physics.units import TWO_PI
 MODEL_RTOL = 1e-6                 # integrator tolerance of the model's run-up
 SAMPLES_PER_REVOLUTION = 32       # at the top speed of the batch
 MAX_STEP = 0.01                   # s, the integrator's largest step
-DWELL_REVOLUTIONS = 1.0           # the model holds its start speed this long before the ramp (the first
-                                  # measured revolution's window reaches back half a revolution)
+DWELL_REVOLUTIONS = 10.0          # the model holds its start speed this long before the ramp: the first
+                                  # window reaches half a revolution back, and the start orbit's transient
+                                  # (a linearised orbit) falls to ~1e-4 of the peak
 
 
 class ModelError(RuntimeError):
@@ -68,8 +69,8 @@ def _plan(measured):
     lead = _lead(measured)
     sign = 1.0 if r.alpha > 0 else -1.0
     w0, target = r.w_start - sign * lead, r.w_end + sign * 2.0 * lead
-    if r.origin is not None and sign * (r.w_start - r.origin) <= lead:
-        w0 = r.origin     # the recorded ramp began within a revolution of the band: start there
+    if r.origin is not None and sign * (r.w_start - r.origin) <= 2.0 * lead:
+        w0 = r.origin     # the band starts at the recorded ramp's first whole revolutions: start there
     return w0, target, abs(r.alpha), abs(target - w0) / abs(r.alpha)
 
 
