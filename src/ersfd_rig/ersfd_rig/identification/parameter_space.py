@@ -78,7 +78,10 @@ def _field(key: str) -> dataclasses.Field:
 
 def _lookup(data: Mapping, key: str) -> Any:
     node: Any = data
-    for part in key.split("."):
+    for i, part in enumerate(key.split(".")):
+        if node is None:
+            where = ".".join(key.split(".")[:i])
+            raise ParameterError(f"--fit {key}: {where} is empty (null) in the rig; give it values with --set")
         if isinstance(node, list) and part.isdigit() and int(part) < len(node):
             node = node[int(part)]
         elif isinstance(node, Mapping) and part in node:
