@@ -200,12 +200,14 @@ class StartResult:
     seconds: float
 
 
-def solve_from(problem: FitProblem, x0: np.ndarray, max_evaluations: int = MAX_EVALUATIONS) -> StartResult:
-    """Bounded least squares from ``x0`` (one start; a Dask task)."""
+def solve_from(problem: FitProblem, x0: np.ndarray, max_evaluations: int = MAX_EVALUATIONS,
+               known: tuple | None = None) -> StartResult:
+    """Bounded least squares from ``x0`` (one start; a Dask task). ``known``: (x, residual,
+    Jacobian) already evaluated, reused if the search comes there (the start's check)."""
     t0 = time.perf_counter()
     problem.solves = 0
     lower, upper = problem.space.bounds
-    cache: dict = {}
+    cache: dict = {} if known is None else {np.asarray(known[0], float).tobytes(): tuple(known[1:])}
 
     def both(x):
         key = x.tobytes()
@@ -408,7 +410,7 @@ def fit(problem: FitProblem, starts: int = DEFAULT_STARTS, client=None,
     at most ``max_evaluations`` residual evaluations per start."""
     t0 = time.perf_counter()
     problem.solves = 0
-    check_effects(problem)
+    known = (problem.space.x0, *check_effects(problem))
     checked = problem.solves
     points = start_points(problem.space, starts)
     if client is not None:
@@ -416,7 +418,7 @@ def fit(problem: FitProblem, starts: int = DEFAULT_STARTS, client=None,
                              pure=False)
         results = client.gather(futures)
     else:
-        results = [solve_from(problem, x, max_evaluations) for x in points]
+        results = [solve_from(problem, x, max_evaluations, known if i == 0 else None) for i, x in enumerate(points)]
     best = min(results, key=lambda s: s.cost)
     if best.cost >= 0.5 * PENALTY ** 2:
         raise FitError("every start failed (invalid rigs or diverged run-ups)")
