@@ -38,13 +38,13 @@ def _measure(args) -> list:
 
 
 def _fit(problem, args):
-    from ersfd_rig.campaign.cluster import ClusterError, dask_client
-    from ersfd_rig.identification.fit import FitError, fit
+    from ersfd_rig.campaign.cluster import ClusterError
+    from ersfd_rig.identification.fit import FitError, cluster_client, fit
 
     try:
         if args.starts == 1 and not args.scheduler:
             return fit(problem, starts=1)
-        with dask_client(args.scheduler, args.workers) as client:
+        with cluster_client(args.scheduler, args.workers) as client:
             return fit(problem, starts=args.starts, client=client)
     except (FitError, ClusterError) as exc:
         raise CommandError(str(exc)) from exc

@@ -42,6 +42,7 @@ determined and ``log mu - 3 log c`` is what the data fix.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -68,6 +69,30 @@ MAX_EVALUATIONS = 60         # least_squares max_nfev per start
 
 class FitError(RuntimeError):
     """The fit cannot run (no effect of a key, every start failed, ...)."""
+
+
+@contextlib.contextmanager
+def cluster_client(scheduler: str | None = None, workers: int | None = None):
+    """A ``distributed.Client`` for the starts: on ``scheduler`` (ClusterError if it does not
+    answer within ``CONNECT_TIMEOUT`` s), else on a new LocalCluster of ``workers`` processes
+    (the campaign's: one thread each, numba pinned to one thread). No warm-up plugin: a start's
+    first model solve loads the integrator's kernels from numba's cache, which the campaign's
+    warm-up (a harmonic-balance curve too) would only delay."""
+    from distributed import Client
+
+    from ersfd_rig.campaign.cluster import CONNECT_TIMEOUT, ClusterError, local_cluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ClusterError(f"the Dask scheduler at {scheduler} does not answer within "
+                               f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__})") from None
+        with client:
+            yield client
+        return
+    with local_cluster(workers) as cluster, Client(cluster) as client:
+        yield client
 
 
 @dataclass
