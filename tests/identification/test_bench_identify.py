@@ -11,6 +11,6 @@ def test_the_bench_smoke_runs():
                           capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
     out = done.stdout
-    assert "multi-start on Dask, 2 starts" in out and "model solves" in out
-    assert "ratio wall multi-start / one start" in out
+    assert "2 starts on Dask" in out and "2 starts in process" in out and "model solves" in out
+    assert "ratio in process / Dask" in out
     assert "unbalance.delta = 0.0035" in out     # the sample is the Table 1 rig: 3.5e-3 kg m

@@ -9,6 +9,7 @@ correlations, the identifiability and the residual per channel.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,16 +38,29 @@ def _measure(args) -> list:
     return out
 
 
-def _fit(problem, args):
+@contextlib.contextmanager
+def _client(args):
+    """The Dask client of the starts (None for one start without --scheduler), opened first so
+    its workers warm up while the recordings are read."""
     from ersfd_rig.campaign.cluster import ClusterError
-    from ersfd_rig.identification.fit import FitError, cluster_client, fit
+    from ersfd_rig.identification.fit import cluster_client
+
+    if args.starts == 1 and not args.scheduler:
+        yield None
+        return
+    try:
+        with cluster_client(args.scheduler, args.workers) as client:
+            yield client
+    except ClusterError as exc:
+        raise CommandError(str(exc)) from exc
+
+
+def _fit(problem, args, client):
+    from ersfd_rig.identification.fit import FitError, fit
 
     try:
-        if args.starts == 1 and not args.scheduler:
-            return fit(problem, starts=1)
-        with cluster_client(args.scheduler, args.workers) as client:
-            return fit(problem, starts=args.starts, client=client)
-    except (FitError, ClusterError) as exc:
+        return fit(problem, starts=args.starts, client=client)
+    except FitError as exc:
         raise CommandError(str(exc)) from exc
 
 
@@ -109,10 +123,10 @@ def run(args):
     if args.starts < 1:
         raise CommandError(f"--starts {args.starts}: need >= 1")
     base = load_rig(args).to_dict()
-    measured = _measure(args)
-    problem = FitProblem(base, _keys(args.fit), measured)
-    problem.space    # the keys are checked before any work
-    result = _fit(problem, args)
+    FitProblem(base, _keys(args.fit), [None] * len(args.recordings)).space   # the keys, before any work
+    with _client(args) as client:
+        problem = FitProblem(base, _keys(args.fit), _measure(args))
+        result = _fit(problem, args, client)
     out_dir = Path(args.output)
     out_dir.mkdir(parents=True, exist_ok=True)
     twins = write_twin(result, out_dir)

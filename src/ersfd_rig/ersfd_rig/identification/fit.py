@@ -71,13 +71,21 @@ class FitError(RuntimeError):
     """The fit cannot run (no effect of a key, every start failed, ...)."""
 
 
+def warm_up() -> None:
+    """Import the fit's modules and load the integrator's numba kernels (a 0.05 s run of Table 1),
+    so a worker's first start does not pay for them."""
+    from ersfd_rig.physics.integrator import BatchSimulation
+
+    BatchSimulation([load_parameters()], start="orbit", omega0=100.0).advance(0.05, 101.0, 1.0, 1000.0)
+
+
 @contextlib.contextmanager
 def cluster_client(scheduler: str | None = None, workers: int | None = None):
     """A ``distributed.Client`` for the starts: on ``scheduler`` (ClusterError if it does not
     answer within ``CONNECT_TIMEOUT`` s), else on a new LocalCluster of ``workers`` processes
-    (the campaign's: one thread each, numba pinned to one thread). No warm-up plugin: a start's
-    first model solve loads the integrator's kernels from numba's cache, which the campaign's
-    warm-up (a harmonic-balance curve too) would only delay."""
+    (the campaign's: one thread each, numba pinned to one thread). Every worker runs
+    :func:`warm_up` first, not waited for: it overlaps the caller's reading of the recordings
+    (the campaign's warm-up plugin, a harmonic-balance curve too, would block)."""
     from distributed import Client
 
     from ersfd_rig.campaign.cluster import CONNECT_TIMEOUT, ClusterError, local_cluster
@@ -89,10 +97,21 @@ def cluster_client(scheduler: str | None = None, workers: int | None = None):
             raise ClusterError(f"the Dask scheduler at {scheduler} does not answer within "
                                f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__})") from None
         with client:
+            warming = _warm_workers(client)
             yield client
+            del warming
         return
     with local_cluster(workers) as cluster, Client(cluster) as client:
+        warming = _warm_workers(client)
         yield client
+        del warming
+
+
+def _warm_workers(client) -> list:
+    """One :func:`warm_up` task pinned to each worker, not waited for (the futures are kept, so
+    the tasks are not released before they run)."""
+    return [client.submit(warm_up, workers=[w], allow_other_workers=False, pure=False)
+            for w in client.scheduler_info()["workers"]]
 
 
 @dataclass
