@@ -57,9 +57,11 @@ def _client(args):
 
 def _fit(problem, args, client):
     from ersfd_rig.identification.fit import FitError, fit
+    from ersfd_rig.progress import Progress
 
     try:
-        return fit(problem, starts=args.starts, client=client)
+        with Progress("identify", args.starts, quiet=args.json) as bar:
+            return fit(problem, starts=args.starts, client=client, progress=bar.update)
     except FitError as exc:
         raise CommandError(str(exc)) from exc
 

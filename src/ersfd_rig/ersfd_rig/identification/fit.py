@@ -449,20 +449,30 @@ def check_effects(problem: FitProblem) -> tuple[np.ndarray, np.ndarray]:
 
 
 def fit(problem: FitProblem, starts: int = DEFAULT_STARTS, client=None,
-        max_evaluations: int = MAX_EVALUATIONS) -> FitResult:
+        max_evaluations: int = MAX_EVALUATIONS, progress=None) -> FitResult:
     """Fit ``problem`` from ``starts`` start points (on ``client``'s Dask workers, else here),
-    at most ``max_evaluations`` residual evaluations per start."""
+    at most ``max_evaluations`` residual evaluations per start; ``progress()`` is called as each
+    start finishes."""
     t0 = time.perf_counter()
     problem.solves = 0
     known = (problem.space.x0, *check_effects(problem))
     checked = problem.solves
     points = start_points(problem.space, starts)
     if client is not None:
+        from distributed import as_completed
+
         futures = client.map(solve_from, [problem] * len(points), points, max_evaluations=max_evaluations,
                              pure=False)
+        for _ in as_completed(futures):
+            if progress is not None:
+                progress()
         results = client.gather(futures)
     else:
-        results = [solve_from(problem, x, max_evaluations, known if i == 0 else None) for i, x in enumerate(points)]
+        results = []
+        for i, x in enumerate(points):
+            results.append(solve_from(problem, x, max_evaluations, known if i == 0 else None))
+            if progress is not None:
+                progress()
     best = min(results, key=lambda s: s.cost)
     if best.cost >= 0.5 * PENALTY ** 2:
         raise FitError("every start failed (invalid rigs or diverged run-ups)")
