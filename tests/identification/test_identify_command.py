@@ -35,6 +35,23 @@ def test_json_output_and_files(recording, tmp_path, capsys):
     assert json.loads((out / "identify.json").read_text())["parameters"] == d["parameters"]
 
 
+def test_several_recordings_share_the_machine_and_keep_their_unbalance(recording, tmp_path, capsys):
+    other = tmp_path / "trial.mcap"
+    rig = tr.machine({"unbalance.delta": 8.0e-3, "unbalance.phase": -0.5})
+    tr.write_recording(other, rig, tr.run_up([rig], band=(112.0, 133.0), rate=5.0, seeds=[32])[0])
+    out = tmp_path / "twin"
+    assert main(["identify", str(recording), str(other), "--fit", "unbalance.delta,unbalance.phase,supports.zeta1",
+                 "--channels", "damper_x", "damper_y", "--output", str(out), "--starts", "1", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert set(d["parameters"]) == {"supports.zeta1", "unbalance.delta@0", "unbalance.delta@1",
+                                    "unbalance.phase@0", "unbalance.phase@1"}
+    assert d["parameters"]["unbalance.delta@1"]["value"] == pytest.approx(8.0e-3, rel=0.02)
+    assert set(d["residuals"]) == {"damper_x@0", "damper_y@0", "damper_x@1", "damper_y@1"}
+    assert load_parameters(out / "twin.yaml").unbalance.delta == pytest.approx(4.0e-3, rel=0.02)
+    assert load_parameters(out / "twin_1.yaml").unbalance.delta == pytest.approx(8.0e-3, rel=0.02)
+    assert (out / "bode_1.png").stat().st_size > 0
+
+
 @pytest.mark.parametrize("args, code, words", [
     (["--fit", "damper.boss_count"], 2, "integer"),
     (["--fit", "supports.zeta1", "--set", "supports.damping=[100, 300, 600]"], 2, "no effect"),

@@ -26,7 +26,7 @@ def test_the_model_meets_the_ros_rigs_own_recording():
     Table 1 model on the recorded ramp gives the same 1X to 0.2 % of the peak (the rest is the
     recording's start, a dwell the model replaces by ten revolutions), 0.01 % at the peak."""
     m = measured_response(SAMPLE)
-    assert m.ramp.alpha == np.float64(m.ramp.alpha) and abs(m.ramp.alpha - 2.0) < 1e-6
+    assert abs(m.ramp.alpha - 2.0) < 1e-6
     assert abs(m.ramp.origin - 105.0) < 0.01
     [c] = model_responses([(load_parameters(), m)])
     err = np.abs(c - m.response) / m.peak_amplitudes[:, None]
