@@ -13,7 +13,9 @@ The parameters the rig stored in the recording are deliberately not read here (t
 the answer of a fit).
 
 The **ramp**: the shaft speed omega(t) of the recorded samples inside the speed range, fitted
-by a straight line, gives the ramp rate alpha [rad/s^2] and the direction (run_up: alpha > 0);
+by a straight line, gives the ramp rate alpha [rad/s^2] and the direction (run_up: alpha > 0;
+a speed that departs from the line by more than 2 % of the band is refused: the model ramps
+linearly);
 the speed where the samples began to change at that rate is where the ramp began (the model
 ramps from there, out of the steady orbit, as a rig ramps out of a dwell).
 A recording that turns back (up and down) is reduced to the direction with more revolutions.
@@ -28,6 +30,8 @@ import numpy as np
 
 DWELL_TOLERANCE = 1e-9   # relative speed change per sample below which the shaft dwells
 RATE_TOLERANCE = 0.05     # a sample is on the ramp when its dw/dt is within 5 % of the ramp's rate
+LINEARITY = 0.02          # the speed may depart from its fitted line by 2 % of the band ...
+LINEARITY_FLOOR = 0.5     # ... or 0.5 rad/s, whichever is larger
 MIN_POINTS = 8      # speed cells a fit needs per recording (three complex parameters and margin)
 
 
@@ -94,7 +98,12 @@ def _ramp(t: np.ndarray, w: np.ndarray, lo: float, hi: float, direction: str) ->
     inside = (w >= lo) & (w <= hi) & moving     # a dwell at either end is no part of the ramp
     if inside.sum() < 2:
         raise ValueError(f"the recording has no ramp samples between {lo:g} and {hi:g} rad/s")
-    alpha = abs(float(np.polyfit(t[inside], w[inside], 1)[0]))
+    line = np.polyfit(t[inside], w[inside], 1)
+    alpha = abs(float(line[0]))
+    off = float(np.abs(np.polyval(line, t[inside]) - w[inside]).max())
+    if off > max(LINEARITY_FLOOR, LINEARITY * (hi - lo)):
+        raise ValueError(f"the recorded speed departs {off:.3g} rad/s from a straight ramp between {lo:g} and "
+                         f"{hi:g} rad/s (the model ramps linearly); choose a --speed-range where it is linear")
     rate = np.abs(np.gradient(w, t)) if t.size > 1 else np.zeros(0)
     on_ramp = np.abs(rate - alpha) <= RATE_TOLERANCE * alpha
     if direction == "run_down":

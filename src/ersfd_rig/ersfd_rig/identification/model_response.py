@@ -33,8 +33,11 @@ Per rig and recording:
    angle is chosen so that its windows sit likewise (:func:`_aligned_phase`; the start angle
    does not change C, which is referred to the model's own keyphasor).
 
-Accuracy: :data:`MODEL_RTOL` keeps the 1X within about 1e-4 of a rtol 1e-9 integration at
-Table 1 (tests/identification), well below the 2 % and 5 % the fits are asked for.
+Accuracy: at :data:`MODEL_RTOL` and :data:`SAMPLES_PER_REVOLUTION` the model's 1X is within 3e-4
+of the peak of a tight machine (rtol 1e-9, the tracker at 1 kHz) at 2 rad/s^2 and 1e-3 at
+30 rad/s^2, and within 1e-4 of the ROS rig's own sample recording at its peak
+(tests/identification/test_model_response.py): well below the 2 % and 5 % the fits are asked
+for, and at or below a 1 um probe noise.
 """
 from __future__ import annotations
 
