@@ -17,7 +17,10 @@ and a central one at the optimum (for the statistics), all its rigs integrated i
 the fit starts from the rig file's values (``--config`` / ``--set``) and from
 :data:`DEFAULT_STARTS` - 1 more points (the unbalance phase turned by multiples of 90 deg, the
 scale parameters a factor :data:`START_FACTOR` either way), each a Dask task (a LocalCluster by
-default, or the ``--scheduler``'s workers); the lowest cost wins.
+default, or the ``--scheduler``'s workers); the lowest cost wins. Each start's unbalance is
+first set to its linear least-squares value for that start's other parameters
+(:func:`linear_unbalance`: the response is linear in the complex unbalance but for the film's
+amplitude dependence), so no start spends its evaluations turning the phase round.
 
 **Confidence intervals (95 %).** Linearised at the optimum: the covariance of the coordinates is
 the sandwich ``(J^T J)^+ J^T diag(s_j^2) J (J^T J)^+`` with ``s_j^2`` the residual variance of
@@ -260,12 +263,54 @@ def solve_from(problem: FitProblem, x0: np.ndarray, max_evaluations: int = MAX_E
             cache[key] = problem.residual_and_jacobian(x, _steps(x, upper))
         return cache[key]
 
-    x0 = np.clip(np.asarray(x0, float), lower, upper)
+    x0 = linear_unbalance(problem, np.clip(np.asarray(x0, float), lower, upper))
     sol = scipy.optimize.least_squares(lambda x: both(x)[0], x0, jac=lambda x: both(x)[1], bounds=(lower, upper),
                                        method="trf", x_scale=1.0, max_nfev=max_evaluations,
                                        xtol=1e-8, ftol=1e-10, gtol=1e-10)
     return StartResult(x0=x0, x=sol.x, cost=float(sol.cost), message=str(sol.message), evaluations=int(sol.nfev),
                        jacobians=int(sol.njev or 0), solves=problem.solves, seconds=time.perf_counter() - t0)
+
+
+def _unbalance_index(space: ParameterSpace, recording: int) -> tuple[int | None, int | None]:
+    found = {}
+    for i, k in enumerate(space.keys):
+        if k.key in ("unbalance.delta", "unbalance.phase") and k.recording in (None, recording):
+            found[k.key] = i
+    return found.get("unbalance.delta"), found.get("unbalance.phase")
+
+
+def linear_unbalance(problem: FitProblem, x: np.ndarray) -> np.ndarray:
+    """``x`` with each recording's fitted unbalance moved to its linear least-squares value for
+    the other coordinates of ``x`` (one model solve). The response is linear in the complex
+    unbalance ``U = delta exp(i phase)`` up to the film's amplitude dependence, so the best U
+    for the weighted residual is ``sum w^2 conj(g) C_m / sum w^2 |g|^2`` with g the model's
+    response per unit U: a closed-form step of the search (from the start's own model, nothing
+    stored in a recording), after which a phase started on the wrong side needs no iterations.
+    Only delta fitted: the best real scale of U; only the phase: the best rotation."""
+    space = problem.space
+    [response] = problem.responses([x])
+    if response is None:
+        return x
+    lower, upper = space.bounds
+    x = x.copy()
+    for r, (m, c, w) in enumerate(zip(problem.measured, response, problem.weights())):
+        i_d, i_p = _unbalance_index(space, r)
+        if i_d is None and i_p is None:
+            continue
+        ww = (w ** 2)[:, None]
+        num = complex(np.sum(ww * np.conj(c) * m.response))
+        den = float(np.sum(ww * np.abs(c) ** 2))
+        if den <= 0.0 or num == 0.0:
+            continue
+        ratio = num / den                 # the best U over the present one: C_model(U) = ratio C_model(U0)
+        if i_d is not None and i_p is not None:
+            x[i_d] += math.log(abs(ratio))
+            x[i_p] += math.atan2(ratio.imag, ratio.real)
+        elif i_d is not None and ratio.real > 0.0:
+            x[i_d] += math.log(ratio.real)
+        elif i_p is not None:
+            x[i_p] += math.atan2(ratio.imag, ratio.real)
+    return np.clip(x, lower, upper)
 
 
 def start_points(space: ParameterSpace, n: int = DEFAULT_STARTS) -> list[np.ndarray]:

@@ -15,7 +15,7 @@ Coordinates (the ``x`` the least squares moves):
   range. Relative changes are what such a parameter's effect follows (the film damping goes as
   mu / c^3), and a confidence interval in ``x`` maps to an asymmetric one in ``v``.
 - **periodic** for ``unbalance.phase`` [rad]: linear, bounded to start +- 2 pi so the fit may
-  go round once either way; the result is wrapped into (-pi, pi].
+  go round once either way; the rig is given (and the result reported) wrapped into (-pi, pi].
 - **linear** for any other float (a parameter that may be negative), within the schema range.
 
 With several recordings the machine's parameters are shared and every ``unbalance.*`` key is
@@ -169,7 +169,8 @@ class ParameterSpace:
 
     def overrides(self, x: Sequence[float], recording: int = 0) -> dict[str, float]:
         """Dotted key -> value of recording ``recording``'s rig at ``x`` (for ``load_parameters``)."""
-        return {k.key: k.from_x(xi) for k, xi in zip(self.keys, x) if k.recording in (None, recording)}
+        return {k.key: wrap_phase(xi) if k.coordinate == PERIODIC else k.from_x(xi)
+                for k, xi in zip(self.keys, x) if k.recording in (None, recording)}
 
     def coordinate_label(self, i: int) -> str:
         """How coordinate i enters a combination: ``log KEY`` or ``KEY``."""
