@@ -12,7 +12,7 @@ machine's load average is printed beside them: the machine is shared, say under 
 figure was measured.
 
     source scripts/env.sh
-    python bench/bench_identify.py [--smoke] [--starts 4] [--workers 2]
+    python bench/bench_identify.py [--smoke] [--starts N] [--workers 2]
 
 ``--smoke``: the band 115 .. 130 rad/s and two starts, no whole-command run, so the code paths
 stay exercised (tests/identification/test_bench_identify.py).
@@ -56,10 +56,12 @@ def main(argv=None) -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--smoke", action="store_true", help="small size, for CI")
-    parser.add_argument("--starts", type=int, default=None, help="multi-start points (default 4; smoke 2)")
+    parser.add_argument("--starts", type=int, default=None, help="multi-start points (default: identify's; smoke 2)")
     parser.add_argument("--workers", type=int, default=2, help="LocalCluster workers (default 2)")
     args = parser.parse_args(argv)
-    starts = args.starts or (2 if args.smoke else 4)
+    from ersfd_rig.identification.fit import DEFAULT_STARTS
+
+    starts = args.starts or (2 if args.smoke else DEFAULT_STARTS)
     band = (115.0, 130.0) if args.smoke else None
     print(f"identify {RECORDING.name} --fit {','.join(KEYS)} from {START}" + (f", band {band} rad/s" if band else ""))
     print(f"load average (1 min) at start {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")

@@ -140,6 +140,8 @@ def run(args):
 
 
 def register(subparsers) -> None:
+    from ersfd_rig.identification.fit import DEFAULT_STARTS
+
     parser = subparsers.add_parser(
         "identify", help="fit rig parameters to run-up recordings (a digital twin), with 95 %% intervals",
         description="Fit the listed float rig parameters to the recordings' measured complex 1X response "
@@ -158,7 +160,7 @@ def register(subparsers) -> None:
                         help="Dask scheduler address (tcp://HOST:8786); default: a LocalCluster")
     parser.add_argument("--workers", type=int, default=None, metavar="N",
                         help="LocalCluster worker processes (default: one per core)")
-    parser.add_argument("--starts", type=int, default=4, metavar="N",
-                        help="start points of the multi-start (default 4; 1: no cluster)")
+    parser.add_argument("--starts", type=int, default=DEFAULT_STARTS, metavar="N",
+                        help=f"start points of the multi-start (default {DEFAULT_STARTS}; 1: in process, no cluster)")
     add_json_flag(parser)
     parser.set_defaults(func=run)

@@ -64,7 +64,8 @@ POOR_HALF_WIDTH = 0.1        # a direction with a wider 95 % half-width is poorl
 COLLINEARITY_LIMIT = 10.0    # Brun et al.'s collinearity index above which a direction is poorly determined
 RELATIVE_FLOOR = 1e-9        # s_i / s_max below this: a null direction of the covariance's pseudo-inverse
 LOADING = 0.3                # a key whose share of a poorly determined direction exceeds this (of the largest)
-DEFAULT_STARTS = 4
+DEFAULT_STARTS = 2          # the rig file's start and one off it (the linear unbalance step takes the phase's
+                            # periodicity away; more starts for a film with jumps: --starts N)
 START_FACTOR = 2.0
 PENALTY = 1e3                # residual of a parameter set whose rig is invalid or whose run-up diverges
 MAX_EVALUATIONS = 60         # least_squares max_nfev per start
