@@ -15,7 +15,7 @@ figure was measured.
     python bench/bench_identify.py [--smoke] [--starts N] [--workers 2]
 
 ``--smoke``: the band 115 .. 130 rad/s and two starts, no whole-command run, so the code paths
-stay exercised (tests/identification/test_bench_identify.py).
+stay exercised (tests/bench/test_bench_smoke.py).
 """
 from __future__ import annotations
 

@@ -8,15 +8,14 @@ amplitudes to 1e-9 of the peak, with no probe block lost on the way.
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, BearingForces
-from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
-from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS
+from ersfd_rig.ros.launcher import NodeSet, NodeSpec, child_environment
+from ersfd_rig.ros.qos_profiles import LATCHED_QOS, PROBE_QOS, STATE_QOS
 from ersfd_rig.analysis.offline import analyze_recording
 from ersfd_rig.recording import BagReader
 from ros_harness import CpuBurner, analysis_status, wait_until
@@ -26,7 +25,6 @@ SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "table1_ersfd_run_
 TOPICS = ("/probes", "/speed_setpoint", "/bearing_forces")
 RATE = 2.0            # x the recorded pace (~10x real time): 20x real time at 2 kHz, well within the node's reach
 DISCOVERY_DELAY = 4.0  # s the player waits after creating its publishers (see below)
-SETTLE = 0.5          # s after the last revolution arrived: the curve published with it is in
 RELATIVE = 1e-9       # amplitude agreement, relative to the largest 1X amplitude
 
 
@@ -36,17 +34,28 @@ def _seen(nodes, statuses, curves) -> str:
             f"message(s); tail of {nodes.process('analysis').log_path}:\n{nodes.process('analysis').log_tail()}")
 
 
-# Discovery: alone, the player's publishers match the node within 0.1 s; after a module that ran
-# node processes on this domain, in 1.5-2.7 s (measured): the first announcements are lost and the
-# next periodic one (Fast DDS: every 3 s) finds the node. With 1 s the replay once began, and
-# ended, before anything matched (the player's JSON now says: subscribers_at_start 0 per topic).
-# A node starved of CPU used to lose blocks when it fell further behind than its queue (1000
-# blocks, 1 s of this replay): with two CPU burners beside it, once in three runs. The player now
-# waits for the node's progress (--paced-by analysis, ersfd_rig.back_pressure): never more than a
-# window of blocks ahead of what the node has taken, so no queue can overflow; a starved node
-# makes the replay slower, not lossy. The test runs with a CPU burner beside it.
+# Discovery: the player waits for the node to match (after a module that ran node processes on
+# this domain, the first announcements can be lost and the next periodic one finds the node), and
+# it is paced by the node's progress (--paced-by analysis, ersfd_rig.pacing.back_pressure): never
+# more than a window of blocks ahead of what the node has taken, so no queue can overflow and a
+# CPU-starved node makes the replay slower, not lossy. The test runs with a CPU burner beside it.
+def _stamp_s(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def _last_probe_sample_s(path) -> float:
+    """Simulated time [s] of the last probe sample in the recording (its last block's last sample)."""
+    from rclpy.serialization import deserialize_message
+
+    from ersfd_msgs.msg import ProbeBlock
+
+    block = deserialize_message(BagReader(path).last_message("/probes").data, ProbeBlock)
+    return _stamp_s(block) + (block.samples_per_channel - 1) / block.sample_rate
+
+
 def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
-    offline = analyze_recording(SAMPLE, rrd=False, theory=False, quiet=True).result
+    offline = analyze_recording(SAMPLE, rrd=False, theory=False).result
+    last_sample = _last_probe_sample_s(SAMPLE)
     assert offline.revolutions > 0 and offline.blocks_lost == 0
     recorded = sum(BagReader(SAMPLE).topics[t].message_count for t in TOPICS)
 
@@ -83,7 +92,9 @@ def test_replayed_sample_reproduces_the_offline_curve(ros, tmp_path):
         except AssertionError as exc:
             raise AssertionError(f"{exc}; player: {played['subscribers_at_start']} subscriber(s) matched at "
                                  f"start; {_seen(nodes, statuses(), curves)}") from None
-        time.sleep(SETTLE)
+        # the curve published with the last revolution: stamped at the sample's last probe sample
+        wait_until(lambda: curves.messages and _stamp_s(curves.messages[-1]) >= last_sample - 1e-6, 10.0,
+                   f"a curve stamped at the last probe sample ({last_sample:.3f} s)", poll=0.05)
         final = statuses()[-1]
         live = curves.messages[-1]
         seen = _seen(nodes, statuses(), curves)

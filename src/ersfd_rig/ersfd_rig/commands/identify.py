@@ -57,7 +57,7 @@ def _client(args):
 
 def _fit(problem, args, client):
     from ersfd_rig.identification.fit import FitError, fit
-    from ersfd_rig.progress import Progress
+    from ersfd_rig.commands.progress import Progress
 
     try:
         with Progress("identify", args.starts, quiet=args.json) as bar:

@@ -122,7 +122,7 @@ def measured_response(path, speed_range=None, channels: Sequence[str] | None = N
     from ersfd_rig.analysis.offline import analyze_recording
 
     band = _check_range(speed_range)
-    analysis = analyze_recording(path, theory=False, quiet=True)
+    analysis = analyze_recording(path, theory=False)
     results = analysis.direction_results or {"run_up": analysis.result}
     direction = max(results, key=lambda d: len(results[d].speeds))
     first = analysis.session.first_block
