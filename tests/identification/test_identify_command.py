@@ -59,8 +59,10 @@ def test_several_recordings_share_the_machine_and_keep_their_unbalance(recording
     (["--fit", "unbalance.delta", "--channels", "nope_x"], 2, "nope_x"),
     (["--fit", "unbalance.delta", "--speed-range", "140", "100"], 2, "LO < HI"),
     (["--fit", "unbalance.delta", "--speed-range", "300", "400"], 2, "need >= 8"),
+    (["--fit", "unbalance.delta", "--starts", "2", "--scheduler", "tcp://127.0.0.1:9"], 1, "does not answer"),
 ])
 def test_bad_input_is_one_clear_line(recording, tmp_path, capsys, args, code, words):
-    assert main(["identify", str(recording), "--output", str(tmp_path), "--starts", "1", *args]) == code
+    starts = [] if "--starts" in args else ["--starts", "1"]
+    assert main(["identify", str(recording), "--output", str(tmp_path), *starts, *args]) == code
     err = capsys.readouterr().err
     assert words in err and err.count("\n") == 1
