@@ -50,7 +50,8 @@ def whole_command(starts: int) -> tuple[float, dict]:
 
 
 def main(argv=None) -> int:
-    from ersfd_rig.identification.fit import FitProblem, cluster_client, fit
+    from ersfd_rig.identification.fit import cluster_client, fit
+    from ersfd_rig.identification.problem import FitProblem
     from ersfd_rig.identification.measured_response import measured_response
     from ersfd_rig.physics.parameters import load_parameters
 

@@ -6,7 +6,8 @@ small evaluation budget, on one noisy run-up at 2 rad/s^2.
 import numpy as np
 
 import twin_recordings as tr
-from ersfd_rig.identification.fit import FitProblem, fit
+from ersfd_rig.identification.fit import fit
+from ersfd_rig.identification.problem import FitProblem
 from ersfd_rig.physics.parameters import load_parameters
 
 MACHINE = {"unbalance.delta": 2.5e-3, "damper.viscosity": 8.0e-3, "damper.clearance": 2.7e-4}

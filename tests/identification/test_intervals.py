@@ -1,7 +1,8 @@
 """The 95 % intervals mean what they say: 20 noisy repeats of one machine (one batched
 integration, a probe-noise seed each) cover the truth in 85-100 % of them for every key."""
 import twin_recordings as tr
-from ersfd_rig.identification.fit import FitProblem, fit
+from ersfd_rig.identification.fit import fit
+from ersfd_rig.identification.problem import FitProblem
 from ersfd_rig.physics.parameters import load_parameters
 
 REPEATS = 20

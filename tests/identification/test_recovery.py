@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import twin_recordings as tr
-from ersfd_rig.identification.fit import FitProblem, fit
+from ersfd_rig.identification.fit import fit
+from ersfd_rig.identification.problem import FitProblem
 from ersfd_rig.identification.measured_response import measured_response
 
 UNBALANCE = {"unbalance.delta": 5.0e-3, "unbalance.phase": 1.2, "supports.zeta1": 0.03}

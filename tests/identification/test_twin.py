@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import twin_recordings as tr
-from ersfd_rig.identification.fit import FitProblem, fit
+from ersfd_rig.identification.fit import fit
+from ersfd_rig.identification.problem import FitProblem
 from ersfd_rig.identification.twin import write_twin
 from ersfd_rig.physics.parameters import load_parameters
 

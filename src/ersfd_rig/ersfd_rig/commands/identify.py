@@ -56,7 +56,8 @@ def _client(args):
 
 
 def _fit(problem, args, client):
-    from ersfd_rig.identification.fit import FitError, fit
+    from ersfd_rig.identification.fit import fit
+    from ersfd_rig.identification.problem import FitError
     from ersfd_rig.commands.progress import Progress
 
     try:
@@ -119,7 +120,7 @@ class IdentifyResult:
 
 
 def run(args):
-    from ersfd_rig.identification.fit import FitProblem
+    from ersfd_rig.identification.problem import FitProblem
     from ersfd_rig.identification.twin import write_twin
 
     if args.starts < 1:

@@ -1,17 +1,10 @@
 """Fit the rig's parameters to measured 1X responses: bounded least squares, multi-start on Dask,
 confidence intervals and identifiability from the Jacobian.
 
-**Residual.** For every recording r, channel j and measured speed k the complex misfit
-``(C_model - C_measured) / A_rj`` as its real and imaginary parts, with ``A_rj`` the channel's
-largest measured 1X amplitude: each channel counts alike whatever its station's amplitude, and
-amplitude and phase are fitted together (a phase error at the peak weighs as much as the same
-distance in amplitude). The model is :mod:`model_response` on each recording's own ramp.
-
-**Solver.** ``scipy.optimize.least_squares`` (trust-region reflective, bounded) in the
-coordinates of :mod:`parameter_space` (log for scale parameters, radians for the phase). The
-Jacobian is a forward difference of step :data:`FD_STEP` in those coordinates while iterating
-and a central one at the optimum (for the statistics), all its rigs integrated in one batch
-(one model solve per rig and recording is what the counts say).
+**Solver.** ``scipy.optimize.least_squares`` (trust-region reflective, bounded) on the
+weighted residual of :mod:`problem`, in the coordinates of :mod:`parameter_space` (log for scale
+parameters, radians for the phase), with its forward-difference Jacobian while iterating and its
+central one at the optimum (for the statistics).
 
 **Multi-start.** The squeeze film's jumps and the phase's periodicity make the cost multi-modal:
 the fit starts from the rig file's values (``--config`` / ``--set``) and from
@@ -26,53 +19,34 @@ amplitude dependence), so no start spends its evaluations turning the phase roun
 the sandwich ``(J^T J)^+ J^T diag(s_j^2) J (J^T J)^+`` with ``s_j^2`` the residual variance of
 each channel (their noise may differ; with one variance for all it is ``s^2 (J^T J)^+``); the
 half-width is Student's t(0.975, m - n) times its standard error. A log coordinate's interval
-``exp(x +- h)`` is asymmetric in the value. The correlation matrix is the covariance's.
-
-**Identifiability.** From the singular values of the weighted Jacobian: ``condition`` is
-s_max / s_min in the fit's coordinates. The directions are the right singular vectors of the
-Jacobian with unit columns (each key's sensitivity normalised, so the answer does not depend on
-units or noise), mapped back to the fit's coordinates; the smallest such singular value's
-inverse is Brun, Reichert and Kuensch's (2001) collinearity index. A direction is *poorly
-determined* when its singular value is below 1 / :data:`COLLINEARITY_LIMIT` (the response's
-change along it is compensated to within 10 % by the other keys: collinear, whatever the
-noise). The keys carrying such a direction (a coefficient above
-:data:`LOADING` of its largest) and any key whose own half-width exceeds POOR_HALF_WIDTH are
-the ``poorly_determined`` keys (a key alone may be too noisy: 10 % in a log coordinate, 0.1 rad
-in the phase). ``combinations`` are those directions, the coordinates' changes
-along which the response stays (nearly) the same; ``determined`` the others. For example, the film's damping goes as mu / c^3, so with viscosity and clearance
-fitted the response barely changes along (3, 1) in (log mu, log c): that direction is poorly
-determined and ``log mu - 3 log c`` is what the data fix.
+``exp(x +- h)`` is asymmetric in the value. The correlation matrix is the covariance's; the
+identifiability (condition, collinearity, the poorly determined keys and combinations) is
+:mod:`identifiability`'s.
 """
 from __future__ import annotations
 
 import contextlib
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
 import scipy.stats
 
-from ersfd_rig.identification.model_response import MODEL_RTOL, ModelError, model_responses
+from ersfd_rig.identification.identifiability import identifiability
 from ersfd_rig.identification.parameter_space import LOG, PERIODIC, ParameterSpace, wrap_phase
-from ersfd_rig.physics.parameters import ParameterError, load_parameters
+from ersfd_rig.identification.problem import PENALTY, FitError, FitProblem, forward_steps
+from ersfd_rig.physics.parameters import load_parameters
 
-FD_STEP = 1e-3               # forward-difference step in the fit's coordinates (log: 0.1 %; phase: 1 mrad)
-POOR_HALF_WIDTH = 0.1        # a direction with a wider 95 % half-width is poorly determined
-COLLINEARITY_LIMIT = 10.0    # Brun et al.'s collinearity index above which a direction is poorly determined
 RELATIVE_FLOOR = 1e-9        # s_i / s_max below this: a null direction of the covariance's pseudo-inverse
-LOADING = 0.3                # a key whose share of a poorly determined direction exceeds this (of the largest)
-DEFAULT_STARTS = 2          # the rig file's start and one off it (the linear unbalance step takes the phase's
-                            # periodicity away; more starts for a film with jumps: --starts N)
-START_FACTOR = 2.0
-PENALTY = 1e3                # residual of a parameter set whose rig is invalid or whose run-up diverges
+DEFAULT_STARTS = 2           # the rig file's start and one off it (the linear unbalance step takes the phase's
+                             # periodicity away; more starts for a film with jumps: --starts N)
+START_FACTOR = 2.0           # the further starts' scale parameters: a factor 2 up or down
 MAX_EVALUATIONS = 60         # least_squares max_nfev per start
 
 
-class FitError(RuntimeError):
-    """The fit cannot run (no effect of a key, every start failed, ...)."""
+
 
 
 def warm_up() -> None:
@@ -119,121 +93,6 @@ def _warm_workers(client) -> list:
 
 
 @dataclass
-class FitProblem:
-    """Everything a start needs (plain data: it pickles to Dask workers).
-
-    ``base``: the start rig as a plain dict (``--config`` / ``--set``); ``keys``: the ``--fit``
-    keys; ``measured``: one :class:`~ersfd_rig.identification.measured_response.MeasuredResponse`
-    per recording; ``rtol``: the model's integrator tolerance.
-    """
-
-    base: dict
-    keys: list
-    measured: list
-    rtol: float = MODEL_RTOL
-    solves: int = field(default=0, compare=False)
-
-    @property
-    def space(self) -> ParameterSpace:
-        return ParameterSpace(self.base, self.keys, len(self.measured))
-
-    def weights(self) -> list[np.ndarray]:
-        return [1.0 / m.peak_amplitudes for m in self.measured]
-
-    def channel_index(self) -> np.ndarray:
-        """Channel label (recording, channel) index of every residual entry."""
-        labels, k = [], 0
-        for m in self.measured:
-            for _ in m.channels:
-                labels.append(np.full(2 * m.speeds.size, k))
-                k += 1
-        return np.concatenate(labels)
-
-    def responses(self, xs: Sequence[np.ndarray]) -> list[list[np.ndarray] | None]:
-        """The model's 1X of every recording at each point of ``xs`` (None: invalid rig or
-        diverged run-up), all in one batch where possible."""
-        space = self.space
-        cases, owners, out = [], [], [None] * len(xs)
-        for i, x in enumerate(xs):
-            try:
-                rigs = [load_parameters(self.base, space.overrides(x, r)) for r in range(len(self.measured))]
-            except ParameterError:
-                continue
-            owners.append(i)
-            cases.extend(zip(rigs, self.measured))
-        if not owners:
-            return out
-        self.solves += len(cases)
-        try:
-            flat = model_responses(cases, rtol=self.rtol)
-        except ModelError:
-            if len(owners) == 1:
-                return out
-            for i in owners:   # find the point that diverged: one at a time
-                out[i] = self.responses([xs[i]])[0]
-            return out
-        n = len(self.measured)
-        for k, i in enumerate(owners):
-            out[i] = flat[k * n:(k + 1) * n]
-        return out
-
-    def residual_of(self, response: list[np.ndarray] | None) -> np.ndarray:
-        size = sum(2 * m.response.size for m in self.measured)
-        if response is None:
-            return np.full(size, PENALTY)
-        parts = []
-        for m, c, w in zip(self.measured, response, self.weights()):
-            d = (c - m.response) * w[:, None]
-            parts.append(np.concatenate([d.real, d.imag], axis=1).ravel())
-        return np.concatenate(parts)
-
-    def residual_and_jacobian(self, x: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Residual at ``x`` and its forward-difference Jacobian; a step onto an invalid rig (e.g.
-        J_p > 2 J_d past a thin disk's J_p = 2 J_d) is taken backwards instead."""
-        steps = np.array(steps, float)
-        eye = np.eye(x.size)
-        responses = self.responses([x] + [x + steps[i] * eye[i] for i in range(x.size)])
-        if responses[0] is not None:
-            invalid = [i for i in range(x.size) if responses[i + 1] is None]
-            if invalid:
-                steps[invalid] *= -1.0
-                for i, r in zip(invalid, self.responses([x + steps[i] * eye[i] for i in invalid])):
-                    responses[i + 1] = r
-        res = [self.residual_of(r) for r in responses]
-        jac = np.column_stack([(res[i + 1] - res[0]) / steps[i] for i in range(x.size)])
-        return res[0], jac
-
-    def central_jacobian(self, x: np.ndarray, step: float = FD_STEP) -> tuple[np.ndarray, np.ndarray]:
-        """Residual at ``x`` and its central-difference Jacobian (second order: the forward
-        difference's first-order error, ~1 % of a column near a sharp resonance, would hide an
-        exact degeneracy), one-sided where a point is an invalid rig; for the statistics."""
-        eye = np.eye(x.size)
-        points = [x] + [x + step * eye[i] for i in range(x.size)] + [x - step * eye[i] for i in range(x.size)]
-        responses = self.responses(points)
-        res = [None if r is None else self.residual_of(r) for r in responses]
-        if res[0] is None:
-            raise FitError("the model cannot run at the fitted values")
-        n = x.size
-        cols = []
-        for i in range(n):
-            up, down = res[1 + i], res[1 + n + i]
-            if up is not None and down is not None:
-                cols.append((up - down) / (2 * step))
-            elif up is not None:
-                cols.append((up - res[0]) / step)
-            elif down is not None:
-                cols.append((res[0] - down) / step)
-            else:
-                raise FitError(f"--fit {self.space.names[i]}: no valid rig either side of the fitted value")
-        return res[0], np.column_stack(cols)
-
-
-def _steps(x: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """Forward steps, backward where a forward one would leave the bounds."""
-    return np.where(x + FD_STEP <= upper, FD_STEP, -FD_STEP)
-
-
-@dataclass
 class StartResult:
     """One start's outcome: its start ``x0``, optimum ``x``, ``cost`` (half the sum of squares),
     ``status`` text, evaluations and model solves, seconds."""
@@ -261,7 +120,7 @@ def solve_from(problem: FitProblem, x0: np.ndarray, max_evaluations: int = MAX_E
         key = x.tobytes()
         if key not in cache:
             cache.clear()
-            cache[key] = problem.residual_and_jacobian(x, _steps(x, upper))
+            cache[key] = problem.residual_and_jacobian(x, forward_steps(x, upper))
         return cache[key]
 
     x0 = linear_unbalance(problem, np.clip(np.asarray(x0, float), lower, upper))
@@ -404,28 +263,8 @@ class FitResult:
         return {"keys": names, "matrix": corr.tolist()}
 
     def identifiability(self) -> dict:
-        space = self.problem.space
-        J = self.jacobian
-        s = np.linalg.svd(J, compute_uv=False)
-        norms = np.maximum(np.linalg.norm(J, axis=0), 1e-300)
-        _, s_unit, Vt = np.linalg.svd(J / norms, full_matrices=False)   # unit columns (Brun et al.)
-        cov = self.covariance()
-        marginal = self.t95 * np.sqrt(np.maximum(np.diag(cov), 0.0))
-        poor_keys, combinations, poor_dirs = set(), [], []
-        for su, v in zip(s_unit, Vt):
-            if su >= 1.0 / COLLINEARITY_LIMIT:
-                continue
-            dx = v / norms                       # the direction in the fit's coordinates
-            dx = dx / np.linalg.norm(dx)
-            poor_dirs.append(dx)
-            half = self.t95 * math.sqrt(max(float(dx @ cov @ dx), 0.0))
-            combinations.append(dict(_combination(space, dx), singular_value=float(su), ci95_half_width=half))
-            poor_keys.update(space.names[i] for i in np.flatnonzero(np.abs(dx) > LOADING * np.abs(dx).max()))
-        poor_keys.update(n for n, h in zip(space.names, marginal) if h > POOR_HALF_WIDTH)
-        return {"condition": float(s[0] / max(s[-1], 1e-300)), "singular_values": s.tolist(),
-                "collinearity_index": float(1.0 / max(s_unit[-1], 1e-300)),
-                "poorly_determined": [n for n in space.names if n in poor_keys],
-                "combinations": combinations, "determined": _determined(space, poor_dirs)}
+        """:func:`~ersfd_rig.identification.identifiability.identifiability` at the optimum."""
+        return identifiability(self.problem.space, self.jacobian, self.covariance(), self.t95)
 
     def nrmse(self) -> dict:
         """Per channel (``name`` or ``name@r`` with several recordings): RMS of |C_model - C_measured|
@@ -460,31 +299,11 @@ class FitResult:
         return out
 
 
-def _combination(space: ParameterSpace, v: np.ndarray) -> dict:
-    """A vector ``v`` over the fit's coordinates as text and numbers, scaled so that its largest
-    coefficient is +1."""
-    v = v / v[np.argmax(np.abs(v))]
-    terms = {space.coordinate_label(i): float(c) for i, c in enumerate(v) if abs(c) >= 0.05}
-    text = " ".join(f"{'+' if c >= 0 else '-'} {abs(c):.2f} {label}" for label, c in terms.items())
-    return {"terms": terms, "vector": v.tolist(), "text": text.lstrip("+ ").strip()}
-
-
-def _determined(space: ParameterSpace, poor: list) -> list:
-    """The combinations the data fix when ``poor`` directions are not: a basis of the linear
-    functionals that stay constant along every poor direction (their orthogonal complement in
-    the fit's coordinates); none when no direction is poor (every key is determined)."""
-    if not poor:
-        return []
-    _, sv, Vt = np.linalg.svd(np.array(poor))
-    rank = int(np.sum(sv > 1e-12))
-    return [_combination(space, v) for v in Vt[rank:]]
-
-
 def check_effects(problem: FitProblem) -> tuple[np.ndarray, np.ndarray]:
     """Residual and Jacobian at the start; FitError naming any key with no effect on the response."""
     space = problem.space
     x0 = space.x0
-    r, J = problem.residual_and_jacobian(x0, _steps(x0, space.bounds[1]))
+    r, J = problem.residual_and_jacobian(x0, forward_steps(x0, space.bounds[1]))
     if np.all(r == PENALTY):
         raise FitError("the model cannot run at the start values (invalid rig or diverged run-up)")
     norms = np.linalg.norm(J, axis=0)
