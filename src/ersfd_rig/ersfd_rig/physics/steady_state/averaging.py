@@ -85,7 +85,7 @@ def single_mode_averaging(rotor: RotorModel, omega: float, film: FilmForceFuncti
     c = squeezed_clearance(rotor)
     circ = CircularFilm(film, omega)
     lin = mode.stiffness - omega ** 2 * mode.mass + 1j * omega * mode.damping
-    f_n = mode.disk * complex(linear.unbalance_vector(rotor, omega)[0])
+    f_n = complex(mode.shape @ linear.unbalance_vector(rotor, omega))   # phi^T F_u: disk and couple
     H1, G1 = 1.0 / lin, f_n / lin
     sysw = linear.complex_system(rotor, omega)
     phi = mode.shape
@@ -120,7 +120,7 @@ def ring_single_mode_averaging(rotor: RotorModel, omega: float, mode: ModalModel
     c_f = model.inner_clearance + model.boss_height
     circ = RingCircular.of(rotor, omega)
     lin = mode.stiffness - omega ** 2 * mode.mass + 1j * omega * mode.damping
-    f_n = mode.disk * complex(linear.unbalance_vector(rotor, omega)[0])
+    f_n = complex(mode.shape @ linear.unbalance_vector(rotor, omega))   # phi^T F_u: disk and couple
     sysw = linear.complex_system(rotor, omega)
     phi = mode.shape
     mu = phi @ (2j * omega * sysw.Mc + sysw.Cc + omega * sysw.Gc) @ phi

@@ -146,7 +146,7 @@ def steady_orbit(rotor: RotorModel, omega: float, ud: complex, q: np.ndarray, fo
     c_s = squeezed_clearance(rotor)
     return SteadyOrbit(
         omega=float(omega), e=float(abs(ud)), eps=float(abs(ud) / c_s),
-        phase_lag=float(-np.angle(ud * np.exp(-1j * rotor.params.unbalance.phase))),
+        phase_lag=float(-np.angle(ud * np.exp(-1j * rotor.unbalance.reference_phase))),
         disk_amplitude=float(abs(q[0])),
         station_amplitudes={n: float(abs(linear.station_vector(rotor, z) @ q)) for n, z in probes.items()},
         fr=float(force.fx), ft=float(force.fy), state=int(force.state), contact=bool(force.contact),
