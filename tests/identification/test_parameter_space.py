@@ -44,6 +44,7 @@ def test_several_recordings_get_their_own_unbalance(table1):
     ("damper.nonsense", "unknown"),
     ("supports.stiffness.5", "unknown"),
     ("supports.damping.0", "empty"),
+    ("unbalance.masses.0.mass_radius", "plane masses are known"),
 ])
 def test_keys_that_cannot_be_fitted_are_refused_with_the_reason(table1, key, words):
     with pytest.raises(ParameterError, match=words):

@@ -20,7 +20,9 @@ Coordinates (the ``x`` the least squares moves):
 
 With several recordings the machine's parameters are shared and every ``unbalance.*`` key is
 fitted per recording (``unbalance.delta@0``, ``unbalance.delta@1``: recording 0, 1 in the
-order given), e.g. a reference run and a trial-mass run of a balancing job.
+order given), e.g. a reference run and a trial-mass run of a balancing job. Plane masses
+(``unbalance.masses``) are known weights and are not fitted: the per-recording unbalance takes
+up a trial mass.
 """
 from __future__ import annotations
 
@@ -92,6 +94,9 @@ def _lookup(data: Mapping, key: str) -> Any:
 
 
 def _check_key(data: Mapping, key: str) -> tuple[float, dataclasses.Field]:
+    if key.startswith("unbalance.masses"):
+        raise ParameterError(f"--fit {key}: plane masses are known weights (a balancing run's trial mass), not "
+                             "fitted; with several recordings each has its own unbalance.delta and unbalance.phase")
     f = _field(key)
     if key.split(".")[0] in NO_EFFECT_SECTIONS:
         raise ParameterError(f"--fit {key}: the {key.split('.')[0]} section has no effect on the 1X response")
