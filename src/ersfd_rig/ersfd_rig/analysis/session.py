@@ -67,7 +67,7 @@ DEFAULT_HISTORY_RATE = 1000.0      # Hz, most samples per second kept for the wa
 DWELL_TOLERANCE = 1e-9             # rad/s: a smaller speed change across a block is a dwell
 RECENT_BLOCKS = 500                # blocks kept for a curve restart (10 s at 20 ms blocks)
 HISTORY_SAMPLES = 2 ** 17          # waveform samples kept at most (131 s at 1 kHz before the first halving)
-FORCE_SAMPLES = 2 ** 15            # force samples kept at most (655 s at the simulator's 50 Hz)
+FORCE_SAMPLES = 2 ** 13            # force samples kept at most (164 s at the simulator's 50 Hz: a run-up whole)
 
 
 @dataclass(frozen=True)
