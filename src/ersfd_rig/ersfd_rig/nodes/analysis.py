@@ -76,6 +76,8 @@ from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import StationRoots, TheoryCurves, theory_curves
 from ersfd_rig.analysis.vibration_zones import ZoneLimits
 from ersfd_rig.nodes import monitoring
+from ersfd_rig.recording import rig_namespace
+from ersfd_rig.recording.rig_namespace import HARDWARE_ID
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
 from ersfd_rig.ros.message_fields import float_array, time_msg
 from ersfd_rig.ros.node_process import freeze_startup_objects, run
@@ -365,7 +367,9 @@ class Analysis(Node):
         return self._stamped(DiagnosticArray(status=[self._data_path_status()]))
 
     def _stamped(self, msg: DiagnosticArray) -> DiagnosticArray:
+        """``msg`` stamped now, its statuses named for this node's rig (``rig_a/analysis``)."""
         msg.header.stamp = self.get_clock().now().to_msg()
+        monitoring.for_rig(msg.status, rig_namespace.from_node_namespace(self.get_namespace()))
         return msg
 
     def _data_path_status(self) -> DiagnosticStatus:
@@ -383,7 +387,7 @@ class Analysis(Node):
             message = f"keyphasor lost: 1X curve paused ({a.blocks_paused} blocks without shaft angles); " + message
         status = DiagnosticStatus(
             level=DiagnosticStatus.WARN if lost or self._bad_blocks or self.session.keyphasor_lost else DiagnosticStatus.OK,
-            name="analysis", hardware_id="ersfd_rig",
+            name="analysis", hardware_id=HARDWARE_ID,
             message=message,
             values=[KeyValue(key=k, value=str(v)) for k, v in counts.items()])
         return status

@@ -22,9 +22,10 @@ from sensor_msgs.msg import JointState
 
 from ersfd_rig.physics.ring_states import CONTACT_STATES
 from ersfd_rig.physics.units import RPM_PER_RAD_S
+from ersfd_rig.recording import rig_namespace
+from ersfd_rig.recording.rig_namespace import HARDWARE_ID
 from ersfd_rig.ros.message_fields import finite, time_msg
 
-HARDWARE_ID = "ersfd_rig"
 RTF_WARN = 0.9
 """achieved / requested real-time factor below which the simulator's status is WARN."""
 ORDER_FIELDS = ("amplitude_1x_um_pp", "phase_1x_deg", "amplitude_2x_um_pp", "phase_2x_deg")
@@ -74,6 +75,15 @@ def status(name: str, level: int, message: str, values: dict) -> DiagnosticStatu
 
     return DiagnosticStatus(level=bytes([level]), name=name, hardware_id=HARDWARE_ID, message=message,
                             values=[KeyValue(key=k, value=text(v)) for k, v in values.items()])
+
+
+def for_rig(statuses: list[DiagnosticStatus], namespace: str) -> list[DiagnosticStatus]:
+    """``statuses`` named for the rig in ``namespace`` (``rig_a/analysis``) with its hardware_id,
+    so that the one /diagnostics of a fleet tells the rigs apart; unchanged without a namespace."""
+    for s in statuses:
+        s.name = rig_namespace.status_name(namespace, s.name)
+        s.hardware_id = rig_namespace.hardware_id(namespace)
+    return statuses
 
 
 def probe_status(ch, stale_after: float) -> DiagnosticStatus:

@@ -168,9 +168,10 @@ class RampController(Node):
         return GoalResponse.ACCEPT
 
     async def _recorder_discovered(self, timeout: float) -> bool:
-        """True once a node named ``recorder`` is in this node's graph; False after ``timeout`` wall s."""
+        """True once a node named ``recorder`` is in this node's namespace (its rig's recorder, not
+        another rig's); False after ``timeout`` wall s."""
         deadline = time.monotonic() + timeout
-        while "recorder" not in self.get_node_names():
+        while ("recorder", self.get_namespace()) not in self.get_node_names_and_namespaces():
             if time.monotonic() >= deadline:
                 return False
             await self._wall_sleep(RECORDER_POLL)

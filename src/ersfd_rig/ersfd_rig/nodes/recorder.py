@@ -4,7 +4,9 @@ Parameters
     ``output`` (str): ``.mcap`` file, or a bag directory (rosbag2 layout, allows splitting);
         default ``recordings/rig_<UTC time>`` (a bag directory).
     ``topics`` (str[]): topics to record; empty (default) = every topic it discovers
-        (hidden ``/_...`` topics excluded, as rosbag2 ``-a``).
+        (hidden ``/_...`` topics excluded, as rosbag2 ``-a``); in a namespace (``-r __ns:=/NAME``),
+        every topic under ``/NAME/`` only: its own rig's, never another rig's of the same graph
+        (the shared ``/diagnostics`` and ``/rosout`` are not its rig's alone and stay out).
     ``max_bagfile_size`` (int, B) / ``max_bagfile_duration`` (float, s): split; 0 = never.
     ``compression`` (str): ``zstd`` (default), ``lz4`` or ``none`` chunk compression.
     ``chunk_size`` (int, B, default 1 MiB), ``chunk_interval`` (float, s, default 1.0):
@@ -52,6 +54,7 @@ from ersfd_rig.pacing.back_pressure import probe_sequence
 from ersfd_rig.recording.definitions import DefinitionSource
 from ersfd_rig.recording.installed_types import message_class
 from ersfd_rig.recording.message_types import PROBE_TYPE
+from ersfd_rig.recording import rig_namespace
 from ersfd_rig.recording.metadata import TopicMetadata
 from ersfd_rig.recording.qos import subscription_profile
 from ersfd_rig.recording.queued_writer import QueuedBagWriter
@@ -85,6 +88,7 @@ class Recorder(Node):
         p = self.declare_parameter
         output = p("output", _default_output()).value
         self._wanted = set(p("topics", [""]).value) - {""}
+        self._rig = rig_namespace.from_node_namespace(self.get_namespace())
         chunk_interval = float(p("chunk_interval", DEFAULT_CHUNK_INTERVAL).value)
         self._depth = int(p("queue_depth", 0).value)
         if self._depth < 0:
@@ -114,8 +118,11 @@ class Recorder(Node):
         self._warned: set[str] = set()
         self._discovery = self.create_timer(float(p("discovery_period", 0.1).value), self.discover)
         self.get_logger().info(f"recording to {bag.uri} "
-                               f"({'topics ' + ', '.join(sorted(self._wanted)) if self._wanted else 'all topics'})")
+                               f"({'topics ' + ', '.join(sorted(self._wanted)) if self._wanted else self._scope()})")
         self.discover()
+
+    def _scope(self) -> str:
+        return f"all topics under {self.get_namespace()}/" if self._rig else "all topics"
 
     @property
     def recorded_topics(self) -> list[str]:
@@ -130,7 +137,8 @@ class Recorder(Node):
                 continue
             if self._wanted and name not in self._wanted:
                 continue
-            if not self._wanted and name.split("/")[-1].startswith("_"):
+            if not self._wanted and (name.split("/")[-1].startswith("_")
+                                     or not rig_namespace.in_namespace(self._rig, name)):
                 continue
             self._subscribe(name, types[0])
         if self._wanted and self._wanted <= set(self._subscriptions_by_topic) and not self._guessed:

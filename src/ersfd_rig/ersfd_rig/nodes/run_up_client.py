@@ -17,6 +17,11 @@ user's script, with the rig running (``ros2 launch ersfd_rig rig.launch.py`` or
                 time.sleep(0.1)
             result = rig.get_result()          # RunUp.Result: success, message, the curve
 
+``RunUpClient(namespace="rig_a")`` talks to the rig launched under ``/rig_a`` (its topics and
+action ``/rig_a/run_up``) and reads only that rig's statuses (``rig_a/analysis``) and its ramp
+controller's log lines (logger ``rig_a.ramp_controller``): another rig on the same domain is
+never heard. The default, ``""``, is the rig without a namespace.
+
 ``cancel()`` stops the ramp (the rig holds its speed) and the result is then the partial one.
 A rejected goal (``run_up`` returns False, e.g. another run-up is running) leaves the controller's
 reason in ``rejection``, read from its /rosout line.
@@ -37,6 +42,7 @@ from rclpy.executors import SingleThreadedExecutor
 from ersfd_msgs.action import RunUp
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, ConsumerProgress, FaultEvent, RigState
 from ersfd_rig.analysis.samples import FaultEventSample
+from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.qos_profiles import EVENT_QOS, LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
 from ersfd_rig.nodes.action_client import ThreadSafeActionClient
 
@@ -50,10 +56,14 @@ REJECTED = "run_up goal rejected: "   # the ramp controller's log line of a reje
 class RunUpClient:
     """Sends run-ups to the rig and follows it; see the module docstring."""
 
-    def __init__(self, node_name: str = "run_up_client"):
+    def __init__(self, node_name: str = "run_up_client", namespace: str = ""):
+        self.namespace = rig_namespace.check_namespace(namespace)
+        self._status_names = {rig_namespace.status_name(self.namespace, n): n for n in ("analysis", "simulator")}
+        self._controller_logger = rig_namespace.logger_name(self.namespace, "ramp_controller")
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.node = rclpy.create_node(node_name, context=self.context)
+        self.node = rclpy.create_node(node_name, context=self.context,
+                                      namespace=rig_namespace.node_namespace(self.namespace))
         self.action = ThreadSafeActionClient(self.node, RunUp, "run_up")   # goals go from the caller's thread
         self.state: RigState | None = None       # the last rig_state
         self.curve: AmplitudeFrequencyCurve | None = None   # the last amplitude_frequency_curve
@@ -86,7 +96,8 @@ class RunUpClient:
         """True once the simulator (rig_state), the analysis node (its latched curve) and the ramp
         controller (action server) are up, and with ``recorder`` the recorder node too."""
         return (self.state is not None and self.curve is not None and self.action.server_is_ready()
-                and (not recorder or "recorder" in self.node.get_node_names()))
+                and (not recorder or ("recorder", self.node.get_namespace())
+                     in self.node.get_node_names_and_namespaces()))
 
     def wait_until_ready(self, timeout: float = math.inf, recorder: bool = False, check=None) -> None:
         """Wait until :meth:`is_ready`; TimeoutError after ``timeout`` s. ``check()``, if given, is
@@ -207,16 +218,17 @@ class RunUpClient:
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if status.name == "analysis":
+            which = self._status_names.get(status.name)
+            if which == "analysis":
                 self.diagnostics = {kv.key: kv.value for kv in status.values}
-            elif status.name == "simulator":
+            elif which == "simulator":
                 self.simulator_diagnostics = {kv.key: kv.value for kv in status.values}
 
     def _on_fault(self, msg: FaultEvent) -> None:
         self.faults.append(FaultEventSample.from_message(msg))
 
     def _on_log(self, msg: Log) -> None:
-        if msg.name.endswith("ramp_controller") and REJECTED in msg.msg:
+        if msg.name == self._controller_logger and REJECTED in msg.msg:
             self.rejection = msg.msg.split(REJECTED, 1)[1]
 
     def _on_feedback(self, feedback) -> None:

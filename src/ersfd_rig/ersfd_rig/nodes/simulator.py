@@ -57,6 +57,12 @@ the integrator and the required consumers go). A simulator starved of CPU for mo
 runs on from where it is rather than bursting to catch up (which would flood the subscribers).
 RigState.real_time_factor reports the factor achieved over the last second.
 
+Namespaces (:mod:`ersfd_rig.recording.rig_namespace`): every name above but ``/clock`` and
+``/diagnostics`` is relative and moves with ``-r __ns:=/NAME``; ``/clock`` is remapped per rig
+(``-r /clock:=/NAME/clock``, what the launcher does: each rig keeps its own simulated time), and
+the statuses on ``/diagnostics`` become ``NAME/simulator`` and ``NAME/damper`` with hardware_id
+``ersfd_rig/NAME``.
+
 On a DivergenceError the node stops publishing probes, publishes RigState STATUS_DIVERGED with
 the reason, logs an error and stays alive (parameters and the last state remain inspectable).
 Nothing published is NaN.
@@ -90,6 +96,7 @@ from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, Divergen
 from ersfd_rig.physics.faults import FaultSchedule
 from ersfd_rig.physics.parameters import ParameterError
 from ersfd_rig.physics.probes import ProbeModel
+from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
 from ersfd_rig.ros.message_fields import duration_msg, finite, finite_array, float_array, time_msg
 from ersfd_rig.ros.node_process import run
@@ -471,7 +478,8 @@ class Simulator(Node):
         self._reported_events = h["events"]
         damper = monitoring.damper_status(self.params.damper.type, h["eps"], h["contact"], bool(self._last_contact),
                                           h["events"], new_events)
-        msg = DiagnosticArray(status=[simulator, damper])
+        rig = rig_namespace.from_node_namespace(self.get_namespace())
+        msg = DiagnosticArray(status=monitoring.for_rig([simulator, damper], rig))
         msg.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_pub.publish(msg)
 

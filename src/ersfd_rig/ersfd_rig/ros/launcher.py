@@ -9,6 +9,11 @@ and finally SIGKILL for a node that still hangs.
     nodes = rig_nodes(rig_file=None, overrides=[], simulator={"real_time_factor": 20.0})
     with NodeSet(nodes, log_dir) as running:
         ...   # running.check() raises NodeFailed if a node died, with its log's tail
+
+``rig_nodes(..., namespace="rig_a")`` puts the node set in ``/rig_a`` (``-r __ns:=/rig_a``) with
+its simulated clock on ``/rig_a/clock`` (``-r /clock:=/rig_a/clock``, see
+:mod:`ersfd_rig.recording.rig_namespace`); one NodeSet may hold several rigs' nodes, each known
+by its qualified name (``rig_a/simulator``, logging to ``rig_a.simulator.log``).
 """
 from __future__ import annotations
 
@@ -21,6 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+
+from ersfd_rig.recording import rig_namespace
 
 from .parent_process import PARENT_ENV
 
@@ -47,33 +54,50 @@ class NodeFailed(RuntimeError):
 
 @dataclass
 class NodeSpec:
-    """A node to launch: ROS node name, module under ersfd_rig.nodes, ROS parameters."""
+    """A node to launch: ROS node name, module under ersfd_rig.nodes, ROS parameters, and the
+    rig's namespace ("" = none; checked by :func:`~ersfd_rig.recording.rig_namespace.check_namespace`)."""
 
     name: str
     module: str
     parameters: dict = field(default_factory=dict)
+    namespace: str = ""
+
+    def __post_init__(self):
+        self.namespace = rig_namespace.check_namespace(self.namespace)
+
+    @property
+    def qualified_name(self) -> str:
+        """``rig_a/simulator``, or ``simulator`` without a namespace."""
+        return rig_namespace.status_name(self.namespace, self.name)
+
+    @property
+    def parameter_key(self) -> str:
+        """The params file's key of this node: its fully qualified name in a namespace
+        (``/rig_a/simulator``), else its name."""
+        return rig_namespace.topic(self.namespace, self.name) if self.namespace else self.name
 
 
 def rig_nodes(rig_file: str | None, overrides: list[str], damper_type: str = "", *, simulator: dict | None = None,
               ramp_controller: dict | None = None, analysis: dict | None = None,
-              recorder: dict | None = None, bridge: dict | None = None) -> list[NodeSpec]:
+              recorder: dict | None = None, bridge: dict | None = None, namespace: str = "") -> list[NodeSpec]:
     """The node set of a run-up: simulator, ramp_controller, analysis (and recorder, Foxglove
     bridge if given).
 
     ``rig_file``/``overrides``/``damper_type`` go to every node that loads the rig; the dicts add
-    node parameters. The ramp controller runs on sim time (/clock from the simulator); the
+    node parameters; ``namespace`` is the rig's (all its nodes'). The ramp controller runs on sim time (/clock from the simulator); the
     recorder stamps log times with the wall clock, as ``ros2 bag record`` does by default (a
     replay at rate 1 then runs at the pace of the original run, and it takes no /clock callbacks).
     """
     rig = {"rig_file": str(rig_file or ""), "rig_overrides": list(overrides) or [""], "damper_type": damper_type}
     sim_time = {"use_sim_time": True}
-    specs = [NodeSpec("simulator", "simulator", {**rig, **(simulator or {})}),
-             NodeSpec("ramp_controller", "ramp_controller", {**sim_time, **(ramp_controller or {})}),
-             NodeSpec("analysis", "analysis", {**rig, **(analysis or {})})]
+    ns = rig_namespace.check_namespace(namespace)
+    specs = [NodeSpec("simulator", "simulator", {**rig, **(simulator or {})}, ns),
+             NodeSpec("ramp_controller", "ramp_controller", {**sim_time, **(ramp_controller or {})}, ns),
+             NodeSpec("analysis", "analysis", {**rig, **(analysis or {})}, ns)]
     if recorder is not None:
-        specs.append(NodeSpec("recorder", "recorder", dict(recorder)))
+        specs.append(NodeSpec("recorder", "recorder", dict(recorder), ns))
     if bridge is not None:
-        specs.append(NodeSpec("foxglove_bridge", "foxglove_bridge", dict(bridge)))
+        specs.append(NodeSpec("foxglove_bridge", "foxglove_bridge", dict(bridge), ns))
     return specs
 
 
@@ -93,19 +117,22 @@ class NodeProcess:
 
     def __init__(self, spec: NodeSpec, log_dir: Path, env: dict):
         self.spec = spec
-        self.log_path = log_dir / f"{spec.name}.log"
-        params_path = log_dir / f"{spec.name}.params.yaml"
-        params_path.write_text(yaml.safe_dump({spec.name: {"ros__parameters": spec.parameters}}))
+        stem = spec.qualified_name.replace("/", ".")
+        self.log_path = log_dir / f"{stem}.log"
+        params_path = log_dir / f"{stem}.params.yaml"
+        params_path.write_text(yaml.safe_dump({spec.parameter_key: {"ros__parameters": spec.parameters}}))
         self._log = open(self.log_path, "wb")
         cmd = [sys.executable, "-m", f"ersfd_rig.nodes.{spec.module}", "--ros-args",
-               "-r", f"__node:={spec.name}", "--params-file", str(params_path)]
+               "-r", f"__node:={spec.name}", *rig_namespace.ros_arguments(spec.namespace),
+               "--params-file", str(params_path)]
         env = {**env, PARENT_ENV: str(os.getpid())}
         self.popen = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT, env=env,
                                       stdin=subprocess.DEVNULL, start_new_session=True)
 
     @property
     def name(self) -> str:
-        return self.spec.name
+        """The node's qualified name (``rig_a/simulator``; ``simulator`` without a namespace)."""
+        return self.spec.qualified_name
 
     def alive(self) -> bool:
         return self.popen.poll() is None

@@ -37,6 +37,8 @@ from ersfd_rig.recording.reader import BagReader, RawMessage
 
 from .qos_profiles import PROGRESS_SUBSCRIPTION_QOS
 from .recorded_qos import to_rclpy
+from ersfd_rig.recording import rig_namespace
+
 from .recorded_types import to_installed
 
 ACK_TIMEOUT = 10.0
@@ -49,10 +51,12 @@ class RosPlayer:
 
     :param topics: topics to replay (default: all recorded); unknown names raise ValueError.
     :param clock_hz: publish ``/clock`` at this rate (Hz, > 0); None = no clock.
+    :param rig: the rig namespace replayed (``rig_a``; "" = none): the clock goes to its
+        ``/rig_a/clock`` and the consumers' progress is read on its ``/rig_a/probe_progress``.
     """
 
     def __init__(self, node, reader: BagReader, topics=None, clock_hz: float | None = None,
-                 paced_by=(), window: int = DEFAULT_WINDOW_BLOCKS, stop=None):
+                 paced_by=(), window: int = DEFAULT_WINDOW_BLOCKS, stop=None, rig: str = ""):
         self.node = node
         self.reader = reader
         wanted = list(reader.topics) if not topics else list(topics)
@@ -81,7 +85,7 @@ class RosPlayer:
         self._paced_topics = {name for name in self.publishers
                               if reader.topics[name].type == PROBE_TYPE} if self.gate.required else set()
         if self.gate.required:
-            node.create_subscription(ConsumerProgress, "probe_progress",
+            node.create_subscription(ConsumerProgress, rig_namespace.topic(rig, "probe_progress"),
                                      lambda m: self.gate.update(m.consumer, m.next_sequence, m.blocks_taken),
                                      PROGRESS_SUBSCRIPTION_QOS)
         self.clock_hz = clock_hz
@@ -89,7 +93,7 @@ class RosPlayer:
         self._clock_publisher = None
         if clock_hz is not None:
             self._clock_publisher = node.create_publisher(
-                Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+                Clock, rig_namespace.clock_topic(rig), QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
 
     def publish(self, message: RawMessage) -> None:
         payload = message.data
