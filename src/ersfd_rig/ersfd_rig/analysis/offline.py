@@ -48,6 +48,7 @@ from ersfd_rig.physics.oil_film import FilmModel
 from ersfd_rig.physics.parameters import load_parameters, with_default_sections
 from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.recording import BagReader, RecordingError
+from ersfd_rig.recording import rig_namespace
 from ersfd_rig.recording.message_types import CURVE_TYPE, FAULT_TYPE, FORCES_TYPE, PROBE_TYPE, SETPOINT_TYPE
 
 ReplayProgress = Callable[[int, int], None]
@@ -67,8 +68,10 @@ def default_rrd(recording: Path) -> Path:
     return recording.with_suffix(".rrd")
 
 
-def _topic_of_type(reader: BagReader, type_name: str, required: bool) -> str | None:
-    found = sorted(t.name for t in reader.topics.values() if t.type == type_name)
+def _topic_of_type(reader: BagReader, type_name: str, required: bool, rig: str = "") -> str | None:
+    """The one topic of ``type_name`` directly in the rig namespace ``rig`` ("": the root)."""
+    found = sorted(t.name for t in reader.topics.values()
+                   if t.type == type_name and rig_namespace.rig_of(t.name) == rig)
     if not found:
         if required:
             have = ", ".join(f"{t.name} ({t.type})" for t in reader.topics.values()) or "none"
@@ -113,10 +116,10 @@ def _probes_end(reader: BagReader, probes: str) -> float | None:
     return ProbeBlockData.from_message(reader.decoder(probes)(raw.data)).t_last
 
 
-def _live_curve(reader: BagReader, covered: float | None):
-    """(the newest non-empty AmplitudeFrequencyCurve of the analysis node stamped by ``covered``
-    s, else None; how many non-empty ones are stamped after it)."""
-    topic = _topic_of_type(reader, CURVE_TYPE, required=False)
+def _live_curve(reader: BagReader, covered: float | None, rig: str = ""):
+    """(the newest non-empty AmplitudeFrequencyCurve of the rig's analysis node stamped by
+    ``covered`` s, else None; how many non-empty ones are stamped after it)."""
+    topic = _topic_of_type(reader, CURVE_TYPE, required=False, rig=rig)
     last, newer = None, 0
     if topic is not None and covered is not None:
         for _, msg in reader.decoded([topic]):
@@ -229,11 +232,12 @@ class _Topics:
     faults: str | None
 
     @classmethod
-    def of(cls, reader: BagReader) -> "_Topics":
-        topics = cls(_topic_of_type(reader, PROBE_TYPE, required=True),
-                     _topic_of_type(reader, FORCES_TYPE, required=False),
-                     _topic_of_type(reader, SETPOINT_TYPE, required=False),
-                     _topic_of_type(reader, FAULT_TYPE, required=False))
+    def of(cls, reader: BagReader, rig: str = "") -> "_Topics":
+        """The topics of the rig in namespace ``rig`` (:func:`~ersfd_rig.recording.rig_namespace.recorded_rig`)."""
+        topics = cls(_topic_of_type(reader, PROBE_TYPE, required=True, rig=rig),
+                     _topic_of_type(reader, FORCES_TYPE, required=False, rig=rig),
+                     _topic_of_type(reader, SETPOINT_TYPE, required=False, rig=rig),
+                     _topic_of_type(reader, FAULT_TYPE, required=False, rig=rig))
         if reader.topics[topics.probes].message_count == 0:
             raise RecordingError(f"{reader.path}: topic {topics.probes} has no messages")
         return topics
@@ -306,7 +310,8 @@ def _rig_parameters(reader: BagReader, params):
 
 def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None, theory: bool = True,
                       theory_points: int = DEFAULT_THEORY_POINTS, theory_result=None,
-                      progress: ReplayProgress | None = None, until: float | None = None) -> OfflineAnalysis:
+                      progress: ReplayProgress | None = None, until: float | None = None,
+                      namespace: str | None = None) -> OfflineAnalysis:
     """Analyze the recording at ``path`` (``.mcap`` file or bag directory).
 
     Args:
@@ -323,19 +328,22 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
             None: nobody is told).
         until: simulated time (s): probe blocks ending after it and set-points stamped after it are
             not analysed (None: all).
+        namespace: the rig to analyze in a recording of several (``rig_a``); None: the only one
+            (:func:`~ersfd_rig.recording.rig_namespace.recorded_rig`).
     """
     if int(theory_points) != theory_points or theory_points < 2:
         raise ValueError(f"theory_points: must be an integer >= 2, got {theory_points!r}")
     source = Path(path)
     reader = BagReader(source)
-    topics = _Topics.of(reader)
+    rig = rig_namespace.recorded_rig(reader, namespace)
+    topics = _Topics.of(reader, rig)
     params, parameters_from = _rig_parameters(reader, params)
     w1 = float(linear.first_critical_speed(RotorModel.from_parameters(params)))
     covered = _probes_end(reader, topics.probes)
     if covered is not None and until is not None:
         covered = min(covered, until)
     # before the views open: an error here must not leave a half .rrd
-    live, newer_curves = _live_curve(reader, covered)
+    live, newer_curves = _live_curve(reader, covered, rig)
     opened = views() if views is not None else None
     try:
         replay = _replay(reader, topics, params, opened, live, until, progress)

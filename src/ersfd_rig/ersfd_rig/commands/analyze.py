@@ -11,7 +11,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ersfd_rig.commands.common import CommandError, add_json_flag, add_rig_options, load_rig, progress_bar
+from ersfd_rig.commands.common import (CommandError, add_json_flag, add_namespace_option, add_rig_options, load_rig,
+                                      progress_bar)
 
 
 def add_analysis_options(parser) -> None:
@@ -21,6 +22,8 @@ def add_analysis_options(parser) -> None:
     parser.add_argument("--theory-points", type=int, default=None, metavar="N",
                         help="speeds of the theory curve, >= 2 (default 121)")
     parser.add_argument("--no-theory", action="store_true", help="skip the harmonic-balance theory curve")
+    add_namespace_option(parser, "the rig to analyze in a recording of several (its topics under /NAME/); "
+                                 "default: the recording's only rig")
     add_json_flag(parser)
 
 
@@ -36,7 +39,7 @@ def analyze(args, rrd, live: bool = False) -> "AnalyzeResult":
                 args.path, load_rig(args), rrd=rrd, theory=not args.no_theory,
                 theory_points=DEFAULT_THEORY_POINTS if args.theory_points is None else args.theory_points,
                 progress=progress, spawn=live and args.spawn, serve=live and args.serve,
-                port=getattr(args, "port", 9876)))
+                port=getattr(args, "port", 9876), namespace=args.namespace))
     except RecordingError as exc:
         raise CommandError(str(exc)) from exc
 

@@ -1,6 +1,7 @@
 """Helpers shared by the subcommands: errors, JSON output, rig-parameter options."""
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -42,6 +43,22 @@ def emit(result: Any, as_json: bool) -> None:
         print(result.format_text())
     else:
         print(result)
+
+
+def namespace_arg(text: str) -> str:
+    """``--namespace``: a ROS namespace (``rig_a``, ``/fleet/rig_a``), without its leading '/'."""
+    # lazy: the recording package loads mcap and numpy (commands' --help stays fast)
+    from ersfd_rig.recording.rig_namespace import check_namespace
+
+    try:
+        return check_namespace(text, "--namespace")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_namespace_option(parser, what: str) -> None:
+    """``--namespace NAME``: the rig's ROS namespace; ``what`` says what it does for the command."""
+    parser.add_argument("--namespace", type=namespace_arg, default=None, metavar="NAME", help=what)
 
 
 def add_json_flag(parser) -> None:

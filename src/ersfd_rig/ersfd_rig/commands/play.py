@@ -4,11 +4,12 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass
 
-from ersfd_rig.commands.common import CommandError, add_json_flag
+from ersfd_rig.commands.common import CommandError, add_json_flag, add_namespace_option
 from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, check_window
 from ersfd_rig.recording.errors import RecordingError
 from ersfd_rig.recording.playback import DEFAULT_CLOCK_HZ, PlaybackOptionError, check_options
 from ersfd_rig.recording.reader import BagReader
+from ersfd_rig.recording import rig_namespace
 
 OPTIONS = {"rate": "rate", "start_offset": "start", "clock_hz": "clock"}
 """playback's option names -> this command's flags."""
@@ -36,6 +37,9 @@ def register(subparsers) -> None:
                              "than --window probe blocks ahead of the slowest, so none is lost")
     parser.add_argument("--window", type=int, default=DEFAULT_WINDOW_BLOCKS, metavar="N",
                         help=f"probe blocks ahead of the slowest --paced-by consumer (default {DEFAULT_WINDOW_BLOCKS})")
+    add_namespace_option(parser, "replay the rig in this namespace (its topics under /NAME/, its clock on "
+                                 "/NAME/clock, its consumers' progress on /NAME/probe_progress); needed for a "
+                                 "recording of several rigs without --topics")
     parser.add_argument("--delay", type=float, default=0.0, metavar="S",
                         help="wait S seconds after creating publishers, for discovery (default 0)")
     add_json_flag(parser)
@@ -92,10 +96,29 @@ def check_arguments(args) -> None:
         raise CommandError(f"--delay = {args.delay}; must be >= 0 s", exit_code=2)
 
 
+def replayed_rig(reader, namespace: str | None, topics: list[str] | None) -> tuple[str, list[str] | None]:
+    """(the rig replayed, the topics to replay; None: all). Given ``topics`` are replayed as
+    they are, for the rig ``namespace`` if given, else the one recorded rig they all sit in, else
+    the root; without them, the rig's topics
+    (:func:`~ersfd_rig.recording.rig_namespace.recorded_rig`: a recording of several rigs needs
+    ``namespace``), or every topic for a rig without a namespace."""
+    if topics:
+        if namespace is not None:
+            return rig_namespace.recorded_rig(reader, namespace), topics
+        theirs = rig_namespace.namespaces_of(topics)
+        one = len(theirs) == 1 and theirs[0] in rig_namespace.recorded_rigs(reader)
+        return (theirs[0] if one else ""), topics
+    rig = rig_namespace.recorded_rig(reader, namespace)
+    if not rig:
+        return "", None
+    return rig, [t for t in reader.topics if rig_namespace.in_namespace(rig, t)]
+
+
 def run(args):
     check_arguments(args)
     try:
         reader = BagReader(args.path)
+        rig, topics = replayed_rig(reader, args.namespace, args.topics)
     except RecordingError as exc:
         raise CommandError(str(exc)) from exc
 
@@ -119,8 +142,8 @@ def run(args):
     spinner = None
     try:
         try:
-            player = RosPlayer(node, reader, topics=args.topics, clock_hz=args.clock,
-                               paced_by=args.paced_by, window=args.window, stop=stop)
+            player = RosPlayer(node, reader, topics=topics, clock_hz=args.clock,
+                               paced_by=args.paced_by, window=args.window, stop=stop, rig=rig)
         except ValueError as exc:
             raise CommandError(str(exc), exit_code=2) from exc
         if args.paced_by:   # the consumers' progress arrives through this node

@@ -31,7 +31,8 @@ from pathlib import Path
 
 import yaml
 
-from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options, progress_bar
+from ersfd_rig.commands.common import (CommandError, _jsonable, add_json_flag, add_namespace_option, add_rig_options,
+                                      progress_bar)
 from ersfd_rig.pacing.back_pressure import probe_sequence
 from ersfd_rig.ros.launcher import NodeFailed, NodeSet, rig_nodes
 
@@ -87,6 +88,9 @@ def register(subparsers) -> None:
                              "keyphasor_loss:duration=2@time=4 (time: s after the ramp begins)")
     parser.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                         help="also serve the live topics to Foxglove on ws://127.0.0.1:PORT (default port 8765)")
+    add_namespace_option(parser, "run the rig under this ROS namespace: its topics, action and services under "
+                                 "/NAME/, its simulated clock on /NAME/clock, its /diagnostics statuses named "
+                                 "NAME/...; another rig on the same ROS_DOMAIN_ID is never heard (default: none)")
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
@@ -113,6 +117,7 @@ class RunUpOptions:
     faults: list = field(default_factory=list)   # physics.faults specs for the simulator
     progress: bool = False
     node_parameters: dict = field(default_factory=dict)   # node name -> extra ROS parameters
+    namespace: str = ""                  # the rig's ROS namespace ("" = none; rig_namespace.check_namespace)
 
 
 def run(args):
@@ -123,7 +128,7 @@ def run(args):
                            real_time_factor=args.real_time_factor, output=args.output,
                            record=not args.no_record, views=not args.no_views, serve=args.serve, port=args.port,
                            report=not args.no_report, foxglove=args.foxglove, faults=list(args.faults),
-                           progress=sys.stderr.isatty() and not args.json)
+                           progress=sys.stderr.isatty() and not args.json, namespace=args.namespace or "")
     return RunUpPrintout(execute(options))
 
 
@@ -242,8 +247,20 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
         recorder={"output": str(run_dir / "recording"),
                   "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"],
                   **extra.get("recorder", {})} if options.record else None,
-        bridge=None if options.foxglove is None else {"port": int(options.foxglove), **extra.get("foxglove_bridge", {})})
+        bridge=None if options.foxglove is None else {"port": int(options.foxglove), **extra.get("foxglove_bridge", {})},
+        namespace=_namespace(options))
     return NodeSet(specs, run_dir / "logs")
+
+
+def _namespace(options: RunUpOptions) -> str:
+    """The run's checked namespace; CommandError naming the rule if it is not a ROS namespace."""
+    # lazy: the recording core's package loads mcap and numpy (commands' --help stays fast)
+    from ersfd_rig.recording.rig_namespace import check_namespace
+
+    try:
+        return check_namespace(options.namespace, "--namespace")
+    except ValueError as exc:
+        raise CommandError(str(exc), exit_code=2) from None
 
 
 def _drive(nodes, goal, options: RunUpOptions):
@@ -255,7 +272,7 @@ def _drive(nodes, goal, options: RunUpOptions):
     client = None
     try:
         nodes.start()
-        client = RunUpClient()
+        client = RunUpClient(namespace=options.namespace)
         client.wait_until_ready(STARTUP_TIMEOUT, recorder=options.record, check=nodes.check)
         if options.foxglove is not None:
             print(f"foxglove live at ws://127.0.0.1:{options.foxglove} (Foxglove: Open connection, Foxglove WebSocket; "
@@ -344,7 +361,7 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
               "uses the recomputed ones")
     report_dir = None
     if options.report and recordings:
-        report_dir = _write_report(recordings[0], run_dir / "report", theory, options.progress)
+        report_dir = _write_report(recordings[0], run_dir / "report", theory, options.progress, options.namespace)
     record = run_up_summary_record(run_summary, params, theory, run.faults,
                                    int(run.diagnostics.get("blocks_paused", 0)),
                                    ramp_direction(goal.start_speed, goal.end_speed))
@@ -363,7 +380,7 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
                        curve=curve_dict(run.curve), summary=record, **summary)
 
 
-def _write_report(recording: str, out: Path, theory, progress: bool) -> Path | None:
+def _write_report(recording: str, out: Path, theory, progress: bool, namespace: str = "") -> Path | None:
     """The run's report (figures, report.md/.html) from its recording, as ``ersfd-rig report`` makes
     it, with the run's ``theory`` (the node's TheoryCurves; None: the report solves one)."""
     # lazy: analysis loads numba and scipy, the report matplotlib (commands' --help stays fast)
@@ -372,7 +389,7 @@ def _write_report(recording: str, out: Path, theory, progress: bool) -> Path | N
 
     try:
         with progress_bar("analyze", quiet=not progress) as bar:
-            analysis = analyze_recording(recording, theory_result=theory, progress=bar)
+            analysis = analyze_recording(recording, theory_result=theory, progress=bar, namespace=namespace)
         write_report(analysis, out, quiet=not progress)
     except (OSError, ValueError) as exc:   # the run itself is done: say why there is no report
         print(f"ersfd-rig run-up: warning: no report: {exc}", file=sys.stderr)

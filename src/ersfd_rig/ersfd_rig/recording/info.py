@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from datetime import datetime, timezone
 
+from . import rig_namespace
 from .installed_types import message_class
 from .reader import BagReader
 
@@ -26,7 +27,9 @@ def _time_text(ns: int | None) -> str:
 
 @dataclass(frozen=True)
 class BagInfo:
-    """Files, size, times (ns since the epoch), duration (s), topics with counts and installed types."""
+    """Files, size, times (ns since the epoch), duration (s), topics with counts and installed types;
+    the rig namespaces its ProbeBlocks are in (``namespaces``: "" for the root) and, if one was
+    chosen (``namespace``), the topics of that rig only (the totals stay the recording's)."""
 
     path: str
     files: list[dict]
@@ -42,12 +45,17 @@ class BagInfo:
     topics: list[dict]
     corrupt_chunks: list[dict]    # CorruptChunk.to_dict() of every chunk skipped
     messages_lost: int            # messages those chunks held (not in the topic counts)
+    namespaces: list[str]         # the rigs recorded: namespaces of the ProbeBlock topics
+    namespace: str | None = None  # the rig whose topics are listed (None: every topic)
 
     @classmethod
-    def of(cls, reader: BagReader) -> "BagInfo":
+    def of(cls, reader: BagReader, namespace: str | None = None) -> "BagInfo":
+        """The summary of ``reader``; with ``namespace``, only that rig's topics are listed."""
         start, end = reader.start_time, reader.end_time
         topics = []
         for t in sorted(reader.topics.values(), key=lambda t: t.name):
+            if namespace is not None and not rig_namespace.in_namespace(namespace, t.name):
+                continue
             installed = message_class(t.type) is not None
             topics.append({"name": t.name, "type": t.type, "count": t.message_count,
                            "lost_in_corrupt_chunks": t.lost_in_corrupt_chunks,
@@ -68,7 +76,7 @@ class BagInfo:
             start_ns=start, end_ns=end, message_count=reader.message_count,
             compression=sorted(set().union(*(f.compressions for f in reader.files))),
             topics=topics, corrupt_chunks=[c.to_dict() for c in reader.corrupt_chunks],
-            messages_lost=reader.messages_lost)
+            messages_lost=reader.messages_lost, namespaces=rig_namespace.recorded_rigs(reader), namespace=namespace)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -89,6 +97,10 @@ class BagInfo:
             f"{'Messages:':<{width}}{self.message_count}",
             f"{'Chunk compression:':<{width}}{', '.join(self.compression) or '-'}",
         ]
+        if len(self.namespaces) > 1 or any(self.namespaces):
+            lines.append(f"{'Rigs:':<{width}}{rig_namespace.listing(self.namespaces)}"
+                         + ("" if self.namespace is None else
+                            f" (topics of {rig_namespace.node_namespace(self.namespace)} listed)"))
         lines += [f"{'Summary:':<{width}}not used, {f['summary_problem']}; read record by record"
                   for f in self.files if f["summary_problem"]]
         label = "Corrupt chunks:"
