@@ -54,14 +54,14 @@ class Client:
             self.rejections.append(op["message"])
 
 
-async def connect(url: str, deadline: float):
+async def connect(url: str, deadline: float, subprotocols=SUBPROTOCOLS):
     while True:   # the server may still be starting
         try:
-            ws = await websockets.connect(url, subprotocols=SUBPROTOCOLS, close_timeout=1.0)
+            ws = await websockets.connect(url, subprotocols=list(subprotocols), close_timeout=1.0)
         except OSError:
             if time.monotonic() > deadline:
                 raise
             await asyncio.sleep(0.2)
             continue
-        assert ws.subprotocol in SUBPROTOCOLS
+        assert ws.subprotocol in subprotocols
         return ws

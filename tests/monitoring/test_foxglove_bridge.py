@@ -11,6 +11,8 @@ import sys
 import time
 
 import numpy as np
+import pytest
+import websockets
 from mcap_ros2._dynamic import generate_dynamic
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
@@ -170,3 +172,61 @@ def test_a_topic_seen_first_from_its_subscribers_reaches_a_client_from_a_best_ef
         text = _stop_bridge(bridge, log, tmp_path)
     assert bridge.returncode == 0, text
     assert client.received["/sensor"][1][4:10] == b"\x02\x00\x00\x00s\x00"   # CDR string "s" (+ padding)
+
+
+LEGACY = "foxglove.websocket.v1"   # the protocol's older name, all @foxglove/ws-protocol clients send
+
+
+def test_the_sdk_alone_refuses_the_older_subprotocol_name():
+    """Why the bridge has a front: foxglove-sdk's own server answers HTTP 400 to a client that
+    offers only foxglove.websocket.v1 (if a later SDK accepts it, the front is no longer needed)."""
+    import foxglove
+    from websockets.exceptions import InvalidStatus
+
+    server = foxglove.start_server(name="sdk-alone", host="127.0.0.1", port=0)
+    try:
+        async def offer_legacy():
+            async with websockets.connect(f"ws://127.0.0.1:{server.port}", subprotocols=[LEGACY]):
+                pass
+
+        with pytest.raises(InvalidStatus) as refused:
+            asyncio.run(offer_legacy())
+        assert refused.value.response.status_code == 400
+    finally:
+        server.stop()
+
+
+def test_a_ws_protocol_client_offering_only_the_older_name_gets_every_rig_of_a_fleet(ros, tmp_path):
+    """A client as @foxglove/ws-protocol's (subprotocol foxglove.websocket.v1 only) connects, is
+    told serverInfo, sees the advertisements of two rigs' namespaced probe topics and receives
+    each rig's own blocks (the sequence tells them apart)."""
+    port = _free_port()
+    bridge, log = _start_bridge(port, tmp_path)
+    rigs = {"/rig_a/probes": 7, "/rig_b/probes": 8}
+    try:
+        publishers = {f"/{ns}/probes": ros.node(f"probe_talker_{ns}", namespace=f"/{ns}").create_publisher(
+            ProbeBlock, "probes", PROBE_QOS) for ns in ("rig_a", "rig_b")}
+
+        async def publish_until_received():
+            deadline = time.monotonic() + 60.0
+            ws = await connect(f"ws://127.0.0.1:{port}", deadline, subprotocols=[LEGACY])
+            client = Client(ws, wanted=set(rigs))
+            task = asyncio.ensure_future(client.run_until(lambda c: set(rigs) <= set(c.received), deadline))
+            while not task.done():
+                for topic, pub in publishers.items():
+                    pub.publish(_probe_block(rigs[topic]))
+                await asyncio.sleep(0.1)
+            await client.ws.close()
+            task.result()
+            return ws.subprotocol, client
+
+        subprotocol, client = asyncio.run(publish_until_received())
+        assert bridge.poll() is None, (tmp_path / "bridge.log").read_text()
+    finally:
+        text = _stop_bridge(bridge, log, tmp_path)
+    assert bridge.returncode == 0, text
+    assert subprotocol == LEGACY and client.server_info is not None
+    for topic, sequence in rigs.items():
+        channel, payload = client.received[topic]
+        decode = generate_dynamic(channel["schemaName"], channel["schema"])[channel["schemaName"]]
+        assert decode(payload).sequence == sequence, topic

@@ -1,6 +1,8 @@
 """The Foxglove bridge node: the rig's ROS topics served live over Foxglove's WebSocket protocol.
 
-A Foxglove (or any foxglove.websocket.v1) client connected to ``ws://host:port`` sees one
+A Foxglove, Lichtblick or ``@foxglove/ws-protocol`` client (subprotocol ``foxglove.sdk.v1`` or
+its older name ``foxglove.websocket.v1``: :mod:`~ersfd_rig.nodes.websocket_front` takes both
+and relays to the SDK's server on a loopback port) connected to ``ws://host:port`` sees one
 channel per ROS topic, each with the topic's full ``ros2msg`` schema (the .msg text with its
 dependencies flattened, exactly as rosbag2 and the recorder store it in MCAP:
 :mod:`ersfd_rig.recording.definitions`) and message encoding ``cdr``; the messages are the CDR
@@ -11,7 +13,8 @@ Parameters
     ``host`` (str, default 127.0.0.1): address to listen on; loopback unless set otherwise.
     ``port`` (int, 0..65535, default 8765; 0 = any free port, the one bound is logged).
     ``topics`` (str[]): topics to serve; empty (default) = every topic discovered (hidden
-        ``/_...`` topics excluded), as the recorder.
+        ``/_...`` topics excluded), as the recorder: every rig's of a fleet. In a namespace
+        (``-r __ns:=/NAME``), that rig's topics under ``/NAME/`` and the shared ``/diagnostics``.
     ``discovery_period`` (float, s, default 0.5): how often new topics are looked for.
 
 Subscriptions take serialized messages (``raw=True``) with the QoS the publishers offer
@@ -42,6 +45,8 @@ from ersfd_rig.ros.draining_subscription import create_draining_subscription
 from ersfd_rig.ros.node_process import run
 from ersfd_rig.ros.parameters import declare
 from ersfd_rig.nodes.bridge_address import DEFAULT_HOST, DEFAULT_PORT
+from ersfd_rig.nodes.websocket_front import WebSocketFront
+from ersfd_rig.recording import rig_namespace
 from ersfd_rig.recording.definitions import DefinitionSource
 from ersfd_rig.recording.installed_types import message_class
 from ersfd_rig.recording.qos import subscription_profile
@@ -146,8 +151,14 @@ class FoxgloveBridge(Node):
         self._channels = FoxgloveChannels(foxglove, wake=repair.trigger)
         self._subscriptions_by_topic = {}
         self._warned: set[str] = set()
-        self.server = foxglove.start_server(name=SERVER_NAME, host=host, port=port)
-        self.port = self.server.port
+        # the SDK's server on a loopback port of its own, behind the front that takes every client
+        self.server = foxglove.start_server(name=SERVER_NAME, host="127.0.0.1", port=0)
+        try:
+            self.front = WebSocketFront(host, port, self.server.port)
+        except OSError as exc:
+            self.server.stop()
+            raise ValueError(f"foxglove_bridge parameter host:port = {host}:{port}: cannot listen there ({exc})") from exc
+        self.port = self.front.port
         self.get_logger().info(f"foxglove server at ws://{host}:{self.port} "
                                f"({'topics ' + ', '.join(sorted(self._wanted)) if self._wanted else 'all topics'})")
         self._discovery = self.create_timer(period, self.discover)
@@ -162,9 +173,14 @@ class FoxgloveBridge(Node):
         for name, types in self.get_topic_names_and_types():
             if name in self._channels or (self._wanted and name not in self._wanted):
                 continue
-            if not self._wanted and name.split("/")[-1].startswith("_"):
+            if not self._wanted and (name.split("/")[-1].startswith("_") or not self._in_scope(name)):
                 continue
             self._serve(name, types[0])
+
+    def _in_scope(self, name: str) -> bool:
+        """A topic of this bridge's rig (every topic without a namespace), or /diagnostics."""
+        rig = rig_namespace.from_node_namespace(self.get_namespace())
+        return name == rig_namespace.DIAGNOSTICS_TOPIC or rig_namespace.in_namespace(rig, name)
 
     def _serve(self, name: str, type_name: str) -> None:
         cls = message_class(type_name)
@@ -194,6 +210,7 @@ class FoxgloveBridge(Node):
         """Stop the server (clients are disconnected); called once at shutdown."""
         self._discovery.cancel()
         self._channels.close()
+        self.front.stop()
         self.server.stop()
 
 
