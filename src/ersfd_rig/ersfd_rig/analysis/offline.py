@@ -24,7 +24,17 @@ imports them (``commands/analyze.py`` wires the two together).
 
 Rig parameters (theory curve, w1, operating range): a recording made by the rig may carry
 them as YAML in the bag's ``custom_data`` under :data:`PARAMETERS_KEY`; otherwise the caller's
-(``--config``/``--set``, default the paper's Table 1 rig) are used, and the summary says which.
+(``--config``/``--set``) are used, and the summary says which. With neither, the Table 1 rig
+stands in only for a recording of the rig itself: one that does not say it was measured (no
+:data:`IMPORT_KEY` or :data:`OPERATING_RANGE_KEY` in its ``custom_data``) and whose probes all
+sit at the Table 1 rig's stations. Anything else is a machine the rig does not model (a physical
+rig's DAQ file imported without a rig file): no w1, no Omega_1, no theory curve; critical
+speeds and AF still come from the measured curve, and the summary says what is missing
+(:data:`NO_RIG_MODEL`).
+
+Operating range of the separation margins: ``custom_data[OPERATING_RANGE_KEY]`` (a YAML list
+``[N_min, N_max]`` in rad/s, the import map's ``operating_range``) when the recording has it,
+else the rig parameters' ``operation.speed_range``, else none.
 """
 from __future__ import annotations
 
@@ -53,6 +63,10 @@ SETPOINT_TYPE = "ersfd_msgs/msg/SpeedSetpoint"
 FAULT_TYPE = "ersfd_msgs/msg/FaultEvent"
 CURVE_TYPE = "ersfd_msgs/msg/AmplitudeFrequencyCurve"
 PARAMETERS_KEY = "ersfd_rig.parameters"
+OPERATING_RANGE_KEY = "ersfd_rig.operating_range"   # "[N_min, N_max]", rad/s (YAML)
+IMPORT_KEY = "ersfd_rig.import"                     # provenance of an imported recording (YAML)
+NO_RIG_MODEL = "no rig model: no theory curve, no w1, no Omega_1"
+STATION_TOLERANCE = 1e-9   # m: a probe's z against the Table 1 station of its name
 DEFAULT_THEORY_POINTS = 121
 STAMP_TOLERANCE = 1e-6      # s: a curve's stamp against its last block's newest sample time (headers round to ns)
 THEORY_MIN_FRACTION = 0.05  # the theory grid starts at >= 5 % of the top speed (omega > 0 needed)
@@ -79,13 +93,48 @@ def _topic_of_type(reader: BagReader, type_name: str, required: bool) -> str | N
     return found[0]
 
 
+def _custom_data(reader: BagReader, key: str) -> str | None:
+    """``custom_data[key]`` of the first file of the recording that has it, else None."""
+    for file in reader.files:
+        text = (file.rosbag2_metadata.custom_data.get(key) if file.rosbag2_metadata else None)
+        if text:
+            return text
+    return None
+
+
 def recorded_parameters(reader: BagReader):
     """The rig parameters stored in the recording (``custom_data[PARAMETERS_KEY]``), else None."""
-    for file in reader.files:
-        text = (file.rosbag2_metadata.custom_data.get(PARAMETERS_KEY) if file.rosbag2_metadata else None)
-        if text:
-            return load_parameters(with_default_sections(yaml.safe_load(text)))
-    return None
+    text = _custom_data(reader, PARAMETERS_KEY)
+    return None if text is None else load_parameters(with_default_sections(yaml.safe_load(text)))
+
+
+def recorded_operating_range(reader: BagReader) -> tuple[float, float] | None:
+    """``custom_data[OPERATING_RANGE_KEY]``: the recording's operating range (N_min, N_max),
+    rad/s, 0 < N_min < N_max finite; None when it has none. A malformed one is a RecordingError."""
+    text = _custom_data(reader, OPERATING_RANGE_KEY)
+    if text is None:
+        return None
+    try:
+        lo, hi = (float(v) for v in yaml.safe_load(text))
+    except (TypeError, ValueError, yaml.YAMLError):
+        lo = hi = float("nan")
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 < lo < hi):
+        raise RecordingError(f"{reader.path}: custom_data {OPERATING_RANGE_KEY} = {text!r}: expected "
+                             "[N_min, N_max] in rad/s with 0 < N_min < N_max")
+    return lo, hi
+
+
+def is_rig_channel_set(block: ProbeBlockData, params) -> bool:
+    """Whether every probe of ``block`` sits at a station of the rig ``params`` by name and axial
+    position (within STATION_TOLERANCE m): a channel set the rig's model can stand for."""
+    for station, z in zip(block.station_names, block.axial_positions):
+        try:
+            expected = params.station_z(station)
+        except KeyError:
+            return False
+        if not abs(float(z) - expected) <= STATION_TOLERANCE:
+            return False
+    return bool(block.station_names)
 
 
 @dataclass(frozen=True)
@@ -104,12 +153,10 @@ class LiveCheck:
                     equal=self.equal, newer_curves=self.newer_curves)
 
 
-def _probes_end(reader: BagReader, probes: str) -> float | None:
-    """Simulated time (s) of the newest sample of the recording's last probe block (None: none)."""
+def _last_block(reader: BagReader, probes: str) -> ProbeBlockData | None:
+    """The recording's last probe block (None: none readable)."""
     raw = reader.last_message(probes)
-    if raw is None:
-        return None
-    return ProbeBlockData.from_message(reader.decoder(probes)(raw.data)).t_last
+    return None if raw is None else ProbeBlockData.from_message(reader.decoder(probes)(raw.data))
 
 
 def _live_curve(reader: BagReader, covered: float | None):
@@ -165,9 +212,9 @@ class OfflineAnalysis:
 
     source: Path
     session: RunUpSession
-    params: object
-    parameters_from: str          # "recording" or "command line"
-    w1: float                     # rad/s, first forward synchronous critical (no film, eq. 24)
+    params: object | None         # RigParameters; None: no rig model (module docstring)
+    parameters_from: str          # "recording", "command line" or "none"
+    w1: float | None              # rad/s, first forward synchronous critical (no film, eq. 24); None: no model
     theory: object | None         # TheoryCurves
     rrd: Path | None
     complete_file: bool
@@ -186,13 +233,21 @@ class OfflineAnalysis:
     def _summary(self) -> dict:
         return summary_record(
             self.summary_figures, source=str(self.source), complete_file=self.complete_file,
-            parameters_from=self.parameters_from, damper_type=self.params.damper.type,
+            parameters_from=self.parameters_from,
+            damper_type=None if self.params is None else self.params.damper.type,
             theory=None if self.theory is None else self.theory.to_dict(),
-            contacts=self.session.contacts().to_dict(), rrd=None if self.rrd is None else str(self.rrd),
+            contacts=self._contacts(), rrd=None if self.rrd is None else str(self.rrd),
             live_curve=None if self.live_check is None else self.live_check.to_dict(),
             faults=[e.to_dict() for e in self.session.faults],
             keyphasor_lost_blocks=self.session.keyphasor_lost_blocks,
-            corrupt_chunks=list(self.corrupt_chunks))
+            corrupt_chunks=list(self.corrupt_chunks),
+            rig_model=None if self.params is not None else NO_RIG_MODEL)
+
+    def _contacts(self) -> dict | None:
+        """The contact summary; None for a machine without a rig model that recorded no forces
+        (nothing there was followed, so no "0 rub events")."""
+        contacts = self.session.contacts()
+        return None if self.params is None and contacts.samples == 0 else contacts.to_dict()
 
     def force_speeds(self) -> np.ndarray:
         """Shaft speed [rad/s] at each BearingForces sample (from the probe blocks' speeds)."""
@@ -209,11 +264,12 @@ class OfflineAnalysis:
         return history_state_sequence(self.session.history)
 
     @property
-    def squeezed_clearance(self) -> float:
-        """c_s [m]: the clearance the journal's film squeezes in the rig's ring state (eps = e / c_s)."""
+    def squeezed_clearance(self) -> float | None:
+        """c_s [m]: the clearance the journal's film squeezes in the rig's ring state (eps = e / c_s);
+        None without a rig model."""
         from ersfd_rig.physics.oil_film import FilmModel
 
-        return FilmModel.from_parameters(self.params.damper).squeezed_clearance
+        return None if self.params is None else FilmModel.from_parameters(self.params.damper).squeezed_clearance
 
     def summary(self) -> dict:
         """The run's figures as the text output, the report and ``analyze --json`` print them
@@ -251,8 +307,8 @@ class _Topics:
 class _Replay:
     """Feeds a recording's messages, in log-time order, to one RunUpSession (made at the first block)."""
 
-    def __init__(self, topics: _Topics, params, views, live, until: float | None):
-        self.topics, self.params, self.views, self.live, self.until = topics, params, views, live, until
+    def __init__(self, topics: _Topics, operating_range, views, live, until: float | None):
+        self.topics, self.operating_range, self.views, self.live, self.until = topics, operating_range, views, live, until
         self.session: RunUpSession | None = None
         self.live_check: LiveCheck | None = None
         self._pending: list[SetpointSample] = []   # set-points logged before the first probe block
@@ -289,8 +345,7 @@ class _Replay:
         if self._after_until(t_last):
             return
         if self.session is None:
-            self.session = RunUpSession(block.channel_names, views=self.views,
-                                        operating_range=margin_range(self.params.operation.speed_range))
+            self.session = RunUpSession(block.channel_names, views=self.views, operating_range=self.operating_range)
             for setpoint in self._pending:
                 self.session.feed_setpoint(setpoint)
             for event in self._pending_faults:
@@ -301,12 +356,27 @@ class _Replay:
             self.live_check = compare_with_live(self.session.result(), self.live)
 
 
-def _rig_parameters(reader: BagReader, params):
-    """(parameters, where from): the recording's own, else ``params``, else the Table 1 rig."""
+def _rig_parameters(reader: BagReader, params, last: ProbeBlockData | None):
+    """(parameters, where from): the recording's own, else ``params``, else the Table 1 rig for a
+    recording of the rig itself, else (None, "none"): no rig model (module docstring)."""
     stored = recorded_parameters(reader)
     if stored is not None:
         return stored, "recording"
-    return (params if params is not None else load_parameters()), "command line"
+    if params is not None:
+        return params, "command line"
+    table1 = load_parameters()
+    measured = any(_custom_data(reader, key) is not None for key in (IMPORT_KEY, OPERATING_RANGE_KEY))
+    if measured or last is None or not is_rig_channel_set(last, table1):
+        return None, "none"
+    return table1, "command line"
+
+
+def _operating_range(reader: BagReader, params) -> tuple[float, float] | None:
+    """The separation margins' range, rad/s: the recording's own, else the rig's (module docstring)."""
+    recorded = recorded_operating_range(reader)
+    if recorded is not None:
+        return recorded
+    return None if params is None else margin_range(params.operation.speed_range)
 
 
 def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None, theory: bool = True,
@@ -315,11 +385,13 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
     """Analyze the recording at ``path`` (``.mcap`` file or bag directory).
 
     Args:
-        params: RigParameters used when the recording carries none (None: the Table 1 rig).
+        params: RigParameters used when the recording carries none (None: the Table 1 rig for a
+            recording of the rig itself, else no rig model; see the module docstring).
         views: a callable opening the views to feed (see the module docstring), or None. They are
             closed here if the analysis fails, else left open in the result for the caller.
         rrd: the ``.rrd`` those views write, for the summary (None or False: none).
-        theory: compute the harmonic-balance theory curve over the recorded speed range.
+        theory: compute the harmonic-balance theory curve over the recorded speed range (never
+            without a rig model).
         theory_points: speeds of the theory curve (>= 2).
         theory_result: the run's theory curve already solved (a TheoryCurves of this rig, e.g.
             the analysis node's, ``theory.theory_from_stations``): used as it is, on its own grid,
@@ -333,19 +405,22 @@ def analyze_recording(path, params=None, *, views=None, rrd: Path | None = None,
     source = Path(path)
     reader = BagReader(source)
     topics = _Topics.of(reader)
-    params, parameters_from = _rig_parameters(reader, params)
-    w1 = float(linear.first_critical_speed(RotorModel.from_parameters(params)))
-    covered = _probes_end(reader, topics.probes)
+    last = _last_block(reader, topics.probes)
+    params, parameters_from = _rig_parameters(reader, params, last)
+    operating_range = _operating_range(reader, params)
+    w1 = None if params is None else float(linear.first_critical_speed(RotorModel.from_parameters(params)))
+    covered = None if last is None else last.t_last
     if covered is not None and until is not None:
         covered = min(covered, until)
     # before the views open: an error here must not leave a half .rrd
     live, newer_curves = _live_curve(reader, covered)
     opened = views() if views is not None else None
     try:
-        replay = _replay(reader, topics, params, opened, live, until, quiet)
+        replay = _replay(reader, topics, operating_range, opened, live, until, quiet)
         session = replay.session
         result = session.result()
-        theory_overlay = _theory(params, session, result, theory_points, theory_result) if theory else None
+        theory_overlay = (_theory(params, session, result, theory_points, theory_result)
+                          if theory and params is not None else None)
         if opened is not None and theory_overlay is not None:
             opened.log_theory(theory_overlay, session.channel_names)
         directions = session.finish()
@@ -373,9 +448,9 @@ def _theory(params, session: RunUpSession, result: RunUpResult, points: int, sol
     return theory_curves(params, grid, first.channel_names, first.axial_positions, first.orientations)
 
 
-def _replay(reader: BagReader, topics: _Topics, params, views, live, until, quiet: bool) -> _Replay:
+def _replay(reader: BagReader, topics: _Topics, operating_range, views, live, until, quiet: bool) -> _Replay:
     """Every message of ``topics`` through a :class:`_Replay`, with a progress bar."""
-    replay = _Replay(topics, params, views, live, until)
+    replay = _Replay(topics, operating_range, views, live, until)
     total = sum(reader.topics[t].message_count for t in topics.names)
     with Progress("analyze", total, quiet=quiet) as bar:
         for raw, msg in reader.decoded(topics.names):

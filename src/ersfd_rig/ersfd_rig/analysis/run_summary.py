@@ -10,7 +10,8 @@ names it always had (``commands/run_up.py``).
 
 Figures (speeds rad/s unless named rpm, amplitudes m 0-peak unless named pk-pk):
 - Omega_1 = omega / w1: the paper's dimensionless speed, w1 the first forward synchronous
-  critical speed without oil film (eq. 24).
+  critical speed without oil film (eq. 24). Without a rig model (a measured machine the rig
+  does not model) there is no w1: w1 and every Omega_1 are None, the rest stands.
 - 1X pk-pk amplitude in um = 2e6 x the 0-peak amplitude (m) of the order-tracked 1X vector.
 - Critical speeds with their API 684 amplification factor and separation margin, as
   :func:`~ersfd_rig.analysis.curve_features.find_critical_speeds` found them on the curve.
@@ -60,7 +61,7 @@ class CriticalFigures:
 
     direction: str
     critical: CriticalSpeed   # speed rad/s, peak m 0-peak, half-power speeds, AF, separation margin
-    omega_1: float            # Omega_1 = speed / w1
+    omega_1: float | None     # Omega_1 = speed / w1 (None: no w1)
     peak_pp_um: float         # um pk-pk
 
 
@@ -70,7 +71,7 @@ class PeakFigures:
 
     peak: ChannelPeak
     speed_rpm: float
-    omega_1: float                          # speed / w1
+    omega_1: float | None                   # speed / w1 (None: no w1)
     amplitude_pp_um: float                  # um pk-pk
     theory: TheoryPeak | None
     theory_omega_1: float | None            # theory.speed / w1
@@ -83,8 +84,8 @@ class PeakFigures:
 class RunSummary:
     """The figures of a run-up (see the module docstring)."""
 
-    w1: float                                   # rad/s
-    w1_rpm: float
+    w1: float | None                            # rad/s (None: no rig model)
+    w1_rpm: float | None
     operating_range: tuple[float, float] | None  # rad/s, of the separation margins
     speed_range: tuple[float, float] | None     # rad/s, lowest and highest measured curve point
     directions: tuple[str, ...]                 # ramp directions with a curve of their own, sorted
@@ -112,32 +113,38 @@ class RunSummary:
         return self.blocks_lost * self.samples_per_block
 
 
-def _critical(direction: str, c: CriticalSpeed, w1: float) -> CriticalFigures:
-    return CriticalFigures(direction=direction, critical=c, omega_1=c.speed / w1,
+def _ratio(speed: float, w1: float | None) -> float | None:
+    """Omega_1 = speed / w1, None without w1."""
+    return None if w1 is None else speed / w1
+
+
+def _critical(direction: str, c: CriticalSpeed, w1: float | None) -> CriticalFigures:
+    return CriticalFigures(direction=direction, critical=c, omega_1=_ratio(c.speed, w1),
                            peak_pp_um=PP_UM_PER_M * c.peak_amplitude)
 
 
-def _peak(p: ChannelPeak, theory: TheoryPeak | None, w1: float) -> PeakFigures:
+def _peak(p: ChannelPeak, theory: TheoryPeak | None, w1: float | None) -> PeakFigures:
     return PeakFigures(
-        peak=p, speed_rpm=float(rad_s_to_rpm(p.speed)), omega_1=p.speed / w1,
+        peak=p, speed_rpm=float(rad_s_to_rpm(p.speed)), omega_1=_ratio(p.speed, w1),
         amplitude_pp_um=PP_UM_PER_M * p.amplitude, theory=theory,
-        theory_omega_1=None if theory is None else theory.speed / w1,
+        theory_omega_1=None if theory is None else _ratio(theory.speed, w1),
         theory_pp_um=None if theory is None else PP_UM_PER_M * theory.amplitude,
         speed_error_percent=None if theory is None else _error_percent(p.speed, theory.speed),
         amplitude_error_percent=None if theory is None else _error_percent(p.amplitude, theory.amplitude))
 
 
-def summarize(result: RunUpResult, w1: float, theory: Mapping[str, TheoryPeak] | None = None,
+def summarize(result: RunUpResult, w1: float | None, theory: Mapping[str, TheoryPeak] | None = None,
               directions: Mapping[str, RunUpResult] | None = None) -> RunSummary:
     """The figures of a run-up.
 
     Args:
         result: the measured curve of the whole run (the analysis node's result).
-        w1: first forward synchronous critical speed without film, rad/s (> 0, eq. 24).
+        w1: first forward synchronous critical speed without film, rad/s (> 0, eq. 24); None
+            without a rig model (no Omega_1 then).
         theory: channel name -> its theory peak (channels not in it get no comparison).
         directions: ramp direction -> the result of that direction's revolutions alone.
     """
-    w1 = positive("w1", w1, "rad/s")
+    w1 = None if w1 is None else positive("w1", w1, "rad/s")
     theory = theory or {}
     directions = dict(sorted((directions or {}).items()))
     if BOTH in directions:
@@ -145,7 +152,7 @@ def summarize(result: RunUpResult, w1: float, theory: Mapping[str, TheoryPeak] |
     criticals = [_critical(d, c, w1) for d, res in [(BOTH, result), *directions.items()] for c in res.critical_speeds]
     speeds = np.asarray(result.speeds, dtype=float)
     return RunSummary(
-        w1=w1, w1_rpm=float(rad_s_to_rpm(w1)), operating_range=result.operating_range,
+        w1=w1, w1_rpm=None if w1 is None else float(rad_s_to_rpm(w1)), operating_range=result.operating_range,
         speed_range=(float(speeds.min()), float(speeds.max())) if speeds.size else None,
         directions=tuple(directions), critical_speeds=tuple(criticals),
         peaks=tuple(_peak(p, theory.get(p.name), w1) for p in result.peaks),
@@ -156,7 +163,8 @@ def summarize(result: RunUpResult, w1: float, theory: Mapping[str, TheoryPeak] |
 def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, parameters_from: str,
                    damper_type: str, theory: dict | None, contacts: dict | None, rrd: str | None = None,
                    live_curve: dict | None = None, faults: list | None = None,
-                   keyphasor_lost_blocks: int = 0, corrupt_chunks: list | None = None) -> dict:
+                   keyphasor_lost_blocks: int = 0, corrupt_chunks: list | None = None,
+                   rig_model: str | None = None) -> dict:
     """The run's figures in the one schema that ``analyze --json`` (``summary``), the report
     (``summary.json``, report.md/.html) and every command's text print, for ``s`` and the facts
     of where the run came from: ``source`` (recording path, None: the live analysis node),
@@ -164,7 +172,9 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
     followed), the views' ``rrd`` path, ``live_curve`` (``LiveCheck.to_dict()``), the injected
     ``faults`` (``FaultEventSample.to_dict()`` each) and the ``keyphasor_lost_blocks``, and the
     recording's ``corrupt_chunks`` (``CorruptChunk.to_dict()`` each: skipped, their messages lost):
-    those keys only in a run that had any (a run without keeps the schema it always had)."""
+    those keys only in a run that had any (a run without keeps the schema it always had).
+    ``rig_model``: what is missing when the run has no rig model (key ``rig_model_missing``,
+    with ``no_separation_margins`` when no operating range was given either; absent with a model)."""
     criticals = []
     for row in s.critical_speeds:
         c, sep = row.critical, row.critical.separation
@@ -199,4 +209,8 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
     if corrupt_chunks:
         record.update(corrupt_chunks=list(corrupt_chunks),
                       messages_lost_in_corrupt_chunks=sum(c["messages_lost"] or 0 for c in corrupt_chunks))
+    if rig_model is not None:
+        record["rig_model_missing"] = rig_model
+        if s.operating_range is None:
+            record["no_separation_margins"] = "no operating range given with the recording"
     return record

@@ -29,7 +29,8 @@ def analyze(args, rrd, live: bool = False) -> "AnalyzeResult":
 
     try:
         return AnalyzeResult(analyze_with_views(
-            args.path, load_rig(args), rrd=rrd, theory=not args.no_theory,
+            args.path, load_rig(args) if (args.config or args.overrides) else None, rrd=rrd,
+            theory=not args.no_theory,
             theory_points=DEFAULT_THEORY_POINTS if args.theory_points is None else args.theory_points,
             quiet=args.json, spawn=live and args.spawn, serve=live and args.serve, port=getattr(args, "port", 9876)))
     except RecordingError as exc:

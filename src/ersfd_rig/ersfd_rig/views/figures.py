@@ -39,8 +39,10 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _omega1_axis(ax, w1: float) -> None:
-    """A top axis in Omega_1 = w / w1 over an rpm bottom axis."""
+def _omega1_axis(ax, w1: float | None) -> None:
+    """A top axis in Omega_1 = w / w1 over an rpm bottom axis (none without a rig model's w1)."""
+    if w1 is None:
+        return
     rpm_w1 = float(rad_s_to_rpm(w1))
     top = ax.secondary_xaxis("top", functions=(lambda r: r / rpm_w1, lambda o: o * rpm_w1))
     top.set_xlabel("Omega_1 = w / w1 [-]")
@@ -105,7 +107,7 @@ def _pick_orbits(analysis, pair_name: str) -> list:
     snaps = [s for s in analysis.session.orbits if s.pair == pair_name]
     if len(snaps) <= MAX_ORBITS:
         return snaps
-    criticals = [c.speed for c in analysis.result.critical_speeds] or [analysis.w1]
+    criticals = [c.speed for c in analysis.result.critical_speeds] or [analysis.w1 or snaps[len(snaps) // 2].speed]
     chosen = {min(range(len(snaps)), key=lambda i: abs(snaps[i].speed - criticals[0]) + (snaps[i].direction != "run_up"))}
     for i in np.linspace(0, len(snaps) - 1, MAX_ORBITS).astype(int):
         if len(chosen) >= MAX_ORBITS:
@@ -119,7 +121,7 @@ def orbits_figure(analysis, pair, path: Path) -> Path:
     cols = 3
     rows = max(1, int(np.ceil(len(snaps) / cols)))
     fig, axes = plt.subplots(rows, cols, figsize=(12, 4.8 * rows), constrained_layout=True, squeeze=False)
-    clearance = analysis.squeezed_clearance if pair.station == "damper" else None
+    clearance = analysis.squeezed_clearance if pair.station == "damper" else None   # None: no rig model
     for ax, snap in zip(axes.ravel(), snaps):
         ax.plot(UM * snap.x, UM * snap.y, color="tab:gray", lw=3.0, alpha=0.5, label="unfiltered")
         ax.plot(UM * snap.x_1x, UM * snap.y_1x, color="tab:green", lw=1.2, label="1X filtered")
@@ -135,8 +137,10 @@ def orbits_figure(analysis, pair, path: Path) -> Path:
         ax.set_ylim(-reach, reach)
         ax.set_aspect("equal")
         ratio = "" if clearance is None else f", eps = e/c_s up to {np.hypot(snap.x, snap.y).max() / clearance:.2f}"
+        omega_1 = "" if analysis.w1 is None else f"Omega_1 {snap.speed / analysis.w1:.2f}"
         ax.set_title(f"{pair.name} {snap.direction.replace('_', '-')} {rad_s_to_rpm(snap.speed):.0f} rpm\n"
-                     f"(Omega_1 {snap.speed / analysis.w1:.2f}{ratio})", fontsize=10)
+                     f"({omega_1}{ratio})" if omega_1 or ratio else
+                     f"{pair.name} {snap.direction.replace('_', '-')} {rad_s_to_rpm(snap.speed):.0f} rpm", fontsize=10)
         ax.set_xlabel("x [um]")
         ax.set_ylabel("y [um]")
         ax.grid(alpha=0.3)
@@ -327,9 +331,10 @@ def write_figures(analysis, out_dir: Path, progress=None) -> dict[str, Path]:
                  (f"Polar {pair.name}", polar_figure, (analysis, pair, out_dir / f"polar_{pair.name}.png")),
                  (f"Orbits {pair.name}", orbits_figure, (analysis, pair, out_dir / f"orbits_{pair.name}.png")),
                  (f"Cascade {pair.name}", cascade_figure, (analysis, pair, out_dir / f"cascade_{pair.name}.png"))]
-    jobs += [("Waveforms", waveforms_figure, (analysis, out_dir / "waveforms.png")),
-             ("Bearing forces", forces_figure, (analysis, out_dir / "forces.png")),
-             ("Eccentricity and contact", contact_figure, (analysis, out_dir / "contact.png"))]
+    jobs.append(("Waveforms", waveforms_figure, (analysis, out_dir / "waveforms.png")))
+    if analysis.params is not None or analysis.session.history.forces:   # a measured machine may have none
+        jobs += [("Bearing forces", forces_figure, (analysis, out_dir / "forces.png")),
+                 ("Eccentricity and contact", contact_figure, (analysis, out_dir / "contact.png"))]
     if _ring_matters(analysis.session.history.forces):
         jobs.append(("Ring state and orbit", ring_figure, (analysis, out_dir / "ring.png")))
     if progress is not None:

@@ -24,7 +24,7 @@ def _critical_rows(summary: dict) -> list[list[str]]:
         margin = c["separation_margin_percent"]
         verdict = {True: "pass", False: "FAIL", None: "n/a"}[c["margin_passes"]]
         rows.append([c["direction"], c["channel"], f"{c['speed_rpm']:.0f}", f"{c['speed_rad_s']:.2f}",
-                     f"{c['omega_1']:.4f}", f"{c['peak_amplitude_pp_um']:.1f}", _num(c["amplification_factor"], ".2f"),
+                     _num(c["omega_1"], ".4f"), f"{c['peak_amplitude_pp_um']:.1f}", _num(c["amplification_factor"], ".2f"),
                      "n/a" if margin is None else f"{margin:.1f} ({c['separation_position']})",
                      _num(c["required_margin_percent"], ".1f"), verdict])
     return rows
@@ -40,10 +40,19 @@ def _peak_rows(summary: dict) -> list[list[str]]:
     rows = []
     for p in summary["peaks"]:
         ts = p["theory_speed_rad_s"]
-        rows.append([p["channel"], f"{p['speed_rpm']:.0f}", f"{p['omega_1']:.4f}", f"{p['amplitude_pp_um']:.1f}",
+        rows.append([p["channel"], f"{p['speed_rpm']:.0f}", _num(p["omega_1"], ".4f"), f"{p['amplitude_pp_um']:.1f}",
                      "n/a" if ts is None else f"{float(rad_s_to_rpm(ts)):.0f}", _num(p["theory_omega_1"], ".4f"),
                      _num(p["theory_amplitude_pp_um"], ".1f"), _num(p["amplitude_error_percent"], "+.1f")])
     return rows
+
+
+def _model_facts(summary: dict) -> list[str]:
+    """The rig model's lines: damper, where the parameters came from and w1, or what is missing."""
+    if summary.get("rig_model_missing"):
+        return [summary["rig_model_missing"] + " (the recording carries no rig parameters and its probes "
+                "are not the rig's; --config FILE gives a model)"]
+    return [f"damper: {summary['damper_type']}; rig parameters from the {summary['parameters_from']}",
+            f"w1 = {summary['w1_rad_s']:.2f} rad/s = {summary['w1_rpm']:.0f} rpm (first forward critical, no film)"]
 
 
 def _facts(summary: dict) -> list[str]:
@@ -54,11 +63,12 @@ def _facts(summary: dict) -> list[str]:
     lines = [
         ("curve: the live analysis node's" if source is None else f"recording: {source}")
         + ("" if summary["complete_file"] else " (cut short, read up to the cut)"),
-        f"damper: {summary['damper_type']}; rig parameters from the {summary['parameters_from']}",
-        f"w1 = {summary['w1_rad_s']:.2f} rad/s = {summary['w1_rpm']:.0f} rpm (first forward critical, no film)",
+        *_model_facts(summary),
         "measured speeds: " + ("none" if span is None else f"{span[0]:.1f} .. {span[1]:.1f} rad/s")
         + f"; directions: {', '.join(summary['directions']) or 'none'}",
-        "operating range: " + ("not set" if op is None else f"{op[0]:.1f} .. {op[1]:.1f} rad/s"),
+        "operating range: " + ("not set" if op is None else f"{op[0]:.1f} .. {op[1]:.1f} rad/s")
+        + ("" if "no_separation_margins" not in summary else f" ({summary['no_separation_margins']}: "
+           "no separation margins)"),
         f"revolutions analysed: {summary['revolutions']}; blocks {summary['blocks_received']}, lost {summary['blocks_lost']}",
     ]
     if c is not None:
@@ -91,7 +101,8 @@ def summary_text(summary: dict) -> str:
     lines = _facts(summary) + ["", "critical speeds (API 684; 'both' = the analysis node's curve):"]
     crit = _critical_rows(summary)
     lines += _text_table(CRITICAL_HEADER, crit) if crit else ["  none found"]
-    lines += ["", "peak 1X response per probe, measured vs theory (harmonic balance, slow run-up):"]
+    lines += ["", "peak 1X response per probe, measured vs theory (harmonic balance, slow run-up):"
+              if not summary.get("rig_model_missing") else "peak 1X response per probe (no rig model: no theory):"]
     lines += _text_table(PEAK_HEADER, _peak_rows(summary))
     if summary.get("rrd"):
         lines += ["", f"rerun recording: {summary['rrd']}"]
