@@ -30,7 +30,7 @@ stands in only for a recording of the rig itself: one that does not say it was m
 sit at the Table 1 rig's stations. Anything else is a machine the rig does not model (a physical
 rig's DAQ file imported without a rig file): no w1, no Omega_1, no theory curve; critical
 speeds and AF still come from the measured curve, and the summary says what is missing
-(:data:`NO_RIG_MODEL`).
+(:data:`~ersfd_rig.analysis.channel_set.NO_RIG_MODEL`; :mod:`~ersfd_rig.analysis.channel_set`).
 
 Operating range of the separation margins: ``custom_data[OPERATING_RANGE_KEY]`` (a YAML list
 ``[N_min, N_max]`` in rad/s, the import map's ``operating_range``) when the recording has it,
@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ersfd_rig.analysis.channel_set import NO_RIG_MODEL, is_rig_channel_set
 from ersfd_rig.analysis.run_summary import TheoryPeak, margin_range, summarize, summary_record
 from ersfd_rig.analysis.run_up import RunUpResult
 from ersfd_rig.analysis.samples import FaultEventSample, ForceSample, ProbeBlockData, SetpointSample, stamp_seconds
@@ -65,8 +66,6 @@ CURVE_TYPE = "ersfd_msgs/msg/AmplitudeFrequencyCurve"
 PARAMETERS_KEY = "ersfd_rig.parameters"
 OPERATING_RANGE_KEY = "ersfd_rig.operating_range"   # "[N_min, N_max]", rad/s (YAML)
 IMPORT_KEY = "ersfd_rig.import"                     # provenance of an imported recording (YAML)
-NO_RIG_MODEL = "no rig model: no theory curve, no w1, no Omega_1"
-STATION_TOLERANCE = 1e-9   # m: a probe's z against the Table 1 station of its name
 DEFAULT_THEORY_POINTS = 121
 STAMP_TOLERANCE = 1e-6      # s: a curve's stamp against its last block's newest sample time (headers round to ns)
 THEORY_MIN_FRACTION = 0.05  # the theory grid starts at >= 5 % of the top speed (omega > 0 needed)
@@ -124,17 +123,6 @@ def recorded_operating_range(reader: BagReader) -> tuple[float, float] | None:
     return lo, hi
 
 
-def is_rig_channel_set(block: ProbeBlockData, params) -> bool:
-    """Whether every probe of ``block`` sits at a station of the rig ``params`` by name and axial
-    position (within STATION_TOLERANCE m): a channel set the rig's model can stand for."""
-    for station, z in zip(block.station_names, block.axial_positions):
-        try:
-            expected = params.station_z(station)
-        except KeyError:
-            return False
-        if not abs(float(z) - expected) <= STATION_TOLERANCE:
-            return False
-    return bool(block.station_names)
 
 
 @dataclass(frozen=True)
@@ -366,7 +354,7 @@ def _rig_parameters(reader: BagReader, params, last: ProbeBlockData | None):
         return params, "command line"
     table1 = load_parameters()
     measured = any(_custom_data(reader, key) is not None for key in (IMPORT_KEY, OPERATING_RANGE_KEY))
-    if measured or last is None or not is_rig_channel_set(last, table1):
+    if measured or last is None or not is_rig_channel_set(last.station_names, last.axial_positions, table1):
         return None, "none"
     return table1, "command line"
 

@@ -40,6 +40,16 @@ Publishes
     ``order_tracking`` (sensor_msgs/JointState, with ``standard_topics``, default on): the 1X and
     2X amplitude [um pk-pk] and phase lag [deg] of every channel and the speed [rpm] of the last
     completed revolution, as named numbers (``nodes.monitoring``), with each curve update.
+Channels
+    The session starts with the rig file's probe channels; a probe block with another channel set
+    (a replayed recording of another machine, a DAQ import) makes the node follow the stream: a
+    new session, probe monitor and ``order_tracking`` names for the block's channels (with its
+    sensitivities and gap voltages), the set-points and faults heard so far fed to it again. When
+    those probes are not all at the rig's stations (``analysis.channel_set``) the rig's model is
+    not the machine's: no theory curve is published, and the separation margins use
+    ``operating_speed_min``/``operating_speed_max`` [rad/s] if given, else none (the rig's
+    probes: the rig file's ``operation.speed_range`` unless those are given). The zone limits stay
+    the rig file's ``monitoring`` section.
 Views
     With ``rrd_path`` set, the Rerun views of the run (Bode with theory, polar, orbits, cascade,
     waveforms, forces, contact) are written there as the run goes, and finished on shutdown;
@@ -68,6 +78,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, CriticalSpeed,
                             FaultEvent, ProbeBlock, ProbeCurve, SpeedSetpoint, TheoryCurve)
+from ersfd_rig.analysis.channel_set import NO_RIG_MODEL, is_rig_channel_set
 from ersfd_rig.analysis.order_tracking import compile_kernels
 from ersfd_rig.analysis.probe_monitor import ProbeMonitor
 from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
@@ -147,18 +158,16 @@ class Analysis(Node):
         settings = self._declare_parameters(w1)
         overlay = self._solve_theory(*settings["theory"])
         self.views = self._open_views(*settings["views"], overlay)
+        self._session_settings = dict(speed_resolution=settings["resolution"], min_prominence=settings["prominence"],
+                                      views=self.views,
+                                      curve_only=self.views is None)   # nothing here reads orbits or spectra
+        self._heard: list = []   # set-points and faults so far (few), for a session the stream's channels make
         op = self.params.operation.speed_range
-        self.session = RunUpSession(self.channel_names, operating_range=op if op[0] > 0 else None,
-                                    speed_resolution=settings["resolution"], min_prominence=settings["prominence"],
-                                    views=self.views,
-                                    curve_only=self.views is None)   # nothing here reads orbits or spectra
-        self.analyzer = self.session.analyzer
-        m, probes = self.params.monitoring, self.params.probes
-        self.monitor = ProbeMonitor(self.channel_names, ZoneLimits.from_parameters(m),
-                                    gap_voltages=[p.gap_voltage for p in probes for _ in "xy"],
-                                    sensitivities=[p.sensitivity for p in probes for _ in "xy"],
-                                    ok_band=(m.probe_ok_min, m.probe_ok_max))
-        self._order_names = monitoring.order_tracking_names(self.channel_names)
+        rig_range = op if op[0] > 0 else None
+        probes = self.params.probes
+        self._start_session(self.channel_names, settings["operating_range"] or rig_range,
+                            gap_voltages=[p.gap_voltage for p in probes for _ in "xy"],
+                            sensitivities=[p.sensitivity for p in probes for _ in "xy"])
         compile_kernels()   # before the probe subscription exists, so no block waits for numba
         self._create_interfaces()
         self._publish_if_new()
@@ -189,12 +198,55 @@ class Analysis(Node):
                                           "diagnostics, s", 0.05, 60.0, read_only=True)
         self.stale_after = declare(self, "stale_after", 1.5, "wall time without probe blocks after which a probe "
                                    "is STALE, s", 0.1, 60.0)
+        op_min = declare(self, "operating_speed_min", 0.0, "N_min of the separation margins, rad/s; 0 (with "
+                         "operating_speed_max 0): the rig file's for its probes, none for others", 0.0, 1e5,
+                         read_only=True)
+        op_max = declare(self, "operating_speed_max", 0.0, "N_max of the separation margins, rad/s (see "
+                         "operating_speed_min)", 0.0, 1e5, read_only=True)
+        if (op_min or op_max) and not 0.0 < op_min < op_max:
+            raise ValueError(f"parameters operating_speed_min = {op_min:g}, operating_speed_max = {op_max:g} "
+                             "rad/s: need 0 < min < max (or both 0: not given)")
         if points and not 0.0 < lo < hi:
             raise ValueError(f"parameters theory_speed_min = {lo:g}, theory_speed_max = {hi:g} rad/s: "
                              "need 0 < min < max")
         self.add_on_set_parameters_callback(self._on_set_parameters)
         return dict(resolution=resolution, prominence=prominence, theory=(lo, hi, points),
-                    views=(rrd_path, serve, port))
+                    views=(rrd_path, serve, port), operating_range=(op_min, op_max) if op_max else None)
+
+    def _start_session(self, channel_names, operating_range, gap_voltages=None, sensitivities=None) -> None:
+        """A new session, probe monitor and order-tracking names for ``channel_names`` (probe output
+        ``gap_voltages`` V and ``sensitivities`` V/m per channel for the OK check; None: no check)."""
+        session = RunUpSession(channel_names, operating_range=operating_range, **self._session_settings)
+        m = self.params.monitoring
+        self.monitor = ProbeMonitor(session.channel_names, ZoneLimits.from_parameters(m), gap_voltages=gap_voltages,
+                                    sensitivities=sensitivities,
+                                    ok_band=None if gap_voltages is None else (m.probe_ok_min, m.probe_ok_max))
+        self.session, self.analyzer = session, session.analyzer
+        self.channel_names = session.channel_names
+        self._order_names = monitoring.order_tracking_names(self.channel_names)
+        for sample in self._heard:
+            (session.feed_fault if isinstance(sample, FaultEventSample) else session.feed_setpoint)(sample)
+
+    def _follow_stream(self, block: ProbeBlockData, msg: ProbeBlock) -> None:
+        """Take the channel set of ``block`` (module docstring, Channels); ValueError if it has none."""
+        rig = is_rig_channel_set(block.station_names, block.axial_positions, self.params)
+        given = self.get_parameter("operating_speed_max").value
+        op = self.params.operation.speed_range
+        operating_range = ((self.get_parameter("operating_speed_min").value, given) if given
+                           else (op if rig and op[0] > 0 else None))
+        n = len(block.channel_names)
+        volts = (list(msg.gap_voltages), list(msg.sensitivities))
+        if not all(len(v) == n for v in volts):
+            volts = (None, None)
+        self._start_session(block.channel_names, operating_range, *volts)
+        if not rig:
+            self.theory = []
+        self._dirty = True
+        self.get_logger().info(
+            f"probe channels from the stream: {', '.join(self.channel_names)}"
+            + ("" if rig else f" (not at the rig's stations: {NO_RIG_MODEL})")
+            + ("; operating range " + ("none" if operating_range is None
+                                       else f"{operating_range[0]:g}..{operating_range[1]:g} rad/s")))
 
     def _solve_theory(self, lo: float, hi: float, points: int) -> TheoryCurves | None:
         """The steady-state theory on ``points`` speeds lo..hi rad/s, solved once: ``self.theory`` (the
@@ -262,6 +314,8 @@ class Analysis(Node):
         self.progress.taken(msg.sequence)   # taken off the queue: the producer may send one more
         try:
             block = ProbeBlockData.from_message(msg)
+            if block.channel_names != self.session.channel_names:
+                self._follow_stream(block, msg)
             done = self.session.track_block(block)
         except ValueError as exc:
             self._reject(str(exc))
@@ -277,7 +331,9 @@ class Analysis(Node):
 
     def _on_setpoint(self, msg: SpeedSetpoint) -> None:
         before = self.session.curve_start
-        self.session.feed_setpoint(SetpointSample.from_message(msg))
+        setpoint = SetpointSample.from_message(msg)
+        self._heard.append(setpoint)
+        self.session.feed_setpoint(setpoint)
         if self.session.curve_start != before:
             self.get_logger().info(f"curve starts at t = {self.session.curve_start:.3f} s (ramp set-point)")
             self._dirty = True
@@ -294,6 +350,7 @@ class Analysis(Node):
 
     def _on_fault(self, msg: FaultEvent) -> None:
         event = FaultEventSample.from_message(msg)
+        self._heard.append(event)
         self.session.feed_fault(event)
         self.get_logger().warning(f"fault at t = {event.t:.3f} s: {event.description}")
 

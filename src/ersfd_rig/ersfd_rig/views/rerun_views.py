@@ -91,7 +91,7 @@ class RunUpViews:
         self.min_flush_wall = float(min_flush_wall)
         self.theory = theory
         self.address = address
-        self._started = False
+        self._started: tuple | None = None   # (channels, pairs) of the blueprint sent
         self._channel_names: tuple[str, ...] = ()
         self._waveforms: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []   # (t, omega, x) not yet sent
         self._forces: list = []                                                  # ForceSample not yet sent
@@ -142,10 +142,12 @@ class RunUpViews:
 
     # -- session callbacks ---------------------------------------------------------------------
     def start(self, session) -> None:
-        """First block: :meth:`prepare` (if the node has not), then the blueprint (it needs the block's probe pairs)."""
-        if self._started:
+        """First block: :meth:`prepare` (if the node has not), then the blueprint (it needs the block's
+        probe pairs); again for a session with other channels (a live node that follows the stream's)."""
+        layout = (tuple(session.channel_names), tuple(p.name for p in session.pairs))
+        if self._started == layout:
             return
-        self._started = True
+        self._started = layout
         self.prepare(session.channel_names)
         self.rec.send_blueprint(run_up_blueprint(self._channel_names, [p.name for p in session.pairs]))
 

@@ -1,0 +1,103 @@
+"""A physical machine's run-up replayed into monitoring: ``play`` of a recording with a non-rig
+channel set drives a live analysis node started with the default rig file.
+
+The recording (tests/measured_run.py) holds only probe blocks of three pairs brg1..brg3 on a
+single-mass rotor with a closed-form 1X response, no rig parameters. The node must follow the
+stream's channels: its curve has those six channels and no theory (the rig's model is not this
+machine's), equals the offline analysis of the same file, puts the critical speed where the
+closed form does (0.3 %) with the separation margin against the operating range it was given, and
+/diagnostics carries a status per imported probe whose overall level is the closed form's
+pk-pk at the reported speed (5 %: the 0.1 s window holds a few revolutions while the speed ramps).
+"""
+import json
+import subprocess
+import sys
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from sensor_msgs.msg import JointState
+
+import measured_run as run
+from ersfd_msgs.msg import AmplitudeFrequencyCurve
+from ersfd_rig.analysis.offline import analyze_recording
+from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
+from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
+from ros_harness import analysis_status, wait_until
+
+RATE = 10.0            # x the recorded pace: the 20 s ramp in about 2 s
+DISCOVERY_DELAY = 4.0  # s the player waits for discovery (see tests/nodes/test_replay.py)
+RELATIVE = 1e-9        # live against offline 1X amplitude, relative to the largest
+OPERATING = (170.0, 190.0)   # rad/s, given to the node as a user replaying a DAQ file would
+STALE = DiagnosticStatus.STALE[0]
+
+
+def _probe_statuses(msg) -> dict:
+    return {s.name[len("probe "):]: s for s in msg.status if s.name.startswith("probe ")}
+
+
+def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tmp_path):
+    path = run.write_recording(tmp_path / "measured.mcap", operating_range=OPERATING)["path"]
+    offline = analyze_recording(path, rrd=False, quiet=True).result
+    node = ros.node("measured_replay_check")
+    curves = ros.collect("amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS, node=node)
+    diagnostics = ros.collect("/diagnostics", DiagnosticArray, qos=STATE_QOS, node=node)
+    orders = ros.collect("order_tracking", JointState, qos=STATE_QOS, node=node)
+    settings = {"theory_points": 5, "diagnostics_period": 0.1,
+                "operating_speed_min": OPERATING[0], "operating_speed_max": OPERATING[1]}
+    with NodeSet([NodeSpec("analysis", "analysis", settings)], tmp_path / "logs") as nodes:
+        def up():
+            nodes.check()
+            return bool(curves.messages)
+        wait_until(up, 60.0, "the analysis node's first (empty) curve", poll=0.05)
+        assert curves.messages[-1].theory, "the node solves the rig's theory for the rig's own probes"
+        player = subprocess.run(
+            [sys.executable, "-m", "ersfd_rig.cli", "play", str(path), "--rate", str(RATE),
+             "--delay", str(DISCOVERY_DELAY), "--paced-by", "analysis", "--json"],
+            env=child_environment(), capture_output=True, text=True, timeout=90)
+        assert player.returncode == 0, player.stderr
+        assert json.loads(player.stdout)["replayed_topics"] == ["/probes"]
+
+        def all_revolutions():
+            nodes.check()
+            return any(int(s["revolutions"]) >= offline.revolutions
+                       for s in map(analysis_status, list(diagnostics.messages)) if s is not None)
+        wait_until(all_revolutions, 30.0, f"the node to complete {offline.revolutions} revolutions", poll=0.05)
+        time.sleep(0.5)   # the curve published with the last revolution is in
+        live = curves.messages[-1]
+        log = nodes.process("analysis").log_tail()
+
+    names = run.channels()
+    assert [c.channel_name for c in live.channels] == names, log
+    assert len(live.theory) == 0, "no theory of the rig's model for another machine's probes"
+    np.testing.assert_array_equal(np.asarray(live.speeds), offline.speeds)
+    peak = max(float(np.max(c.amplitude_1x)) for c in offline.channels)
+    for c in live.channels:
+        np.testing.assert_allclose(np.asarray(c.amplitude_1x), offline.channel(c.channel_name).amplitude_1x,
+                                   rtol=0, atol=RELATIVE * peak, err_msg=c.channel_name)
+    assert sorted(c.channel_name for c in live.critical_speeds) == sorted(names)
+    margin = (OPERATING[0] - run.peak_speed()) / OPERATING[0]     # API 684, below the range (fraction)
+    for c in live.critical_speeds:
+        assert abs(c.speed / run.peak_speed() - 1.0) < 3e-3, c
+        assert abs(c.separation_margin - margin) < 3e-3, c
+    assert live.operating_speed == OPERATING[0]
+
+    judged = 0
+    for msg in diagnostics.messages:
+        statuses = _probe_statuses(msg)
+        if not statuses or any(s.level[0] == STALE for s in statuses.values()):
+            continue
+        assert sorted(statuses) == sorted(names), sorted(statuses)
+        for name, status in statuses.items():
+            values = {kv.key: kv.value for kv in status.values}
+            assert values["zone"] in "ABCD" and values["zone"], values
+            speed = float(values["speed_rpm"]) * 2 * np.pi / 60
+            if not run.W_FROM + 5.0 < speed < run.W_TO:
+                continue
+            mode = run.MODE[run.PAIRS.index(name[:-2])]
+            expected = 2e6 * mode * abs(run.response(speed))
+            assert abs(float(values["overall_um_pp"]) / expected - 1.0) < 0.05, (name, speed, values)
+            judged += 1
+    assert judged >= 6, f"only {judged} fresh per-probe statuses during the replay"
+    assert orders.messages and list(orders.messages[-1].name[:2]) == ["brg1_x/amplitude_1x_um_pp",
+                                                                     "brg1_x/phase_1x_deg"]
