@@ -67,8 +67,8 @@ def amplification_factor() -> float:
     return peak_speed() / (n2 - n1)
 
 
-def channels() -> list[str]:
-    return [f"{p}_{axis}" for p in PAIRS for axis in ("x", "y")]
+def channels(pairs=PAIRS) -> list[str]:
+    return [f"{p}_{axis}" for p in pairs for axis in ("x", "y")]
 
 
 def signals(seed: int = 7):
@@ -87,8 +87,9 @@ def signals(seed: int = 7):
     return t, omega, phi, np.array(rows)
 
 
-def probe_block(seq: int, start: int, t, omega, phi, x):
-    """The ProbeBlock (rclpy message) of samples start .. start + BLOCK."""
+def probe_block(seq: int, start: int, t, omega, phi, x, stations=tuple(zip(PAIRS, Z))):
+    """The ProbeBlock (rclpy message) of samples start .. start + BLOCK; ``stations``: (name, z m)
+    of the three pairs."""
     from builtin_interfaces.msg import Time
     from ersfd_msgs.msg import ProbeBlock
 
@@ -100,10 +101,10 @@ def probe_block(seq: int, start: int, t, omega, phi, x):
     msg.sequence = seq
     msg.sample_rate = SAMPLE_RATE
     msg.samples_per_channel = sl.stop - sl.start
-    msg.channel_names = channels()
-    msg.station_names = [p for p in PAIRS for _ in "xy"]
-    msg.axial_positions = [z for z in Z for _ in "xy"]
-    msg.orientations = [float(np.radians(a)) for _ in PAIRS for a in ANGLES_DEG]
+    msg.channel_names = channels([name for name, _ in stations])
+    msg.station_names = [name for name, _ in stations for _ in "xy"]
+    msg.axial_positions = [float(z) for _, z in stations for _ in "xy"]
+    msg.orientations = [float(np.radians(a)) for _ in stations for a in ANGLES_DEG]
     msg.sensitivities = [7874.0] * 6          # V/m (7.874 V/mm)
     msg.gap_voltages = [-9.5] * 6             # V
     msg.displacements = x[:, sl].ravel().tolist()
@@ -114,15 +115,19 @@ def probe_block(seq: int, start: int, t, omega, phi, x):
 
 
 def write_recording(path: Path, operating_range: tuple[float, float] | None = (170.0, 190.0),
-                    seed: int = 7) -> dict:
+                    seed: int = 7, provenance: dict | None = None, stations=tuple(zip(PAIRS, Z))) -> dict:
     """Write the run to ``path`` (.mcap, or a bag directory with metadata.yaml), probe blocks on
-    /probes, the operating range (rad/s) in custom_data when given; return what tests check."""
+    /probes, the operating range (rad/s) in custom_data when given, an import's ``provenance``
+    (YAML under ``ersfd_rig.import``) when given; return what tests check."""
+    import yaml
     from rclpy.serialization import serialize_message
 
-    from ersfd_rig.analysis.offline import OPERATING_RANGE_KEY
+    from ersfd_rig.analysis.offline import IMPORT_KEY, OPERATING_RANGE_KEY
     from ersfd_rig.recording import BagWriter, DefinitionSource, TopicMetadata
 
     custom = {} if operating_range is None else {OPERATING_RANGE_KEY: f"[{operating_range[0]}, {operating_range[1]}]"}
+    if provenance is not None:
+        custom[IMPORT_KEY] = yaml.safe_dump(provenance, sort_keys=False)
     writer = BagWriter(path, custom_data=custom)
     writer.create_topic(TopicMetadata(name=PROBE_TOPIC, type="ersfd_msgs/msg/ProbeBlock", serialization_format="cdr"),
                         DefinitionSource().definition("ersfd_msgs/msg/ProbeBlock"))
@@ -130,7 +135,8 @@ def write_recording(path: Path, operating_range: tuple[float, float] | None = (1
     blocks = 0
     for seq, start in enumerate(range(0, t.size, BLOCK)):
         ns = int(round((T0 + t[start]) * 1e9))
-        writer.write(PROBE_TOPIC, serialize_message(probe_block(seq, start, t, omega, phi, x)), ns, ns)
+        writer.write(PROBE_TOPIC, serialize_message(probe_block(seq, start, t, omega, phi, x, stations)), ns, ns)
         blocks += 1
     writer.close()
-    return {"path": path, "channels": channels(), "blocks": blocks, "operating_range": operating_range}
+    return {"path": path, "channels": channels([name for name, _ in stations]), "blocks": blocks,
+            "operating_range": operating_range}

@@ -121,3 +121,29 @@ def test_a_malformed_operating_range_is_refused_by_name(tmp_path):
     path = run.write_recording(tmp_path / "run.mcap", operating_range=(190.0, 170.0))["path"]
     with pytest.raises(RecordingError, match=OPERATING_RANGE_KEY + r".*0 < N_min < N_max"):
         recorded_operating_range(BagReader(path))
+
+
+def test_an_import_names_its_operating_range_in_its_provenance(tmp_path):
+    """The importer's provenance (custom_data ersfd_rig.import) carries the map's operating range."""
+    provenance = {"source": "run.tdms", "operating_range_rad_s": [160.0, 185.0]}
+    path = run.write_recording(tmp_path / "run.mcap", operating_range=None, provenance=provenance)["path"]
+    analysis = analyze_recording(path, quiet=True, theory=False)
+    assert analysis.result.operating_range == (160.0, 185.0)
+    assert all(c.separation is not None for c in analysis.result.critical_speeds)
+
+
+def test_an_import_at_rig_station_names_still_has_no_rig_model(tmp_path):
+    """Probes mapped to the rig's stations (damper, disk, support3 at the Table 1 z) do not make a
+    physical machine the Table 1 rig: the import's provenance says it was measured."""
+    from ersfd_rig.physics.parameters import load_parameters
+
+    table1 = load_parameters()
+    stations = tuple((name, table1.station_z(name)) for name in ("damper", "disk", "support3"))
+    imported = run.write_recording(tmp_path / "imported.mcap", operating_range=None, stations=stations,
+                                   provenance={"source": "run.csv"})
+    s = analyze_recording(imported["path"], quiet=True, theory=False).summary()
+    assert s["rig_model_missing"] == NO_RIG_MODEL and s["w1_rad_s"] is None
+    assert [p["channel"] for p in s["peaks"]] == imported["channels"]
+    rig = run.write_recording(tmp_path / "rig.mcap", operating_range=None, stations=stations)
+    s = analyze_recording(rig["path"], quiet=True, theory=False).summary()   # the rig's own (ros2 launch)
+    assert s["parameters_from"] == "command line" and s["w1_rad_s"] > 0 and "rig_model_missing" not in s

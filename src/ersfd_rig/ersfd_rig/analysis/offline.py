@@ -34,7 +34,8 @@ speeds and AF still come from the measured curve, and the summary says what is m
 
 Operating range of the separation margins: ``custom_data[OPERATING_RANGE_KEY]`` (a YAML list
 ``[N_min, N_max]`` in rad/s, the import map's ``operating_range``) when the recording has it,
-else the rig parameters' ``operation.speed_range``, else none.
+else the import provenance's ``operating_range_rad_s`` (``custom_data[IMPORT_KEY]``), else the
+rig parameters' ``operation.speed_range``, else none.
 """
 from __future__ import annotations
 
@@ -65,7 +66,8 @@ FAULT_TYPE = "ersfd_msgs/msg/FaultEvent"
 CURVE_TYPE = "ersfd_msgs/msg/AmplitudeFrequencyCurve"
 PARAMETERS_KEY = "ersfd_rig.parameters"
 OPERATING_RANGE_KEY = "ersfd_rig.operating_range"   # "[N_min, N_max]", rad/s (YAML)
-IMPORT_KEY = "ersfd_rig.import"                     # provenance of an imported recording (YAML)
+IMPORT_KEY = "ersfd_rig.import"                     # provenance of an imported recording (YAML mapping)
+IMPORT_RANGE_FIELD = "operating_range_rad_s"        # the map's operating range in that provenance
 DEFAULT_THEORY_POINTS = 121
 STAMP_TOLERANCE = 1e-6      # s: a curve's stamp against its last block's newest sample time (headers round to ns)
 THEORY_MIN_FRACTION = 0.05  # the theory grid starts at >= 5 % of the top speed (omega > 0 needed)
@@ -107,22 +109,37 @@ def recorded_parameters(reader: BagReader):
     return None if text is None else load_parameters(with_default_sections(yaml.safe_load(text)))
 
 
-def recorded_operating_range(reader: BagReader) -> tuple[float, float] | None:
-    """``custom_data[OPERATING_RANGE_KEY]``: the recording's operating range (N_min, N_max),
-    rad/s, 0 < N_min < N_max finite; None when it has none. A malformed one is a RecordingError."""
-    text = _custom_data(reader, OPERATING_RANGE_KEY)
-    if text is None:
-        return None
+def _yaml(text: str):
+    """``text`` parsed as YAML; itself when it is not YAML (so an error can show it)."""
     try:
-        lo, hi = (float(v) for v in yaml.safe_load(text))
-    except (TypeError, ValueError, yaml.YAMLError):
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def _speed_range(reader: BagReader, where: str, value) -> tuple[float, float]:
+    """``value`` as (N_min, N_max) rad/s with 0 < N_min < N_max, else a RecordingError naming ``where``."""
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
         lo = hi = float("nan")
     if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 < lo < hi):
-        raise RecordingError(f"{reader.path}: custom_data {OPERATING_RANGE_KEY} = {text!r}: expected "
-                             "[N_min, N_max] in rad/s with 0 < N_min < N_max")
+        raise RecordingError(f"{reader.path}: {where} = {value!r}: expected [N_min, N_max] in rad/s with "
+                             "0 < N_min < N_max")
     return lo, hi
 
 
+def recorded_operating_range(reader: BagReader) -> tuple[float, float] | None:
+    """The recording's operating range (N_min, N_max), rad/s: ``custom_data[OPERATING_RANGE_KEY]``,
+    else the ``operating_range_rad_s`` of an import's provenance (``custom_data[IMPORT_KEY]``);
+    None when it has neither. A malformed one is a RecordingError naming the key and the value."""
+    text = _custom_data(reader, OPERATING_RANGE_KEY)
+    if text is not None:
+        return _speed_range(reader, f"custom_data {OPERATING_RANGE_KEY}", _yaml(text))
+    provenance = _custom_data(reader, IMPORT_KEY)
+    record = None if provenance is None else _yaml(provenance)
+    value = record.get(IMPORT_RANGE_FIELD) if isinstance(record, dict) else None
+    return None if value is None else _speed_range(reader, f"custom_data {IMPORT_KEY} {IMPORT_RANGE_FIELD}", value)
 
 
 @dataclass(frozen=True)
