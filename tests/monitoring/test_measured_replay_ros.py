@@ -1,5 +1,6 @@
 """A physical machine's run-up replayed into monitoring: ``play`` of a recording with a non-rig
-channel set drives a live analysis node started with the default rig file.
+channel set drives a live analysis node started with the default rig file, and the rig's own
+probes afterwards get the rig's theory back.
 
 The recording (tests/measured_run.py) holds only probe blocks of three pairs brg1..brg3 on a
 single-mass rotor with a closed-form 1X response, no rig parameters. The node must follow the
@@ -19,10 +20,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from sensor_msgs.msg import JointState
 
 import measured_run as run
-from ersfd_msgs.msg import AmplitudeFrequencyCurve
+from ersfd_msgs.msg import AmplitudeFrequencyCurve, ProbeBlock
 from ersfd_rig.analysis.offline import analyze_recording
 from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
-from ersfd_rig.nodes._common import LATCHED_QOS, STATE_QOS
+from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS, float_array
+from ersfd_rig.physics import load_parameters
 from ros_harness import analysis_status, wait_until
 
 RATE = 10.0            # x the recorded pace: the 20 s ramp in about 2 s
@@ -30,6 +32,20 @@ DISCOVERY_DELAY = 4.0  # s the player waits for discovery (see tests/nodes/test_
 RELATIVE = 1e-9        # live against offline 1X amplitude, relative to the largest
 OPERATING = (170.0, 190.0)   # rad/s, given to the node as a user replaying a DAQ file would
 STALE = DiagnosticStatus.STALE[0]
+
+
+def _rig_block(names, z, angles, n=200, fs=10_000.0, omega=120.0) -> ProbeBlock:
+    """One block of the rig's own probe channels (a few revolutions' worth of a 1X signal)."""
+    t = np.arange(n) / fs
+    msg = ProbeBlock(sequence=0, sample_rate=fs, samples_per_channel=n, channel_names=names,
+                     station_names=[c.rsplit("_", 1)[0] for c in names], keyphasor_angle=0.0,
+                     axial_positions=float_array(z), orientations=float_array(angles),
+                     sensitivities=float_array(np.full(len(names), 7874.0)),
+                     gap_voltages=float_array(np.full(len(names), -10.0)))
+    msg.displacements = float_array(np.tile(20e-6 * np.cos(omega * t), len(names)))
+    msg.shaft_angles = float_array(omega * t)
+    msg.shaft_speeds = float_array(np.full(n, omega))
+    return msg
 
 
 def _probe_statuses(msg) -> dict:
@@ -65,7 +81,20 @@ def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tm
         wait_until(all_revolutions, 30.0, f"the node to complete {offline.revolutions} revolutions", poll=0.05)
         time.sleep(0.5)   # the curve published with the last revolution is in
         live = curves.messages[-1]
+        order_names = list(orders.messages[-1].name) if orders.messages else []
+        replayed = list(diagnostics.messages)
         log = nodes.process("analysis").log_tail()
+
+        # the rig's own probes again (a rig run after the replay): the node takes them and its theory back
+        pub = node.create_publisher(ProbeBlock, "probes", PROBE_QOS)
+        rig_names, rig_z, rig_angles = load_parameters().probe_channels()
+        wait_until(lambda: pub.get_subscription_count() > 0, 30.0, "the analysis node's subscription")
+        count = len(curves.messages)
+        pub.publish(_rig_block(rig_names, rig_z, rig_angles))
+        wait_until(lambda: any([c.channel_name for c in m.channels] == rig_names
+                               for m in curves.messages[count:]), 30.0, "a curve of the rig's channels")
+        back = next(m for m in curves.messages[count:] if [c.channel_name for c in m.channels] == rig_names)
+        assert len(back.theory) == len(curves.messages[0].theory) > 0
 
     names = run.channels()
     assert [c.channel_name for c in live.channels] == names, log
@@ -83,7 +112,7 @@ def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tm
     assert live.operating_speed == OPERATING[0]
 
     judged = 0
-    for msg in diagnostics.messages:
+    for msg in replayed:
         statuses = _probe_statuses(msg)
         if not statuses or any(s.level[0] == STALE for s in statuses.values()):
             continue
@@ -99,5 +128,5 @@ def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tm
             assert abs(float(values["overall_um_pp"]) / expected - 1.0) < 0.05, (name, speed, values)
             judged += 1
     assert judged >= 6, f"only {judged} fresh per-probe statuses during the replay"
-    assert orders.messages and list(orders.messages[-1].name[:2]) == ["brg1_x/amplitude_1x_um_pp",
-                                                                     "brg1_x/phase_1x_deg"]
+    assert order_names[:2] == ["brg1_x/amplitude_1x_um_pp", "brg1_x/phase_1x_deg"]
+    assert len(order_names) == 4 * len(names) + 1

@@ -239,8 +239,7 @@ class Analysis(Node):
         if not all(len(v) == n for v in volts):
             volts = (None, None)
         self._start_session(block.channel_names, operating_range, *volts)
-        if not rig:
-            self.theory = []
+        self.theory = self._rig_theory if rig else []
         self._dirty = True
         self.get_logger().info(
             f"probe channels from the stream: {', '.join(self.channel_names)}"
@@ -257,6 +256,7 @@ class Analysis(Node):
             _, positions, angles = self.params.probe_channels()
             overlay = theory_curves(self.params, np.linspace(lo, hi, points), self.channel_names, positions, angles)
             self.theory = [theory_message(roots) for roots in overlay.stations]
+        self._rig_theory = self.theory   # what a stream of the rig's probes gets back after another machine's
         self.get_logger().info(f"theory curve: {points} speeds {lo:.6g}..{hi:.6g} rad/s in "
                                f"{time.monotonic() - started:.2f} s; channels {', '.join(self.channel_names)}")
         return overlay
