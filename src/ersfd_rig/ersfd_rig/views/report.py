@@ -49,8 +49,8 @@ def _peak_rows(summary: dict) -> list[list[str]]:
 def _model_facts(summary: dict) -> list[str]:
     """The rig model's lines: damper, where the parameters came from and w1, or what is missing."""
     if summary.get("rig_model_missing"):
-        return [summary["rig_model_missing"] + " (the recording carries no rig parameters and its probes "
-                "are not the rig's; --config FILE gives a model)"]
+        return [summary["rig_model_missing"] + " (a machine the rig does not model: the recording carries "
+                "no rig parameters; --config FILE gives a model)"]
     return [f"damper: {summary['damper_type']}; rig parameters from the {summary['parameters_from']}",
             f"w1 = {summary['w1_rad_s']:.2f} rad/s = {summary['w1_rpm']:.0f} rpm (first forward critical, no film)"]
 
