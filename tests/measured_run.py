@@ -33,7 +33,7 @@ PAIRS = ("brg1", "brg2", "brg3")
 Z = (0.12, 0.37, 0.61)     # m, axial positions (none of them a rig station)
 MODE = (0.6, 1.0, 0.8)     # rigid mode shape: station response / X
 ANGLES_DEG = (45.0, 135.0)  # X and Y probe angles from +x towards +y
-PROBE_TOPIC = "/probes"
+PROBE_TOPIC, SETPOINT_TOPIC = "/probes", "/speed_setpoint"
 T0 = 1000.0                # s, stamp of the first sample (a DAQ file's own time base)
 
 
@@ -114,24 +114,50 @@ def probe_block(seq: int, start: int, t, omega, phi, x, stations=tuple(zip(PAIRS
     return msg
 
 
+def ramp_setpoint(t: float):
+    """A SpeedSetpoint of phase RAMP stamped ``t`` s after T0 (rclpy message): the curve starts there."""
+    from builtin_interfaces.msg import Time
+    from ersfd_msgs.msg import SpeedSetpoint
+
+    stamp = T0 + t
+    msg = SpeedSetpoint(speed=W_TO, acceleration=RAMP_RATE, phase=SpeedSetpoint.PHASE_RAMP)
+    msg.header.stamp = Time(sec=int(np.floor(stamp)), nanosec=int(round((stamp - np.floor(stamp)) * 1e9)))
+    return msg
+
+
 def write_recording(path: Path, operating_range: tuple[float, float] | None = (170.0, 190.0),
-                    seed: int = 7, provenance: dict | None = None, stations=tuple(zip(PAIRS, Z))) -> dict:
+                    seed: int = 7, provenance: dict | None = None, stations=tuple(zip(PAIRS, Z)),
+                    ramp_from: float | None = None) -> dict:
     """Write the run to ``path`` (.mcap, or a bag directory with metadata.yaml), probe blocks on
     /probes, the operating range (rad/s) in custom_data when given, an import's ``provenance``
-    (YAML under ``ersfd_rig.import``) when given; return what tests check."""
+    (YAML under ``ersfd_rig.import``) when given, and with ``ramp_from`` (s after T0) a RAMP
+    set-point on /speed_setpoint stamped then but logged before the first block (so a replay
+    delivers it first); return what tests check."""
     import yaml
     from rclpy.serialization import serialize_message
 
     from ersfd_rig.analysis.offline import IMPORT_KEY, OPERATING_RANGE_KEY
     from ersfd_rig.recording import BagWriter, DefinitionSource, TopicMetadata
+    from ersfd_rig.recording.qos import QosProfile
 
     custom = {} if operating_range is None else {OPERATING_RANGE_KEY: f"[{operating_range[0]}, {operating_range[1]}]"}
     if provenance is not None:
         custom[IMPORT_KEY] = yaml.safe_dump(provenance, sort_keys=False)
     writer = BagWriter(path, custom_data=custom)
-    writer.create_topic(TopicMetadata(name=PROBE_TOPIC, type="ersfd_msgs/msg/ProbeBlock", serialization_format="cdr"),
+    # the QoS the rig's publishers offer (a replay offers them again): the node's set-point
+    # subscription is transient local and takes no volatile publisher
+    probe_qos = QosProfile(history="keep_last", depth=1000)
+    setpoint_qos = QosProfile(history="keep_last", depth=1, durability="transient_local")
+    writer.create_topic(TopicMetadata(name=PROBE_TOPIC, type="ersfd_msgs/msg/ProbeBlock",
+                                      offered_qos_profiles=(probe_qos,)),
                         DefinitionSource().definition("ersfd_msgs/msg/ProbeBlock"))
     t, omega, phi, x = signals(seed)
+    if ramp_from is not None:
+        writer.create_topic(TopicMetadata(name=SETPOINT_TOPIC, type="ersfd_msgs/msg/SpeedSetpoint",
+                                          offered_qos_profiles=(setpoint_qos,)),
+                            DefinitionSource().definition("ersfd_msgs/msg/SpeedSetpoint"))
+        ns = int(round(T0 * 1e9)) - 1000
+        writer.write(SETPOINT_TOPIC, serialize_message(ramp_setpoint(ramp_from)), ns, ns)
     blocks = 0
     for seq, start in enumerate(range(0, t.size, BLOCK)):
         ns = int(round((T0 + t[start]) * 1e9))

@@ -4,7 +4,7 @@ probes afterwards get the rig's theory back.
 
 The recording (tests/measured_run.py) holds only probe blocks of three pairs brg1..brg3 on a
 single-mass rotor with a closed-form 1X response, no rig parameters. The node must follow the
-stream's channels: its curve has those six channels and no theory (the rig's model is not this
+stream's channels: its curve starts at the recorded RAMP set-point, has those six channels and no theory (the rig's model is not this
 machine's), equals the offline analysis of the same file, puts the critical speed where the
 closed form does (0.3 %) with the separation margin against the operating range it was given, and
 /diagnostics carries a status per imported probe whose overall level is the closed form's
@@ -32,6 +32,8 @@ DISCOVERY_DELAY = 4.0  # s the player waits for discovery (see tests/nodes/test_
 RELATIVE = 1e-9        # live against offline 1X amplitude, relative to the largest
 OPERATING = (170.0, 190.0)   # rad/s, given to the node as a user replaying a DAQ file would
 STALE = DiagnosticStatus.STALE[0]
+RAMP_FROM = 4.0        # s into the run (120 rad/s): the RAMP set-point, heard before the first block,
+                       # must carry over to the session the stream's channels make
 
 
 def _rig_block(names, z, angles, n=200, fs=10_000.0, omega=120.0) -> ProbeBlock:
@@ -53,8 +55,9 @@ def _probe_statuses(msg) -> dict:
 
 
 def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tmp_path):
-    path = run.write_recording(tmp_path / "measured.mcap", operating_range=OPERATING)["path"]
+    path = run.write_recording(tmp_path / "measured.mcap", operating_range=OPERATING, ramp_from=RAMP_FROM)["path"]
     offline = analyze_recording(path, rrd=False, quiet=True).result
+    assert offline.speeds[0] > run.W_FROM + RAMP_FROM * run.RAMP_RATE - 1.0   # the curve starts at the set-point
     node = ros.node("measured_replay_check")
     curves = ros.collect("amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS, node=node)
     diagnostics = ros.collect("/diagnostics", DiagnosticArray, qos=STATE_QOS, node=node)
@@ -72,7 +75,7 @@ def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tm
              "--delay", str(DISCOVERY_DELAY), "--paced-by", "analysis", "--json"],
             env=child_environment(), capture_output=True, text=True, timeout=90)
         assert player.returncode == 0, player.stderr
-        assert json.loads(player.stdout)["replayed_topics"] == ["/probes"]
+        assert sorted(json.loads(player.stdout)["replayed_topics"]) == ["/probes", "/speed_setpoint"]
 
         def all_revolutions():
             nodes.check()
@@ -99,7 +102,7 @@ def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tm
     names = run.channels()
     assert [c.channel_name for c in live.channels] == names, log
     assert len(live.theory) == 0, "no theory of the rig's model for another machine's probes"
-    np.testing.assert_array_equal(np.asarray(live.speeds), offline.speeds)
+    np.testing.assert_array_equal(np.asarray(live.speeds), offline.speeds, err_msg=log + player.stdout)
     peak = max(float(np.max(c.amplitude_1x)) for c in offline.channels)
     for c in live.channels:
         np.testing.assert_allclose(np.asarray(c.amplitude_1x), offline.channel(c.channel_name).amplitude_1x,

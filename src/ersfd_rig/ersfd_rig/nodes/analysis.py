@@ -161,7 +161,9 @@ class Analysis(Node):
         self._session_settings = dict(speed_resolution=settings["resolution"], min_prominence=settings["prominence"],
                                       views=self.views,
                                       curve_only=self.views is None)   # nothing here reads orbits or spectra
-        self._heard: list = []   # set-points and faults so far (few), for a session the stream's channels make
+        # the phase changes of the set-points and the faults so far, for a session the stream's channels
+        # make: a set-point in the phase of the one before changes nothing in a session, so few are kept
+        self._heard: list = []
         op = self.params.operation.speed_range
         rig_range = op if op[0] > 0 else None
         probes = self.params.probes
@@ -332,7 +334,9 @@ class Analysis(Node):
     def _on_setpoint(self, msg: SpeedSetpoint) -> None:
         before = self.session.curve_start
         setpoint = SetpointSample.from_message(msg)
-        self._heard.append(setpoint)
+        last = next((h for h in reversed(self._heard) if isinstance(h, SetpointSample)), None)
+        if last is None or last.phase != setpoint.phase:
+            self._heard.append(setpoint)
         self.session.feed_setpoint(setpoint)
         if self.session.curve_start != before:
             self.get_logger().info(f"curve starts at t = {self.session.curve_start:.3f} s (ramp set-point)")
