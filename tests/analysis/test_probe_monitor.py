@@ -53,3 +53,17 @@ def test_stale_when_blocks_stop_and_before_any():
     _feed(m, [1e-6], 0.0, wall=10.0)
     assert not m.status(11.9, 2.0)[0].stale
     assert m.status(12.1, 2.0)[0].stale
+
+
+def test_output_voltage_outside_the_ok_band_and_a_channel_without_a_probe_voltage():
+    """V = gap - S mean(x): -10 V - 7874 V/m x 1 mm = -17.9 V is inside [-18, -2] V, 2 mm (-25.7 V)
+    is not; a channel of sensitivity 0 (a displacement channel of a DAQ import) has no voltage to judge."""
+    m = ProbeMonitor(["in", "out", "displacement"], LIMITS, gap_voltages=[-10.0, -10.0, 0.0],
+                     sensitivities=[7874.0, 7874.0, 0.0], ok_band=(-18.0, -2.0))
+    t = np.arange(500) / FS                         # three whole periods: the sine's mean is 0
+    wave = 10e-6 * np.sin(OMEGA * t)
+    m.feed_block(0.0, FS, np.array([1e-3 + wave, 2e-3 + wave, 2e-3 + wave]), np.full(500, OMEGA), 0.0)
+    inside, outside, displacement = m.status(0.0, 2.0)
+    assert inside.fault == "" and inside.voltage == pytest.approx(-10.0 - 7.874, abs=1e-3)
+    assert "outside its OK band" in outside.fault and outside.voltage == pytest.approx(-10.0 - 15.748, abs=1e-3)
+    assert displacement.fault == "" and displacement.voltage is None

@@ -13,7 +13,8 @@ the probe blocks and the order tracker's revolutions:
 - stale: no block for ``stale_after`` seconds of wall time (the caller's clock);
 - probe not OK (an API 670 monitor's transducer check, ERROR whatever the zone): the output
   voltage gap_voltage - sensitivity x mean(x) of the newest block outside the OK band, or a flat
-  signal (pk-pk exactly 0) while the shaft turns: a stuck or disconnected probe;
+  signal (pk-pk exactly 0) while the shaft turns: a stuck or disconnected probe. A channel with
+  sensitivity 0 has no probe voltage (a displacement channel of an imported DAQ file): no band;
 - reference lost: blocks without shaft speeds (keyphasor lost); the speed is then the last known.
 """
 from __future__ import annotations
@@ -114,7 +115,7 @@ class ProbeMonitor:
             speed = 0.0 if self._speed is None else self._speed
             severity = None if level is None else classify(level, speed, self.limits)
             voltage, fault = None, ""
-            if self._volts is not None and self._mean is not None:
+            if self._volts is not None and self._mean is not None and self._volts[1][c] > 0:
                 voltage = float(self._volts[0][c] - self._volts[1][c] * self._mean[c])
                 lo, hi = self.ok_band
                 if not lo <= voltage <= hi:
