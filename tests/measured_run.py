@@ -138,6 +138,7 @@ def write_recording(path: Path, operating_range: tuple[float, float] | None = (1
 
     from ersfd_rig.analysis.offline import IMPORT_KEY, OPERATING_RANGE_KEY
     from ersfd_rig.recording import BagWriter, DefinitionSource, TopicMetadata
+    from ersfd_rig.recording.message_types import PROBE_TYPE, SETPOINT_TYPE
     from ersfd_rig.recording.qos import QosProfile
 
     custom = {} if operating_range is None else {OPERATING_RANGE_KEY: f"[{operating_range[0]}, {operating_range[1]}]"}
@@ -148,14 +149,12 @@ def write_recording(path: Path, operating_range: tuple[float, float] | None = (1
     # subscription is transient local and takes no volatile publisher
     probe_qos = QosProfile(history="keep_last", depth=1000)
     setpoint_qos = QosProfile(history="keep_last", depth=1, durability="transient_local")
-    writer.create_topic(TopicMetadata(name=PROBE_TOPIC, type="ersfd_msgs/msg/ProbeBlock",
-                                      offered_qos_profiles=(probe_qos,)),
-                        DefinitionSource().definition("ersfd_msgs/msg/ProbeBlock"))
+    writer.create_topic(TopicMetadata(name=PROBE_TOPIC, type=PROBE_TYPE, offered_qos_profiles=(probe_qos,)),
+                        DefinitionSource().definition(PROBE_TYPE))
     t, omega, phi, x = signals(seed)
     if ramp_from is not None:
-        writer.create_topic(TopicMetadata(name=SETPOINT_TOPIC, type="ersfd_msgs/msg/SpeedSetpoint",
-                                          offered_qos_profiles=(setpoint_qos,)),
-                            DefinitionSource().definition("ersfd_msgs/msg/SpeedSetpoint"))
+        writer.create_topic(TopicMetadata(name=SETPOINT_TOPIC, type=SETPOINT_TYPE, offered_qos_profiles=(setpoint_qos,)),
+                            DefinitionSource().definition(SETPOINT_TYPE))
         ns = int(round(T0 * 1e9)) - 1000
         writer.write(SETPOINT_TOPIC, serialize_message(ramp_setpoint(ramp_from)), ns, ns)
     blocks = 0

@@ -25,6 +25,7 @@ from ersfd_rig.analysis.offline import analyze_recording
 from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
 from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS, float_array
 from ersfd_rig.physics import load_parameters
+from ersfd_rig.physics.units import RAD_S_PER_RPM, UM_PER_M
 from ros_harness import analysis_status, wait_until
 
 RATE = 10.0            # x the recorded pace: the 20 s ramp in about 2 s
@@ -123,11 +124,11 @@ def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tm
         for name, status in statuses.items():
             values = {kv.key: kv.value for kv in status.values}
             assert values["zone"] in "ABCD" and values["zone"], values
-            speed = float(values["speed_rpm"]) * 2 * np.pi / 60
+            speed = float(values["speed_rpm"]) * RAD_S_PER_RPM
             if not run.W_FROM + 5.0 < speed < run.W_TO:
                 continue
             mode = run.MODE[run.PAIRS.index(name[:-2])]
-            expected = 2e6 * mode * abs(run.response(speed))
+            expected = 2 * UM_PER_M * mode * abs(run.response(speed))   # um pk-pk
             assert abs(float(values["overall_um_pp"]) / expected - 1.0) < 0.05, (name, speed, values)
             judged += 1
     assert judged >= 6, f"only {judged} fresh per-probe statuses during the replay"
