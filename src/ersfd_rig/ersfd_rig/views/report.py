@@ -90,6 +90,12 @@ def _facts(summary: dict) -> list[str]:
     return lines
 
 
+def _peak_title(summary: dict) -> str:
+    """The report's heading of the peak table (no theory to compare with without a rig model)."""
+    return "Peak 1X response (no rig model: no theory)" if summary.get("rig_model_missing") else \
+        "Peak 1X response, measured vs theory"
+
+
 def _text_table(header: list[str], rows: list[list[str]]) -> list[str]:
     widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
     fmt = "  ".join(f"{{:>{w}}}" for w in widths)
@@ -119,7 +125,7 @@ def summary_markdown(summary: dict, figures: dict[str, Path]) -> str:
     lines = ["# Run report", ""] + [f"- {f}" for f in _facts(summary)] + ["", "## Critical speeds", ""]
     crit = _critical_rows(summary)
     lines += _md_table(CRITICAL_HEADER, crit) if crit else ["None found."]
-    lines += ["", "## Peak 1X response, measured vs theory", ""] + _md_table(PEAK_HEADER, _peak_rows(summary))
+    lines += ["", f"## {_peak_title(summary)}", ""] + _md_table(PEAK_HEADER, _peak_rows(summary))
     lines += ["", "## Figures", ""]
     for title, path in figures.items():
         lines += [f"### {title}", "", f"![{title}]({path.name})", ""]
@@ -139,7 +145,7 @@ def summary_html(summary: dict, figures: dict[str, Path]) -> str:
              "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}img{max-width:100%}</style></head><body>",
              "<h1>Run report</h1><ul>" + "".join(f"<li>{html.escape(f)}</li>" for f in _facts(summary)) + "</ul>",
              "<h2>Critical speeds</h2>", table(CRITICAL_HEADER, crit) if crit else "<p>None found.</p>",
-             "<h2>Peak 1X response, measured vs theory</h2>", table(PEAK_HEADER, _peak_rows(summary)),
+             f"<h2>{html.escape(_peak_title(summary))}</h2>", table(PEAK_HEADER, _peak_rows(summary)),
              "<h2>Figures</h2>"]
     for title, path in figures.items():
         parts.append(f"<h3>{html.escape(title)}</h3><img src='{html.escape(path.name)}' alt='{html.escape(title)}'>")
