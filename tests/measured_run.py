@@ -71,12 +71,12 @@ def channels(pairs=PAIRS) -> list[str]:
     return [f"{p}_{axis}" for p in pairs for axis in ("x", "y")]
 
 
-def signals(seed: int = 7):
-    """(t s, omega rad/s, phi rad, displacements (6, n) m) of the ramp."""
-    duration = (W_TO - W_FROM) / RAMP_RATE
+def signals(seed: int = 7, ramp_rate: float = RAMP_RATE):
+    """(t s, omega rad/s, phi rad, displacements (6, n) m) of the ramp at ``ramp_rate`` rad/s^2."""
+    duration = (W_TO - W_FROM) / ramp_rate
     t = np.arange(int(duration * SAMPLE_RATE)) / SAMPLE_RATE
-    omega = W_FROM + RAMP_RATE * t
-    phi = W_FROM * t + 0.5 * RAMP_RATE * t ** 2
+    omega = W_FROM + ramp_rate * t
+    phi = W_FROM * t + 0.5 * ramp_rate * t ** 2
     x = response(omega)
     rng = np.random.default_rng(seed)
     rows = []
@@ -127,12 +127,13 @@ def ramp_setpoint(t: float):
 
 def write_recording(path: Path, operating_range: tuple[float, float] | None = (170.0, 190.0),
                     seed: int = 7, provenance: dict | None = None, stations=tuple(zip(PAIRS, Z)),
-                    ramp_from: float | None = None) -> dict:
+                    ramp_from: float | None = None, ramp_rate: float = RAMP_RATE) -> dict:
     """Write the run to ``path`` (.mcap, or a bag directory with metadata.yaml), probe blocks on
     /probes, the operating range (rad/s) in custom_data when given, an import's ``provenance``
     (YAML under ``ersfd_rig.import``) when given, and with ``ramp_from`` (s after T0) a RAMP
     set-point on /speed_setpoint stamped then but logged before the first block (so a replay
-    delivers it first); return what tests check."""
+    delivers it first); ``ramp_rate`` rad/s^2 (a faster one: fewer blocks, a coarser curve);
+    return what tests check."""
     import yaml
     from rclpy.serialization import serialize_message
 
@@ -151,7 +152,7 @@ def write_recording(path: Path, operating_range: tuple[float, float] | None = (1
     setpoint_qos = QosProfile(history="keep_last", depth=1, durability="transient_local")
     writer.create_topic(TopicMetadata(name=PROBE_TOPIC, type=PROBE_TYPE, offered_qos_profiles=(probe_qos,)),
                         DefinitionSource().definition(PROBE_TYPE))
-    t, omega, phi, x = signals(seed)
+    t, omega, phi, x = signals(seed, ramp_rate)
     if ramp_from is not None:
         writer.create_topic(TopicMetadata(name=SETPOINT_TOPIC, type=SETPOINT_TYPE, offered_qos_profiles=(setpoint_qos,)),
                             DefinitionSource().definition(SETPOINT_TYPE))

@@ -6,15 +6,13 @@ amplitude, and API 684's separation-margin rules applied to them by hand. Tolera
 0.3 %, AF 3 %, amplitude 2 % (the speed grid is 0.1 rad/s, the noise 0.015 % of the peak).
 """
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 import measured_run as run
 from ersfd_rig.analysis.offline import NO_RIG_MODEL, analyze_recording
+from ersfd_rig.cli import main
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -29,11 +27,11 @@ def analysis(recording):
     return analyze_recording(recording["path"], quiet=True)
 
 
-def _cli(*args) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO / "src" / "ersfd_rig"),
-                                                        os.environ.get("PYTHONPATH", "")])}
-    return subprocess.run([sys.executable, "-m", "ersfd_rig.cli", *map(str, args)], env=env,
-                          capture_output=True, text=True, timeout=120)
+def _cli(capsys, *args) -> tuple[int, str, str]:
+    """The command line in this process (its numba kernels are compiled already): (exit code, stdout, stderr)."""
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
 
 
 def test_every_channel_of_the_stream_gets_a_curve(analysis, recording):
@@ -90,25 +88,25 @@ def test_without_an_operating_range_there_are_no_margins_and_it_says_so(tmp_path
     assert s["no_separation_margins"] == "no operating range given with the recording"
 
 
-def test_analyze_command_says_what_is_missing(recording):
-    text = _cli("analyze", recording["path"], "--no-rrd")
-    assert text.returncode == 0, text.stderr
-    assert NO_RIG_MODEL in text.stdout and "w1 =" not in text.stdout
-    assert "operating range: 170.0 .. 190.0 rad/s" in text.stdout
+def test_analyze_command_says_what_is_missing(recording, capsys):
+    code, text, err = _cli(capsys, "analyze", recording["path"], "--no-rrd")
+    assert code == 0, err
+    assert NO_RIG_MODEL in text and "w1 =" not in text
+    assert "operating range: 170.0 .. 190.0 rad/s" in text
     for name in run.channels():
-        assert f" {name} " in text.stdout
-    done = _cli("analyze", recording["path"], "--no-rrd", "--json")
-    assert done.returncode == 0, done.stderr
-    summary = json.loads(done.stdout)["summary"]
+        assert f" {name} " in text
+    code, out, err = _cli(capsys, "analyze", recording["path"], "--no-rrd", "--json")
+    assert code == 0, err
+    summary = json.loads(out)["summary"]
     assert summary["rig_model_missing"] == NO_RIG_MODEL and summary["w1_rad_s"] is None
-    assert len(json.loads(done.stdout)["curve"]["channels"]) == 6
+    assert len(json.loads(out)["curve"]["channels"]) == 6
 
 
-def test_a_rig_file_given_by_the_user_brings_the_model_back(recording):
-    done = _cli("analyze", recording["path"], "--no-rrd", "--json", "--no-theory",
-                "--config", REPO / "src" / "ersfd_rig" / "config" / "paper_table1.yaml")
-    assert done.returncode == 0, done.stderr
-    summary = json.loads(done.stdout)["summary"]
+def test_a_rig_file_given_by_the_user_brings_the_model_back(recording, capsys):
+    code, out, err = _cli(capsys, "analyze", recording["path"], "--no-rrd", "--json", "--no-theory",
+                          "--config", REPO / "src" / "ersfd_rig" / "config" / "paper_table1.yaml")
+    assert code == 0, err
+    summary = json.loads(out)["summary"]
     assert summary["parameters_from"] == "command line" and summary["w1_rad_s"] > 0
     assert "rig_model_missing" not in summary
     assert summary["operating_range_rad_s"] == [170.0, 190.0]   # the recording's own range wins
