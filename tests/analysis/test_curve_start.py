@@ -105,7 +105,7 @@ def _write_recording(path, setpoints):
     from rclpy.serialization import serialize_message
 
     from ersfd_rig.recording import BagWriter, DefinitionSource, TopicMetadata
-    from ersfd_rig.nodes._common import time_msg
+    from ersfd_rig.ros.message_fields import time_msg
 
     writer, source = BagWriter(path), DefinitionSource()
     for topic, type_name in (("/probes", "ersfd_msgs/msg/ProbeBlock"), ("/speed_setpoint", "ersfd_msgs/msg/SpeedSetpoint")):
@@ -141,7 +141,7 @@ def test_analyze_until_ignores_set_points_stamped_after_it(tmp_path):
         SetpointSample(t=0.0, speed=60.0, acceleration=30.0, phase=spin_up), ramp_setpoint(),
         SetpointSample(t=6.0, speed=60.0, acceleration=30.0, phase=spin_up),
         SetpointSample(t=6.5, speed=110.0, acceleration=10.0, phase=samples.PHASE_RAMP)])
-    result = analyze_recording(tmp_path / "run.mcap", rrd=False, theory=False, quiet=True, until=until).result
+    result = analyze_recording(tmp_path / "run.mcap", rrd=False, theory=False, until=until).result
     ref = RunUpSession(CHANNELS)
     for b in blocks():
         if b.t0 >= T_RAMP and b.t0 + (b.n - 1) / b.sample_rate <= until:

@@ -57,7 +57,7 @@ def _probe_statuses(msg) -> dict:
 
 def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tmp_path):
     path = run.write_recording(tmp_path / "measured.mcap", operating_range=OPERATING, ramp_from=RAMP_FROM)["path"]
-    offline = analyze_recording(path, rrd=False, quiet=True).result
+    offline = analyze_recording(path, rrd=False).result
     assert offline.speeds[0] > run.W_FROM + RAMP_FROM * run.RAMP_RATE - 1.0   # the curve starts at the set-point
     node = ros.node("measured_replay_check")
     curves = ros.collect("amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS, node=node)

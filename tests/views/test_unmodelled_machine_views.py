@@ -66,7 +66,7 @@ def _entities(rrd: Path) -> set[str]:
 
 def test_rerun_views_log_every_channel_and_pair(recording, tmp_path):
     rrd = tmp_path / "run.rrd"
-    analysis = analyze_with_views(recording["path"], rrd=rrd, quiet=True)
+    analysis = analyze_with_views(recording["path"], rrd=rrd)
     assert analysis.theory is None
     entities = _entities(rrd)
     for name in run.channels():
@@ -102,7 +102,7 @@ def test_views_prepared_for_the_rig_follow_a_session_of_another_machine(recordin
         session.feed_block(ProbeBlockData.from_message(msg))
     results = session.finish()
     views.close()
-    offline = analyze_recording(recording["path"], quiet=True, theory=False).direction_results
+    offline = analyze_recording(recording["path"], theory=False).direction_results
     assert results["run_up"].speeds.tolist() == offline["run_up"].speeds.tolist()
     entities = _entities(rrd)
     for name in run.channels():

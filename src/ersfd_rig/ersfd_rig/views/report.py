@@ -3,7 +3,8 @@
 Every number printed here comes from the summary dict
 (:func:`~ersfd_rig.analysis.run_summary.summary_record`) that ``ersfd-rig analyze --json`` prints
 under ``summary``, so the report and the JSON agree by construction; ``summary_text`` is the one
-text formatter of ``analyze``, ``report`` and ``run-up``. Units: speeds rpm, rad/s
+text formatter of ``analyze``, ``report`` and ``run-up`` (``run_up_text`` wraps it with the run's
+goal, pace and outputs). Units: speeds rpm, rad/s
 and Omega_1 = w / w1 (the paper's speed ratio); amplitudes um peak-to-peak; margins percent.
 """
 from __future__ import annotations
@@ -65,7 +66,7 @@ def _facts(summary: dict) -> list[str]:
         + ("" if summary["complete_file"] else " (cut short, read up to the cut)"),
         *_model_facts(summary),
         "measured speeds: " + ("none" if span is None else f"{span[0]:.1f} .. {span[1]:.1f} rad/s")
-        + f"; directions: {', '.join(summary['directions']) or 'none'}",
+        + f"; directions: {_directions(summary)}",
         "operating range: " + ("not set" if op is None else f"{op[0]:.1f} .. {op[1]:.1f} rad/s")
         + ("" if "no_separation_margins" not in summary else f" ({summary['no_separation_margins']}: "
            "no separation margins)"),
@@ -96,6 +97,16 @@ def _peak_title(summary: dict) -> str:
         "Peak 1X response, measured vs theory"
 
 
+def _directions(summary: dict) -> str:
+    """The ramp directions with a curve of their own, or what the one curve is."""
+    if summary["directions"]:
+        return ", ".join(summary["directions"])
+    ramp = summary.get("ramp_direction")
+    if ramp is not None:
+        return f"one ({ramp}), the whole run's curve"
+    return "none with a curve of its own"
+
+
 def _text_table(header: list[str], rows: list[list[str]]) -> list[str]:
     widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
     fmt = "  ".join(f"{{:>{w}}}" for w in widths)
@@ -113,6 +124,39 @@ def summary_text(summary: dict) -> str:
     if summary.get("rrd"):
         lines += ["", f"rerun recording: {summary['rrd']}"]
     return "\n".join(lines)
+
+
+def run_up_text(report) -> str:
+    """The terminal text of ``ersfd-rig run-up``: the run (goal, pace), then its figures as
+    ``analyze`` prints them (:func:`summary_text` of ``report.summary``), then the block counts and
+    the outputs. ``report``: an :class:`~ersfd_rig.analysis.run_up_result.RunUpReport`."""
+    g = report.goal
+    status = f"run-up {'completed' if report.success else 'NOT completed'}"
+    lines = [status if report.message == status else f"{status}: {report.message}",
+             f"ramp {g['start_speed']:.2f} -> {g['end_speed']:.2f} rad/s at {g['ramp_rate']:g} rad/s^2, "
+             f"real-time factor {report.real_time_factor:.1f} ({report.wall_time:.1f} s wall)",
+             _pace_line(report.pace), summary_text(report.summary)]
+    b = report.blocks
+    lines.append(f"samples per channel: published {b['samples_published']}, received {b['samples_received']}, "
+                 f"lost {b['samples_lost']} ({b['blocks_lost']} of {b['blocks_published']} blocks)")
+    r = b.get("recording")
+    if r is not None:
+        corrupt = f", corrupt chunks {r['corrupt_chunks']}" if r["corrupt_chunks"] else ""
+        lines.append(f"recording: {r['probe_blocks']} probe blocks (sequences {r['first_sequence']}.."
+                     f"{r['last_sequence']}), lost {r['blocks_lost']}{corrupt}")
+    lines.append(f"output: {report.output_dir}" + "".join(f"\nrecording: {p}" for p in report.recording_paths))
+    if report.views_path:
+        lines.append(f"rerun views: {report.views_path}  (open with: rerun {report.views_path})")
+    if report.report_path:
+        lines.append(f"report: {report.report_path}")
+    return "\n".join(lines)
+
+
+def _pace_line(p: dict) -> str:
+    target = "max" if not p["target"] else f"<= {p['target']:g}"
+    waits = ", ".join(f"{name} {w:.1f} s" for name, w in p["waited_s"].items()) or "none required"
+    held = f"held back by {p['held_back_by']}" if p["held_back_by"] else "held back by nothing"
+    return f"pace: real-time factor {target} asked, {p['achieved']:.1f} achieved; {held} (simulator waited: {waits})"
 
 
 def _md_table(header: list[str], rows: list[list[str]]) -> list[str]:
