@@ -19,7 +19,15 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import yaml
+from builtin_interfaces.msg import Time
+from rclpy.serialization import serialize_message
 from scipy.optimize import brentq
+
+from ersfd_msgs.msg import ProbeBlock, SpeedSetpoint
+from ersfd_rig.analysis.offline import IMPORT_KEY, OPERATING_RANGE_KEY
+from ersfd_rig.recording import BagWriter, DefinitionSource, QosProfile, TopicMetadata
+from ersfd_rig.recording.message_types import PROBE_TYPE, SETPOINT_TYPE
 
 WN = 150.0                 # rad/s, natural frequency of the single-mass rotor
 ZETA = 0.03                # damping ratio (AF about 1 / (2 ZETA) = 16.7)
@@ -90,9 +98,6 @@ def signals(seed: int = 7, ramp_rate: float = RAMP_RATE):
 def probe_block(seq: int, start: int, t, omega, phi, x, stations=tuple(zip(PAIRS, Z))):
     """The ProbeBlock (rclpy message) of samples start .. start + BLOCK; ``stations``: (name, z m)
     of the three pairs."""
-    from builtin_interfaces.msg import Time
-    from ersfd_msgs.msg import ProbeBlock
-
     sl = slice(start, min(start + BLOCK, t.size))
     stamp = T0 + t[start]
     msg = ProbeBlock()
@@ -116,9 +121,6 @@ def probe_block(seq: int, start: int, t, omega, phi, x, stations=tuple(zip(PAIRS
 
 def ramp_setpoint(t: float):
     """A SpeedSetpoint of phase RAMP stamped ``t`` s after T0 (rclpy message): the curve starts there."""
-    from builtin_interfaces.msg import Time
-    from ersfd_msgs.msg import SpeedSetpoint
-
     stamp = T0 + t
     msg = SpeedSetpoint(speed=W_TO, acceleration=RAMP_RATE, phase=SpeedSetpoint.PHASE_RAMP)
     msg.header.stamp = Time(sec=int(np.floor(stamp)), nanosec=int(round((stamp - np.floor(stamp)) * 1e9)))
@@ -134,14 +136,6 @@ def write_recording(path: Path, operating_range: tuple[float, float] | None = (1
     set-point on /speed_setpoint stamped then but logged before the first block (so a replay
     delivers it first); ``ramp_rate`` rad/s^2 (a faster one: fewer blocks, a coarser curve);
     return what tests check."""
-    import yaml
-    from rclpy.serialization import serialize_message
-
-    from ersfd_rig.analysis.offline import IMPORT_KEY, OPERATING_RANGE_KEY
-    from ersfd_rig.recording import BagWriter, DefinitionSource, TopicMetadata
-    from ersfd_rig.recording.message_types import PROBE_TYPE, SETPOINT_TYPE
-    from ersfd_rig.recording.qos import QosProfile
-
     custom = {} if operating_range is None else {OPERATING_RANGE_KEY: f"[{operating_range[0]}, {operating_range[1]}]"}
     if provenance is not None:
         custom[IMPORT_KEY] = yaml.safe_dump(provenance, sort_keys=False)

@@ -11,8 +11,10 @@ from pathlib import Path
 import pytest
 
 import measured_run as run
-from ersfd_rig.analysis.offline import NO_RIG_MODEL, analyze_recording
+from ersfd_rig.analysis.offline import NO_RIG_MODEL, OPERATING_RANGE_KEY, analyze_recording, recorded_operating_range
 from ersfd_rig.cli import main
+from ersfd_rig.physics.parameters import load_parameters
+from ersfd_rig.recording import BagReader, RecordingError
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -113,9 +115,6 @@ def test_a_rig_file_given_by_the_user_brings_the_model_back(recording, capsys):
 
 
 def test_a_malformed_operating_range_is_refused_by_name(tmp_path):
-    from ersfd_rig.analysis.offline import OPERATING_RANGE_KEY, recorded_operating_range
-    from ersfd_rig.recording import BagReader, RecordingError
-
     path = run.write_recording(tmp_path / "run.mcap", operating_range=(190.0, 170.0))["path"]
     with pytest.raises(RecordingError, match=OPERATING_RANGE_KEY + r".*0 < N_min < N_max"):
         recorded_operating_range(BagReader(path))
@@ -133,8 +132,6 @@ def test_an_import_names_its_operating_range_in_its_provenance(tmp_path):
 def test_an_import_at_rig_station_names_still_has_no_rig_model(tmp_path):
     """Probes mapped to the rig's stations (damper, disk, support3 at the Table 1 z) do not make a
     physical machine the Table 1 rig: the import's provenance says it was measured."""
-    from ersfd_rig.physics.parameters import load_parameters
-
     table1 = load_parameters()
     stations = tuple((name, table1.station_z(name)) for name in ("damper", "disk", "support3"))
     imported = run.write_recording(tmp_path / "imported.mcap", operating_range=None, stations=stations,

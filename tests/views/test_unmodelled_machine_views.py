@@ -1,5 +1,7 @@
 """The report and the Rerun views of a machine the rig does not model (tests/measured_run.py):
 every imported probe pair gets its figures and entity paths, and no model figure appears."""
+import contextlib
+import io
 import json
 import sys
 from pathlib import Path
@@ -9,8 +11,16 @@ import pytest
 from rerun.chunk import RrdReader
 
 from ersfd_rig.analysis.channel_set import NO_RIG_MODEL
+from ersfd_rig.analysis.offline import analyze_recording
+from ersfd_rig.analysis.samples import ProbeBlockData
+from ersfd_rig.analysis.session import RunUpSession
+from ersfd_rig.analysis.theory import theory_curves
+from ersfd_rig.cli import main
 from ersfd_rig.commands.analyze import analyze_with_views
+from ersfd_rig.physics.parameters import load_parameters
+from ersfd_rig.recording import BagReader
 from ersfd_rig.views import paths
+from ersfd_rig.views.rerun_views import RunUpViews
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import measured_run as run  # noqa: E402  (tests/ holds the generator shared with the ROS test)
@@ -28,11 +38,6 @@ def recording(tmp_path_factory):
 def report(recording, tmp_path_factory):
     """``ersfd-rig report --json`` of the run, in this process (tests/views/test_report.py runs the
     command line in a child; this one's figures are what matter here)."""
-    import contextlib
-    import io
-
-    from ersfd_rig.cli import main
-
     out = tmp_path_factory.mktemp("report")
     stdout = io.StringIO()
     with contextlib.redirect_stdout(stdout):
@@ -83,14 +88,6 @@ def test_views_prepared_for_the_rig_follow_a_session_of_another_machine(recordin
     """What the live node does when the stream's channels are not its rig file's: the views it
     prepared for the rig's probes (with the rig's theory) get a session of the imported ones.
     Truth: the offline analysis of the same blocks (its own views, never prepared for the rig)."""
-    from ersfd_rig.analysis.offline import analyze_recording
-    from ersfd_rig.analysis.samples import ProbeBlockData
-    from ersfd_rig.analysis.session import RunUpSession
-    from ersfd_rig.analysis.theory import theory_curves
-    from ersfd_rig.physics.parameters import load_parameters
-    from ersfd_rig.recording import BagReader
-    from ersfd_rig.views.rerun_views import RunUpViews
-
     params = load_parameters()
     names, z, angles = params.probe_channels()
     rig_theory = theory_curves(params, [100.0, 150.0, 200.0], names, z, angles)
