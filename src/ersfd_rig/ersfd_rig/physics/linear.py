@@ -223,9 +223,10 @@ def synchronous_dynamic_stiffness(rotor: RotorModel, omega: float, film_stiffnes
 
 
 def unbalance_vector(rotor: RotorModel, omega: float) -> np.ndarray:
-    """(2,) complex unbalance force ``delta w^2 exp(i phase) [1, 0]`` [N] (eq. 17's F_u)."""
-    u = rotor.params.unbalance
-    return np.array([u.delta * omega ** 2 * np.exp(1j * u.phase), 0.0])
+    """(2,) complex unbalance force ``w^2 [U_s, U_c / l2]`` [N] (eq. 17's F_u; without plane masses
+    ``delta w^2 exp(i phase) [1, 0]``): U_s the static, U_c the couple unbalance of
+    :mod:`ersfd_rig.physics.unbalance`."""
+    return rotor.unbalance.complex_vector(omega, rotor.damper_z)
 
 
 def receptance(rotor: RotorModel, omega, z_out: float | None = None, z_in: float | None = None):
@@ -274,7 +275,7 @@ class LinearSummary:
     rest_frequencies: tuple             # [rad/s] undamped natural frequencies at rest
     w1: float                           # [rad/s] first forward synchronous critical speed, no film
     forward_criticals: tuple            # [rad/s] all forward synchronous critical speeds
-    U: float                            # [-] delta / (m c), eq. 21
+    U: float                            # [-] delta / (m c), eq. 21 (delta: the static unbalance |U_s|)
     B: float                            # [-] mu R L^3 / (m c^3 omega_0), eq. 21
     eta: float                          # [-] J_p / J_d
     support_damping: tuple              # [N s/m] c_i
@@ -302,6 +303,6 @@ def linear_summary(rotor: RotorModel) -> LinearSummary:
     return LinearSummary(
         omega_0=w0, rest_frequencies=tuple(float(v) for v in rotor.rest_frequencies()),
         w1=first_critical_speed(rotor), forward_criticals=tuple(float(v) for v in crit),
-        U=p.unbalance.delta / (r.mass * d.clearance),
+        U=abs(rotor.unbalance.static) / (r.mass * d.clearance),   # delta with any plane masses summed in
         B=d.viscosity * d.radius * d.length ** 3 / (r.mass * d.clearance ** 3 * w0),
         eta=r.inertia_polar / r.inertia_diametral, support_damping=rotor.support_damping)
