@@ -92,7 +92,8 @@ def test_parts_split_the_fleet_once_and_evenly():
 def test_schema_errors_name_the_key():
     cases = [({"rigs": 0}, r"fleet rigs = 0; allowed: a count in \[1, 4096\]"),
              ({"rigs": [{"name": "a"}, {"name": "a"}]}, r"rigs\[\].name = 'a'"),
-             ({"rigs": [{"name": "9x"}]}, r"rigs\[0\].name = '9x'; allowed: a ROS name"),
+             ({"rigs": [{"name": "9x"}]}, r"rigs\[0\].name = '9x'; allowed: a rig's ROS namespace: tokens"),
+             ({"rigs": [{"name": ""}]}, r"rigs\[0\].name = ''; allowed: a rig's ROS namespace"),
              ({"rigs": 1, "colour": 1}, r"fleet colour = 1"),
              ({"rigs": 1, "profile": "nope"}, r"profile of rig00 = 'nope'"),
              ({"rigs": [{"faults": [{"at": 1, "fault": "rub:clearance=1e-4@time=3"}]}]}, r"without @"),

@@ -25,7 +25,7 @@ optional::
       kinds: ["rub:clearance=2e-4", "blade_loss:delta=2e-3,angle=90"]
       window: [60.0, 3600.0] # [s] faults fire only in this span
     rigs:                    # a count (that many rigs rig00, rig01, ...) or a list:
-      - name: rig00          # a ROS name: letters, digits, _ (its namespace)
+      - name: rig00          # the rig's ROS namespace (recording/rig_namespace.py's rule)
         profile: duty
         overrides: {damper.clearance: 2.8e-4}   # dotted keys, after the spreads
         wear: {...}          # replaces the fleet's wear for this rig
@@ -37,13 +37,13 @@ Every error names the key, the value, its unit and the allowed range.
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 
 from ersfd_rig.physics.parameters import ParameterError
+from ersfd_rig.recording.rig_namespace import NAME_RULE, check_namespace
 
 TOP_KEYS = ("seed", "base", "duration", "coast_down", "spreads", "profiles", "profile", "wear", "random_faults", "rigs")
 RIG_KEYS = ("name", "profile", "overrides", "wear", "faults")
@@ -56,7 +56,6 @@ stiffness as built: the spread between nominally identical rigs."""
 DEFAULT_DURATION = 600.0
 """s of simulated time a fleet runs when neither FLEET.yaml nor --duration says."""
 RIG_COUNT_RANGE = (1, 4096)
-NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 
 @dataclass(frozen=True)
@@ -111,8 +110,12 @@ def _rig(i: int, item) -> RigSpec:
     if unknown:
         _fail(f"{key}.{unknown[0]}", item[unknown[0]], f"keys {', '.join(RIG_KEYS)}")
     name = item.get("name", f"rig{i:02d}")
-    if not isinstance(name, str) or not NAME.match(name):
-        _fail(f"{key}.name", name, "a ROS name: a letter, then letters, digits or _")
+    try:
+        name = check_namespace(name, f"{key}.name") if isinstance(name, str) and name.strip("/") else None
+    except ValueError:
+        name = None
+    if name is None:
+        _fail(f"{key}.name", item.get("name"), f"a rig's ROS namespace: {NAME_RULE}")
     faults = []
     for j, f in enumerate(item.get("faults") or []):
         f = _mapping(f"{key}.faults[{j}]", f)
