@@ -1,0 +1,492 @@
+"""A DAQ file + channel map -> a rosbag2 recording directory as the rig's recorder writes it.
+
+Passes over the file, each streamed chunk by chunk (memory bounded by the chunk and the pulse
+list, whatever the file size):
+
+1. statistics of every mapped channel (:class:`~ersfd_rig.daq.signal_checks.ChannelStats`: means
+   for the gap voltage, pulse levels, NaN/Inf and saturation), and the time column's checks
+   (backwards, gaps, a rate other than the map's);
+2. the keyphasor channel alone: its pulses (:mod:`keyphasor`), checked for regularity; a speed
+   channel instead is integrated in pass 4 and no 1X phase reference exists;
+3. with ``slow_roll``: the samples up to the end of that band, for its 1X vector (:mod:`runout`);
+4. every channel again: repaired, converted to m, runout subtracted, cut into probe blocks of
+   20 ms of samples (the rig's block length at 1x) and written.
+
+The recording (``--output DIR``): ``DIR/metadata.yaml`` and ``DIR/DIR_0.mcap``, zstd chunks, the
+rig's topics and types: ``/probes`` (ersfd_msgs/msg/ProbeBlock, with per-sample ``shaft_angles``
+and ``shaft_speeds`` and the ``keyphasor_angle``), ``/speed_setpoint`` (one SpeedSetpoint, phase
+RAMP, stamped at the first sample, so ``analyze`` starts the curve at the data's start; its
+speed is the run's last speed), ``/probe_voltages`` (sensor_msgs/JointState, per channel the mean
+probe voltage of each block [V], the rig's standard-type mirror). Stamps and log times are the
+file's own time base from its first sample's time (the time column's value, else 0 s), so any
+two formats of one measurement give identical recordings; the file's absolute start time, when
+it has one, is kept in the provenance. Probe ``station_names`` are the pairs' names (channels
+``<name>_x``, ``<name>_y``), ``axial_positions`` the map's z or the rig station's z (from the
+map's rig file, else the Table 1 rig's geometry).
+
+custom_data: ``ersfd_rig.import`` (YAML: source file, format, map text, sample rate, time base,
+pulses, speed reference, defects found, slow-roll vectors, operating range) and, only when the
+map names a rig file, ``ersfd_rig.parameters`` (that file's YAML, as run-up records it); without
+one the recording carries no rig, so nothing of the model is reported as the machine's.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ersfd_rig.analysis.samples import PHASE_RAMP
+from ersfd_rig.physics.parameters import load_parameters
+from ersfd_rig.recording.definitions import DefinitionSource
+from ersfd_rig.recording.message_types import PROBE_TYPE, SETPOINT_TYPE
+from ersfd_rig.recording.metadata import TopicMetadata
+from ersfd_rig.recording.qos import QosProfile
+from ersfd_rig.recording.writer import BagWriter
+
+from . import cdr_messages
+from .channel_map import ChannelMap
+from .keyphasor import PulseDetector, ShaftAngle, SpeedIntegrator, check_pulses, default_threshold
+from .probe_conversion import channel_scales
+from .runout import RunoutEstimator, subtract
+from .signal_checks import ChannelStats, HoldRepair
+from .source import DEFAULT_CHUNK, DaqError, DaqSource, open_source
+
+BLOCK_DURATION = 0.02       # s of samples per ProbeBlock, as the rig's at real time
+PROBES_TOPIC, SETPOINT_TOPIC, VOLTAGES_TOPIC = "/probes", "/speed_setpoint", "/probe_voltages"
+JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
+IMPORT_KEY = "ersfd_rig.import"
+PARAMETERS_KEY = "ersfd_rig.parameters"
+FRAME_ID = "rig"
+GAP_FACTOR = 1.5            # a time step this many nominal steps long is a gap
+RATE_TOLERANCE = 1e-3       # relative: rates that differ by more are different rates
+_QOS = {PROBES_TOPIC: QosProfile(history="keep_last", depth=1000),
+        SETPOINT_TOPIC: QosProfile(history="keep_last", depth=1, durability="transient_local"),
+        VOLTAGES_TOPIC: QosProfile(history="keep_last", depth=50)}
+
+
+@dataclass
+class ImportResult:
+    """What an import did (``to_dict`` is ``import --json``)."""
+
+    source: Path
+    format: str
+    output: Path
+    sample_rate: float
+    samples: int
+    channels: list[str]
+    blocks: int
+    pulses: int
+    duration: float
+    speed_range: tuple[float, float]
+    speed_reference: str
+    defects: list = field(default_factory=list)
+    slow_roll: dict | None = None
+    rig: str | None = None
+    raw_bytes: int = 0
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {"source": str(self.source), "format": self.format, "output": str(self.output),
+                "sample_rate_hz": self.sample_rate, "samples_per_channel": self.samples,
+                "channels": self.channels, "probe_blocks": self.blocks, "keyphasor_pulses": self.pulses,
+                "duration_s": self.duration, "speed_range_rad_s": list(self.speed_range),
+                "speed_reference": self.speed_reference, "defects": [d.to_dict() for d in self.defects],
+                "defect_count": sum(d.samples for d in self.defects), "slow_roll": self.slow_roll,
+                "rig": self.rig, "raw_bytes": self.raw_bytes, "notes": self.notes}
+
+    def format_text(self) -> str:
+        lo, hi = self.speed_range
+        lines = [f"imported {self.source.name} ({self.format}) -> {self.output}",
+                 f"{len(self.channels)} probe channels ({', '.join(self.channels)}) at {self.sample_rate:g} Hz, "
+                 f"{self.samples} samples each ({self.duration:.3f} s), {self.blocks} probe blocks",
+                 f"speed: {lo:.2f} .. {hi:.2f} rad/s from {self.speed_reference}"
+                 + (f" ({self.pulses} pulses)" if self.pulses else ""),
+                 f"rig: {self.rig or 'none (no model figures: the map names no rig file)'}"]
+        if self.slow_roll:
+            lines.append(f"slow roll: 1X runout of {self.slow_roll['revolutions']:.1f} revolutions in "
+                         f"{self.slow_roll['band_rad_s']} rad/s subtracted")
+        lines.append(f"defects: {len(self.defects) or 'none'}")
+        lines += [f"  {d.text()}" for d in self.defects]
+        lines += [f"note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+
+class _TimeCheck:
+    """The time column, chunk by chunk: strictly increasing, no gaps, at the nominal rate."""
+
+    def __init__(self, name: str):
+        self.name = name
+        self.first: float | None = None
+        self.last: float | None = None
+        self.n = 0
+        self.problems: list[str] = []
+        self._diffs: list[float] = []
+
+    def feed(self, t: np.ndarray) -> None:
+        joined = t if self.last is None else np.concatenate(([self.last], t))
+        d = np.diff(joined)
+        if self.first is None:
+            self.first = float(t[0])
+        back = np.flatnonzero(~(d > 0))
+        if back.size and not self.problems:
+            i = back[0]
+            row = self.n + i + (0 if self.last is None else -1) + 1
+            self.problems.append(f"time channel {self.name!r} goes backwards (or repeats) at sample {row}: "
+                                 f"{joined[i]:.9g} s -> {joined[i + 1]:.9g} s")
+        if len(self._diffs) < 1000:
+            self._diffs.extend(d[:1000].tolist())
+        self._check_gaps(d, joined)
+        self.last = float(t[-1])
+        self.n += t.size
+
+    def _check_gaps(self, d, joined) -> None:
+        if len(self._diffs) < 3 or self.problems:
+            return
+        step = float(np.median(self._diffs))
+        gap = np.flatnonzero(d > GAP_FACTOR * step)
+        if gap.size:
+            i = gap[0]
+            self.problems.append(f"time channel {self.name!r} has a gap of {d[i]:.6g} s (nominal step {step:.6g} s) "
+                                 f"after t = {joined[i]:.9g} s ({gap.size} gap(s) in that chunk)")
+
+    def rate(self) -> float:
+        return (self.n - 1) / (self.last - self.first)
+
+
+def _file_rate(source: DaqSource, names: list[str]) -> tuple[float | None, float | None, int | None]:
+    """(sample rate the file gives, start time, length): all channels must agree (names both)."""
+    infos = [source.info(n) for n in names]
+    rated = [i for i in infos if i.sample_rate]
+    for a in rated[1:]:
+        if abs(a.sample_rate - rated[0].sample_rate) > RATE_TOLERANCE * rated[0].sample_rate:
+            raise DaqError(f"channels at different rates: {rated[0].name!r} at {rated[0].sample_rate:g} Hz, "
+                           f"{a.name!r} at {a.sample_rate:g} Hz; resample them to one rate before importing")
+    sized = [i for i in infos if i.length is not None]
+    for a in sized[1:]:
+        if a.length != sized[0].length:
+            raise DaqError(f"channels of different lengths: {sized[0].name!r} has {sized[0].length} samples, "
+                           f"{a.name!r} {a.length}; a different rate or a cut recording")
+    starts = [i.start_time for i in infos if i.start_time is not None]
+    return (rated[0].sample_rate if rated else None, starts[0] if starts else None,
+            sized[0].length if sized else None)
+
+
+class _Progress:
+    """Counts samples of every pass against their total (a bar, or nothing)."""
+
+    def __init__(self, bar, per_pass: int | None):
+        self.bar, self.per_pass = bar, per_pass
+
+    def update(self, n: int) -> None:
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def expect(self, remaining: int) -> None:
+        """``remaining`` more samples to go (known once the first pass has counted them)."""
+        if self.bar is not None and hasattr(self.bar, "total"):
+            self.bar.total = float(self.bar.done + remaining)
+
+
+def _mapped(channel_map: ChannelMap) -> list[str]:
+    return channel_map.channels
+
+
+def _first_pass(source, channel_map, chunk, progress):
+    names = _mapped(channel_map)
+    saturation = {c.channel: p.saturation for p in channel_map.probes for c in p.channels}
+    stats = {n: ChannelStats(n, saturation.get(n)) for n in names}
+    timing = _TimeCheck(channel_map.time) if channel_map.time else None
+    for arrays in source.read(names, chunk):
+        for name, values in zip(names, arrays):
+            stats[name].feed(values)
+        if timing is not None:
+            timing.feed(arrays[names.index(channel_map.time)])
+        progress.update(arrays[0].size)
+    for name in names:
+        if stats[name].n == 0:
+            raise DaqError(f"{source.path.name}: channel {name!r} holds no samples")
+        if stats[name].finite == 0:
+            raise DaqError(f"channel {name!r}: every one of its {stats[name].n} samples is NaN or Inf")
+    if timing is not None and timing.problems:
+        raise DaqError(timing.problems[0])
+    return stats, timing
+
+
+def _sample_rate(channel_map, file_rate, timing, source) -> float:
+    rate = channel_map.sample_rate or file_rate
+    time_rate = timing.rate() if timing is not None and timing.n > 1 else None
+    if rate is None and time_rate is None:
+        raise DaqError(f"{source.path.name}: no sample rate: the file gives none; set sample_rate [Hz] or time "
+                       f"(a time channel) in the map")
+    if channel_map.sample_rate and file_rate and abs(file_rate - channel_map.sample_rate) > RATE_TOLERANCE * file_rate:
+        raise DaqError(f"sample rates differ: the map's sample_rate {channel_map.sample_rate:g} Hz, "
+                       f"the file's {file_rate:g} Hz")
+    if rate and time_rate and abs(time_rate - rate) > RATE_TOLERANCE * rate:
+        raise DaqError(f"sample rates differ: time channel {channel_map.time!r} at {time_rate:g} Hz, "
+                       f"{'the map' if channel_map.sample_rate else 'the file'} says {rate:g} Hz")
+    return float(rate or time_rate)
+
+
+def _pulses(source, channel_map, stats, rate, t0, chunk, progress):
+    kp = channel_map.keyphasor
+    s = stats[kp.channel]
+    threshold, hysteresis = default_threshold(s.low, s.high)
+    threshold = kp.threshold if kp.threshold is not None else threshold
+    hysteresis = kp.hysteresis if kp.hysteresis is not None else max(hysteresis, 1e-12)
+    detector = PulseDetector(threshold, hysteresis, kp.edge)
+    repair = HoldRepair(s.low)
+    for (values,) in source.read([kp.channel], chunk):
+        detector.feed(repair.feed(values))
+        progress.update(values.size)
+    pulses = detector.pulses
+    check_pulses(pulses, rate, t0, kp.channel, kp.max_period_change)
+    return pulses, threshold
+
+
+def _run_direction(channel_map, w_first, w_last) -> str:
+    if channel_map.direction != "auto":
+        return channel_map.direction
+    return "run_up" if w_last >= w_first else "run_down"
+
+
+class _BlockWriter:
+    """Cuts converted chunks into blocks of ``block`` samples and writes them to the bag."""
+
+    def __init__(self, bag, rate, t0, block, probe_fields, scales):
+        self.bag, self.rate, self.t0, self.block = bag, rate, t0, block
+        self.fields, self.scales = probe_fields, scales
+        self._pending: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._pending_n = 0
+        self.start = 0        # global index of the first pending sample
+        self.blocks = 0
+
+    def add(self, d, phi, omega) -> None:
+        self._pending.append((d, phi, omega))
+        self._pending_n += d.shape[1]
+        if self._pending_n >= self.block:
+            self._emit(final=False)
+
+    def _emit(self, final: bool) -> None:
+        if not self._pending:
+            return
+        d = np.concatenate([p[0] for p in self._pending], axis=1)
+        phi = np.concatenate([p[1] for p in self._pending])
+        omega = np.concatenate([p[2] for p in self._pending])
+        full = d.shape[1] if final else (d.shape[1] // self.block) * self.block
+        for a in range(0, full, self.block):
+            b = min(a + self.block, full)
+            self._write(d[:, a:b], phi[a:b], omega[a:b], self.start + a)
+        self.start += full
+        rest = d.shape[1] - full
+        self._pending = [(d[:, full:], phi[full:], omega[full:])] if rest else []
+        self._pending_n = rest
+
+    def _write(self, d, phi, omega, index) -> None:
+        ns = int(round((self.t0 + index / self.rate) * 1e9))
+        data = cdr_messages.probe_block(stamp_ns=ns, frame_id=FRAME_ID, sequence=self.blocks, sample_rate=self.rate,
+                                        displacements=d, shaft_angles=phi, shaft_speeds=omega, **self.fields)
+        self.bag.write(PROBES_TOPIC, data, ns, ns)
+        volts = [float(np.mean(s.to_volts(row))) for s, row in zip(self.scales, d)]
+        self.bag.write(VOLTAGES_TOPIC, cdr_messages.joint_state(stamp_ns=ns, frame_id=FRAME_ID,
+                                                                names=self.fields["channel_names"], positions=volts),
+                       ns, ns)
+        self.blocks += 1
+
+    def finish(self) -> None:
+        self._emit(final=True)
+
+
+def _probe_fields(channel_map, scales, geometry) -> dict:
+    names, stations, z, theta = [], [], [], []
+    for pair in channel_map.probes:
+        for probe, name in zip(pair.channels, pair.channel_names):
+            names.append(name)
+            stations.append(pair.name)
+            z.append(geometry.station_z(pair.station))
+            theta.append(probe.angle)
+    return dict(station_names=stations, channel_names=names, axial_positions=z, orientations=theta,
+                sensitivities=[s.sensitivity for s in scales], gap_voltages=[s.gap_voltage for s in scales],
+                keyphasor_angle=channel_map.keyphasor.angle % (2 * math.pi))
+
+
+class _Converter:
+    """A chunk of file channels -> (d (channels, n) m, phi, omega) of the recording."""
+
+    def __init__(self, channel_map, stats, scales, rate, shaft, runout):
+        self.names = _mapped(channel_map)
+        self.probe_idx = [self.names.index(s.channel) for s in scales]
+        self.scales, self.rate, self.shaft, self.runout = scales, rate, shaft, runout
+        self.repairs = {n: HoldRepair(stats[n].low) for n in self.names}
+        kp = channel_map.keyphasor
+        self.speed_idx = None if kp.speed_channel is None else self.names.index(kp.speed_channel)
+        self.speed_scale = kp.speed_scale
+        self.integrator = None if kp.speed_channel is None else SpeedIntegrator(rate, kp.angle)
+        self.index = 0
+
+    def convert(self, arrays):
+        n = arrays[0].size
+        d = np.empty((len(self.scales), n))
+        for row, (i, scale) in enumerate(zip(self.probe_idx, self.scales)):
+            d[row] = scale.to_metres(self.repairs[self.names[i]].feed(arrays[i]))
+        if self.integrator is not None:
+            omega = self.repairs[self.names[self.speed_idx]].feed(arrays[self.speed_idx]) * self.speed_scale
+            phi = self.integrator.feed(omega)
+        else:
+            phi, omega = self.shaft.at(np.arange(self.index, self.index + n, dtype=float))
+        self.index += n
+        if self.runout is not None:
+            d = subtract(d, phi, self.runout)
+        return d, phi, omega
+
+
+def _slow_roll(source, channel_map, stats, scales, rate, shaft, pulses, chunk, progress):
+    """(vectors, revolutions) of the slow-roll band, read up to the band's last pulse."""
+    lo, hi = channel_map.slow_roll
+    pulse_speed = shaft.at(pulses)[1]
+    inside = np.flatnonzero((pulse_speed >= lo) & (pulse_speed <= hi))
+    if inside.size < 2:
+        raise DaqError(f"slow_roll = [{lo:g}, {hi:g}] rad/s: the run has no whole revolution in that band "
+                       f"(its speeds: {pulse_speed.min():.2f} .. {pulse_speed.max():.2f} rad/s)")
+    end = int(math.ceil(pulses[inside[-1]])) + 1
+    converter = _Converter(channel_map, stats, scales, rate, shaft, None)
+    estimator = RunoutEstimator(len(scales), (lo, hi))
+    for arrays in source.read(_mapped(channel_map), chunk):
+        if converter.index >= end:
+            break
+        d, phi, omega = converter.convert(arrays)
+        estimator.feed(d, phi, omega)
+        progress.update(arrays[0].size)
+    return estimator.vectors, estimator.revolutions
+
+
+def _rig(channel_map):
+    """(rig parameters for the stations' z, the rig file's text or None)."""
+    path = channel_map.rig_path()
+    if path is None:
+        return load_parameters(), None
+    text = path.read_text()
+    return load_parameters(path), text
+
+
+def _provenance(source, fmt, channel_map, rate, t0, start_time, n, pulses, threshold, reference, defects,
+                slow, rig_path) -> str:
+    record = {"source": str(source.path), "format": fmt, "map_file": str(channel_map.source or ""),
+              "map": channel_map.text, "sample_rate_hz": rate, "first_sample_time_s": t0,
+              "file_start_time_unix_s": start_time, "samples_per_channel": n,
+              "speed_reference": reference, "keyphasor_pulses": int(pulses.size) if pulses is not None else 0,
+              "keyphasor_threshold_v": threshold,
+              "phase_reference": "keyphasor" if pulses is not None else "none (speed channel: no 1X phase)",
+              "probe_channels": {name: probe.channel for pair in channel_map.probes
+                                 for probe, name in zip(pair.channels, pair.channel_names)},
+              "defects": [d.to_dict() for d in defects], "slow_roll": slow,
+              "operating_range_rad_s": list(channel_map.operating_range) if channel_map.operating_range else None,
+              "direction": channel_map.direction, "rig_file": rig_path}
+    return yaml.safe_dump(record, sort_keys=False)
+
+
+def import_recording(path, channel_map: ChannelMap, output, fmt: str | None = None, *, chunk: int = DEFAULT_CHUNK,
+                     compression: str = "zstd", bar=None) -> ImportResult:
+    """Import the DAQ file at ``path`` into the bag directory ``output`` (module docstring).
+
+    ``bar``: a :class:`~ersfd_rig.progress.Progress`-like object (``update(n)``) counting samples
+    per channel over all passes, or None. DaqError/MapError on bad input; the output directory is
+    only created once every check before the writing pass has passed.
+    """
+    output = Path(output)
+    if output.exists():
+        raise DaqError(f"--output {output}: already exists; give a new directory for the recording")
+    with open_source(path, fmt, channel_map) as source:
+        return _import(source, channel_map, output, chunk, compression, _Progress(bar, None))
+
+
+def _import(source: DaqSource, channel_map, output, chunk, compression, progress) -> ImportResult:
+    names = _mapped(channel_map)
+    source.require(names)
+    file_rate, start_time, _ = _file_rate(source, [n for n in names if n != channel_map.time])
+    stats, timing = _first_pass(source, channel_map, chunk, progress)
+    lengths = {n: s.n for n, s in stats.items()}
+    rate = _sample_rate(channel_map, file_rate, timing, source)
+    n = lengths[names[0]]
+    t0 = timing.first if timing is not None else 0.0
+    kp = channel_map.keyphasor
+    progress.expect(n * (1 + (kp.channel is not None) + (channel_map.slow_roll is not None)))
+    defects = [d for name in names if name != channel_map.time for d in stats[name].defects(t0, rate)
+               if not (d.kind == "saturated" and name in (kp.channel, kp.speed_channel))]
+    pulses = shaft = None
+    threshold = None
+    if kp.channel is not None:
+        pulses, threshold = _pulses(source, channel_map, stats, rate, t0, chunk, progress)
+        shaft = ShaftAngle(pulses, rate, kp.angle, kp.pulses_per_rev)
+    scales = channel_scales(channel_map, {k: s.mean for k, s in stats.items()})
+    geometry, rig_text = _rig(channel_map)
+    notes = []
+    slow = vectors = None
+    if channel_map.slow_roll is not None:
+        if shaft is None:
+            raise DaqError("slow_roll needs a keyphasor pulse channel (a 1X phase reference); the map gives "
+                           "keyphasor.speed_channel")
+        vectors, revs = _slow_roll(source, channel_map, stats, scales, rate, shaft, pulses, chunk, progress)
+        names_out = channel_map.probe_channel_names
+        slow = {"band_rad_s": list(channel_map.slow_roll), "revolutions": revs,
+                "vectors_m": {c: [float(v.real), float(v.imag)] for c, v in zip(names_out, vectors)},
+                "amplitudes_m": {c: float(abs(v)) for c, v in zip(names_out, vectors)}}
+    if kp.speed_channel is not None:
+        notes.append("speed from a speed channel: no keyphasor, so the 1X phase is not available")
+    reference = f"keyphasor {kp.channel!r}" if kp.channel else f"speed channel {kp.speed_channel!r}"
+    fields = _probe_fields(channel_map, scales, geometry)
+    custom = {IMPORT_KEY: _provenance(source, source.format, channel_map, rate, t0, start_time, n, pulses, threshold,
+                                      reference, defects, slow, str(channel_map.rig_path() or "") or None)}
+    if rig_text is not None:
+        custom[PARAMETERS_KEY] = rig_text
+    bag = BagWriter(output, custom_data=custom, compression=compression, fsync=False)
+    try:
+        speeds = _write(bag, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk,
+                        progress, n)
+    finally:
+        bag.close()
+    blocks, w_first, w_last, w_lo, w_hi = speeds
+    return ImportResult(source=source.path, format=source.format, output=output, sample_rate=rate, samples=n,
+                        channels=fields["channel_names"], blocks=blocks,
+                        pulses=0 if pulses is None else int(pulses.size), duration=n / rate,
+                        speed_range=(w_lo, w_hi), speed_reference=reference, defects=defects, slow_roll=slow,
+                        rig=str(channel_map.rig_path()) if channel_map.rig else None,
+                        raw_bytes=8 * n * len([x for x in names if x != channel_map.time]), notes=notes)
+
+
+def _write(bag, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk, progress, n):
+    source_defs = DefinitionSource()
+    for topic, type_name in ((SETPOINT_TOPIC, SETPOINT_TYPE), (PROBES_TOPIC, PROBE_TYPE),
+                             (VOLTAGES_TOPIC, JOINT_STATE_TYPE)):
+        bag.create_topic(TopicMetadata(name=topic, type=type_name, offered_qos_profiles=(_QOS[topic],)),
+                         source_defs.definition(type_name))
+    converter = _Converter(channel_map, stats, scales, rate, shaft, vectors)
+    block = max(1, int(round(BLOCK_DURATION * rate)))
+    writer = _BlockWriter(bag, rate, t0, block, fields, scales)
+    first = True
+    w_first = w_last = 0.0
+    w_lo, w_hi = math.inf, -math.inf
+    for arrays in source.read(_mapped(channel_map), chunk):
+        d, phi, omega = converter.convert(arrays)
+        if first:
+            w_first = float(omega[0])
+            w_end = float(shaft.at(np.array([n - 1.0]))[1][0]) if shaft is not None else None
+            _write_setpoint(bag, channel_map, t0, n / rate, w_first, w_end)
+            first = False
+        w_last = float(omega[-1])
+        w_lo, w_hi = min(w_lo, float(omega.min())), max(w_hi, float(omega.max()))
+        writer.add(d, phi, omega)
+        progress.update(arrays[0].size)
+    writer.finish()
+    return writer.blocks, w_first, w_last, w_lo, w_hi
+
+
+def _write_setpoint(bag, channel_map, t0, duration, w_first, w_end) -> None:
+    """One RAMP set-point at the first sample: the measured curve starts with the data."""
+    target = w_end if w_end is not None else w_first
+    ns = int(round(t0 * 1e9))
+    rate = abs(target - w_first) / duration if duration > 0 else 0.0
+    bag.write(SETPOINT_TOPIC, cdr_messages.speed_setpoint(stamp_ns=ns, speed=max(target, 0.0),
+                                                          acceleration=rate, phase=PHASE_RAMP), ns, ns)

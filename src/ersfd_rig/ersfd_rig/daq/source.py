@@ -1,0 +1,110 @@
+"""The one streaming interface every DAQ reader implements, and the choice of reader by format.
+
+A reader opens a file, names the channels it has (:attr:`DaqSource.available`), tells what the
+file says of a channel (:meth:`DaqSource.info`: length, sample rate, start time) and yields
+consecutive chunks of the channels asked for (:meth:`DaqSource.read`: float64 arrays of equal
+length, at most ``chunk`` samples each), so memory stays bounded by the chunk whatever the file
+size. Whole-variable formats (MAT v5, UFF58) load a variable at once; ``streamed`` says which.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator, Sequence
+
+import numpy as np
+
+DEFAULT_CHUNK = 1 << 16   # samples per channel per chunk
+
+
+class DaqError(ValueError):
+    """A DAQ file that cannot be read as mapped: missing channel, bad time base, bad samples."""
+
+
+@dataclass(frozen=True)
+class ChannelInfo:
+    """What the file itself says of one channel (None: it does not say)."""
+
+    name: str
+    length: int | None        # samples
+    sample_rate: float | None  # Hz
+    start_time: float | None = None   # s since the Unix epoch, of sample 0
+
+
+class DaqSource:
+    """Base of the readers: ``path``, ``format``, ``streamed`` and the channel look-up."""
+
+    format = ""
+    streamed = True
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+
+    @property
+    def available(self) -> list[str]:
+        raise NotImplementedError
+
+    def info(self, name: str) -> ChannelInfo:
+        raise NotImplementedError
+
+    def read(self, names: Sequence[str], chunk: int = DEFAULT_CHUNK) -> Iterator[list[np.ndarray]]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def require(self, names: Sequence[str]) -> None:
+        """Raise DaqError naming the first channel of ``names`` the file lacks and what it has."""
+        have = self.available
+        for name in names:
+            if name not in have:
+                shown = ", ".join(repr(h) for h in have[:40]) + (" ..." if len(have) > 40 else "")
+                raise DaqError(f"{self.path.name}: channel {name!r} not in the file; the file has: {shown or 'none'}")
+
+
+_READERS = {"tdms": ("tdms_reader", "TdmsSource"), "csv": ("delimited_reader", "DelimitedSource"),
+            "tsv": ("delimited_reader", "DelimitedSource"), "hdf5": ("hdf5_reader", "Hdf5Source"),
+            "mat": ("mat_reader", "open_mat"), "uff58": ("uff58_reader", "Uff58Source"),
+            "mdf4": ("mdf4_reader", "Mdf4Source")}
+
+
+def _reader(fmt: str):
+    """The reader class of ``fmt``, imported only when used (each pulls in its format's library)."""
+    import importlib
+
+    module, name = _READERS[fmt]
+    return getattr(importlib.import_module(f"{__package__}.{module}"), name)
+
+
+FORMATS = ("tdms", "csv", "tsv", "hdf5", "mat", "uff58", "mdf4")
+EXTENSIONS = {".tdms": "tdms", ".csv": "csv", ".txt": "csv", ".tsv": "tsv", ".h5": "hdf5", ".hdf5": "hdf5",
+              ".hdf": "hdf5", ".mat": "mat", ".uff": "uff58", ".unv": "uff58", ".58": "uff58",
+              ".mf4": "mdf4", ".mdf": "mdf4"}
+
+
+def format_of(path: Path, given: str | None) -> str:
+    """The format: ``given`` (``--format``) or from the extension; DaqError naming the choices."""
+    if given is not None:
+        if given not in FORMATS:
+            raise DaqError(f"--format {given!r}: unknown; allowed: {', '.join(FORMATS)}")
+        return given
+    fmt = EXTENSIONS.get(Path(path).suffix.lower())
+    if fmt is None:
+        raise DaqError(f"{Path(path).name}: format not known from the extension {Path(path).suffix!r} "
+                       f"(known: {', '.join(EXTENSIONS)}); give --format {'|'.join(FORMATS)}")
+    return fmt
+
+
+def open_source(path, fmt: str | None = None, channel_map=None) -> DaqSource:
+    """The reader of ``path`` (a DaqSource), its format from ``fmt`` or the extension."""
+    path = Path(path)
+    if not path.exists():
+        raise DaqError(f"{path}: no such file")
+    fmt = format_of(path, fmt)
+    return _reader(fmt)(path, channel_map)
