@@ -108,3 +108,45 @@ def open_source(path, fmt: str | None = None, channel_map=None) -> DaqSource:
         raise DaqError(f"{path}: no such file")
     fmt = format_of(path, fmt)
     return _reader(fmt)(path, channel_map)
+
+
+class Rechunker:
+    """Pieces of several channels arriving in different sizes -> chunks of equal length (<= ``chunk``).
+
+    A channel that ends before the others is a file whose channels differ in length: DaqError
+    naming both.
+    """
+
+    def __init__(self, names: Sequence[str], chunk: int):
+        self.names, self.chunk = list(names), int(chunk)
+        self._parts: list[list[np.ndarray]] = [[] for _ in names]
+        self._sizes = [0] * len(names)
+        self.done = 0
+
+    def add(self, i: int, values: np.ndarray) -> None:
+        if values.size:
+            self._parts[i].append(np.asarray(values, dtype=np.float64))
+            self._sizes[i] += values.size
+
+    def _take(self, i: int, n: int) -> np.ndarray:
+        parts = self._parts[i]
+        if parts[0].size >= n:
+            out, rest, later = parts[0][:n], parts[0][n:], parts[1:]
+        else:
+            joined = np.concatenate(parts)
+            out, rest, later = joined[:n], joined[n:], []
+        self._parts[i] = ([rest] if rest.size else []) + later
+        self._sizes[i] -= n
+        return out
+
+    def ready(self, final: bool = False):
+        """Yield the equal-length chunks available now (``final``: also the rest, lengths checked)."""
+        while min(self._sizes) >= self.chunk or (final and max(self._sizes) > 0):
+            n = min(self.chunk, min(self._sizes))
+            if n == 0:
+                short = self._sizes.index(0)
+                long_ = int(np.argmax(self._sizes))
+                raise DaqError(f"channels of different lengths: {self.names[short]!r} ends after {self.done} "
+                               f"samples, {self.names[long_]!r} has more (different rates, or a cut file)")
+            self.done += n
+            yield [self._take(i, n) for i in range(len(self.names))]
