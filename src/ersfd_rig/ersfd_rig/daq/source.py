@@ -84,7 +84,7 @@ def _reader(fmt: str):
 
 FORMATS = ("tdms", "csv", "tsv", "hdf5", "mat", "uff58", "mdf4")
 EXTENSIONS = {".tdms": "tdms", ".csv": "csv", ".txt": "csv", ".tsv": "tsv", ".h5": "hdf5", ".hdf5": "hdf5",
-              ".hdf": "hdf5", ".mat": "mat", ".uff": "uff58", ".unv": "uff58", ".58": "uff58",
+              ".hdf": "hdf5", ".mat": "mat", ".uff": "uff58", ".unv": "uff58", ".58": "uff58", ".uff58": "uff58",
               ".mf4": "mdf4", ".mdf": "mdf4"}
 
 
