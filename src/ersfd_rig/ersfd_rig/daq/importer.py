@@ -32,6 +32,7 @@ one the recording carries no rig, so nothing of the model is reported as the mac
 from __future__ import annotations
 
 import math
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -445,8 +446,11 @@ def _import(source: DaqSource, channel_map, output, chunk, compression, progress
     try:
         speeds = _write(bag, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk,
                         progress, n)
-    finally:
+    except BaseException:
         bag.close()
+        shutil.rmtree(output, ignore_errors=True)   # no half import that looks like a whole one
+        raise
+    bag.close()
     blocks, w_first, w_last, w_lo, w_hi = speeds
     return ImportResult(source=source.path, format=source.format, output=output, sample_rate=rate, samples=n,
                         channels=fields["channel_names"], blocks=blocks,

@@ -94,7 +94,8 @@ def check_pulses(pulses: np.ndarray, sample_rate: float, t0: float, channel: str
     ratio = periods[1:] / periods[:-1]
     bad = np.flatnonzero(np.abs(ratio - 1.0) > max_change)
     if bad.size:
-        where = ", ".join(f"t = {t0 + pulses[i + 1] / sample_rate:.4f} s "
+        # named at the pulse that ends the changed period, where a monitor would see it
+        where = ", ".join(f"t = {t0 + pulses[i + 2] / sample_rate:.4f} s "
                           f"({1e3 * periods[i] / sample_rate:.2f} -> {1e3 * periods[i + 1] / sample_rate:.2f} ms)"
                           for i in bad[:3])
         raise DaqError(f"keyphasor channel {channel!r}: pulses too irregular for one per revolution at "
