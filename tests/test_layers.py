@@ -22,6 +22,8 @@ ABOVE = {   # layer -> ersfd_rig packages it must not import
     "views": ("physics", "nodes", "commands", "launcher", "cli"),
     # parameter campaigns: build on physics and analysis, below the views and the commands
     "campaign": ("views", "nodes", "commands", "launcher", "cli", "recording"),
+    # DAQ import/export: on physics, the recording core and analysis, below the commands
+    "daq": ("views", "nodes", "commands", "launcher", "cli"),
 }
 
 
@@ -46,7 +48,7 @@ def violations(layer: str, source: str, module: str) -> list[str]:
     bad = []
     for line, name in imported_modules(source, module):
         root = name.split(".")[0]
-        if layer in ("physics", "analysis", "campaign") and root in ROS:
+        if layer in ("physics", "analysis", "campaign", "daq") and root in ROS:
             bad.append(f"{module}:{line} imports {name} (ROS)")
         parts = name.split(".")
         if root == "ersfd_rig" and len(parts) > 1 and parts[1] in ABOVE[layer]:
@@ -86,7 +88,7 @@ def test_the_scan_sees_every_kind_of_import():
 
 
 def test_importing_physics_and_analysis_loads_no_ros():
-    modules = [m for layer in ("physics", "analysis", "campaign") for _, m in layer_modules(layer)]
+    modules = [m for layer in ("physics", "analysis", "campaign", "daq") for _, m in layer_modules(layer)]
     modules = [m.removesuffix(".__init__") for m in modules]
     code = ("import importlib, sys\n"
             f"for m in {modules!r}:\n    importlib.import_module(m)\n"
