@@ -27,6 +27,15 @@ def test_probe_block_decodes_as_rclpy_wrote_it():
     back = deserialize_message(mine, ProbeBlock)
     assert back == msg
     np.testing.assert_array_equal(np.asarray(back.displacements).reshape(3, 7), d)
+    # the importer's encoder (per-channel fields encoded once), for a full and a short block
+    static = {k: v for k, v in fields.items() if k not in ("shaft_angles", "shaft_speeds")}
+    encoder = cdr_messages.ProbeBlockEncoder(frame_id="rig", sample_rate=25600.0, keyphasor_angle=0.25, **static)
+    assert deserialize_message(encoder.encode(12_345_678_901, 42, d, fields["shaft_angles"],
+                                              fields["shaft_speeds"]), ProbeBlock) == msg
+    short = deserialize_message(encoder.encode(5, 43, d[:, :2], fields["shaft_angles"][:2],
+                                               fields["shaft_speeds"][:2]), ProbeBlock)
+    assert short.samples_per_channel == 2 and list(short.displacements) == d[:, :2].ravel().tolist()
+    assert list(short.channel_names) == fields["channel_names"] and short.sequence == 43
 
 
 def test_setpoint_and_joint_state_decode_as_rclpy_wrote_them():
@@ -40,3 +49,8 @@ def test_setpoint_and_joint_state_decode_as_rclpy_wrote_them():
     mine = cdr_messages.joint_state(stamp_ns=5, frame_id="rig", names=["a_x", "b_y"], positions=[-9.5, -10.25])
     # rclpy's buffer ends with alignment slack for the empty float64 sequences (8 B more): not data
     assert 0 <= len(serialize_message(js)) - len(mine) <= 8 and deserialize_message(mine, JointState) == js
+    for names in (["a_x", "b_y"], ["abc_x"]):
+        encoded = cdr_messages.JointStateEncoder("rig", names).encode(5, [-9.5, -10.25][:len(names)])
+        js = JointState(name=names, position=[-9.5, -10.25][:len(names)])
+        js.header.stamp.nanosec, js.header.frame_id = 5, "rig"
+        assert deserialize_message(encoded, JointState) == js

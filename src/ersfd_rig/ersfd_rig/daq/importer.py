@@ -259,6 +259,10 @@ class _BlockWriter:
     def __init__(self, bag, rate, t0, block, probe_fields, scales):
         self.bag, self.rate, self.t0, self.block = bag, rate, t0, block
         self.fields, self.scales = probe_fields, scales
+        self.encoder = cdr_messages.ProbeBlockEncoder(frame_id=FRAME_ID, sample_rate=rate, **probe_fields)
+        self.voltages = cdr_messages.JointStateEncoder(FRAME_ID, probe_fields["channel_names"])
+        self._gaps = np.array([s.gap_voltage for s in scales])
+        self._sens = np.array([s.sensitivity for s in scales])
         self._pending: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self._pending_n = 0
         self.start = 0        # global index of the first pending sample
@@ -287,13 +291,10 @@ class _BlockWriter:
 
     def _write(self, d, phi, omega, index) -> None:
         ns = int(round((self.t0 + index / self.rate) * 1e9))
-        data = cdr_messages.probe_block(stamp_ns=ns, frame_id=FRAME_ID, sequence=self.blocks, sample_rate=self.rate,
-                                        displacements=d, shaft_angles=phi, shaft_speeds=omega, **self.fields)
+        data = self.encoder.encode(ns, self.blocks, d, phi, omega)
         self.bag.write(PROBES_TOPIC, data, ns, ns)
-        volts = [float(np.mean(s.to_volts(row))) for s, row in zip(self.scales, d)]
-        self.bag.write(VOLTAGES_TOPIC, cdr_messages.joint_state(stamp_ns=ns, frame_id=FRAME_ID,
-                                                                names=self.fields["channel_names"], positions=volts),
-                       ns, ns)
+        volts = self._gaps - self._sens * d.mean(axis=1)   # the mean probe voltage (0 V: a displacement channel)
+        self.bag.write(VOLTAGES_TOPIC, self.voltages.encode(ns, volts), ns, ns)
         self.blocks += 1
 
     def finish(self) -> None:

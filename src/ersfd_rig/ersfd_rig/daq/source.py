@@ -14,7 +14,7 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-DEFAULT_CHUNK = 1 << 16   # samples per channel per chunk
+DEFAULT_CHUNK = 1 << 18   # samples per channel per chunk: 2 MiB per float64 channel
 
 
 class DaqError(ValueError):
