@@ -65,6 +65,7 @@ def test_a_rig_file_named_in_the_map_goes_into_the_recording(clean_run, tmp_path
     custom = BagReader(tmp_path / "rec").files[0].rosbag2_metadata.custom_data
     assert "damper:" in custom["ersfd_rig.parameters"]
     assert yaml.safe_load(custom["ersfd_rig.import"])["operating_range_rad_s"] == [160, 185]
+    assert yaml.safe_load(custom["ersfd_rig.operating_range"]) == [160, 185]
 
 
 def test_a_speed_channel_instead_of_a_keyphasor(clean_run, tmp_path, capsys):

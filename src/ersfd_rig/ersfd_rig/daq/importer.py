@@ -25,9 +25,11 @@ it has one, is kept in the provenance. Probe ``station_names`` are the pairs' na
 map's rig file, else the Table 1 rig's geometry).
 
 custom_data: ``ersfd_rig.import`` (YAML: source file, format, map text, sample rate, time base,
-pulses, speed reference, defects found, slow-roll vectors, operating range) and, only when the
-map names a rig file, ``ersfd_rig.parameters`` (that file's YAML, as run-up records it); without
-one the recording carries no rig, so nothing of the model is reported as the machine's.
+pulses, speed reference, defects found, slow-roll vectors, ``operating_range_rad_s``),
+``ersfd_rig.operating_range`` (YAML [N_min, N_max] rad/s, when the map gives one: the separation
+margins' range) and, only when the map names a rig file, ``ersfd_rig.parameters`` (that file's
+YAML, as run-up records it); without one the recording carries no rig, so nothing of the model
+is reported as the machine's.
 """
 from __future__ import annotations
 
@@ -60,6 +62,7 @@ PROBES_TOPIC, SETPOINT_TOPIC, VOLTAGES_TOPIC = "/probes", "/speed_setpoint", "/p
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 IMPORT_KEY = "ersfd_rig.import"
 PARAMETERS_KEY = "ersfd_rig.parameters"
+OPERATING_RANGE_KEY = "ersfd_rig.operating_range"   # YAML [N_min, N_max], rad/s: the separation margins' range
 FRAME_ID = "rig"
 GAP_FACTOR = 1.5            # a time step this many nominal steps long is a gap
 RATE_TOLERANCE = 1e-3       # relative: rates that differ by more are different rates
@@ -443,6 +446,8 @@ def _import(source: DaqSource, channel_map, output, chunk, compression, progress
                                       reference, defects, slow, str(channel_map.rig_path() or "") or None)}
     if rig_text is not None:
         custom[PARAMETERS_KEY] = rig_text
+    if channel_map.operating_range is not None:
+        custom[OPERATING_RANGE_KEY] = yaml.safe_dump(list(channel_map.operating_range), default_flow_style=True)
     bag = BagWriter(output, custom_data=custom, compression=compression, fsync=False)
     try:
         speeds = _write(bag, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk,
