@@ -54,14 +54,21 @@ def test_non_rig_probe_names_and_positions(clean_run, tmp_path):
     assert "ersfd_rig.parameters" not in custom   # no rig file in the map: no rig in the recording
     provenance = yaml.safe_load(custom["ersfd_rig.import"])
     assert provenance["source"] == str(path) and provenance["probe_channels"]["brg2_y"] == "Prox 2Y"
-    check_against_closed_form(analyze_recording(tmp_path / "rec", theory=False, quiet=True),
-                              ["brg1_x", "brg1_y", "brg2_x", "brg2_y"])
+    analysis = analyze_recording(tmp_path / "rec", quiet=True)   # theory asked for: none without a rig
+    check_against_closed_form(analysis, ["brg1_x", "brg1_y", "brg2_x", "brg2_y"])
+    summary = analysis.summary()
+    assert summary["rig_model_missing"] and summary["w1_rad_s"] is None and summary["theory"] is None
 
 
 def test_a_rig_file_named_in_the_map_goes_into_the_recording(clean_run, tmp_path):
     path = formats.write_csv(tmp_path / "run.csv", clean_run["channels"])
     node = brg_map(rig="paper_table1.yaml", operating_range=[160, 185])
     import_recording(path, parse_map(node), tmp_path / "rec")
+    summary = analyze_recording(tmp_path / "rec", theory=False, quiet=True).summary()
+    assert summary["parameters_from"] == "recording" and summary["w1_rad_s"] > 0
+    margins = [c["separation_margin_percent"] for c in summary["critical_speeds"]]
+    assert margins and all(m == pytest.approx(100 * (160 - c["speed_rad_s"]) / 160)
+                           for m, c in zip(margins, summary["critical_speeds"]))
     custom = BagReader(tmp_path / "rec").files[0].rosbag2_metadata.custom_data
     assert "damper:" in custom["ersfd_rig.parameters"]
     assert yaml.safe_load(custom["ersfd_rig.import"])["operating_range_rad_s"] == [160, 185]
