@@ -55,7 +55,8 @@ from .keyphasor import PulseDetector, ShaftAngle, SpeedIntegrator, check_pulses,
 from .probe_conversion import channel_scales
 from .runout import RunoutEstimator, subtract
 from .signal_checks import ChannelStats, HoldRepair
-from .source import DEFAULT_CHUNK, DaqError, DaqSource, open_source
+from .source import DEFAULT_CHUNK, DaqError, DaqSource, open_source, prefetch
+from .threaded_bag import ThreadedBag
 
 BLOCK_DURATION = 0.02       # s of samples per ProbeBlock, as the rig's at real time
 PROBES_TOPIC, SETPOINT_TOPIC, VOLTAGES_TOPIC = "/probes", "/speed_setpoint", "/probe_voltages"
@@ -203,7 +204,7 @@ def _first_pass(source, channel_map, chunk, progress):
     saturation = {c.channel: p.saturation for p in channel_map.probes for c in p.channels}
     stats = {n: ChannelStats(n, saturation.get(n)) for n in names}
     timing = _TimeCheck(channel_map.time) if channel_map.time else None
-    for arrays in source.read(names, chunk):
+    for arrays in prefetch(source.read(names, chunk)):
         for name, values in zip(names, arrays):
             stats[name].feed(values)
         if timing is not None:
@@ -242,7 +243,7 @@ def _pulses(source, channel_map, stats, rate, t0, chunk, progress):
     hysteresis = kp.hysteresis if kp.hysteresis is not None else max(hysteresis, 1e-12)
     detector = PulseDetector(threshold, hysteresis, kp.edge)
     repair = HoldRepair(s.low)
-    for (values,) in source.read([kp.channel], chunk):
+    for (values,) in prefetch(source.read([kp.channel], chunk)):
         detector.feed(repair.feed(values))
         progress.update(values.size)
     pulses = detector.pulses
@@ -358,7 +359,7 @@ def _slow_roll(source, channel_map, stats, scales, rate, shaft, pulses, chunk, p
     end = int(math.ceil(pulses[inside[-1]])) + 1
     converter = _Converter(channel_map, stats, scales, rate, shaft, None)
     estimator = RunoutEstimator(len(scales), (lo, hi))
-    for arrays in source.read(_mapped(channel_map), chunk):
+    for arrays in prefetch(source.read(_mapped(channel_map), chunk)):
         if converter.index >= end:
             break
         d, phi, omega = converter.convert(arrays)
@@ -449,14 +450,18 @@ def _import(source: DaqSource, channel_map, output, chunk, compression, progress
     if channel_map.operating_range is not None:
         custom[OPERATING_RANGE_KEY] = yaml.safe_dump(list(channel_map.operating_range), default_flow_style=True)
     bag = BagWriter(output, custom_data=custom, compression=compression, fsync=False)
+    _create_topics(bag)
+    threaded = ThreadedBag(bag)
     try:
-        speeds = _write(bag, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk,
+        speeds = _write(threaded, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk,
                         progress, n)
+        threaded.close()
     except BaseException:
-        bag.close()
-        shutil.rmtree(output, ignore_errors=True)   # no half import that looks like a whole one
+        try:
+            threaded.close()
+        finally:
+            shutil.rmtree(output, ignore_errors=True)   # no half import that looks like a whole one
         raise
-    bag.close()
     blocks, w_first, w_last, w_lo, w_hi = speeds
     return ImportResult(source=source.path, format=source.format, output=output, sample_rate=rate, samples=n,
                         channels=fields["channel_names"], blocks=blocks,
@@ -466,19 +471,22 @@ def _import(source: DaqSource, channel_map, output, chunk, compression, progress
                         raw_bytes=8 * n * len([x for x in names if x != channel_map.time]), notes=notes)
 
 
-def _write(bag, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk, progress, n):
+def _create_topics(bag) -> None:
     source_defs = DefinitionSource()
     for topic, type_name in ((SETPOINT_TOPIC, SETPOINT_TYPE), (PROBES_TOPIC, PROBE_TYPE),
                              (VOLTAGES_TOPIC, JOINT_STATE_TYPE)):
         bag.create_topic(TopicMetadata(name=topic, type=type_name, offered_qos_profiles=(_QOS[topic],)),
                          source_defs.definition(type_name))
+
+
+def _write(bag, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk, progress, n):
     converter = _Converter(channel_map, stats, scales, rate, shaft, vectors)
     block = max(1, int(round(BLOCK_DURATION * rate)))
     writer = _BlockWriter(bag, rate, t0, block, fields, scales)
     first = True
     w_first = w_last = 0.0
     w_lo, w_hi = math.inf, -math.inf
-    for arrays in source.read(_mapped(channel_map), chunk):
+    for arrays in prefetch(source.read(_mapped(channel_map), chunk)):
         d, phi, omega = converter.convert(arrays)
         if first:
             w_first = float(omega[0])

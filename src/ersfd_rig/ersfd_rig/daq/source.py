@@ -150,3 +150,45 @@ class Rechunker:
                                f"samples, {self.names[long_]!r} has more (different rates, or a cut file)")
             self.done += n
             yield [self._take(i, n) for i in range(len(self.names))]
+
+
+_END = object()
+
+
+def prefetch(chunks: Iterator, depth: int = 2) -> Iterator:
+    """``chunks`` read ahead by a worker thread, at most ``depth`` chunks: file reads (which
+    release the GIL) overlap the caller's work on the previous chunk. Errors are raised here."""
+    import queue
+    import threading
+
+    q: queue.Queue = queue.Queue(maxsize=depth)
+    stop = threading.Event()
+
+    def run():
+        try:
+            for item in chunks:
+                if stop.is_set():
+                    return
+                q.put((item, None))
+            q.put((_END, None))
+        except BaseException as exc:   # raised in the consumer
+            q.put((_END, exc))
+
+    worker = threading.Thread(target=run, name="daq-prefetch", daemon=True)
+    worker.start()
+    try:
+        while True:
+            item, error = q.get()
+            if item is _END:
+                if error is not None:
+                    raise error
+                return
+            yield item
+    finally:
+        stop.set()
+        while worker.is_alive():   # unblock a worker waiting on a full queue, then let it end
+            try:
+                q.get(timeout=0.05)
+            except queue.Empty:
+                pass
+        worker.join()
