@@ -7,7 +7,8 @@ the map leaves out), then runs, each in its own process, side by side:
 
 1. ``read``: npTDMS reading every mapped channel chunk by chunk and nothing else (the floor);
 2. ``import``: ``ersfd-rig import FILE --map MAP --output DIR`` (every pass: statistics, pulses,
-   conversion, probe blocks, zstd MCAP).
+   conversion, probe blocks, MCAP uncompressed: the command's default);
+3. ``import zstd``: the same with ``--compression zstd``.
 
 Printed: file size, raw bytes of the mapped channels (7 x 8 B per sample), wall time, throughput
 in MB/s of those raw samples (1 MB = 1e6 B) per wall second and per CPU second (user + system of
@@ -112,7 +113,7 @@ def run_read(path: Path, mapped: list[str]) -> dict:
     return json.loads(out.stdout)
 
 
-def run_import(path: Path, map_path: Path, output: Path) -> dict:
+def run_import(path: Path, map_path: Path, output: Path, *options: str) -> dict:
     """``ersfd-rig import`` in a child process; its wall time and peak RSS (RUSAGE_CHILDREN of a
     fresh helper process, so the read run's RSS does not mask it)."""
     code = ("import json, resource, subprocess, sys, time\n"
@@ -123,7 +124,7 @@ def run_import(path: Path, map_path: Path, output: Path) -> dict:
             " 'cpu': resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime"
             " + resource.getrusage(resource.RUSAGE_CHILDREN).ru_stime}))\n")
     cmd = [sys.executable, "-c", code, sys.executable, "-m", "ersfd_rig.cli", "import", str(path), "--map",
-           str(map_path), "--output", str(output), "--json"]
+           str(map_path), "--output", str(output), "--json", *options]
     result = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     if result["code"] != 0:
         raise SystemExit(f"import failed: {result['err'].strip()}")
@@ -151,20 +152,25 @@ def main(argv=None) -> int:
         load_before = os.getloadavg()
         read = run_read(path, mapped)
         imported = run_import(path, map_path, work / "rec")
+        rec_size = sum(f.stat().st_size for f in (work / "rec").iterdir())
+        shutil.rmtree(work / "rec")
+        zstd = run_import(path, map_path, work / "rec", "--compression", "zstd")
+        zstd_size = sum(f.stat().st_size for f in (work / "rec").iterdir())
         load_after = os.getloadavg()
         raw = 8.0 * samples * len(mapped)
-        rec_size = sum(f.stat().st_size for f in (work / "rec").iterdir())
         print(f"TDMS: {path.stat().st_size / 1e9:.3f} GB, {CHANNELS} channels x {samples} samples at {RATE:g} Hz "
               f"({samples / RATE:.0f} s), generated in {generated:.1f} s")
         print(f"mapped raw samples: {len(mapped)} channels, {raw / 1e6:.0f} MB")
-        print(f"{'case':8} {'wall [s]':>9} {'MB/s':>8} {'CPU [s]':>8} {'MB/CPU s':>9} {'peak RSS [MB]':>14}")
-        for name, r in (("read", read), ("import", imported)):
-            print(f"{name:8} {r['seconds']:9.2f} {raw / 1e6 / r['seconds']:8.1f} {r['cpu']:8.2f} "
+        print(f"{'case':11} {'wall [s]':>9} {'MB/s':>8} {'CPU [s]':>8} {'MB/CPU s':>9} {'peak RSS [MB]':>14}")
+        for name, r in (("read", read), ("import", imported), ("import zstd", zstd)):
+            print(f"{name:11} {r['seconds']:9.2f} {raw / 1e6 / r['seconds']:8.1f} {r['cpu']:8.2f} "
                   f"{raw / 1e6 / r['cpu']:9.1f} {r['rss_mb']:14.0f}")
-        print(f"import / read: {imported['seconds'] / read['seconds']:.2f} x the time")
+        print(f"import / read: {imported['seconds'] / read['seconds']:.2f} x the time; "
+              f"zstd / none: {zstd['seconds'] / imported['seconds']:.2f} x the time, "
+              f"{zstd['cpu'] / imported['cpu']:.2f} x the CPU")
         s = imported["summary"]
         print(f"recording: {s['probe_blocks']} probe blocks, {s['keyphasor_pulses']} pulses, "
-              f"{rec_size / 1e6:.0f} MB (zstd)")
+              f"{rec_size / 1e6:.0f} MB (uncompressed), {zstd_size / 1e6:.0f} MB with zstd")
         print(f"load average (1 min) before/after: {load_before[0]:.2f} / {load_after[0]:.2f} on {os.cpu_count()} cores")
         if not args.smoke:
             mb_s = raw / 1e6 / imported["seconds"]

@@ -14,7 +14,7 @@ import jeffcott
 
 from ersfd_rig.cli import main
 
-SECONDS = 4.0   # 20 .. 34 rad/s: about 15 keyphasor pulses
+SECONDS = 4.0   # 20 .. 44 rad/s: about 20 keyphasor pulses
 
 
 @pytest.fixture(scope="module")

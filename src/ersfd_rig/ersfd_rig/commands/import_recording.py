@@ -21,8 +21,9 @@ def register(subparsers) -> None:
     parser.add_argument("--map", required=True, metavar="MAP.yaml", help="the channel map (YAML)")
     parser.add_argument("--output", "-o", required=True, metavar="DIR", help="recording directory to create")
     parser.add_argument("--format", choices=FORMATS, default=None, help="file format (default: from the extension)")
-    parser.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd",
-                        help="MCAP chunk compression (default zstd)")
+    parser.add_argument("--compression", choices=("none", "zstd", "lz4"), default="none",
+                        help="MCAP chunk compression (default none, rosbag2's default: measured probe samples "
+                             "shrink by about 7 %% with zstd, for 1.5x the CPU)")
     add_json_flag(parser)
     parser.set_defaults(func=run)
 

@@ -12,8 +12,9 @@ list, whatever the file size):
 4. every channel again: repaired, converted to m, runout subtracted, cut into probe blocks of
    20 ms of samples (the rig's block length at 1x) and written.
 
-The recording (``--output DIR``): ``DIR/metadata.yaml`` and ``DIR/DIR_0.mcap``, zstd chunks, the
-rig's topics and types: ``/probes`` (ersfd_msgs/msg/ProbeBlock, with per-sample ``shaft_angles``
+The recording (``--output DIR``): ``DIR/metadata.yaml`` and ``DIR/DIR_0.mcap``, chunks
+uncompressed by default (rosbag2's default; noisy float64 samples shrink by only about 7 % with
+zstd, which costs half as much CPU again as the rest of the import), the rig's topics and types: ``/probes`` (ersfd_msgs/msg/ProbeBlock, with per-sample ``shaft_angles``
 and ``shaft_speeds`` and the ``keyphasor_angle``), ``/speed_setpoint`` (one SpeedSetpoint, phase
 RAMP, stamped at the first sample, so ``analyze`` starts the curve at the data's start; its
 speed is the run's last speed), ``/probe_voltages`` (sensor_msgs/JointState, per channel the mean
@@ -358,7 +359,8 @@ def _slow_roll(source, channel_map, stats, scales, rate, shaft, pulses, chunk, p
                        f"(its speeds: {pulse_speed.min():.2f} .. {pulse_speed.max():.2f} rad/s)")
     end = int(math.ceil(pulses[inside[-1]])) + 1
     converter = _Converter(channel_map, stats, scales, rate, shaft, None)
-    estimator = RunoutEstimator(len(scales), (lo, hi))
+    phi_at = shaft.at(pulses[[inside[0], inside[-1]]])[0]
+    estimator = RunoutEstimator(len(scales), float(phi_at[0]), float(phi_at[1]))
     for arrays in prefetch(source.read(_mapped(channel_map), chunk)):
         if converter.index >= end:
             break
@@ -394,7 +396,7 @@ def _provenance(source, fmt, channel_map, rate, t0, start_time, n, pulses, thres
 
 
 def import_recording(path, channel_map: ChannelMap, output, fmt: str | None = None, *, chunk: int = DEFAULT_CHUNK,
-                     compression: str = "zstd", bar=None) -> ImportResult:
+                     compression: str = "none", bar=None) -> ImportResult:
     """Import the DAQ file at ``path`` into the bag directory ``output`` (module docstring).
 
     ``bar``: a :class:`~ersfd_rig.progress.Progress`-like object (``update(n)``) counting samples

@@ -5,7 +5,10 @@ runout (electrical and mechanical, fixed to the shaft's angle). With the order t
 convention x_1(phi) = Re(C e^{i phi}) (analysis/order_tracking.py), the band's vector is the
 phi-weighted mean of the demodulated signal,
 
-    C = 2 sum_k x_k e^{-i phi_k} dphi_k / sum_k dphi_k       [m], over samples with omega in the band,
+    C = 2 sum_k x_k e^{-i phi_k} dphi_k / sum_k dphi_k       [m],
+
+over the whole revolutions whose keyphasor pulses lie in the band (phi from the first such
+pulse's to the last's: whole turns, so neither the DC nor a part turn leaks into C),
 
 and the compensated signal is x - Re(C e^{i phi}), as a monitoring system's slow-roll
 compensation does for the 1X vector at every speed. The DC of each channel is removed first
@@ -17,10 +20,10 @@ import numpy as np
 
 
 class RunoutEstimator:
-    """Accumulates C per channel over the samples whose speed lies in ``band`` [rad/s]."""
+    """Accumulates C per channel over the samples with phi in [phi_from, phi_to) [rad]."""
 
-    def __init__(self, channels: int, band: tuple[float, float]):
-        self.band = band
+    def __init__(self, channels: int, phi_from: float, phi_to: float):
+        self.phi_from, self.phi_to = phi_from, phi_to
         self._sum = np.zeros(channels, dtype=complex)
         self._weight = 0.0
         self._last_phi: float | None = None
@@ -29,7 +32,7 @@ class RunoutEstimator:
         prev = phi[0] if self._last_phi is None else self._last_phi
         dphi = np.diff(phi, prepend=prev)
         self._last_phi = float(phi[-1])
-        inside = (omega >= self.band[0]) & (omega <= self.band[1])
+        inside = (phi >= self.phi_from) & (phi < self.phi_to)
         if not inside.any():
             return
         w = dphi[inside]
