@@ -14,7 +14,9 @@ Printed: file size, raw bytes of the mapped channels (7 x 8 B per sample), wall 
 in MB/s of those raw samples (1 MB = 1e6 B) per wall second and per CPU second (user + system of
 the process: what it would take alone on a core), peak RSS of each process (MB), their ratio, and the
 machine's load average while it ran (2 cores shared with other work: the figures are upper
-bounds of the time on an idle machine). Targets: import >= 100 MB/s, peak RSS <= 600 MB.
+bounds of the time on an idle machine), and the import's CPU per thread (main: conversion and
+serialization; reader: the file read ahead; writer: MCAP chunks and the disk): on two idle cores
+the busiest thread bounds the wall time. Targets: import >= 100 MB/s, peak RSS <= 600 MB.
 
     source scripts/env.sh
     python bench/bench_import.py [--gigabytes 2] [--dir /tmp] [--keep]
@@ -172,6 +174,11 @@ def main(argv=None) -> int:
         print(f"recording: {s['probe_blocks']} probe blocks, {s['keyphasor_pulses']} pulses, "
               f"{rec_size / 1e6:.0f} MB (uncompressed), {zstd_size / 1e6:.0f} MB with zstd")
         print(f"load average (1 min) before/after: {load_before[0]:.2f} / {load_after[0]:.2f} on {os.cpu_count()} cores")
+        threads = imported["summary"]["cpu_seconds"]
+        critical = max(threads.values())
+        print("import CPU per thread [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in threads.items())
+              + f"; the busiest bounds the wall time on two idle cores: {raw / 1e6 / critical:.0f} MB/s "
+              f"(an estimate from CPU times, not a wall-clock measurement)")
         if not args.smoke:
             mb_s = raw / 1e6 / imported["seconds"]
             print(f"targets: throughput {mb_s:.0f} MB/s (>= {TARGET_MB_S:.0f}: "

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 import shutil
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -56,7 +57,7 @@ from .keyphasor import PulseDetector, ShaftAngle, SpeedIntegrator, check_pulses,
 from .probe_conversion import channel_scales
 from .runout import RunoutEstimator, subtract
 from .signal_checks import ChannelStats, HoldRepair
-from .source import DEFAULT_CHUNK, DaqError, DaqSource, open_source, prefetch
+from .source import DEFAULT_CHUNK, PREFETCH_CPU, DaqError, DaqSource, open_source, prefetch
 from .threaded_bag import ThreadedBag
 
 BLOCK_DURATION = 0.02       # s of samples per ProbeBlock, as the rig's at real time
@@ -93,6 +94,7 @@ class ImportResult:
     rig: str | None = None
     raw_bytes: int = 0
     notes: list[str] = field(default_factory=list)
+    cpu_seconds: dict = field(default_factory=dict)   # per thread: main, reader (prefetch), writer
 
     def to_dict(self) -> dict:
         return {"source": str(self.source), "format": self.format, "output": str(self.output),
@@ -101,7 +103,7 @@ class ImportResult:
                 "duration_s": self.duration, "speed_range_rad_s": list(self.speed_range),
                 "speed_reference": self.speed_reference, "defects": [d.to_dict() for d in self.defects],
                 "defect_count": sum(d.samples for d in self.defects), "slow_roll": self.slow_roll,
-                "rig": self.rig, "raw_bytes": self.raw_bytes, "notes": self.notes}
+                "rig": self.rig, "raw_bytes": self.raw_bytes, "notes": self.notes, "cpu_seconds": self.cpu_seconds}
 
     def format_text(self) -> str:
         lo, hi = self.speed_range
@@ -406,8 +408,11 @@ def import_recording(path, channel_map: ChannelMap, output, fmt: str | None = No
     output = Path(output)
     if output.exists():
         raise DaqError(f"--output {output}: already exists; give a new directory for the recording")
+    main_start, read_start = time.thread_time(), PREFETCH_CPU[0]
     with open_source(path, fmt, channel_map) as source:
-        return _import(source, channel_map, output, chunk, compression, _Progress(bar, None))
+        result = _import(source, channel_map, output, chunk, compression, _Progress(bar, None))
+    result.cpu_seconds.update(main=time.thread_time() - main_start, reader=PREFETCH_CPU[0] - read_start)
+    return result
 
 
 def _import(source: DaqSource, channel_map, output, chunk, compression, progress) -> ImportResult:
@@ -458,6 +463,7 @@ def _import(source: DaqSource, channel_map, output, chunk, compression, progress
         speeds = _write(threaded, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk,
                         progress, n)
         threaded.close()
+        writer_cpu = threaded.cpu_seconds
     except BaseException:
         try:
             threaded.close()
@@ -470,7 +476,8 @@ def _import(source: DaqSource, channel_map, output, chunk, compression, progress
                         pulses=0 if pulses is None else int(pulses.size), duration=n / rate,
                         speed_range=(w_lo, w_hi), speed_reference=reference, defects=defects, slow_roll=slow,
                         rig=str(channel_map.rig_path()) if channel_map.rig else None,
-                        raw_bytes=8 * n * len([x for x in names if x != channel_map.time]), notes=notes)
+                        raw_bytes=8 * n * len([x for x in names if x != channel_map.time]), notes=notes,
+                        cpu_seconds={"writer": writer_cpu})
 
 
 def _create_topics(bag) -> None:

@@ -153,6 +153,7 @@ class Rechunker:
 
 
 _END = object()
+PREFETCH_CPU = [0.0]   # s: CPU time of the prefetch threads so far (the importer reports it)
 
 
 def prefetch(chunks: Iterator, depth: int = 2) -> Iterator:
@@ -165,6 +166,9 @@ def prefetch(chunks: Iterator, depth: int = 2) -> Iterator:
     stop = threading.Event()
 
     def run():
+        import time
+
+        start = time.thread_time()
         try:
             for item in chunks:
                 if stop.is_set():
@@ -173,6 +177,8 @@ def prefetch(chunks: Iterator, depth: int = 2) -> Iterator:
             q.put((_END, None))
         except BaseException as exc:   # raised in the consumer
             q.put((_END, exc))
+        finally:
+            PREFETCH_CPU[0] += time.thread_time() - start
 
     worker = threading.Thread(target=run, name="daq-prefetch", daemon=True)
     worker.start()

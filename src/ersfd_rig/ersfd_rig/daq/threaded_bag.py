@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import queue
 import threading
+import time
 
 DEFAULT_DEPTH = 256   # messages (a 20 ms block of 8 channels at 50 kHz is about 64 KB)
 _STOP = object()
@@ -21,13 +22,16 @@ class ThreadedBag:
         self.bag = bag
         self._queue: queue.Queue = queue.Queue(maxsize=depth)
         self._error: BaseException | None = None
+        self.cpu_seconds = 0.0   # the writer thread's own CPU time, s
         self._thread = threading.Thread(target=self._run, name="import-bag-writer", daemon=True)
         self._thread.start()
 
     def _run(self) -> None:
+        start = time.thread_time()
         while True:
             item = self._queue.get()
             if item is _STOP:
+                self.cpu_seconds = time.thread_time() - start
                 return
             if self._error is None:
                 try:
