@@ -60,6 +60,12 @@ def test_non_rig_probe_names_and_positions(clean_run, tmp_path):
     assert summary["rig_model_missing"] and summary["w1_rad_s"] is None and summary["theory"] is None
 
 
+def test_a_direction_the_speeds_contradict_is_noted(clean_run, tmp_path):
+    path = formats.write_csv(tmp_path / "run.csv", clean_run["channels"])
+    result = import_recording(path, parse_map(brg_map(direction="run_down")), tmp_path / "rec")
+    assert any("says direction run_down" in n and "(a run_up)" in n for n in result.notes)
+
+
 def test_a_rig_file_named_in_the_map_goes_into_the_recording(clean_run, tmp_path):
     path = formats.write_csv(tmp_path / "run.csv", clean_run["channels"])
     node = brg_map(rig="paper_table1.yaml", operating_range=[160, 185])
@@ -86,6 +92,7 @@ def test_a_speed_channel_instead_of_a_keyphasor(clean_run, tmp_path, capsys):
                  "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["keyphasor_pulses"] == 0 and any("1X phase is not available" in n for n in result["notes"])
+    assert not any("direction" in n for n in result["notes"])
     check_against_closed_form(analyze_recording(tmp_path / "rec", theory=False, quiet=True),
                               ["brg1_x", "brg1_y", "brg2_x", "brg2_y"])
     node["slow_roll"] = [20, 26]

@@ -185,8 +185,8 @@ def _file_rate(source: DaqSource, names: list[str]) -> tuple[float | None, float
 class _Progress:
     """Counts samples of every pass against their total (a bar, or nothing)."""
 
-    def __init__(self, bar, per_pass: int | None):
-        self.bar, self.per_pass = bar, per_pass
+    def __init__(self, bar):
+        self.bar = bar
 
     def update(self, n: int) -> None:
         if self.bar is not None:
@@ -198,12 +198,8 @@ class _Progress:
             self.bar.total = float(self.bar.done + remaining)
 
 
-def _mapped(channel_map: ChannelMap) -> list[str]:
-    return channel_map.channels
-
-
 def _first_pass(source, channel_map, chunk, progress):
-    names = _mapped(channel_map)
+    names = channel_map.channels
     saturation = {c.channel: p.saturation for p in channel_map.probes for c in p.channels}
     stats = {n: ChannelStats(n, saturation.get(n)) for n in names}
     timing = _TimeCheck(channel_map.time) if channel_map.time else None
@@ -254,10 +250,13 @@ def _pulses(source, channel_map, stats, rate, t0, chunk, progress):
     return pulses, threshold
 
 
-def _run_direction(channel_map, w_first, w_last) -> str:
-    if channel_map.direction != "auto":
-        return channel_map.direction
-    return "run_up" if w_last >= w_first else "run_down"
+def _direction_note(channel_map, w_first: float, w_last: float) -> str | None:
+    """A note when the map's ``direction`` disagrees with the speeds measured (rad/s)."""
+    measured = "run_up" if w_last >= w_first else "run_down"
+    if channel_map.direction in ("auto", measured):
+        return None
+    return (f"the map says direction {channel_map.direction}, but the speed goes from {w_first:.2f} to "
+            f"{w_last:.2f} rad/s (a {measured}); the analysis takes the direction from the speeds")
 
 
 class _BlockWriter:
@@ -325,7 +324,7 @@ class _Converter:
     """A chunk of file channels -> (d (channels, n) m, phi, omega) of the recording."""
 
     def __init__(self, channel_map, stats, scales, rate, shaft, runout):
-        self.names = _mapped(channel_map)
+        self.names = channel_map.channels
         self.probe_idx = [self.names.index(s.channel) for s in scales]
         self.scales, self.rate, self.shaft, self.runout = scales, rate, shaft, runout
         self.repairs = {n: HoldRepair(stats[n].low) for n in self.names}
@@ -363,7 +362,7 @@ def _slow_roll(source, channel_map, stats, scales, rate, shaft, pulses, chunk, p
     converter = _Converter(channel_map, stats, scales, rate, shaft, None)
     phi_at = shaft.at(pulses[[inside[0], inside[-1]]])[0]
     estimator = RunoutEstimator(len(scales), float(phi_at[0]), float(phi_at[1]))
-    for arrays in prefetch(source.read(_mapped(channel_map), chunk)):
+    for arrays in prefetch(source.read(channel_map.channels, chunk)):
         if converter.index >= end:
             break
         d, phi, omega = converter.convert(arrays)
@@ -410,13 +409,13 @@ def import_recording(path, channel_map: ChannelMap, output, fmt: str | None = No
         raise DaqError(f"--output {output}: already exists; give a new directory for the recording")
     main_start, read_start = time.thread_time(), PREFETCH_CPU[0]
     with open_source(path, fmt, channel_map) as source:
-        result = _import(source, channel_map, output, chunk, compression, _Progress(bar, None))
+        result = _import(source, channel_map, output, chunk, compression, _Progress(bar))
     result.cpu_seconds.update(main=time.thread_time() - main_start, reader=PREFETCH_CPU[0] - read_start)
     return result
 
 
 def _import(source: DaqSource, channel_map, output, chunk, compression, progress) -> ImportResult:
-    names = _mapped(channel_map)
+    names = channel_map.channels
     source.require(names)
     file_rate, start_time, _ = _file_rate(source, [n for n in names if n != channel_map.time])
     stats, timing = _first_pass(source, channel_map, chunk, progress)
@@ -471,6 +470,9 @@ def _import(source: DaqSource, channel_map, output, chunk, compression, progress
             shutil.rmtree(output, ignore_errors=True)   # no half import that looks like a whole one
         raise
     blocks, w_first, w_last, w_lo, w_hi = speeds
+    note = _direction_note(channel_map, w_first, w_last)
+    if note:
+        notes.append(note)
     return ImportResult(source=source.path, format=source.format, output=output, sample_rate=rate, samples=n,
                         channels=fields["channel_names"], blocks=blocks,
                         pulses=0 if pulses is None else int(pulses.size), duration=n / rate,
@@ -495,7 +497,7 @@ def _write(bag, source, channel_map, stats, scales, rate, t0, shaft, vectors, fi
     first = True
     w_first = w_last = 0.0
     w_lo, w_hi = math.inf, -math.inf
-    for arrays in prefetch(source.read(_mapped(channel_map), chunk)):
+    for arrays in prefetch(source.read(channel_map.channels, chunk)):
         d, phi, omega = converter.convert(arrays)
         if first:
             w_first = float(omega[0])

@@ -30,12 +30,6 @@ class ChannelScale:
             return (self.gap_voltage - values) * (1.0 / self.sensitivity)
         return values * self.displacement_scale
 
-    def to_volts(self, d: np.ndarray) -> np.ndarray:
-        """The probe voltage of displacement ``d`` (0 V for a displacement channel)."""
-        if self.sensitivity > 0:
-            return self.gap_voltage - self.sensitivity * d
-        return np.zeros_like(d)
-
 
 def channel_scales(channel_map, means: dict[str, float]) -> list[ChannelScale]:
     """The scale of every probe channel, in the recording's channel order (x then y per pair)."""
