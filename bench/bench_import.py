@@ -175,10 +175,11 @@ def main(argv=None) -> int:
               f"{rec_size / 1e6:.0f} MB (uncompressed), {zstd_size / 1e6:.0f} MB with zstd")
         print(f"load average (1 min) before/after: {load_before[0]:.2f} / {load_after[0]:.2f} on {os.cpu_count()} cores")
         threads = imported["summary"]["cpu_seconds"]
-        critical = max(threads.values())
+        bound = max(max(threads.values()), imported["cpu"] / 2)   # the busiest thread, or both cores full
         print("import CPU per thread [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in threads.items())
-              + f"; the busiest bounds the wall time on two idle cores: {raw / 1e6 / critical:.0f} MB/s "
-              f"(an estimate from CPU times, not a wall-clock measurement)")
+              + f"; on two idle cores its wall time is at least max(busiest thread, process CPU / 2) = "
+              f"{bound:.1f} s, i.e. at most {raw / 1e6 / bound:.0f} MB/s (from CPU times, not a wall-clock "
+              f"measurement)")
         if not args.smoke:
             mb_s = raw / 1e6 / imported["seconds"]
             print(f"targets: throughput {mb_s:.0f} MB/s (>= {TARGET_MB_S:.0f}: "

@@ -273,7 +273,8 @@ def _probe(i: int, node, mirror: bool) -> ProbePairMap:
         sub = _known(f"{where}.{axis}", node[axis], AXIS_KEYS)
         if "channel" not in sub:
             raise MapError(f"{where}.{axis}.channel: missing")
-        axes.append(ProbeChannel(_text(f"{where}.{axis}.channel", sub["channel"]), _angle(f"{where}.{axis}", sub, mirror)))
+        axes.append(ProbeChannel(_text(f"{where}.{axis}.channel", sub["channel"]),
+                                 _angle(f"{where}.{axis}", sub, mirror)))
     unit = _choice(f"{where}.unit", node["unit"], tuple(SENSITIVITY_UNITS) + tuple(DISPLACEMENT_UNITS))
     sensitivity = _number(f"{where}.sensitivity", node["sensitivity"], unit, 0.0, 1e9, lo_open=True)
     volts = unit in SENSITIVITY_UNITS

@@ -14,7 +14,8 @@ list, whatever the file size):
 
 The recording (``--output DIR``): ``DIR/metadata.yaml`` and ``DIR/DIR_0.mcap``, chunks
 uncompressed by default (rosbag2's default; noisy float64 samples shrink by only about 7 % with
-zstd, which costs half as much CPU again as the rest of the import), the rig's topics and types: ``/probes`` (ersfd_msgs/msg/ProbeBlock, with per-sample ``shaft_angles``
+zstd, which costs half as much CPU again as the rest of the import), the rig's topics and types:
+``/probes`` (ersfd_msgs/msg/ProbeBlock, with per-sample ``shaft_angles``
 and ``shaft_speeds`` and the ``keyphasor_angle``), ``/speed_setpoint`` (one SpeedSetpoint, phase
 RAMP, stamped at the first sample, so ``analyze`` starts the curve at the data's start; its
 speed is the run's last speed), ``/probe_voltages`` (sensor_msgs/JointState, per channel the mean
@@ -414,72 +415,101 @@ def import_recording(path, channel_map: ChannelMap, output, fmt: str | None = No
     return result
 
 
-def _import(source: DaqSource, channel_map, output, chunk, compression, progress) -> ImportResult:
+@dataclass
+class _Plan:
+    """What the passes before the writing one found: the time base, the speed reference, the
+    conversion, the defects."""
+
+    rate: float                 # Hz
+    t0: float                   # s, time of the first sample
+    n: int                      # samples per channel
+    start_time: float | None    # s since the epoch (the file's own, when it has one)
+    stats: dict
+    defects: list
+    scales: list
+    pulses: np.ndarray | None = None
+    threshold: float | None = None
+    shaft: ShaftAngle | None = None
+    vectors: np.ndarray | None = None
+    slow: dict | None = None
+    notes: list = field(default_factory=list)
+
+    def reference(self, kp) -> str:
+        return f"keyphasor {kp.channel!r}" if kp.channel else f"speed channel {kp.speed_channel!r}"
+
+
+def _plan(source: DaqSource, channel_map, chunk, progress) -> _Plan:
+    """Passes 1-3 (module docstring): every check that can refuse the file runs here."""
     names = channel_map.channels
     source.require(names)
     file_rate, start_time, _ = _file_rate(source, [n for n in names if n != channel_map.time])
     stats, timing = _first_pass(source, channel_map, chunk, progress)
-    lengths = {n: s.n for n, s in stats.items()}
     rate = _sample_rate(channel_map, file_rate, timing, source)
-    n = lengths[names[0]]
+    n = stats[names[0]].n
     t0 = timing.first if timing is not None else 0.0
     kp = channel_map.keyphasor
     progress.expect(n * (1 + (kp.channel is not None) + (channel_map.slow_roll is not None)))
     defects = [d for name in names if name != channel_map.time for d in stats[name].defects(t0, rate)
                if not (d.kind == "saturated" and name in (kp.channel, kp.speed_channel))]
-    pulses = shaft = None
-    threshold = None
+    plan = _Plan(rate=rate, t0=t0, n=n, start_time=start_time, stats=stats, defects=defects,
+                 scales=channel_scales(channel_map, {k: s.mean for k, s in stats.items()}))
     if kp.channel is not None:
-        pulses, threshold = _pulses(source, channel_map, stats, rate, t0, chunk, progress)
-        shaft = ShaftAngle(pulses, rate, kp.angle, kp.pulses_per_rev)
-    scales = channel_scales(channel_map, {k: s.mean for k, s in stats.items()})
-    geometry, rig_text = _rig(channel_map)
-    notes = []
-    slow = vectors = None
+        plan.pulses, plan.threshold = _pulses(source, channel_map, stats, rate, t0, chunk, progress)
+        plan.shaft = ShaftAngle(plan.pulses, rate, kp.angle, kp.pulses_per_rev)
+    else:
+        plan.notes.append("speed from a speed channel: no keyphasor, so the 1X phase is not available")
     if channel_map.slow_roll is not None:
-        if shaft is None:
+        if plan.shaft is None:
             raise DaqError("slow_roll needs a keyphasor pulse channel (a 1X phase reference); the map gives "
                            "keyphasor.speed_channel")
-        vectors, revs = _slow_roll(source, channel_map, stats, scales, rate, shaft, pulses, chunk, progress)
+        plan.vectors, revs = _slow_roll(source, channel_map, stats, plan.scales, rate, plan.shaft, plan.pulses,
+                                        chunk, progress)
         names_out = channel_map.probe_channel_names
-        slow = {"band_rad_s": list(channel_map.slow_roll), "revolutions": revs,
-                "vectors_m": {c: [float(v.real), float(v.imag)] for c, v in zip(names_out, vectors)},
-                "amplitudes_m": {c: float(abs(v)) for c, v in zip(names_out, vectors)}}
-    if kp.speed_channel is not None:
-        notes.append("speed from a speed channel: no keyphasor, so the 1X phase is not available")
-    reference = f"keyphasor {kp.channel!r}" if kp.channel else f"speed channel {kp.speed_channel!r}"
-    fields = _probe_fields(channel_map, scales, geometry)
-    custom = {IMPORT_KEY: _provenance(source, source.format, channel_map, rate, t0, start_time, n, pulses, threshold,
-                                      reference, defects, slow, str(channel_map.rig_path() or "") or None)}
+        plan.slow = {"band_rad_s": list(channel_map.slow_roll), "revolutions": revs,
+                     "vectors_m": {c: [float(v.real), float(v.imag)] for c, v in zip(names_out, plan.vectors)},
+                     "amplitudes_m": {c: float(abs(v)) for c, v in zip(names_out, plan.vectors)}}
+    return plan
+
+
+def _custom_data(source, channel_map, plan: _Plan, rig_text: str | None) -> dict:
+    """The bag's custom_data (module docstring)."""
+    custom = {IMPORT_KEY: _provenance(source, source.format, channel_map, plan.rate, plan.t0, plan.start_time,
+                                      plan.n, plan.pulses, plan.threshold, plan.reference(channel_map.keyphasor),
+                                      plan.defects, plan.slow, str(channel_map.rig_path() or "") or None)}
     if rig_text is not None:
         custom[PARAMETERS_KEY] = rig_text
     if channel_map.operating_range is not None:
         custom[OPERATING_RANGE_KEY] = yaml.safe_dump(list(channel_map.operating_range), default_flow_style=True)
-    bag = BagWriter(output, custom_data=custom, compression=compression, fsync=False)
+    return custom
+
+
+def _import(source: DaqSource, channel_map, output, chunk, compression, progress) -> ImportResult:
+    plan = _plan(source, channel_map, chunk, progress)
+    geometry, rig_text = _rig(channel_map)
+    fields = _probe_fields(channel_map, plan.scales, geometry)
+    bag = BagWriter(output, custom_data=_custom_data(source, channel_map, plan, rig_text),
+                    compression=compression, fsync=False)
     _create_topics(bag)
     threaded = ThreadedBag(bag)
     try:
-        speeds = _write(threaded, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk,
-                        progress, n)
+        blocks, w_first, w_last, w_lo, w_hi = _write(threaded, source, channel_map, plan, fields, chunk, progress)
         threaded.close()
-        writer_cpu = threaded.cpu_seconds
     except BaseException:
         try:
             threaded.close()
         finally:
             shutil.rmtree(output, ignore_errors=True)   # no half import that looks like a whole one
         raise
-    blocks, w_first, w_last, w_lo, w_hi = speeds
     note = _direction_note(channel_map, w_first, w_last)
-    if note:
-        notes.append(note)
-    return ImportResult(source=source.path, format=source.format, output=output, sample_rate=rate, samples=n,
-                        channels=fields["channel_names"], blocks=blocks,
-                        pulses=0 if pulses is None else int(pulses.size), duration=n / rate,
-                        speed_range=(w_lo, w_hi), speed_reference=reference, defects=defects, slow_roll=slow,
+    mapped = [x for x in channel_map.channels if x != channel_map.time]
+    return ImportResult(source=source.path, format=source.format, output=output, sample_rate=plan.rate,
+                        samples=plan.n, channels=fields["channel_names"], blocks=blocks,
+                        pulses=0 if plan.pulses is None else int(plan.pulses.size), duration=plan.n / plan.rate,
+                        speed_range=(w_lo, w_hi), speed_reference=plan.reference(channel_map.keyphasor),
+                        defects=plan.defects, slow_roll=plan.slow,
                         rig=str(channel_map.rig_path()) if channel_map.rig else None,
-                        raw_bytes=8 * n * len([x for x in names if x != channel_map.time]), notes=notes,
-                        cpu_seconds={"writer": writer_cpu})
+                        raw_bytes=8 * plan.n * len(mapped), notes=plan.notes + ([note] if note else []),
+                        cpu_seconds={"writer": threaded.cpu_seconds})
 
 
 def _create_topics(bag) -> None:
@@ -490,20 +520,20 @@ def _create_topics(bag) -> None:
                          source_defs.definition(type_name))
 
 
-def _write(bag, source, channel_map, stats, scales, rate, t0, shaft, vectors, fields, chunk, progress, n):
-    converter = _Converter(channel_map, stats, scales, rate, shaft, vectors)
-    block = max(1, int(round(BLOCK_DURATION * rate)))
-    writer = _BlockWriter(bag, rate, t0, block, fields, scales)
-    first = True
-    w_first = w_last = 0.0
+def _write(bag, source, channel_map, plan: _Plan, fields, chunk, progress):
+    """Pass 4: every sample converted and written in probe blocks; (blocks, first, last, lowest,
+    highest speed [rad/s])."""
+    converter = _Converter(channel_map, plan.stats, plan.scales, plan.rate, plan.shaft, plan.vectors)
+    writer = _BlockWriter(bag, plan.rate, plan.t0, max(1, int(round(BLOCK_DURATION * plan.rate))), fields,
+                          plan.scales)
+    w_first = w_last = None
     w_lo, w_hi = math.inf, -math.inf
     for arrays in prefetch(source.read(channel_map.channels, chunk)):
         d, phi, omega = converter.convert(arrays)
-        if first:
+        if w_first is None:
             w_first = float(omega[0])
-            w_end = float(shaft.at(np.array([n - 1.0]))[1][0]) if shaft is not None else None
-            _write_setpoint(bag, channel_map, t0, n / rate, w_first, w_end)
-            first = False
+            w_end = float(plan.shaft.at(np.array([plan.n - 1.0]))[1][0]) if plan.shaft is not None else None
+            _write_setpoint(bag, plan.t0, plan.n / plan.rate, w_first, w_end)
         w_last = float(omega[-1])
         w_lo, w_hi = min(w_lo, float(omega.min())), max(w_hi, float(omega.max()))
         writer.add(d, phi, omega)
@@ -512,7 +542,7 @@ def _write(bag, source, channel_map, stats, scales, rate, t0, shaft, vectors, fi
     return writer.blocks, w_first, w_last, w_lo, w_hi
 
 
-def _write_setpoint(bag, channel_map, t0, duration, w_first, w_end) -> None:
+def _write_setpoint(bag, t0, duration, w_first, w_end) -> None:
     """One RAMP set-point at the first sample: the measured curve starts with the data."""
     target = w_end if w_end is not None else w_first
     ns = int(round(t0 * 1e9))
