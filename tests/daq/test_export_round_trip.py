@@ -28,7 +28,7 @@ RIG_RECORDING = Path(__file__).resolve().parents[2] / "recordings" / "table1_ers
 
 @pytest.fixture(scope="module")
 def original():
-    return analyze_recording(RIG_RECORDING, theory=False, quiet=True)
+    return analyze_recording(RIG_RECORDING, theory=False)
 
 
 def critical(analysis) -> dict:
@@ -45,7 +45,7 @@ def test_export_then_import_gives_the_original_analysis(fmt, units, original, tm
     assert exported.blocks == BagReader(RIG_RECORDING).topics["/probes"].message_count
     result = import_recording(exported.output, load_map(exported.map_path), tmp_path / "rec", fmt)
     assert result.defects == []
-    again = analyze_recording(tmp_path / "rec", theory=False, quiet=True)
+    again = analyze_recording(tmp_path / "rec", theory=False)
     a, b = critical(original), critical(again)
     assert sorted(a) == sorted(b)
     for channel in a:

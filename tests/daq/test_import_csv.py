@@ -29,7 +29,7 @@ def compensated(run, tmp_path_factory):
     d = tmp_path_factory.mktemp("csv")
     path = write_csv(d / "run.csv", run["channels"])
     result = import_recording(path, parse_map(jeffcott.map_node(slow_roll=list(SLOW_ROLL))), d / "rec")
-    return result, analyze_recording(d / "rec", theory=False, quiet=True)
+    return result, analyze_recording(d / "rec", theory=False)
 
 
 def test_the_imported_curve_matches_the_closed_form(compensated):
@@ -62,6 +62,6 @@ def test_slow_roll_removes_the_runout(run, compensated, tmp_path):
             assert abs(got - runout) < 0.05 * jeffcott.RUNOUT, (name, axis, got, runout)
     path = write_csv(tmp_path / "run.csv", run["channels"])
     import_recording(path, parse_map(jeffcott.map_node()), tmp_path / "rec")
-    raw = peaks(analyze_recording(tmp_path / "rec", theory=False, quiet=True))
+    raw = peaks(analyze_recording(tmp_path / "rec", theory=False))
     truth = jeffcott.closed_form()["peak_amplitude"]
     assert max(abs(c["peak_amplitude_pp_um"] * 0.5e-6 / truth - 1) for c in raw.values()) > 0.02

@@ -55,7 +55,7 @@ def reference(run, tmp_path_factory):
     d = tmp_path_factory.mktemp("ref")
     formats.write_csv(d / "run.csv", run["channels"])
     import_recording(d / "run.csv", parse_map(jeffcott.map_node()), d / "rec")
-    return analyze_recording(d / "rec", theory=False, quiet=True)
+    return analyze_recording(d / "rec", theory=False)
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -64,7 +64,7 @@ def test_every_format_gives_the_csv_curve(case, run, reference, tmp_path):
     path = writer(tmp_path / file_name, run["channels"])
     result = import_recording(path, parse_map(renamed(jeffcott.map_node(), name, replace)), tmp_path / "rec")
     assert result.samples == run["t"].size and result.defects == []
-    got = analyze_recording(tmp_path / "rec", theory=False, quiet=True)
+    got = analyze_recording(tmp_path / "rec", theory=False)
     ref = curve(reference)
     assert got.result.speeds.shape == reference.result.speeds.shape
     rtol = SINGLE_PRECISION.get(case, 1e-9)

@@ -1,11 +1,10 @@
 """RunUpClient as a user's script drives it (README): real nodes started with the launcher's
 NodeSet on this session's isolated domain, a run-up sent, followed by its feedback, cancelled,
 and the partial result read back."""
-import time
 
 import pytest
 
-from ersfd_rig.launcher import NodeSet, rig_nodes
+from ersfd_rig.ros.launcher import NodeSet, rig_nodes
 from ersfd_rig.nodes.run_up_client import RunUpClient
 
 W_START, W_END, RATE = 100.0, 140.0, 2.0   # rad/s, rad/s^2: a 20 s ramp, cancelled well before its end
@@ -44,8 +43,10 @@ def test_a_cancelled_run_up_returns_its_partial_result(rig):
     assert seen and seen[-1].speed <= reached + 1.0           # feedback followed the ramp up to the cancel
     assert all(0.0 <= fb.progress <= 1.0 for fb in seen)
     assert len(result.curve.speeds) > 0 and result.curve.speeds[-1] <= reached + 1.0
-    time.sleep(0.5)
-    assert client.state is not None and abs(client.state.speed - reached) < 2.0   # the rig holds its speed
+    # the rig holds its speed: a state from 2 s of simulated time after the cancel still shows it
+    cancelled_at = client.sim_time()
+    client.wait_for(lambda: client.sim_time() >= cancelled_at + 2.0, 30.0, "2 s more of simulated time", nodes.check)
+    assert client.state is not None and abs(client.state.speed - reached) < 2.0
 
 
 def test_waiting_for_a_consumer_to_catch_up_follows_its_progress_reports(rig):
@@ -53,7 +54,7 @@ def test_waiting_for_a_consumer_to_catch_up_follows_its_progress_reports(rig):
     consumer has reported the reference's next sequence, and names both when it times out. The
     reports come from a publisher of this test, as a consumer would send them on probe_progress."""
     from ersfd_msgs.msg import ConsumerProgress
-    from ersfd_rig.nodes._common import PROGRESS_QOS
+    from ersfd_rig.ros.qos_profiles import PROGRESS_QOS
 
     client, nodes = rig
     pub = client.node.create_publisher(ConsumerProgress, "probe_progress", PROGRESS_QOS)

@@ -6,7 +6,7 @@ runs the offline analysis of a recording, ``run-up`` rebuilds the live analysis 
 from the curve in its message (:func:`~ersfd_rig.analysis.run_up.curve_result`). The figures therefore come from one
 rule, built once per run; :func:`summary_record` is their one schema (``analyze --json``,
 ``summary.json``, the report and every command's text); ``run-up``'s result.json keeps the field
-names it always had (``commands/run_up.py``).
+names it always had (:mod:`~ersfd_rig.analysis.run_up_result`).
 
 Figures (speeds rad/s unless named rpm, amplitudes m 0-peak unless named pk-pk):
 - Omega_1 = omega / w1: the paper's dimensionless speed, w1 the first forward synchronous
@@ -27,12 +27,15 @@ from typing import Mapping
 
 import numpy as np
 
+from ersfd_rig.physics.units import UM_PER_M
+
 from ._validate import positive
 from .curve_features import CriticalSpeed, rad_s_to_rpm
 from .run_up import ChannelPeak, RunUpResult
 
-PP_UM_PER_M = 2e6    # um pk-pk per m 0-peak
-BOTH = "both"        # direction of the whole curve (the analysis node's), as opposed to "run_up"/"run_down"
+PP_UM_PER_M = 2.0 * UM_PER_M   # um pk-pk per m 0-peak
+DIRECTIONS = ("run_up", "run_down")   # the ramp directions: speed rising, speed falling
+BOTH = "both"        # direction of the whole curve (the analysis node's), as opposed to DIRECTIONS
 
 
 def margin_range(speed_range) -> tuple[float, float] | None:
@@ -56,7 +59,7 @@ class TheoryPeak:
 
 
 @dataclass(frozen=True)
-class CriticalFigures:
+class CriticalSummary:
     """One critical speed of the curve of ``direction`` (``BOTH``, ``"run_up"`` or ``"run_down"``)."""
 
     direction: str
@@ -66,7 +69,7 @@ class CriticalFigures:
 
 
 @dataclass(frozen=True)
-class PeakFigures:
+class PeakSummary:
     """The largest 1X response of one channel, measured and (if known) in theory."""
 
     peak: ChannelPeak
@@ -89,14 +92,14 @@ class RunSummary:
     operating_range: tuple[float, float] | None  # rad/s, of the separation margins
     speed_range: tuple[float, float] | None     # rad/s, lowest and highest measured curve point
     directions: tuple[str, ...]                 # ramp directions with a curve of their own, sorted
-    critical_speeds: tuple[CriticalFigures, ...]  # the whole curve's (BOTH) first, then each direction's
-    peaks: tuple[PeakFigures, ...]              # one per channel, in the result's order
+    critical_speeds: tuple[CriticalSummary, ...]  # the whole curve's (BOTH) first, then each direction's
+    peaks: tuple[PeakSummary, ...]              # one per channel, in the result's order
     revolutions: int
     blocks_received: int
     blocks_lost: int
     samples_received: int                       # per channel
 
-    def critical_speeds_of(self, direction: str = BOTH) -> tuple[CriticalFigures, ...]:
+    def critical_speeds_of(self, direction: str = BOTH) -> tuple[CriticalSummary, ...]:
         return tuple(c for c in self.critical_speeds if c.direction == direction)
 
     @property
@@ -118,13 +121,13 @@ def _ratio(speed: float, w1: float | None) -> float | None:
     return None if w1 is None else speed / w1
 
 
-def _critical(direction: str, c: CriticalSpeed, w1: float | None) -> CriticalFigures:
-    return CriticalFigures(direction=direction, critical=c, omega_1=_ratio(c.speed, w1),
+def _critical(direction: str, c: CriticalSpeed, w1: float | None) -> CriticalSummary:
+    return CriticalSummary(direction=direction, critical=c, omega_1=_ratio(c.speed, w1),
                            peak_pp_um=PP_UM_PER_M * c.peak_amplitude)
 
 
-def _peak(p: ChannelPeak, theory: TheoryPeak | None, w1: float | None) -> PeakFigures:
-    return PeakFigures(
+def _peak(p: ChannelPeak, theory: TheoryPeak | None, w1: float | None) -> PeakSummary:
+    return PeakSummary(
         peak=p, speed_rpm=float(rad_s_to_rpm(p.speed)), omega_1=_ratio(p.speed, w1),
         amplitude_pp_um=PP_UM_PER_M * p.amplitude, theory=theory,
         theory_omega_1=None if theory is None else _ratio(theory.speed, w1),
@@ -164,15 +167,16 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
                    damper_type: str, theory: dict | None, contacts: dict | None, rrd: str | None = None,
                    live_curve: dict | None = None, faults: list | None = None,
                    keyphasor_lost_blocks: int = 0, corrupt_chunks: list | None = None,
-                   rig_model: str | None = None) -> dict:
+                   rig_model: str | None = None, ramp_direction: str | None = None) -> dict:
     """The run's figures in the one schema that ``analyze --json`` (``summary``), the report
     (``summary.json``, report.md/.html) and every command's text print, for ``s`` and the facts
     of where the run came from: ``source`` (recording path, None: the live analysis node),
     ``theory`` (``TheoryCurves.to_dict()``), ``contacts`` (``ContactSummary.to_dict()``; None: not
     followed), the views' ``rrd`` path, ``live_curve`` (``LiveCheck.to_dict()``), the injected
     ``faults`` (``FaultEventSample.to_dict()`` each) and the ``keyphasor_lost_blocks``, and the
-    recording's ``corrupt_chunks`` (``CorruptChunk.to_dict()`` each: skipped, their messages lost):
-    those keys only in a run that had any (a run without keeps the schema it always had).
+    recording's ``corrupt_chunks`` (``CorruptChunk.to_dict()`` each: skipped, their messages lost),
+    and the ``ramp_direction`` (run_up | run_down) of a curve that is not split by direction (the
+    live node's): those keys only in a run that has them, so a run without keeps the schema.
     ``rig_model``: what is missing when the run has no rig model (key ``rig_model_missing``,
     with ``no_separation_margins`` when no operating range was given either; absent with a model)."""
     criticals = []
@@ -206,6 +210,8 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
     }
     if faults or keyphasor_lost_blocks:
         record.update(faults=list(faults or []), keyphasor_lost_blocks=int(keyphasor_lost_blocks))
+    if ramp_direction is not None:
+        record.update(ramp_direction=ramp_direction)
     if corrupt_chunks:
         record.update(corrupt_chunks=list(corrupt_chunks),
                       messages_lost_in_corrupt_chunks=sum(c["messages_lost"] or 0 for c in corrupt_chunks))

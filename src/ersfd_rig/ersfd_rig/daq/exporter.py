@@ -36,10 +36,10 @@ from ersfd_rig.physics.units import RPM_PER_RAD_S, TWO_PI
 from ersfd_rig.recording import BagReader
 from ersfd_rig.recording.message_types import PROBE_TYPE
 
+from .formats import EXPORT_FORMATS, EXPORT_UNITS
 from .source import DaqError
 
-EXPORT_FORMATS = ("csv", "tdms", "hdf5", "mat", "uff58")
-UNITS = ("si", "volts")
+UNITS = EXPORT_UNITS
 PULSE_VOLTS = 5.0
 EDGE_SAMPLES = 3.0
 FLUSH_SAMPLES = 1 << 16
@@ -233,14 +233,16 @@ def _probe_topic(reader: BagReader) -> str:
     return found[0]
 
 
-def export_recording(recording, fmt: str, output, *, units: str = "si", bar=None) -> ExportResult:
-    """Write the probe blocks of ``recording`` to ``output`` in ``fmt`` (module docstring)."""
+def export_recording(recording, fmt: str, output, *, units: str = "si", progress=None) -> ExportResult:
+    """Write the probe blocks of ``recording`` to ``output`` in ``fmt`` (module docstring);
+    ``progress(done, total)`` is told the probe blocks written (None: nobody is told)."""
     if fmt not in EXPORT_FORMATS:
         raise DaqError(f"--format {fmt!r}: allowed {', '.join(EXPORT_FORMATS)}")
     if units not in UNITS:
         raise DaqError(f"--units {units!r}: allowed {', '.join(UNITS)}")
     reader = BagReader(recording)
     topic = _probe_topic(reader)
+    total = reader.topics[topic].message_count
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     sink = first = None
@@ -259,8 +261,8 @@ def export_recording(recording, fmt: str, output, *, units: str = "si", bar=None
             pending_n += block.n
             samples += block.n
             blocks += 1
-            if bar is not None:
-                bar.update()
+            if progress is not None:
+                progress(blocks, total)
             if pending_n >= FLUSH_SAMPLES:
                 sink.write([np.concatenate(c) for c in zip(*pending)])
                 pending, pending_n = [], 0

@@ -184,19 +184,20 @@ def _file_rate(source: DaqSource, names: list[str]) -> tuple[float | None, float
 
 
 class _Progress:
-    """Counts samples of every pass against their total (a bar, or nothing)."""
+    """Samples per channel done over every pass, told to ``callback(done, total)`` (total None
+    until the file's length is known: a CSV says it only once read)."""
 
-    def __init__(self, bar):
-        self.bar = bar
+    def __init__(self, callback):
+        self.callback = callback
+        self.done, self.total = 0, None
 
     def update(self, n: int) -> None:
-        if self.bar is not None:
-            self.bar.update(n)
+        self.done += n
+        if self.callback is not None:
+            self.callback(self.done, self.total)
 
-    def expect(self, remaining: int) -> None:
-        """``remaining`` more samples to go (known once the first pass has counted them)."""
-        if self.bar is not None and hasattr(self.bar, "total"):
-            self.bar.total = float(self.bar.done + remaining)
+    def expect(self, total: int) -> None:
+        self.total = total
 
 
 def _first_pass(source, channel_map, chunk, progress):
@@ -398,19 +399,19 @@ def _provenance(source, fmt, channel_map, rate, t0, start_time, n, pulses, thres
 
 
 def import_recording(path, channel_map: ChannelMap, output, fmt: str | None = None, *, chunk: int = DEFAULT_CHUNK,
-                     compression: str = "none", bar=None) -> ImportResult:
+                     compression: str = "none", progress=None) -> ImportResult:
     """Import the DAQ file at ``path`` into the bag directory ``output`` (module docstring).
 
-    ``bar``: a :class:`~ersfd_rig.progress.Progress`-like object (``update(n)``) counting samples
-    per channel over all passes, or None. DaqError/MapError on bad input; the output directory is
-    only created once every check before the writing pass has passed.
+    ``progress(done, total)``: told the samples per channel done over all passes (None: nobody
+    is told). DaqError/MapError on bad input; the output directory is only created once every
+    check before the writing pass has passed.
     """
     output = Path(output)
     if output.exists():
         raise DaqError(f"--output {output}: already exists; give a new directory for the recording")
     main_start, read_start = time.thread_time(), PREFETCH_CPU[0]
     with open_source(path, fmt, channel_map) as source:
-        result = _import(source, channel_map, output, chunk, compression, _Progress(bar))
+        result = _import(source, channel_map, output, chunk, compression, _Progress(progress))
     result.cpu_seconds.update(main=time.thread_time() - main_start, reader=PREFETCH_CPU[0] - read_start)
     return result
 
@@ -442,13 +443,16 @@ def _plan(source: DaqSource, channel_map, chunk, progress) -> _Plan:
     """Passes 1-3 (module docstring): every check that can refuse the file runs here."""
     names = channel_map.channels
     source.require(names)
-    file_rate, start_time, _ = _file_rate(source, [n for n in names if n != channel_map.time])
+    file_rate, start_time, length = _file_rate(source, [n for n in names if n != channel_map.time])
+    kp = channel_map.keyphasor
+    passes = 2 + (kp.channel is not None) + (channel_map.slow_roll is not None)
+    if length is not None:
+        progress.expect(length * passes)
     stats, timing = _first_pass(source, channel_map, chunk, progress)
     rate = _sample_rate(channel_map, file_rate, timing, source)
     n = stats[names[0]].n
     t0 = timing.first if timing is not None else 0.0
-    kp = channel_map.keyphasor
-    progress.expect(n * (1 + (kp.channel is not None) + (channel_map.slow_roll is not None)))
+    progress.expect(n * passes)
     defects = [d for name in names if name != channel_map.time for d in stats[name].defects(t0, rate)
                if not (d.kind == "saturated" and name in (kp.channel, kp.speed_channel))]
     plan = _Plan(rate=rate, t0=t0, n=n, start_time=start_time, stats=stats, defects=defects,

@@ -14,6 +14,8 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
+from .formats import EXTENSIONS, IMPORT_FORMATS
+
 DEFAULT_CHUNK = 1 << 18   # samples per channel per chunk: 2 MiB per float64 channel
 
 
@@ -82,10 +84,7 @@ def _reader(fmt: str):
     return getattr(importlib.import_module(f"{__package__}.{module}"), name)
 
 
-FORMATS = ("tdms", "csv", "tsv", "hdf5", "mat", "uff58", "mdf4")
-EXTENSIONS = {".tdms": "tdms", ".csv": "csv", ".txt": "csv", ".tsv": "tsv", ".h5": "hdf5", ".hdf5": "hdf5",
-              ".hdf": "hdf5", ".mat": "mat", ".uff": "uff58", ".unv": "uff58", ".58": "uff58", ".uff58": "uff58",
-              ".mf4": "mdf4", ".mdf": "mdf4"}
+FORMATS = IMPORT_FORMATS
 
 
 def format_of(path: Path, given: str | None) -> str:

@@ -11,12 +11,20 @@ Parameters
         a chunk is closed and flushed (and fsync'ed) at this size or age, whichever first.
     ``queue_depth`` (int, default 0 = keep_all): subscription history. rosbag2 uses
         keep_last 10; a Python executor falls behind for moments at kHz rates, and with
-        keep_last N the middleware then overwrites unread messages (measured: 1893 of 20000
-        lost at 10 kHz with N = 1000). With keep_all a reliable publisher's own history holds
-        them until the recorder takes them: none lost (bench/bench_recording.py).
+        keep_last N the middleware then overwrites unread messages. With keep_all a reliable
+        publisher's own history holds them until the recorder takes them: none lost
+        (bench/bench_recording.py measures both).
     ``discovery_period`` (float, s, default 0.1): topic polling period (rosbag2's 100 ms).
     ``custom_data`` (str[]): ``KEY=VALUE`` pairs stored in the bag metadata's ``custom_data``
         (rosbag2 ``--custom-data``); the run-up stores the rig parameters there.
+
+A topic seen before any publisher (only subscribers so far) is subscribed at once, so that its
+first messages are recorded, with the QoS guessed for no offers (reliable, volatile); once
+publishers appear, it is made again, best effort, if one of them offers only best effort (it
+never matches a reliable subscription: the topic would be lost). The volatile durability is kept
+(it matches every publisher; a transient-local history would repeat what was recorded). The
+recorded offered QoS of such a topic stays empty, as rosbag2's for a topic it subscribed without
+publishers.
 
 The first ProbeBlock topic is the one whose progress the recorder reports on ``probe_progress``
 (ersfd_msgs/ConsumerProgress, consumer = the node's name), for the simulator's back-pressure: a
@@ -34,30 +42,29 @@ from __future__ import annotations
 import sys
 import time
 from collections import deque
+from dataclasses import replace
 from datetime import datetime, timezone
 from functools import partial
 
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 
-from ersfd_rig.back_pressure import probe_sequence
-from ersfd_rig.nodes._common import (ProgressReporter, ShutdownSignals, create_draining_subscription,
-                                    freeze_startup_objects, start_node_process)
+from ersfd_rig.pacing.back_pressure import probe_sequence
 from ersfd_rig.recording.definitions import DefinitionSource
+from ersfd_rig.recording.installed_types import message_class
+from ersfd_rig.recording.message_types import PROBE_TYPE
 from ersfd_rig.recording.metadata import TopicMetadata
 from ersfd_rig.recording.qos import subscription_profile
 from ersfd_rig.recording.queued_writer import QueuedBagWriter
-from ersfd_rig.recording.ros_types import from_rclpy, message_class, to_rclpy
 from ersfd_rig.recording.writer import DEFAULT_CHUNK_INTERVAL, DEFAULT_CHUNK_SIZE, BagWriter
+from ersfd_rig.ros.draining_subscription import create_draining_subscription
+from ersfd_rig.ros.node_process import run
+from ersfd_rig.ros.progress_reporter import ProgressReporter
+from ersfd_rig.ros.recorded_qos import from_rclpy, to_rclpy
 
-
-PROBE_TYPE = "ersfd_msgs/msg/ProbeBlock"
-DRAIN_QUIET = 0.3
-"""At shutdown, stop taking messages once none arrived for this long (s)."""
-DRAIN_LIMIT = 5.0
-"""At shutdown, never drain longer than this (s)."""
+SHUTDOWN_QUIET = 0.3
+"""s (wall): at shutdown, stop taking messages once none arrived for this long."""
+SHUTDOWN_DRAIN_TIMEOUT = 5.0
+"""s (wall): at shutdown, never take the middleware's last messages for longer than this."""
 
 
 def _default_output() -> str:
@@ -102,6 +109,8 @@ class Recorder(Node):
         self.writer = QueuedBagWriter(bag, poll_interval=chunk_interval / 4, on_written=self._report_written)
         self._definitions = DefinitionSource()
         self._subscriptions_by_topic = {}
+        self._guessed: dict[str, object] = {}   # topic -> QosProfile chosen before any publisher offered
+        self._probe_topic = None
         self._warned: set[str] = set()
         self._discovery = self.create_timer(float(p("discovery_period", 0.1).value), self.discover)
         self.get_logger().info(f"recording to {bag.uri} "
@@ -115,6 +124,8 @@ class Recorder(Node):
     def discover(self) -> None:
         """Subscribe to every wanted topic that has appeared since the last poll."""
         for name, types in self.get_topic_names_and_types():
+            if name in self._guessed:
+                self._adapt(name, types[0])
             if name in self._subscriptions_by_topic:
                 continue
             if self._wanted and name not in self._wanted:
@@ -122,7 +133,7 @@ class Recorder(Node):
             if not self._wanted and name.split("/")[-1].startswith("_"):
                 continue
             self._subscribe(name, types[0])
-        if self._wanted and self._wanted <= set(self._subscriptions_by_topic):
+        if self._wanted and self._wanted <= set(self._subscriptions_by_topic) and not self._guessed:
             self._discovery.cancel()
 
     def _subscribe(self, name: str, type_name: str) -> None:
@@ -137,14 +148,34 @@ class Recorder(Node):
         topic = TopicMetadata(name, type_name, "cdr", offers, _type_hash(endpoints))
         self.writer.create_topic(topic, self._definitions.definition(type_name))
         probes = type_name == PROBE_TYPE and self.progress.subscription is None
-        callback = self._on_probes if probes else partial(self._on_message, name)
-        self._subscriptions_by_topic[name] = create_draining_subscription(
-            self, cls, name, callback, to_rclpy(subscription_profile(offers, self._depth)),
-            raw=True, with_info=True)
         if probes:
             self._probe_topic = name
-            self.progress.subscription = self._subscriptions_by_topic[name]
+        profile = subscription_profile(offers, self._depth)
+        self._create_subscription(name, cls, profile)
+        if not offers:
+            self._guessed[name] = profile
         self.get_logger().info(f"subscribed to {name} ({type_name})")
+
+    def _create_subscription(self, name: str, cls, profile) -> None:
+        probes = name == self._probe_topic
+        callback = self._on_probes if probes else partial(self._on_message, name)
+        self._subscriptions_by_topic[name] = create_draining_subscription(
+            self, cls, name, callback, to_rclpy(profile), raw=True, with_info=True)
+        if probes:
+            self.progress.subscription = self._subscriptions_by_topic[name]
+
+    def _adapt(self, name: str, type_name: str) -> None:
+        """Once publishers of a topic subscribed without offers appear: subscribe again, best
+        effort, if the guessed reliable subscription cannot match one of them."""
+        offers = tuple(from_rclpy(e.qos_profile) for e in self.get_publishers_info_by_topic(name))
+        if not offers:
+            return
+        guess = self._guessed.pop(name)
+        if subscription_profile(offers, self._depth).reliability == guess.reliability:
+            return
+        self.destroy_subscription(self._subscriptions_by_topic.pop(name))
+        self._create_subscription(name, message_class(type_name), replace(guess, reliability="best_effort"))
+        self.get_logger().info(f"subscribed to {name} again, best effort: a publisher offers no more")
 
     def _on_probes(self, data: bytes, info: dict) -> None:
         try:   # noted before it is queued: the writer thread may write it at once
@@ -174,7 +205,7 @@ class Recorder(Node):
     def _use_sim_time(self) -> bool:
         return bool(self.get_parameter("use_sim_time").value)
 
-    def drain(self, executor, quiet: float = DRAIN_QUIET, limit: float = DRAIN_LIMIT) -> None:
+    def drain(self, executor, quiet: float = SHUTDOWN_QUIET, limit: float = SHUTDOWN_DRAIN_TIMEOUT) -> None:
         """Take messages still queued in the middleware: spin until none arrived for ``quiet`` s
         (or ``limit`` s passed)."""
         self._discovery.cancel()
@@ -206,30 +237,11 @@ class Recorder(Node):
 def main(args=None) -> int:
     """Spin the recorder until SIGINT/SIGTERM, take what the middleware still holds, finalize.
 
-    A signal only ends the spin (:class:`~ersfd_rig.nodes._common.ShutdownSignals`): the
+    A signal only ends the spin (:class:`~ersfd_rig.ros.shutdown.ShutdownSignals`): the
     context stays up while :meth:`Recorder.drain` takes the messages DDS has received but the
     recorder not yet taken, which a context shut down at once would lose.
     """
-    signals = ShutdownSignals()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    start_node_process()
-    recorder = None
-    executor = SingleThreadedExecutor()
-    try:
-        recorder = Recorder()
-        signals.attach(recorder)
-        executor.add_node(recorder)
-        freeze_startup_objects()
-        signals.spin(executor)
-        recorder.drain(executor)
-    finally:
-        if recorder is not None:
-            recorder.close()
-        executor.shutdown()
-        if recorder is not None:
-            recorder.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(Recorder, args, after_spin=lambda recorder, executor: recorder.drain(executor))
 
 
 if __name__ == "__main__":
