@@ -26,7 +26,7 @@ def recording(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def analysis(recording):
-    return analyze_recording(recording["path"], quiet=True)
+    return analyze_recording(recording["path"])
 
 
 def _cli(*args) -> subprocess.CompletedProcess:
@@ -84,7 +84,7 @@ def test_nothing_of_the_rig_model_is_reported(analysis):
 
 def test_without_an_operating_range_there_are_no_margins_and_it_says_so(tmp_path):
     path = run.write_recording(tmp_path / "run.mcap", operating_range=None)["path"]
-    s = analyze_recording(path, quiet=True).summary()
+    s = analyze_recording(path).summary()
     assert s["operating_range_rad_s"] is None and s["critical_speeds"]
     assert all(c["separation_margin_percent"] is None for c in s["critical_speeds"])
     assert s["no_separation_margins"] == "no operating range given with the recording"
@@ -127,7 +127,7 @@ def test_an_import_names_its_operating_range_in_its_provenance(tmp_path):
     """The importer's provenance (custom_data ersfd_rig.import) carries the map's operating range."""
     provenance = {"source": "run.tdms", "operating_range_rad_s": [160.0, 185.0]}
     path = run.write_recording(tmp_path / "run.mcap", operating_range=None, provenance=provenance)["path"]
-    analysis = analyze_recording(path, quiet=True, theory=False)
+    analysis = analyze_recording(path, theory=False)
     assert analysis.result.operating_range == (160.0, 185.0)
     assert all(c.separation is not None for c in analysis.result.critical_speeds)
 
@@ -141,9 +141,9 @@ def test_an_import_at_rig_station_names_still_has_no_rig_model(tmp_path):
     stations = tuple((name, table1.station_z(name)) for name in ("damper", "disk", "support3"))
     imported = run.write_recording(tmp_path / "imported.mcap", operating_range=None, stations=stations,
                                    provenance={"source": "run.csv"})
-    s = analyze_recording(imported["path"], quiet=True, theory=False).summary()
+    s = analyze_recording(imported["path"], theory=False).summary()
     assert s["rig_model_missing"] == NO_RIG_MODEL and s["w1_rad_s"] is None
     assert [p["channel"] for p in s["peaks"]] == imported["channels"]
     rig = run.write_recording(tmp_path / "rig.mcap", operating_range=None, stations=stations)
-    s = analyze_recording(rig["path"], quiet=True, theory=False).summary()   # the rig's own (ros2 launch)
+    s = analyze_recording(rig["path"], theory=False).summary()   # the rig's own (ros2 launch)
     assert s["parameters_from"] == "command line" and s["w1_rad_s"] > 0 and "rig_model_missing" not in s

@@ -54,7 +54,7 @@ def _probe_statuses(msg) -> dict:
 
 def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tmp_path):
     path = run.write_recording(tmp_path / "measured.mcap", operating_range=OPERATING)["path"]
-    offline = analyze_recording(path, rrd=False, quiet=True).result
+    offline = analyze_recording(path, rrd=False).result
     node = ros.node("measured_replay_check")
     curves = ros.collect("amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS, node=node)
     diagnostics = ros.collect("/diagnostics", DiagnosticArray, qos=STATE_QOS, node=node)

@@ -58,7 +58,7 @@ def _entities(rrd: Path) -> set[str]:
 
 def test_rerun_views_log_every_channel_and_pair(recording, tmp_path):
     rrd = tmp_path / "run.rrd"
-    analysis = analyze_with_views(recording["path"], rrd=rrd, quiet=True)
+    analysis = analyze_with_views(recording["path"], rrd=rrd)
     assert analysis.theory is None
     entities = _entities(rrd)
     for name in run.channels():
