@@ -10,6 +10,7 @@ record (:mod:`.scan`), as if it had no summary.
 """
 from __future__ import annotations
 
+import mmap
 import struct
 import zlib
 from dataclasses import dataclass, field
@@ -168,6 +169,15 @@ def summary_crc_mismatch(data) -> str:
     return ""
 
 
+def _release(data, offset: int, length: int) -> None:
+    """Drop the pages of ``data[offset:offset + length]`` from the process when ``data`` is an
+    mmap: a checked chunk is not read through the map again, and a file of gigabytes would
+    otherwise stay resident (as file pages counted in the RSS) until the map closes."""
+    if isinstance(data, mmap.mmap) and hasattr(mmap, "MADV_DONTNEED"):
+        start = offset - offset % mmap.PAGESIZE
+        data.madvise(mmap.MADV_DONTNEED, start, min(offset + length, len(data)) - start)
+
+
 def verify_chunks(path, data, summary) -> list[CorruptChunk]:
     """Check every chunk the ``summary`` (mcap Summary) indexes in the file ``data`` (bytes or
     mmap): the corrupt ones, with their lost messages per topic from the message indexes."""
@@ -183,6 +193,7 @@ def verify_chunks(path, data, summary) -> list[CorruptChunk]:
                 raise ChunkError(f"no chunk record of {length} B at the indexed offset "
                                  f"(opcode {opcode:#04x}, {RECORD_HEAD.size + content_length} B)")
             chunk_records(data[offset + RECORD_HEAD.size:offset + length])
+            _release(data, offset, length)
         except ChunkError as exc:
             counts = message_index_counts(data, index.message_index_offsets)
             lost = {}
