@@ -8,7 +8,9 @@ the map leaves out), then runs, each in its own process, side by side:
 1. ``read``: npTDMS reading every mapped channel chunk by chunk and nothing else (the floor);
 2. ``import``: ``ersfd-rig import FILE --map MAP --output DIR`` (every pass: statistics, pulses,
    conversion, probe blocks, MCAP uncompressed: the command's default);
-3. ``import zstd``: the same with ``--compression zstd``.
+3. ``import zstd``: the same with ``--compression zstd``;
+4. ``analyze``: ``ersfd-rig analyze`` of the recording of 2 (``--no-rrd --no-theory``), whose peak
+   RSS must not grow with the file either.
 
 Printed: file size, raw bytes of the mapped channels (7 x 8 B per sample), wall time, throughput
 in MB/s of those raw samples (1 MB = 1e6 B) per wall second and per CPU second (user + system of
@@ -116,8 +118,13 @@ def run_read(path: Path, mapped: list[str]) -> dict:
 
 
 def run_import(path: Path, map_path: Path, output: Path, *options: str) -> dict:
-    """``ersfd-rig import`` in a child process; its wall time and peak RSS (RUSAGE_CHILDREN of a
-    fresh helper process, so the read run's RSS does not mask it)."""
+    """``ersfd-rig import`` in a child process (:func:`run_command`)."""
+    return run_command("import", str(path), "--map", str(map_path), "--output", str(output), "--json", *options)
+
+
+def run_command(*args: str) -> dict:
+    """``ersfd-rig ARGS`` in a child process; its wall time, CPU and peak RSS (RUSAGE_CHILDREN of
+    a fresh helper process, so an earlier run's RSS does not mask it) and its JSON output."""
     code = ("import json, resource, subprocess, sys, time\n"
             "t = time.perf_counter()\n"
             "r = subprocess.run(sys.argv[1:], capture_output=True, text=True)\n"
@@ -125,11 +132,10 @@ def run_import(path: Path, map_path: Path, output: Path, *options: str) -> dict:
             " 'err': r.stderr, 'rss_mb': resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,"
             " 'cpu': resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime"
             " + resource.getrusage(resource.RUSAGE_CHILDREN).ru_stime}))\n")
-    cmd = [sys.executable, "-c", code, sys.executable, "-m", "ersfd_rig.cli", "import", str(path), "--map",
-           str(map_path), "--output", str(output), "--json", *options]
+    cmd = [sys.executable, "-c", code, sys.executable, "-m", "ersfd_rig.cli", *args]
     result = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     if result["code"] != 0:
-        raise SystemExit(f"import failed: {result['err'].strip()}")
+        raise SystemExit(f"{args[0]} failed: {result['err'].strip()}")
     result["summary"] = json.loads(result["out"])
     return result
 
@@ -155,6 +161,7 @@ def main(argv=None) -> int:
         read = run_read(path, mapped)
         imported = run_import(path, map_path, work / "rec")
         rec_size = sum(f.stat().st_size for f in (work / "rec").iterdir())
+        analyzed = run_command("analyze", str(work / "rec"), "--no-rrd", "--no-theory", "--json")
         shutil.rmtree(work / "rec")
         zstd = run_import(path, map_path, work / "rec", "--compression", "zstd")
         zstd_size = sum(f.stat().st_size for f in (work / "rec").iterdir())
@@ -164,7 +171,7 @@ def main(argv=None) -> int:
               f"({samples / RATE:.0f} s), generated in {generated:.1f} s")
         print(f"mapped raw samples: {len(mapped)} channels, {raw / 1e6:.0f} MB")
         print(f"{'case':11} {'wall [s]':>9} {'MB/s':>8} {'CPU [s]':>8} {'MB/CPU s':>9} {'peak RSS [MB]':>14}")
-        for name, r in (("read", read), ("import", imported), ("import zstd", zstd)):
+        for name, r in (("read", read), ("import", imported), ("import zstd", zstd), ("analyze", analyzed)):
             print(f"{name:11} {r['seconds']:9.2f} {raw / 1e6 / r['seconds']:8.1f} {r['cpu']:8.2f} "
                   f"{raw / 1e6 / r['cpu']:9.1f} {r['rss_mb']:14.0f}")
         print(f"import / read: {imported['seconds'] / read['seconds']:.2f} x the time; "
@@ -184,7 +191,8 @@ def main(argv=None) -> int:
             mb_s = raw / 1e6 / imported["seconds"]
             print(f"targets: throughput {mb_s:.0f} MB/s (>= {TARGET_MB_S:.0f}: "
                   f"{'met' if mb_s >= TARGET_MB_S else 'MISSED'}), peak RSS {imported['rss_mb']:.0f} MB "
-                  f"(<= {TARGET_RSS_MB:.0f}: {'met' if imported['rss_mb'] <= TARGET_RSS_MB else 'MISSED'})")
+                  f"(<= {TARGET_RSS_MB:.0f}: {'met' if imported['rss_mb'] <= TARGET_RSS_MB else 'MISSED'}); "
+                  f"analyze peak RSS {analyzed['rss_mb']:.0f} MB")
         if s["probe_blocks"] != -(-samples // int(round(0.02 * RATE))):
             raise SystemExit(f"expected {samples} samples in 20 ms blocks, got {s['probe_blocks']} blocks")
     finally:
