@@ -99,3 +99,24 @@ def test_a_speed_channel_instead_of_a_keyphasor(clean_run, tmp_path, capsys):
     (tmp_path / "map.yaml").write_text(yaml.safe_dump(node))
     assert main(["import", str(path), "--map", str(tmp_path / "map.yaml"), "--output", str(tmp_path / "rec2")]) == 2
     assert "slow_roll needs a keyphasor" in capsys.readouterr().err
+
+
+def test_a_speed_channel_at_its_own_rate_is_interpolated(clean_run, tmp_path):
+    """A TDMS whose RPM channel is logged at 1/16 of the probes' rate (its own wf_increment)."""
+    from nptdms import ChannelObject, TdmsWriter
+
+    step = 16
+    path = tmp_path / "run.tdms"
+    with TdmsWriter(path) as writer:
+        objects = [ChannelObject("Rig", name, values, properties={"wf_increment": 1.0 / jeffcott.SAMPLE_RATE})
+                   for name, values in clean_run["channels"].items() if name not in ("Time", "Keyphasor")]
+        objects.append(ChannelObject("Rig", "RPM", clean_run["omega"][::step] * RPM_PER_RAD_S,
+                                     properties={"wf_increment": step / jeffcott.SAMPLE_RATE}))
+        writer.write_segment(objects)
+    node = brg_map()
+    del node["time"], node["sample_rate"]
+    node["keyphasor"] = {"speed_channel": "RPM", "speed_unit": "rpm"}
+    result = import_recording(path, parse_map(node), tmp_path / "rec")
+    assert result.samples == clean_run["t"].size and any("at its own rate 128 Hz" in n for n in result.notes)
+    check_against_closed_form(analyze_recording(tmp_path / "rec", theory=False),
+                              ["brg1_x", "brg1_y", "brg2_x", "brg2_y"])

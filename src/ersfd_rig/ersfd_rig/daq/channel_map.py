@@ -16,8 +16,8 @@ its allowed range (``None`` = optional)::
       pulses_per_rev: 1         # 1, [1, 1024]
       max_period_change: 0.3    # 1, (0, 1): largest change of the pulse period from one pulse to
                                 #   the next before the pulses are called irregular
-      # speed_channel: "RPM"    # ... or a speed channel instead (then no 1X phase)
-      # speed_unit: rpm         # rpm | Hz | rad/s
+      # speed_channel: "RPM"    # ... or a speed channel instead (then no 1X phase); at the
+      # speed_unit: rpm         #   probes' rate, or its own (interpolated): rpm | Hz | rad/s
     probes:                     # >= 1 probe pairs
       - name: brg1              # identifier [A-Za-z][A-Za-z0-9_]*; channels brg1_x, brg1_y
         station: damper         # a rig station name (damper, disk, support1..3) or z [m], [-100, 100]

@@ -7,7 +7,9 @@ list, whatever the file size):
    for the gap voltage, pulse levels, NaN/Inf and saturation), and the time column's checks
    (backwards, gaps, a rate other than the map's);
 2. the keyphasor channel alone: its pulses (:mod:`keyphasor`), checked for regularity; a speed
-   channel instead is integrated in pass 4 and no 1X phase reference exists;
+   channel instead is integrated in pass 4 and no 1X phase reference exists (one at its own
+   rate, which the file must state, is read whole and interpolated linearly to the probes' time
+   base; both start at the file's first sample);
 3. with ``slow_roll``: the samples up to the end of that band, for its 1X vector (:mod:`runout`);
 4. every channel again: repaired, converted to m, runout subtracted, cut into probe blocks of
    20 ms of samples (the rig's block length at 1x) and written.
@@ -200,8 +202,7 @@ class _Progress:
         self.total = total
 
 
-def _first_pass(source, channel_map, chunk, progress):
-    names = channel_map.channels
+def _first_pass(source, channel_map, names, chunk, progress):
     saturation = {c.channel: p.saturation for p in channel_map.probes for c in p.channels}
     stats = {n: ChannelStats(n, saturation.get(n)) for n in names}
     timing = _TimeCheck(channel_map.time) if channel_map.time else None
@@ -325,13 +326,14 @@ def _probe_fields(channel_map, scales, geometry) -> dict:
 class _Converter:
     """A chunk of file channels -> (d (channels, n) m, phi, omega) of the recording."""
 
-    def __init__(self, channel_map, stats, scales, rate, shaft, runout):
-        self.names = channel_map.channels
+    def __init__(self, channel_map, names, stats, scales, rate, shaft, runout, slow_speed=None):
+        self.names = list(names)
+        self.slow_speed = slow_speed
         self.probe_idx = [self.names.index(s.channel) for s in scales]
         self.scales, self.rate, self.shaft, self.runout = scales, rate, shaft, runout
         self.repairs = {n: HoldRepair(stats[n].low) for n in self.names}
         kp = channel_map.keyphasor
-        self.speed_idx = None if kp.speed_channel is None else self.names.index(kp.speed_channel)
+        self.speed_idx = None if kp.speed_channel not in self.names else self.names.index(kp.speed_channel)
         self.speed_scale = kp.speed_scale
         self.integrator = None if kp.speed_channel is None else SpeedIntegrator(rate, kp.angle)
         self.index = 0
@@ -341,7 +343,10 @@ class _Converter:
         d = np.empty((len(self.scales), n))
         for row, (i, scale) in enumerate(zip(self.probe_idx, self.scales)):
             d[row] = scale.to_metres(self.repairs[self.names[i]].feed(arrays[i]))
-        if self.integrator is not None:
+        if self.slow_speed is not None:
+            omega = self.slow_speed.at(np.arange(self.index, self.index + n) / self.rate)
+            phi = self.integrator.feed(omega)
+        elif self.integrator is not None:
             omega = self.repairs[self.names[self.speed_idx]].feed(arrays[self.speed_idx]) * self.speed_scale
             phi = self.integrator.feed(omega)
         else:
@@ -352,7 +357,7 @@ class _Converter:
         return d, phi, omega
 
 
-def _slow_roll(source, channel_map, stats, scales, rate, shaft, pulses, chunk, progress):
+def _slow_roll(source, channel_map, names, stats, scales, rate, shaft, pulses, chunk, progress):
     """(vectors, revolutions) of the slow-roll band, read up to the band's last pulse."""
     lo, hi = channel_map.slow_roll
     pulse_speed = shaft.at(pulses)[1]
@@ -361,10 +366,10 @@ def _slow_roll(source, channel_map, stats, scales, rate, shaft, pulses, chunk, p
         raise DaqError(f"slow_roll = [{lo:g}, {hi:g}] rad/s: the run has no whole revolution in that band "
                        f"(its speeds: {pulse_speed.min():.2f} .. {pulse_speed.max():.2f} rad/s)")
     end = int(math.ceil(pulses[inside[-1]])) + 1
-    converter = _Converter(channel_map, stats, scales, rate, shaft, None)
+    converter = _Converter(channel_map, names, stats, scales, rate, shaft, None)
     phi_at = shaft.at(pulses[[inside[0], inside[-1]]])[0]
     estimator = RunoutEstimator(len(scales), float(phi_at[0]), float(phi_at[1]))
-    for arrays in prefetch(source.read(channel_map.channels, chunk)):
+    for arrays in prefetch(source.read(names, chunk)):
         if converter.index >= end:
             break
         d, phi, omega = converter.convert(arrays)
@@ -416,6 +421,38 @@ def import_recording(path, channel_map: ChannelMap, output, fmt: str | None = No
     return result
 
 
+def _own_speed_rate(source, channel_map, names) -> float | None:
+    """The speed channel's rate [Hz] when the file gives it one other than the probes' (it is then
+    read whole and interpolated), else None (read with the probes, sample by sample)."""
+    kp = channel_map.keyphasor
+    if kp.speed_channel is None:
+        return None
+    own = source.info(kp.speed_channel).sample_rate
+    probes = [source.info(c.channel).sample_rate for p in channel_map.probes for c in p.channels]
+    if own and probes[0] and abs(own - probes[0]) > RATE_TOLERANCE * probes[0]:
+        return float(own)
+    return None
+
+
+@dataclass
+class _SpeedTrace:
+    """A speed channel at its own rate: omega [rad/s] at times t [s] from the file's first sample."""
+
+    t: np.ndarray
+    omega: np.ndarray
+
+    @classmethod
+    def read(cls, source, kp, rate: float) -> "_SpeedTrace":
+        values = np.concatenate([a[0] for a in source.read([kp.speed_channel])])
+        if not np.isfinite(values).any():
+            raise DaqError(f"speed channel {kp.speed_channel!r}: every one of its {values.size} samples is NaN or Inf")
+        values = HoldRepair(float(values[np.isfinite(values)][0])).feed(values)
+        return cls(np.arange(values.size) / rate, values * kp.speed_scale)
+
+    def at(self, t: np.ndarray) -> np.ndarray:
+        return np.interp(t, self.t, self.omega)
+
+
 @dataclass
 class _Plan:
     """What the passes before the writing one found: the time base, the speed reference, the
@@ -434,6 +471,8 @@ class _Plan:
     vectors: np.ndarray | None = None
     slow: dict | None = None
     notes: list = field(default_factory=list)
+    names: list = field(default_factory=list)   # the channels the streaming passes read
+    slow_speed: "_SpeedTrace | None" = None      # a speed channel at its own rate
 
     def reference(self, kp) -> str:
         return f"keyphasor {kp.channel!r}" if kp.channel else f"speed channel {kp.speed_channel!r}"
@@ -443,12 +482,15 @@ def _plan(source: DaqSource, channel_map, chunk, progress) -> _Plan:
     """Passes 1-3 (module docstring): every check that can refuse the file runs here."""
     names = channel_map.channels
     source.require(names)
-    file_rate, start_time, length = _file_rate(source, [n for n in names if n != channel_map.time])
     kp = channel_map.keyphasor
+    speed_rate = _own_speed_rate(source, channel_map, names)
+    if speed_rate is not None:
+        names = [n for n in names if n != kp.speed_channel]
+    file_rate, start_time, length = _file_rate(source, [n for n in names if n != channel_map.time])
     passes = 2 + (kp.channel is not None) + (channel_map.slow_roll is not None)
     if length is not None:
         progress.expect(length * passes)
-    stats, timing = _first_pass(source, channel_map, chunk, progress)
+    stats, timing = _first_pass(source, channel_map, names, chunk, progress)
     rate = _sample_rate(channel_map, file_rate, timing, source)
     n = stats[names[0]].n
     t0 = timing.first if timing is not None else 0.0
@@ -456,7 +498,11 @@ def _plan(source: DaqSource, channel_map, chunk, progress) -> _Plan:
     defects = [d for name in names if name != channel_map.time for d in stats[name].defects(t0, rate)
                if not (d.kind == "saturated" and name in (kp.channel, kp.speed_channel))]
     plan = _Plan(rate=rate, t0=t0, n=n, start_time=start_time, stats=stats, defects=defects,
-                 scales=channel_scales(channel_map, {k: s.mean for k, s in stats.items()}))
+                 scales=channel_scales(channel_map, {k: s.mean for k, s in stats.items()}), names=names)
+    if speed_rate is not None:
+        plan.slow_speed = _SpeedTrace.read(source, kp, speed_rate)
+        plan.notes.append(f"speed channel {kp.speed_channel!r} at its own rate {speed_rate:g} Hz, interpolated "
+                          f"linearly to the probes' {rate:g} Hz (both from the file's first sample)")
     if kp.channel is not None:
         plan.pulses, plan.threshold = _pulses(source, channel_map, stats, rate, t0, chunk, progress)
         plan.shaft = ShaftAngle(plan.pulses, rate, kp.angle, kp.pulses_per_rev)
@@ -466,8 +512,8 @@ def _plan(source: DaqSource, channel_map, chunk, progress) -> _Plan:
         if plan.shaft is None:
             raise DaqError("slow_roll needs a keyphasor pulse channel (a 1X phase reference); the map gives "
                            "keyphasor.speed_channel")
-        plan.vectors, revs = _slow_roll(source, channel_map, stats, plan.scales, rate, plan.shaft, plan.pulses,
-                                        chunk, progress)
+        plan.vectors, revs = _slow_roll(source, channel_map, names, stats, plan.scales, rate, plan.shaft,
+                                        plan.pulses, chunk, progress)
         names_out = channel_map.probe_channel_names
         plan.slow = {"band_rad_s": list(channel_map.slow_roll), "revolutions": revs,
                      "vectors_m": {c: [float(v.real), float(v.imag)] for c, v in zip(names_out, plan.vectors)},
@@ -505,7 +551,7 @@ def _import(source: DaqSource, channel_map, output, chunk, compression, progress
             shutil.rmtree(output, ignore_errors=True)   # no half import that looks like a whole one
         raise
     note = _direction_note(channel_map, w_first, w_last)
-    mapped = [x for x in channel_map.channels if x != channel_map.time]
+    mapped = [x for x in plan.names if x != channel_map.time]
     return ImportResult(source=source.path, format=source.format, output=output, sample_rate=plan.rate,
                         samples=plan.n, channels=fields["channel_names"], blocks=blocks,
                         pulses=0 if plan.pulses is None else int(plan.pulses.size), duration=plan.n / plan.rate,
@@ -527,12 +573,13 @@ def _create_topics(bag) -> None:
 def _write(bag, source, channel_map, plan: _Plan, fields, chunk, progress):
     """Pass 4: every sample converted and written in probe blocks; (blocks, first, last, lowest,
     highest speed [rad/s])."""
-    converter = _Converter(channel_map, plan.stats, plan.scales, plan.rate, plan.shaft, plan.vectors)
+    converter = _Converter(channel_map, plan.names, plan.stats, plan.scales, plan.rate, plan.shaft, plan.vectors,
+                           plan.slow_speed)
     writer = _BlockWriter(bag, plan.rate, plan.t0, max(1, int(round(BLOCK_DURATION * plan.rate))), fields,
                           plan.scales)
     w_first = w_last = None
     w_lo, w_hi = math.inf, -math.inf
-    for arrays in prefetch(source.read(channel_map.channels, chunk)):
+    for arrays in prefetch(source.read(plan.names, chunk)):
         d, phi, omega = converter.convert(arrays)
         if w_first is None:
             w_first = float(omega[0])
