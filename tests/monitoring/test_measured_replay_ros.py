@@ -22,8 +22,9 @@ from sensor_msgs.msg import JointState
 import measured_run as run
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, ProbeBlock
 from ersfd_rig.analysis.offline import analyze_recording
-from ersfd_rig.launcher import NodeSet, NodeSpec, child_environment
-from ersfd_rig.nodes._common import LATCHED_QOS, PROBE_QOS, STATE_QOS, float_array
+from ersfd_rig.ros.launcher import NodeSet, NodeSpec, child_environment
+from ersfd_rig.ros.message_fields import float_array
+from ersfd_rig.ros.qos_profiles import LATCHED_QOS, PROBE_QOS, STATE_QOS
 from ersfd_rig.physics import load_parameters
 from ros_harness import analysis_status, wait_until
 
