@@ -19,7 +19,15 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import yaml
+from builtin_interfaces.msg import Time
+from rclpy.serialization import serialize_message
 from scipy.optimize import brentq
+
+from ersfd_msgs.msg import ProbeBlock, SpeedSetpoint
+from ersfd_rig.analysis.offline import IMPORT_KEY, OPERATING_RANGE_KEY
+from ersfd_rig.recording import BagWriter, DefinitionSource, QosProfile, TopicMetadata
+from ersfd_rig.recording.message_types import PROBE_TYPE, SETPOINT_TYPE
 
 WN = 150.0                 # rad/s, natural frequency of the single-mass rotor
 ZETA = 0.03                # damping ratio (AF about 1 / (2 ZETA) = 16.7)
@@ -33,7 +41,7 @@ PAIRS = ("brg1", "brg2", "brg3")
 Z = (0.12, 0.37, 0.61)     # m, axial positions (none of them a rig station)
 MODE = (0.6, 1.0, 0.8)     # rigid mode shape: station response / X
 ANGLES_DEG = (45.0, 135.0)  # X and Y probe angles from +x towards +y
-PROBE_TOPIC = "/probes"
+PROBE_TOPIC, SETPOINT_TOPIC = "/probes", "/speed_setpoint"
 T0 = 1000.0                # s, stamp of the first sample (a DAQ file's own time base)
 
 
@@ -71,12 +79,12 @@ def channels(pairs=PAIRS) -> list[str]:
     return [f"{p}_{axis}" for p in pairs for axis in ("x", "y")]
 
 
-def signals(seed: int = 7):
-    """(t s, omega rad/s, phi rad, displacements (6, n) m) of the ramp."""
-    duration = (W_TO - W_FROM) / RAMP_RATE
+def signals(seed: int = 7, ramp_rate: float = RAMP_RATE):
+    """(t s, omega rad/s, phi rad, displacements (6, n) m) of the ramp at ``ramp_rate`` rad/s^2."""
+    duration = (W_TO - W_FROM) / ramp_rate
     t = np.arange(int(duration * SAMPLE_RATE)) / SAMPLE_RATE
-    omega = W_FROM + RAMP_RATE * t
-    phi = W_FROM * t + 0.5 * RAMP_RATE * t ** 2
+    omega = W_FROM + ramp_rate * t
+    phi = W_FROM * t + 0.5 * ramp_rate * t ** 2
     x = response(omega)
     rng = np.random.default_rng(seed)
     rows = []
@@ -90,9 +98,6 @@ def signals(seed: int = 7):
 def probe_block(seq: int, start: int, t, omega, phi, x, stations=tuple(zip(PAIRS, Z))):
     """The ProbeBlock (rclpy message) of samples start .. start + BLOCK; ``stations``: (name, z m)
     of the three pairs."""
-    from builtin_interfaces.msg import Time
-    from ersfd_msgs.msg import ProbeBlock
-
     sl = slice(start, min(start + BLOCK, t.size))
     stamp = T0 + t[start]
     msg = ProbeBlock()
@@ -114,24 +119,39 @@ def probe_block(seq: int, start: int, t, omega, phi, x, stations=tuple(zip(PAIRS
     return msg
 
 
+def ramp_setpoint(t: float):
+    """A SpeedSetpoint of phase RAMP stamped ``t`` s after T0 (rclpy message): the curve starts there."""
+    stamp = T0 + t
+    msg = SpeedSetpoint(speed=W_TO, acceleration=RAMP_RATE, phase=SpeedSetpoint.PHASE_RAMP)
+    msg.header.stamp = Time(sec=int(np.floor(stamp)), nanosec=int(round((stamp - np.floor(stamp)) * 1e9)))
+    return msg
+
+
 def write_recording(path: Path, operating_range: tuple[float, float] | None = (170.0, 190.0),
-                    seed: int = 7, provenance: dict | None = None, stations=tuple(zip(PAIRS, Z))) -> dict:
+                    seed: int = 7, provenance: dict | None = None, stations=tuple(zip(PAIRS, Z)),
+                    ramp_from: float | None = None, ramp_rate: float = RAMP_RATE) -> dict:
     """Write the run to ``path`` (.mcap, or a bag directory with metadata.yaml), probe blocks on
     /probes, the operating range (rad/s) in custom_data when given, an import's ``provenance``
-    (YAML under ``ersfd_rig.import``) when given; return what tests check."""
-    import yaml
-    from rclpy.serialization import serialize_message
-
-    from ersfd_rig.analysis.offline import IMPORT_KEY, OPERATING_RANGE_KEY
-    from ersfd_rig.recording import BagWriter, DefinitionSource, TopicMetadata
-
+    (YAML under ``ersfd_rig.import``) when given, and with ``ramp_from`` (s after T0) a RAMP
+    set-point on /speed_setpoint stamped then but logged before the first block (so a replay
+    delivers it first); ``ramp_rate`` rad/s^2 (a faster one: fewer blocks, a coarser curve);
+    return what tests check."""
     custom = {} if operating_range is None else {OPERATING_RANGE_KEY: f"[{operating_range[0]}, {operating_range[1]}]"}
     if provenance is not None:
         custom[IMPORT_KEY] = yaml.safe_dump(provenance, sort_keys=False)
     writer = BagWriter(path, custom_data=custom)
-    writer.create_topic(TopicMetadata(name=PROBE_TOPIC, type="ersfd_msgs/msg/ProbeBlock", serialization_format="cdr"),
-                        DefinitionSource().definition("ersfd_msgs/msg/ProbeBlock"))
-    t, omega, phi, x = signals(seed)
+    # the QoS the rig's publishers offer (a replay offers them again): the node's set-point
+    # subscription is transient local and takes no volatile publisher
+    probe_qos = QosProfile(history="keep_last", depth=1000)
+    setpoint_qos = QosProfile(history="keep_last", depth=1, durability="transient_local")
+    writer.create_topic(TopicMetadata(name=PROBE_TOPIC, type=PROBE_TYPE, offered_qos_profiles=(probe_qos,)),
+                        DefinitionSource().definition(PROBE_TYPE))
+    t, omega, phi, x = signals(seed, ramp_rate)
+    if ramp_from is not None:
+        writer.create_topic(TopicMetadata(name=SETPOINT_TOPIC, type=SETPOINT_TYPE, offered_qos_profiles=(setpoint_qos,)),
+                            DefinitionSource().definition(SETPOINT_TYPE))
+        ns = int(round(T0 * 1e9)) - 1000
+        writer.write(SETPOINT_TOPIC, serialize_message(ramp_setpoint(ramp_from)), ns, ns)
     blocks = 0
     for seq, start in enumerate(range(0, t.size, BLOCK)):
         ns = int(round((T0 + t[start]) * 1e9))

@@ -6,15 +6,15 @@ amplitude, and API 684's separation-margin rules applied to them by hand. Tolera
 0.3 %, AF 3 %, amplitude 2 % (the speed grid is 0.1 rad/s, the noise 0.015 % of the peak).
 """
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 import measured_run as run
-from ersfd_rig.analysis.offline import NO_RIG_MODEL, analyze_recording
+from ersfd_rig.analysis.offline import NO_RIG_MODEL, OPERATING_RANGE_KEY, analyze_recording, recorded_operating_range
+from ersfd_rig.cli import main
+from ersfd_rig.physics.parameters import load_parameters
+from ersfd_rig.recording import BagReader, RecordingError
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -29,11 +29,11 @@ def analysis(recording):
     return analyze_recording(recording["path"])
 
 
-def _cli(*args) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO / "src" / "ersfd_rig"),
-                                                        os.environ.get("PYTHONPATH", "")])}
-    return subprocess.run([sys.executable, "-m", "ersfd_rig.cli", *map(str, args)], env=env,
-                          capture_output=True, text=True, timeout=120)
+def _cli(capsys, *args) -> tuple[int, str, str]:
+    """The command line in this process (its numba kernels are compiled already): (exit code, stdout, stderr)."""
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
 
 
 def test_every_channel_of_the_stream_gets_a_curve(analysis, recording):
@@ -90,34 +90,31 @@ def test_without_an_operating_range_there_are_no_margins_and_it_says_so(tmp_path
     assert s["no_separation_margins"] == "no operating range given with the recording"
 
 
-def test_analyze_command_says_what_is_missing(recording):
-    text = _cli("analyze", recording["path"], "--no-rrd")
-    assert text.returncode == 0, text.stderr
-    assert NO_RIG_MODEL in text.stdout and "w1 =" not in text.stdout
-    assert "operating range: 170.0 .. 190.0 rad/s" in text.stdout
+def test_analyze_command_says_what_is_missing(recording, capsys):
+    code, text, err = _cli(capsys, "analyze", recording["path"], "--no-rrd")
+    assert code == 0, err
+    assert NO_RIG_MODEL in text and "w1 =" not in text
+    assert "operating range: 170.0 .. 190.0 rad/s" in text
     for name in run.channels():
-        assert f" {name} " in text.stdout
-    done = _cli("analyze", recording["path"], "--no-rrd", "--json")
-    assert done.returncode == 0, done.stderr
-    summary = json.loads(done.stdout)["summary"]
+        assert f" {name} " in text
+    code, out, err = _cli(capsys, "analyze", recording["path"], "--no-rrd", "--json")
+    assert code == 0, err
+    summary = json.loads(out)["summary"]
     assert summary["rig_model_missing"] == NO_RIG_MODEL and summary["w1_rad_s"] is None
-    assert len(json.loads(done.stdout)["curve"]["channels"]) == 6
+    assert len(json.loads(out)["curve"]["channels"]) == 6
 
 
-def test_a_rig_file_given_by_the_user_brings_the_model_back(recording):
-    done = _cli("analyze", recording["path"], "--no-rrd", "--json", "--no-theory",
-                "--config", REPO / "src" / "ersfd_rig" / "config" / "paper_table1.yaml")
-    assert done.returncode == 0, done.stderr
-    summary = json.loads(done.stdout)["summary"]
+def test_a_rig_file_given_by_the_user_brings_the_model_back(recording, capsys):
+    code, out, err = _cli(capsys, "analyze", recording["path"], "--no-rrd", "--json", "--no-theory",
+                          "--config", REPO / "src" / "ersfd_rig" / "config" / "paper_table1.yaml")
+    assert code == 0, err
+    summary = json.loads(out)["summary"]
     assert summary["parameters_from"] == "command line" and summary["w1_rad_s"] > 0
     assert "rig_model_missing" not in summary
     assert summary["operating_range_rad_s"] == [170.0, 190.0]   # the recording's own range wins
 
 
 def test_a_malformed_operating_range_is_refused_by_name(tmp_path):
-    from ersfd_rig.analysis.offline import OPERATING_RANGE_KEY, recorded_operating_range
-    from ersfd_rig.recording import BagReader, RecordingError
-
     path = run.write_recording(tmp_path / "run.mcap", operating_range=(190.0, 170.0))["path"]
     with pytest.raises(RecordingError, match=OPERATING_RANGE_KEY + r".*0 < N_min < N_max"):
         recorded_operating_range(BagReader(path))
@@ -135,8 +132,6 @@ def test_an_import_names_its_operating_range_in_its_provenance(tmp_path):
 def test_an_import_at_rig_station_names_still_has_no_rig_model(tmp_path):
     """Probes mapped to the rig's stations (damper, disk, support3 at the Table 1 z) do not make a
     physical machine the Table 1 rig: the import's provenance says it was measured."""
-    from ersfd_rig.physics.parameters import load_parameters
-
     table1 = load_parameters()
     stations = tuple((name, table1.station_z(name)) for name in ("damper", "disk", "support3"))
     imported = run.write_recording(tmp_path / "imported.mcap", operating_range=None, stations=stations,

@@ -167,7 +167,7 @@ def summary_record(s: RunSummary, *, source: str | None, complete_file: bool, pa
                    damper_type: str, theory: dict | None, contacts: dict | None, rrd: str | None = None,
                    live_curve: dict | None = None, faults: list | None = None,
                    keyphasor_lost_blocks: int = 0, corrupt_chunks: list | None = None,
-                   rig_model: str | None = None, ramp_direction: str | None = None) -> dict:
+                   ramp_direction: str | None = None, rig_model: str | None = None) -> dict:
     """The run's figures in the one schema that ``analyze --json`` (``summary``), the report
     (``summary.json``, report.md/.html) and every command's text print, for ``s`` and the facts
     of where the run came from: ``source`` (recording path, None: the live analysis node),

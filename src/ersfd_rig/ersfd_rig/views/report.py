@@ -91,6 +91,12 @@ def _facts(summary: dict) -> list[str]:
     return lines
 
 
+def _peak_title(summary: dict) -> str:
+    """The report's heading of the peak table (no theory to compare with without a rig model)."""
+    return "Peak 1X response (no rig model: no theory)" if summary.get("rig_model_missing") else \
+        "Peak 1X response, measured vs theory"
+
+
 def _directions(summary: dict) -> str:
     """The ramp directions with a curve of their own, or what the one curve is."""
     if summary["directions"]:
@@ -135,8 +141,9 @@ def run_up_text(report) -> str:
                  f"lost {b['samples_lost']} ({b['blocks_lost']} of {b['blocks_published']} blocks)")
     r = b.get("recording")
     if r is not None:
-        lines.append(f"recording: {r['probe_blocks']} probe blocks (sequences {r['first_sequence']}..{r['last_sequence']}), "
-                     f"lost {r['blocks_lost']}" + (f", corrupt chunks {r['corrupt_chunks']}" if r["corrupt_chunks"] else ""))
+        corrupt = f", corrupt chunks {r['corrupt_chunks']}" if r["corrupt_chunks"] else ""
+        lines.append(f"recording: {r['probe_blocks']} probe blocks (sequences {r['first_sequence']}.."
+                     f"{r['last_sequence']}), lost {r['blocks_lost']}{corrupt}")
     lines.append(f"output: {report.output_dir}" + "".join(f"\nrecording: {p}" for p in report.recording_paths))
     if report.views_path:
         lines.append(f"rerun views: {report.views_path}  (open with: rerun {report.views_path})")
@@ -162,7 +169,7 @@ def summary_markdown(summary: dict, figures: dict[str, Path]) -> str:
     lines = ["# Run report", ""] + [f"- {f}" for f in _facts(summary)] + ["", "## Critical speeds", ""]
     crit = _critical_rows(summary)
     lines += _md_table(CRITICAL_HEADER, crit) if crit else ["None found."]
-    lines += ["", "## Peak 1X response, measured vs theory", ""] + _md_table(PEAK_HEADER, _peak_rows(summary))
+    lines += ["", f"## {_peak_title(summary)}", ""] + _md_table(PEAK_HEADER, _peak_rows(summary))
     lines += ["", "## Figures", ""]
     for title, path in figures.items():
         lines += [f"### {title}", "", f"![{title}]({path.name})", ""]
@@ -182,7 +189,7 @@ def summary_html(summary: dict, figures: dict[str, Path]) -> str:
              "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}img{max-width:100%}</style></head><body>",
              "<h1>Run report</h1><ul>" + "".join(f"<li>{html.escape(f)}</li>" for f in _facts(summary)) + "</ul>",
              "<h2>Critical speeds</h2>", table(CRITICAL_HEADER, crit) if crit else "<p>None found.</p>",
-             "<h2>Peak 1X response, measured vs theory</h2>", table(PEAK_HEADER, _peak_rows(summary)),
+             f"<h2>{html.escape(_peak_title(summary))}</h2>", table(PEAK_HEADER, _peak_rows(summary)),
              "<h2>Figures</h2>"]
     for title, path in figures.items():
         parts.append(f"<h3>{html.escape(title)}</h3><img src='{html.escape(path.name)}' alt='{html.escape(title)}'>")
