@@ -39,6 +39,11 @@ def write_tdms(path: Path, channels: dict, segment: int = 5000) -> Path:
     return path
 
 
+def write_tdms_float32(path: Path, channels: dict) -> Path:
+    """The same TDMS in single precision (tdsTypeSingleFloat), as many DAQ cards store it."""
+    return write_tdms(path, {k: v.astype(np.float32) for k, v in channels.items()})
+
+
 def write_hdf5(path: Path, channels: dict) -> Path:
     import h5py
 

@@ -16,6 +16,7 @@ from ersfd_rig.daq.importer import import_recording
 CASES = {
     "tsv_decimal_comma": (formats.write_tsv_decimal_comma, "run.tsv", lambda n: n, {}),
     "tdms": (formats.write_tdms, "run.tdms", lambda n: f"Rig/{n}", {"time": None, "sample_rate": None}),
+    "tdms_float32": (formats.write_tdms_float32, "run32.tdms", lambda n: f"Rig/{n}", {"time": None, "sample_rate": None}),
     "hdf5": (formats.write_hdf5, "run.h5", lambda n: f"run/{n.replace(' ', '_')}", {"sample_rate": None}),
     "mat5": (formats.write_mat5, "run.mat", formats.mat_name, {}),
     "mat73": (formats.write_mat73, "run73.mat", formats.mat_name, {}),
@@ -23,7 +24,8 @@ CASES = {
     "mdf4": (formats.write_mdf4, "run.mf4", lambda n: n, {"time": None}),
 }
 
-SINGLE_PRECISION = {"uff58": 1e-6}   # its abscissa increment (the sample rate) has 6 significant digits
+# UFF58's abscissa increment (the sample rate) has 6 significant digits; float32 samples 24 bits
+SINGLE_PRECISION = {"uff58": 1e-6, "tdms_float32": 1e-6}
 
 
 def renamed(node: dict, name, replace: dict) -> dict:
