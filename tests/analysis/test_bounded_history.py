@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ersfd_rig.analysis.samples import CONTACT_STATE_LABELS, ForceSample, ProbeBlockData
-from ersfd_rig.analysis.session import RunUpSession
+from ersfd_rig.analysis.session import HISTORY_PIECES, RunUpSession
 
 FS, BLOCK, RATE = 1000.0, 100, 250.0   # Hz, samples per block, history Hz (stride 4)
 NAMES = ("a_x", "a_y")
@@ -39,6 +39,16 @@ def test_history_is_bounded_spans_the_run_and_keeps_a_regular_grid():
     assert t[0] == 0.0 and t[-1] >= blocks * BLOCK / FS - step       # still the whole run
     np.testing.assert_allclose(np.diff(t), step, rtol=1e-9)         # one grid, no seams
     assert x.shape == (2, t.size) and np.all(w == 50.0)
+
+
+def test_few_samples_per_block_are_joined_so_array_overheads_stay_bounded():
+    """At one kept sample per block the history would be one tiny array per block: it joins them."""
+    session = RunUpSession(NAMES, history_rate=FS / BLOCK)      # one sample per block
+    for seq in range(3 * HISTORY_PIECES):
+        session.feed_block(_block(seq))
+    assert len(session.history.t) <= HISTORY_PIECES + 1
+    t, _, _ = session.history.waveforms()
+    np.testing.assert_allclose(t, np.arange(3 * HISTORY_PIECES) * BLOCK / FS, rtol=0, atol=1e-12)
 
 
 def test_contacts_count_every_sample_while_the_list_is_bounded():

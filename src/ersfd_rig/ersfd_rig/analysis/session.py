@@ -67,6 +67,7 @@ DEFAULT_HISTORY_RATE = 1000.0      # Hz, most samples per second kept for the wa
 DWELL_TOLERANCE = 1e-9             # rad/s: a smaller speed change across a block is a dwell
 RECENT_BLOCKS = 500                # blocks kept for a curve restart (10 s at 20 ms blocks)
 HISTORY_SAMPLES = 2 ** 17          # waveform samples kept at most (131 s at 1 kHz before the first halving)
+HISTORY_PIECES = 256               # arrays the waveform history holds before it joins them into one
 FORCE_SAMPLES = 2 ** 13            # force samples kept at most (164 s at the simulator's 50 Hz: a run-up whole)
 
 
@@ -132,6 +133,9 @@ class History:
             self.t, self.speed, self.x = [t[::2].copy()], [w[::2].copy()], [x[:, ::2].copy()]
             self._held = self.t[0].size
             self.waveform_stride *= 2
+        elif len(self.t) > HISTORY_PIECES:   # a few samples per block: the arrays' own overhead would outgrow the data
+            t, w, x = self.waveforms()
+            self.t, self.speed, self.x = [t], [w], [x]
 
     def keep_force(self, sample) -> None:
         """Add a force sample if it is one the present decimation keeps; halve the list if full."""
