@@ -20,7 +20,7 @@ import numpy as np
 
 import yaml
 
-from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options
+from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_namespace_option, add_rig_options
 
 STARTUP_TIMEOUT = 90.0   # s (wall) for the nodes to come up
 DEFAULT_REAL_TIME_FACTOR = 0.0   # as fast as the consumers allow: a balancing job is many dwells
@@ -123,6 +123,7 @@ def _register_run(sub) -> None:
                      help="ros: the node set over ROS 2 (default); integrator: the batched integrator, no ROS")
     run.add_argument("--no-record", action="store_true", help="do not record the runs (ros engine)")
     run.add_argument("--output", required=True, metavar="DIR", help="output directory")
+    add_namespace_option(run, "run the rig under this ROS namespace (ros engine; default: none)")
     add_json_flag(run)
     run.set_defaults(func=run_balance)
 
@@ -275,7 +276,7 @@ def _over_ros(args, params, planes, speeds, session, run_dir: Path):
                                 "theory_speed_max": max(speeds) * 1.1},
                       recorder={"output": str(run_dir / "recording"),
                                 "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"]}
-                      if record else None)
+                      if record else None, namespace=args.namespace or "")
     nodes = NodeSet(specs, run_dir / "logs")
     client = None
     try:
@@ -283,7 +284,7 @@ def _over_ros(args, params, planes, speeds, session, run_dir: Path):
 
         nodes.start()
         client = BalancingClient(params, planes, speeds, ramp_rate=args.ramp_rate, record=record,
-                                 check=nodes.check, **session)
+                                 check=nodes.check, namespace=args.namespace or "", **session)
         client.wait_until_ready(STARTUP_TIMEOUT)
         return client.run()
     except (NodeFailed, TimeoutError, RuntimeError) as exc:

@@ -55,7 +55,8 @@ class RosBalancingRig:
         self.channel_names = params.probe_channels()[0]
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.node = rclpy.create_node("balancing_probes", context=self.context)
+        # in the client's namespace: the probes and inject_fault of the same rig
+        self.node = rclpy.create_node("balancing_probes", context=self.context, namespace=client.node.get_namespace())
         self.node.create_subscription(ProbeBlock, "probes", self._on_probes, PROBE_QOS)
         self.inject = self.node.create_client(InjectFault, "inject_fault")
         self._lock = threading.Lock()
@@ -165,9 +166,9 @@ class BalancingClient:
     (``rule``, ``ramp_rate``, ``record``)."""
 
     def __init__(self, params, planes, speeds, *, rule: DwellRule = DwellRule(), ramp_rate: float = 5.0,
-                 record: bool = True, check=None, **session):
+                 record: bool = True, check=None, namespace: str = "", **session):
         self.params = params
-        self.client = RunUpClient("balancing_client")
+        self.client = RunUpClient("balancing_client", namespace=namespace)   # the rig under /namespace
         self.rig = RosBalancingRig(self.client, params, rule, ramp_rate, record, check)
         self.check = check
         n = len(self.rig.channel_names)
