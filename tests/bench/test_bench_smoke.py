@@ -32,6 +32,8 @@ EXPECTED = {
                           r"^2 starts on Dask: +[\d.]+ s, \d+ model solves",
                           r"^2 starts in process: +[\d.]+ s, \d+ model solves", r"^ratio in process / Dask: [\d.]+",
                           r"^  unbalance\.delta = 0\.0035"],   # the sample is the Table 1 rig: 3.5e-3 kg m
+    "bench_import.py": [r"^read\s+[\d.]+\s+[\d.]+", r"^import\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+\d+$",
+                        r"^recording: 313 probe blocks", r"^import CPU per thread"],   # every 20 ms block written
     "bench_views.py": [r"^recording .*: 250 probe blocks", r"^  MCAP read \+ decode only",
                        r"^  working tree, without \.rrd", r"^  working tree, with \.rrd"],
 }
