@@ -1,0 +1,247 @@
+"""``ersfd-rig fleet``: run a fleet of rigs in one ROS graph, each under its namespace, along its
+timeline (operating profile, wear, faults), and write the ground-truth log a monitoring system's
+alarms are scored against.
+
+``fleet FLEET.yaml`` runs the fleet the file describes (:mod:`ersfd_rig.fleet.schema`);
+``fleet --rigs N`` runs N Table 1 rigs spread as built (schema.DEFAULT_SPREADS). The rigs' node
+sets come from :func:`~ersfd_rig.ros.fleet_launch.fleet_node_set`; one
+:class:`~ersfd_rig.nodes.fleet_client.FleetClient` plays every rig's
+:class:`~ersfd_rig.fleet.driver.RigDriver` against the simulated time the rig reports (set-points
+on its ``speed_setpoint``, faults and wear steps through its ``inject_fault``) until every rig
+has reached ``--duration`` simulated seconds, then stops the nodes.
+
+``<output>/fleet_<UTC time>[_partK_of_N]/``: ``ground_truth.jsonl`` (:mod:`ersfd_rig.fleet.ground_truth`:
+the events this command caused when it caused them, each fault as the rig's simulator announced
+it on ``fault_events`` (its time is the simulated time it acted), each change of a /diagnostics
+status level of the rig, and a ``stop`` line per rig with its counts), ``rigs/NAME.yaml`` (each
+rig's parameters at t = 0), ``recordings/NAME/`` (with --record) and ``logs/``.
+
+``--part K/N`` runs the rigs i (0-based, in FLEET.yaml's order) with i mod N = K - 1: N hosts on
+one ROS_DOMAIN_ID, each given the same file and seed, run the whole fleet once between them
+(every rig's parameters and events are drawn from (seed, rig index) alone).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+from ersfd_rig.commands.common import CommandError, add_json_flag
+from ersfd_rig.commands.run_up import STARTUP_TIMEOUT, real_time_factor_arg
+
+DEFAULT_REAL_TIME_FACTOR = 1.0
+"""A fleet for monitoring software runs at the pace of the machines it stands for."""
+LOOP_PERIOD = 0.02      # s (wall) between two passes over the rigs' timelines
+RECORDER_CATCH_UP = 30.0  # s (wall) the recorders may take to write the blocks the analysis took
+DIAGNOSTICS_WAIT = 1.5  # s (wall): one diagnostics period and a margin, for each rig's final counts
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "fleet", help="run many rigs under namespaces with profiles, wear and faults, and log the ground truth",
+        description="Run the rigs of FLEET.yaml (or --rigs N spread Table 1 rigs) on this ROS_DOMAIN_ID, each "
+                    "under /NAME/, along its profile with wear and faults, and write ground_truth.jsonl "
+                    "(simulated time, wall time, rig, event, values) for scoring monitoring alarms.")
+    parser.add_argument("fleet_file", nargs="?", metavar="FLEET.yaml", help="the fleet (schema: README, Fleets)")
+    parser.add_argument("--rigs", type=int, metavar="N", help="N Table 1 rigs with as-built spreads (no file)")
+    parser.add_argument("--duration", type=float, metavar="S",
+                        help="simulated seconds every rig runs (default: the file's duration, else 600)")
+    parser.add_argument("--real-time-factor", type=real_time_factor_arg, default=DEFAULT_REAL_TIME_FACTOR,
+                        metavar="R", help="at most R simulated s per wall s per rig; max (or 0) = as fast as "
+                                          f"each rig's consumers allow (default {DEFAULT_REAL_TIME_FACTOR:g})")
+    parser.add_argument("--record", action="store_true", help="record each rig to MCAP (recordings/NAME/)")
+    parser.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                        help="serve every rig's topics to Foxglove on ws://127.0.0.1:PORT (default 8765)")
+    parser.add_argument("--part", default="1/1", metavar="K/N",
+                        help="run part K of N of the fleet (one host of N on one ROS domain; default 1/1)")
+    parser.add_argument("--seed", type=int, default=None, metavar="S",
+                        help="seed of the spreads and random faults (default: the file's, else 0)")
+    parser.add_argument("--output", default="recordings", metavar="DIR",
+                        help="output directory (default recordings/)")
+    add_json_flag(parser)
+    parser.set_defaults(func=run)
+
+
+@dataclass
+class FleetOptions:
+    """What one fleet run does: times s (simulated), the pace 1 (0: max)."""
+
+    fleet_file: str | None = None
+    rigs: int | None = None
+    duration: float | None = None
+    real_time_factor: float = DEFAULT_REAL_TIME_FACTOR
+    record: bool = False
+    foxglove: int | None = None
+    part: str = "1/1"
+    seed: int | None = None
+    output: str = "recordings"
+
+
+@dataclass(frozen=True)
+class FleetResult:
+    """``rigs``: per rig name, blocks_lost, real_time_factor and counts; where the files are."""
+
+    rigs: list
+    part: str
+    duration: float
+    output: str
+    ground_truth: str
+    events: int
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def format_text(self) -> str:
+        lines = [f"fleet part {self.part}: {len(self.rigs)} rigs, {self.duration:g} s simulated; "
+                 f"{self.events} events in {self.ground_truth}"]
+        lines += [f"  {r['name']}: {r['sim_time']:.1f} s, real-time factor {r['real_time_factor']:.2f}, "
+                  f"blocks lost {r['blocks_lost']}, faults {r['faults']}" for r in self.rigs]
+        return "\n".join(lines)
+
+
+def run(args):
+    return execute(FleetOptions(args.fleet_file, args.rigs, args.duration, args.real_time_factor, args.record,
+                                args.foxglove, args.part, args.seed, args.output))
+
+
+def fleet_spec(options: FleetOptions):
+    """The fleet of the options (FLEET.yaml or --rigs N, --seed), checked; CommandError otherwise."""
+    from ersfd_rig.fleet.schema import DEFAULT_DURATION, fleet_of, load_fleet
+
+    if (options.fleet_file is None) == (options.rigs is None):
+        raise CommandError("give FLEET.yaml or --rigs N (one of them)", exit_code=2)
+    if options.duration is not None and not (math.isfinite(options.duration) and 0.0 < options.duration <= 1e9):
+        raise CommandError(f"--duration = {options.duration:g} s; allowed: (0, 1e9] s simulated", exit_code=2)
+    if options.seed is not None and options.seed < 0:
+        raise CommandError(f"--seed = {options.seed}; allowed: an integer >= 0", exit_code=2)
+    if options.foxglove is not None and not 0 < options.foxglove <= 65535:
+        raise CommandError(f"--foxglove = {options.foxglove}; the port must be in [1, 65535]", exit_code=2)
+    if options.rigs is not None:
+        spec = fleet_of(options.rigs, options.seed or 0, DEFAULT_DURATION)
+    else:
+        spec = load_fleet(options.fleet_file)
+        if options.seed is not None:
+            spec = dataclasses.replace(spec, seed=options.seed)
+    return spec
+
+
+def execute(options: FleetOptions) -> FleetResult:
+    """Run the part of the fleet; write the ground-truth log; return the per-rig result."""
+    from ersfd_rig.fleet.ground_truth import GroundTruthLog
+    from ersfd_rig.fleet.scenario import fleet_timelines, parse_part
+    from ersfd_rig.ros.fleet_launch import fleet_node_set
+
+    spec = fleet_spec(options)
+    k, n = parse_part(options.part)
+    duration = spec.duration if options.duration is None else float(options.duration)
+    timelines = fleet_timelines(spec, duration, (k, n))
+    if not timelines:
+        raise CommandError(f"--part {k}/{n}: no rig of the fleet's {len(spec.rigs)} falls in this part", exit_code=2)
+    stamp = f"{datetime.now(timezone.utc):%Y_%m_%d-%H_%M_%S_%f}" + ("" if n == 1 else f"_part{k}_of_{n}")
+    run_dir = Path(options.output) / f"fleet_{stamp}"
+    nodes = fleet_node_set(timelines, run_dir, options.real_time_factor, options.record, options.foxglove)
+    log_path = run_dir / "ground_truth.jsonl"
+    with GroundTruthLog(log_path) as log:
+        rigs = _drive(nodes, timelines, duration, log, options, f"fleet_client_{k}_of_{n}")
+        events = _count_lines(log_path)
+    return FleetResult(rigs, f"{k}/{n}", duration, str(run_dir), str(log_path), events)
+
+
+def _count_lines(path: Path) -> int:
+    with open(path, encoding="utf-8") as f:
+        return sum(1 for line in f if line.strip())
+
+
+def _drive(nodes, timelines, duration: float, log, options: FleetOptions, client_name: str) -> list[dict]:
+    """Start the nodes, play every rig's timeline, stop them; the per-rig results."""
+    from ersfd_rig.fleet.driver import RigDriver
+    from ersfd_rig.nodes.fleet_client import FleetClient
+    from ersfd_rig.ros.launcher import NodeFailed
+
+    names = [t.name for t in timelines]
+    client = None
+    try:
+        nodes.start()
+        client = FleetClient(names, client_name)
+        if options.foxglove is not None:
+            print(f"foxglove live at ws://127.0.0.1:{options.foxglove}, every rig of this part", file=sys.stderr)
+        drivers = {t.name: RigDriver(t) for t in timelines}
+        pace = _play(client, drivers, duration, log, nodes)
+        if options.record:
+            _wait(lambda: all(client.caught_up(r, "recorder") for r in names), RECORDER_CATCH_UP,
+                  "the recorders to write the blocks the analysis took", nodes)
+        time.sleep(DIAGNOSTICS_WAIT)   # each analysis node's counts after its last block
+        _log_heard(client, log)
+        return [_stop_line(client, log, name, pace[name]) for name in names]
+    except (NodeFailed, TimeoutError) as exc:
+        raise CommandError(str(exc)) from None
+    finally:
+        try:
+            if client is not None:
+                client.close()
+        finally:
+            nodes.stop()
+
+
+def _wait(condition, timeout: float, what: str, nodes) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        nodes.check()
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"timed out after {timeout:g} s waiting for {what}")
+        time.sleep(LOOP_PERIOD)
+
+
+def _play(client, drivers: dict, duration: float, log, nodes) -> dict:
+    """Every rig along its timeline, from when it is up until it has run ``duration`` simulated
+    s; per rig (simulated s, wall s) from its first step to its end, for its real-time factor."""
+    from ersfd_rig.fleet.driver import Injection
+
+    first, last = {}, {}
+    deadline = time.monotonic() + STARTUP_TIMEOUT
+    while len(last) < len(drivers):
+        nodes.check()
+        if len(first) < len(drivers) and time.monotonic() > deadline:
+            late = ", ".join(sorted(set(drivers) - set(first)))
+            raise TimeoutError(f"timed out after {STARTUP_TIMEOUT:g} s waiting for the nodes of {late} to come up")
+        for name, driver in drivers.items():
+            if name in last or not (name in first or client.is_ready(name)):
+                continue   # each rig starts its timeline as soon as it is up, not when the last one is
+            t = client.sim_time(name)
+            first.setdefault(name, (t, time.monotonic()))
+            step = driver.step(min(t, duration))
+            for command in step.commands:
+                if isinstance(command, Injection):
+                    client.inject(name, command.spec)
+                else:
+                    client.set_speed(name, command.speed, command.acceleration)
+            for when, event, values in step.events:
+                log.write(when, name, event, values)
+            if t >= duration:
+                last[name] = (t, time.monotonic())
+        _log_heard(client, log)
+        time.sleep(LOOP_PERIOD)
+    return {name: (last[name][0] - first[name][0], last[name][1] - first[name][1]) for name in drivers}
+
+
+def _log_heard(client, log) -> None:
+    for heard in client.take():
+        log.write(max(heard.time, 0.0), heard.rig, heard.event, heard.values)
+
+
+def _stop_line(client, log, name: str, pace: tuple) -> dict:
+    """The rig's ``stop`` event and result: blocks lost (its analysis node's count), pace."""
+    from ersfd_rig.recording.rig_namespace import status_name
+
+    counts = client.diagnostics.get(status_name(name, "analysis"), {})
+    sim, wall = pace
+    t = client.sim_time(name) or 0.0
+    values = {"sim_time": t, "blocks_received": int(counts.get("blocks_received", 0)),
+              "blocks_lost": int(counts.get("blocks_lost", 0)),
+              "real_time_factor": sim / wall if wall > 0 else 0.0, "faults": client.fault_count(name)}
+    log.write(t, name, "stop", values)
+    return {"name": name, **values}

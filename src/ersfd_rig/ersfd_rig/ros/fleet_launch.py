@@ -1,0 +1,56 @@
+"""The processes of a fleet's rigs: one node set per rig, each under its namespace, in one
+:class:`~ersfd_rig.ros.launcher.NodeSet`.
+
+:func:`fleet_node_set` is the one place the fleet command learns how rigs become processes: it
+returns an object with ``start()``, ``check()`` (raises NodeFailed) and ``stop()`` (exit codes
+by name), so a layout that hosts many rigs in one process can take its place with the same three
+calls. Here each rig runs its simulator and analysis node (and recorder with ``record``); the
+fleet command sends the set-points itself, so no ramp controller is started. With ``foxglove``
+one bridge without a namespace serves every rig's topics and /diagnostics.
+
+Each rig's parameters at t = 0 (spreads, overrides, wear at 0) are written to
+``<run_dir>/rigs/NAME.yaml``, the rig file its nodes load, so the run can be rebuilt from it.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from .launcher import NodeSet, NodeSpec, rig_nodes
+
+BLOCK_WALL_PERIOD = 0.02
+"""s (wall) a probe block spans at the rig's pace (the run-up's choice: few, longer blocks when fast)."""
+
+
+def rig_file(run_dir: Path, timeline) -> Path:
+    """Writes the rig's parameters at t = 0 to ``<run_dir>/rigs/NAME.yaml``; returns the path."""
+    path = Path(run_dir) / "rigs" / f"{timeline.name.replace('/', '.')}.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(timeline.params.to_dict(), sort_keys=False), encoding="utf-8")
+    return path
+
+
+def rig_specs(timeline, run_dir: Path, real_time_factor: float, record: bool) -> list[NodeSpec]:
+    """The nodes of one rig of the fleet, in its namespace (module docstring)."""
+    from ersfd_rig.analysis.offline import PARAMETERS_KEY   # lazy: analysis loads numba and scipy
+
+    path = rig_file(run_dir, timeline)
+    recorder = None
+    if record:
+        recorder = {"output": str(Path(run_dir) / "recordings" / timeline.name.replace("/", ".")),
+                    "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(timeline.params.to_dict(), sort_keys=False)}"]}
+    specs = rig_nodes(str(path), [], simulator={
+        "real_time_factor": float(real_time_factor), "block_wall_period": BLOCK_WALL_PERIOD,
+        "required_consumers": ["analysis"] + (["recorder"] if record else [])},
+        recorder=recorder, namespace=timeline.name)
+    return [s for s in specs if s.name != "ramp_controller"]
+
+
+def fleet_node_set(timelines, run_dir: Path, real_time_factor: float, record: bool = False,
+                   foxglove: int | None = None) -> NodeSet:
+    """The node set (not started) of the rigs of ``timelines``, logs in ``<run_dir>/logs``."""
+    specs = [s for t in timelines for s in rig_specs(t, run_dir, real_time_factor, record)]
+    if foxglove is not None:
+        specs.append(NodeSpec("foxglove_bridge", "foxglove_bridge", {"port": int(foxglove)}))
+    return NodeSet(specs, Path(run_dir) / "logs")
