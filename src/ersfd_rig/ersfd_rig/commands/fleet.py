@@ -213,6 +213,11 @@ def _play(client, drivers: dict, duration: float, log, nodes) -> dict:
                 continue   # each rig starts its timeline as soon as it is up, not when the last one is
             t = client.sim_time(name)
             first.setdefault(name, (t, time.monotonic()))
+            if client.stopped(name):   # diverged or failed: its /diagnostics ERROR is in the log
+                print(f"ersfd-rig fleet: warning: {name} stopped at {t:g} s: {client.states[name].message}",
+                      file=sys.stderr)
+                last[name] = (t, time.monotonic())
+                continue
             step = driver.step(min(t, duration))
             for command in step.commands:
                 if isinstance(command, Injection):

@@ -83,6 +83,11 @@ class FleetClient:
         """The rig's simulator runs (a rig_state heard) and its inject_fault service is up."""
         return rig in self.states and self._inject[rig].service_is_ready()
 
+    def stopped(self, rig: str) -> bool:
+        """The rig's simulator has stopped integrating (diverged or failed; RigState's message says why)."""
+        state = self.states.get(rig)
+        return state is not None and state.status in (RigState.STATUS_DIVERGED, RigState.STATUS_ERROR)
+
     def set_speed(self, rig: str, speed: float, acceleration: float) -> None:
         """omega ramps at ``acceleration`` [rad/s^2] towards ``speed`` [rad/s]; 0: hold."""
         msg = SpeedSetpoint(speed=float(speed), acceleration=float(acceleration), phase=SpeedSetpoint.PHASE_HOLD)
