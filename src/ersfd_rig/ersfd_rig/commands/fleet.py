@@ -131,6 +131,7 @@ def fleet_spec(options: FleetOptions):
 
 def execute(options: FleetOptions) -> FleetResult:
     """Run the part of the fleet; write the ground-truth log; return the per-rig result."""
+    from ersfd_rig.analysis.offline import PARAMETERS_KEY
     from ersfd_rig.fleet.ground_truth import GroundTruthLog
     from ersfd_rig.fleet.scenario import fleet_timelines, parse_part
     from ersfd_rig.ros.fleet_launch import fleet_node_set
@@ -143,7 +144,8 @@ def execute(options: FleetOptions) -> FleetResult:
         raise CommandError(f"--part {k}/{n}: no rig of the fleet's {len(spec.rigs)} falls in this part", exit_code=2)
     stamp = f"{datetime.now(timezone.utc):%Y_%m_%d-%H_%M_%S_%f}" + ("" if n == 1 else f"_part{k}_of_{n}")
     run_dir = Path(options.output) / f"fleet_{stamp}"
-    nodes = fleet_node_set(timelines, run_dir, options.real_time_factor, options.record, options.foxglove)
+    nodes = fleet_node_set(timelines, run_dir, options.real_time_factor, PARAMETERS_KEY if options.record else None,
+                           options.foxglove)
     log_path = run_dir / "ground_truth.jsonl"
     with GroundTruthLog(log_path) as log:
         rigs = _drive(nodes, timelines, duration, log, options, f"fleet_client_{k}_of_{n}")

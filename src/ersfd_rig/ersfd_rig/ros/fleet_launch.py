@@ -5,7 +5,8 @@
 returns an object with ``start()``, ``check()`` (raises NodeFailed) and ``stop()`` (exit codes
 by name), so a layout that hosts many rigs in one process can take its place with the same three
 calls. Here each rig runs its simulator and analysis node (and recorder with ``record``); the
-fleet command sends the set-points itself, so no ramp controller is started. With ``foxglove``
+fleet command sends the set-points itself, so no ramp controller is started. ``analysis`` is
+not imported here (the ros layer stays below it): the caller names the recording's parameter key. With ``foxglove``
 one bridge without a namespace serves every rig's topics and /diagnostics.
 
 Each rig's parameters at t = 0 (spreads, overrides, wear at 0) are written to
@@ -31,25 +32,25 @@ def rig_file(run_dir: Path, timeline) -> Path:
     return path
 
 
-def rig_specs(timeline, run_dir: Path, real_time_factor: float, record: bool) -> list[NodeSpec]:
-    """The nodes of one rig of the fleet, in its namespace (module docstring)."""
-    from ersfd_rig.analysis.offline import PARAMETERS_KEY   # lazy: analysis loads numba and scipy
-
+def rig_specs(timeline, run_dir: Path, real_time_factor: float, record: str | None) -> list[NodeSpec]:
+    """The nodes of one rig of the fleet, in its namespace (module docstring); ``record``: the
+    recording's custom_data key of the rig's parameters (None: no recorder)."""
     path = rig_file(run_dir, timeline)
     recorder = None
-    if record:
+    if record is not None:
         recorder = {"output": str(Path(run_dir) / "recordings" / timeline.name.replace("/", ".")),
-                    "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(timeline.params.to_dict(), sort_keys=False)}"]}
+                    "custom_data": [f"{record}={yaml.safe_dump(timeline.params.to_dict(), sort_keys=False)}"]}
     specs = rig_nodes(str(path), [], simulator={
         "real_time_factor": float(real_time_factor), "block_wall_period": BLOCK_WALL_PERIOD,
-        "required_consumers": ["analysis"] + (["recorder"] if record else [])},
+        "required_consumers": ["analysis"] + (["recorder"] if record is not None else [])},
         recorder=recorder, namespace=timeline.name)
     return [s for s in specs if s.name != "ramp_controller"]
 
 
-def fleet_node_set(timelines, run_dir: Path, real_time_factor: float, record: bool = False,
+def fleet_node_set(timelines, run_dir: Path, real_time_factor: float, record: str | None = None,
                    foxglove: int | None = None) -> NodeSet:
-    """The node set (not started) of the rigs of ``timelines``, logs in ``<run_dir>/logs``."""
+    """The node set (not started) of the rigs of ``timelines``, logs in ``<run_dir>/logs``;
+    ``record``: as :func:`rig_specs`'s."""
     specs = [s for t in timelines for s in rig_specs(t, run_dir, real_time_factor, record)]
     if foxglove is not None:
         specs.append(NodeSpec("foxglove_bridge", "foxglove_bridge", {"port": int(foxglove)}))
