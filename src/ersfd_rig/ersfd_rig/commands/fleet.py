@@ -144,8 +144,7 @@ def execute(options: FleetOptions) -> FleetResult:
         raise CommandError(f"--part {k}/{n}: no rig of the fleet's {len(spec.rigs)} falls in this part", exit_code=2)
     stamp = f"{datetime.now(timezone.utc):%Y_%m_%d-%H_%M_%S_%f}" + ("" if n == 1 else f"_part{k}_of_{n}")
     run_dir = Path(options.output) / f"fleet_{stamp}"
-    nodes = fleet_node_set(timelines, run_dir, options.real_time_factor, PARAMETERS_KEY if options.record else None,
-                           options.foxglove)
+    nodes = fleet_node_set(timelines, run_dir, PARAMETERS_KEY if options.record else None, options.foxglove)
     log_path = run_dir / "ground_truth.jsonl"
     with GroundTruthLog(log_path) as log:
         rigs = _drive(nodes, timelines, duration, log, options, f"fleet_client_{k}_of_{n}")
@@ -172,7 +171,7 @@ def _drive(nodes, timelines, duration: float, log, options: FleetOptions, client
         if options.foxglove is not None:
             print(f"foxglove live at ws://127.0.0.1:{options.foxglove}, every rig of this part", file=sys.stderr)
         drivers = {t.name: RigDriver(t) for t in timelines}
-        pace = _play(client, drivers, duration, log, nodes)
+        pace = _play(client, drivers, duration, log, nodes, options.real_time_factor)
         if options.record:
             _wait(lambda: all(client.caught_up(r, "recorder") for r in names), RECORDER_CATCH_UP,
                   "the recorders to write the blocks the analysis took", nodes)
@@ -198,7 +197,7 @@ def _wait(condition, timeout: float, what: str, nodes) -> None:
         time.sleep(LOOP_PERIOD)
 
 
-def _play(client, drivers: dict, duration: float, log, nodes) -> dict:
+def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: float) -> dict:
     """Every rig along its timeline, from when it is up until it has run ``duration`` simulated
     s; per rig (simulated s, wall s) from its first step to its end, for its real-time factor."""
     from ersfd_rig.fleet.driver import Injection
@@ -214,7 +213,9 @@ def _play(client, drivers: dict, duration: float, log, nodes) -> dict:
             if name in last or not (name in first or client.is_ready(name)):
                 continue   # each rig starts its timeline as soon as it is up, not when the last one is
             t = client.sim_time(name)
-            first.setdefault(name, (t, time.monotonic()))
+            if name not in first:
+                first[name] = (t, time.monotonic())
+                client.set_pace(name, real_time_factor)   # from here on the rig runs at the fleet's pace
             if client.stopped(name):   # diverged or failed: its /diagnostics ERROR is in the log
                 print(f"ersfd-rig fleet: warning: {name} stopped at {t:g} s: {client.states[name].message}",
                       file=sys.stderr)
@@ -249,6 +250,7 @@ def _stop_line(client, log, name: str, pace: tuple) -> dict:
     t = client.sim_time(name) or 0.0
     values = {"sim_time": t, "blocks_received": int(counts.get("blocks_received", 0)),
               "blocks_lost": int(counts.get("blocks_lost", 0)),
-              "real_time_factor": sim / wall if wall > 0 else 0.0, "faults": client.fault_count(name)}
+              "real_time_factor": sim / wall if wall > 0 and sim > 0 else client.achieved_pace(name),
+              "faults": client.fault_count(name)}
     log.write(t, name, "stop", values)
     return {"name": name, **values}

@@ -1,7 +1,8 @@
 """A client of a fleet's rigs: one rclpy node (own context, spun in a thread) that commands and
 follows every rig of the part it drives, in the manner of :class:`~ersfd_rig.nodes.run_up_client.RunUpClient`.
 
-Per rig ``NAME`` it publishes ``/NAME/speed_setpoint`` (ersfd_msgs/SpeedSetpoint, latched as the
+Per rig ``NAME`` it sets the simulator's pace (``real_time_factor`` through
+``/NAME/simulator/set_parameters``), publishes ``/NAME/speed_setpoint`` (ersfd_msgs/SpeedSetpoint, latched as the
 ramp controller's: a simulator that comes up later still gets the last one), calls
 ``/NAME/inject_fault``, and follows ``/NAME/rig_state`` (the rig's simulated time, speed and
 achieved real-time factor) and ``/NAME/fault_events``. On the one ``/diagnostics`` topic it keeps,
@@ -20,6 +21,8 @@ import threading
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
 
 from ersfd_msgs.msg import ConsumerProgress, FaultEvent, RigState, SpeedSetpoint
@@ -53,11 +56,12 @@ class FleetClient:
         self.consumers: dict[tuple, int] = {}     # (rig, consumer) -> next_sequence (blocks before it taken)
         self._heard: collections.deque = collections.deque()
         self._faults: collections.Counter = collections.Counter()   # rig -> fault events heard (begin or end)
-        self._setpoints, self._inject = {}, {}
+        self._setpoints, self._inject, self._parameters = {}, {}, {}
         for rig in self.rigs:
             name = lambda topic: rig_namespace.topic(rig, topic)
             self._setpoints[rig] = self.node.create_publisher(SpeedSetpoint, name("speed_setpoint"), LATCHED_QOS)
             self._inject[rig] = self.node.create_client(InjectFault, name("inject_fault"))
+            self._parameters[rig] = self.node.create_client(SetParameters, name("simulator/set_parameters"))
             self.node.create_subscription(RigState, name("rig_state"),
                                           lambda msg, rig=rig: self.states.__setitem__(rig, msg), STATE_QOS)
             self.node.create_subscription(FaultEvent, name("fault_events"),
@@ -81,7 +85,12 @@ class FleetClient:
 
     def is_ready(self, rig: str) -> bool:
         """The rig's simulator runs (a rig_state heard) and its inject_fault service is up."""
-        return rig in self.states and self._inject[rig].service_is_ready()
+        return rig in self.states and self._inject[rig].service_is_ready() and self._parameters[rig].service_is_ready()
+
+    def achieved_pace(self, rig: str) -> float:
+        """The real-time factor the rig's simulator achieved over its last second (RigState), 0 before."""
+        state = self.states.get(rig)
+        return 0.0 if state is None else float(state.real_time_factor)
 
     def stopped(self, rig: str) -> bool:
         """The rig's simulator has stopped integrating (diverged or failed; RigState's message says why)."""
@@ -99,6 +108,13 @@ class FleetClient:
         holds faults as the simulator announces them, so a refused one is never logged)."""
         future = self._inject[rig].call_async(InjectFault.Request(spec=spec))
         future.add_done_callback(lambda f, rig=rig, spec=spec: self._on_injected(rig, spec, f))
+
+    def set_pace(self, rig: str, real_time_factor: float) -> None:
+        """Set the rig's simulator ``real_time_factor`` (simulated s per wall s; 0: max)."""
+        value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(real_time_factor))
+        future = self._parameters[rig].call_async(SetParameters.Request(
+            parameters=[Parameter(name="real_time_factor", value=value)]))
+        future.add_done_callback(lambda f, rig=rig: self._on_pace(rig, f))
 
     def take(self) -> list[Heard]:
         """The events heard since the last call, in arrival order."""
@@ -149,6 +165,12 @@ class FleetClient:
                 self._heard.append(Heard(self.sim_time(rig) or 0.0, rig, "diagnostics", {
                     "status": status.name, "level": level, "level_name": LEVELS.get(level, str(level)),
                     "previous": previous, "message": status.message, "hardware_id": status.hardware_id}))
+
+    def _on_pace(self, rig: str, future) -> None:
+        response = future.result()
+        if response is not None and not all(r.successful for r in response.results):
+            print(f"ersfd-rig fleet: warning: {rig} refused its real_time_factor: "
+                  f"{'; '.join(r.reason for r in response.results)}", file=sys.stderr)
 
     def _on_injected(self, rig: str, spec: str, future) -> None:
         response = future.result()
