@@ -26,3 +26,10 @@ def test_delays_misses_and_false_alarms():
 def test_window_must_be_positive():
     with pytest.raises(ValueError, match=r"window = 0 s; allowed: a number > 0 s"):
         score(EVENTS, [], 0)
+
+
+def test_a_timed_faults_end_is_no_fault_to_detect():
+    ended = EVENTS + [GroundTruthEvent(110.0, "a", "fault", {"kind": "oil_loss", "active": False})]
+    s = score(ended, [(112.0, "a")], window=60.0).to_dict()
+    assert (s["faults"], s["detected"], s["false_alarms"]) == (3, 1, 0)   # 112 s: a's rub window, 12 s late
+    assert s["detections"][0]["delay"] == pytest.approx(12.0)

@@ -11,8 +11,8 @@ on its ``speed_setpoint``, faults and wear steps through its ``inject_fault``) u
 has reached ``--duration`` simulated seconds, then stops the nodes.
 
 ``<output>/fleet_<UTC time>[_partK_of_N]/``: ``ground_truth.jsonl`` (:mod:`ersfd_rig.fleet.ground_truth`:
-the events this command caused when it caused them, each fault as the rig's simulator announced
-it on ``fault_events`` (its time is the simulated time it acted), each change of a /diagnostics
+the profile events this command caused when it caused them, each fault and wear step as the
+rig's simulator announced it on ``fault_events`` (its time is the simulated time it acted), each change of a /diagnostics
 status level of the rig, and a ``stop`` line per rig with its counts), ``rigs/NAME.yaml`` (each
 rig's parameters at t = 0), ``recordings/NAME/`` (with --record) and ``logs/``.
 
@@ -228,7 +228,8 @@ def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: 
                 else:
                     client.set_speed(name, command.speed, command.acceleration)
             for when, event, values in step.events:
-                log.write(when, name, event, values)
+                if event != "wear":   # a wear step is logged when the rig says it acted (its FaultEvent)
+                    log.write(when, name, event, values)
             if t >= duration:
                 last[name] = (t, time.monotonic())
         _log_heard(client, log)

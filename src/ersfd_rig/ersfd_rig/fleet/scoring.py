@@ -44,7 +44,8 @@ def score(events: list[GroundTruthEvent], alarms: list[tuple[float, str]], windo
     """The alarms' score against the log's fault events (module docstring)."""
     if not (math.isfinite(window) and window > 0):
         raise ValueError(f"window = {window!r} s; allowed: a number > 0 s")
-    faults = sorted((e for e in events if e.event == "fault"), key=lambda e: e.time)
+    faults = sorted((e for e in events if e.event == "fault" and e.values.get("active", True)),
+                    key=lambda e: e.time)   # a timed fault's end (active false) is no new fault to detect
     alarms = sorted((float(t), rig) for t, rig in alarms)
     used, detections = set(), []
     for f in faults:

@@ -6,7 +6,8 @@ Per rig ``NAME`` it sets the simulator's pace (``real_time_factor`` through
 ramp controller's: a simulator that comes up later still gets the last one), calls
 ``/NAME/inject_fault``, and follows ``/NAME/rig_state`` (the rig's simulated time, speed and
 achieved real-time factor) and ``/NAME/fault_events``. On the one ``/diagnostics`` topic it keeps,
-per status named ``NAME/...`` of one of its rigs, the last level, and queues every change of
+a FaultEvent of kind ``wear`` (a wear step acting) is queued as a ``wear`` event, every other as
+a ``fault``; per status named ``NAME/...`` of one of its rigs, the last level, and queues every change of
 level (the first status heard included) with the rig's simulated time then; statuses of other
 rigs (another host's part) are not its to log.
 
@@ -38,7 +39,7 @@ LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 
 
 class Heard(collections.namedtuple("Heard", "time rig event values")):
-    """An event a rig published: ``time`` [s simulated], ``rig``, ``event`` (fault |
+    """An event a rig published: ``time`` [s simulated], ``rig``, ``event`` (fault | wear |
     diagnostics), ``values``."""
 
 
@@ -139,10 +140,14 @@ class FleetClient:
             self.executor.spin_once(timeout_sec=SPIN_PERIOD)
 
     def fault_count(self, rig: str) -> int:
-        """FaultEvents the rig published (a timed fault's end counts too)."""
+        """FaultEvents the rig published but wear steps (a timed fault's end counts too)."""
         return self._faults[rig]
 
     def _on_fault(self, rig: str, msg: FaultEvent) -> None:
+        if msg.kind == "wear":   # the rig's slow degradation, not a fault to detect: its own event
+            self._heard.append(Heard(seconds(msg.header.stamp), rig, "wear", {
+                "spec": msg.spec, "speed": float(msg.speed), "description": msg.description}))
+            return
         self._faults[rig] += 1
         self._heard.append(Heard(seconds(msg.header.stamp), rig, "fault", {
             "kind": msg.kind, "spec": msg.spec, "active": bool(msg.active), "speed": float(msg.speed),
