@@ -340,6 +340,7 @@ class BatchSimulation:
         self._stepper = Stepper(rps, fps, scales, ys, t0, w0, ph0, rtol, max_step)
         self._clock = _Clock(t0)
         self._contact = np.zeros(n, dtype=bool)
+        self.failed: dict = {}
 
     @property
     def time(self) -> float:
@@ -356,7 +357,34 @@ class BatchSimulation:
         """(N, 10) states [q, q_dot, ring centre (0 unless dynamic)] at :attr:`time`."""
         return np.array([self._stepper.state_at(r, self.time) for r in range(len(self.rigs))])
 
-    def _advance(self, duration, target_speed, acceleration, sample_rate, stations) -> Chunk:
+    def change_rig(self, r: int, params: RigParameters) -> None:
+        """Go on from :attr:`time` with rig ``r``'s parameters ``params`` and its present state (q,
+        q_dot, speed): a fault that changes the rig suddenly (unbalance, clearance, oil viscosity).
+        The rotor's structure (mass, inertia, supports) may change too; the state is kept as it is."""
+        if not isinstance(params, RigParameters):
+            raise ParameterError(f"params = {params!r} must be RigParameters (use load_parameters)")
+        st = self._stepper
+        t = self.time
+        if st.st[r, kn.ST_T] > t:   # the last step overshot the chunk end: the state exactly at t
+            kn.restep(st.rp[r], st.fp[r], st.pr[r], st.st[r], st.yold[r], t, st.y[r])
+        rp, _, film = rig_vector(params)
+        st.rp[r], st.fp[r] = rp, film.vector
+        st._restart(r, t)
+        self.rigs = self.rigs[:r] + (params,) + self.rigs[r + 1:]
+
+    def drop(self, rows) -> None:
+        """Stop stepping the rigs ``rows`` (indices; e.g. those that diverged): the remaining rigs
+        keep their order and go on exactly as before."""
+        rows = sorted(set(int(r) for r in rows))
+        if len(rows) >= len(self.rigs):
+            raise ParameterError(f"rows = {rows!r} would drop every rig of {len(self.rigs)}")
+        self._stepper.drop(rows)
+        keep = [r for r in range(len(self.rigs)) if r not in rows]
+        self.rigs = tuple(self.rigs[r] for r in keep)
+        self._contact = self._contact[keep]
+
+    def _advance(self, duration, target_speed, acceleration, sample_rate, stations,
+                 raise_divergence: bool = True) -> Chunk:
         n_rig = len(self.rigs)
         fs = _check("sample_rate", sample_rate, 0.0, MAX_SAMPLE_RATE, "Hz", lo_open=True)
         targets = _per_rig("target_speed", target_speed, n_rig, 0.0, 1e5, "rad/s")
@@ -373,9 +401,10 @@ class BatchSimulation:
             self._stepper.command(r, self.time, target, acc)
         ts = self._clock.times(fs, n)
         max_steps = int(MAX_STEPS_PER_SECOND * n / fs) + 100_000
-        out = self._stepper.run(ts, max_steps)
+        out = self._stepper.run(ts, max_steps, raise_divergence)
         chunk = _chunk(ts, out, station_z, self._contact)
         self._contact[:] = chunk.contact[:, -1]
+        self.failed = out["failed"]
         return chunk
 
     def advance(self, duration: float, target_speed, acceleration, sample_rate: float,
@@ -389,6 +418,14 @@ class BatchSimulation:
         rig axis on every per-rig array.
         """
         return self._advance(duration, target_speed, acceleration, sample_rate, stations)
+
+    def advance_tolerant(self, duration: float, target_speed, acceleration, sample_rate: float,
+                         stations: Sequence = ("damper",)) -> tuple[Chunk, dict]:
+        """As :meth:`advance`, but a rig that diverges does not stop the others: returns the chunk
+        and ``{row: DivergenceError}`` of the rigs that failed (their rows of the chunk are not
+        valid; :meth:`drop` them before the next chunk)."""
+        chunk = self._advance(duration, target_speed, acceleration, sample_rate, stations, raise_divergence=False)
+        return chunk, self.failed
 
 
 class Simulation(BatchSimulation):
@@ -406,17 +443,8 @@ class Simulation(BatchSimulation):
         """Go on from :attr:`time` with the rig ``params`` and the present state (q, q_dot, speed):
         a fault that changes the rig suddenly (unbalance, clearance, oil viscosity). The rotor's
         structure (mass, inertia, supports) may change too; the state is kept as it is."""
-        if not isinstance(params, RigParameters):
-            raise ParameterError(f"params = {params!r} must be RigParameters (use load_parameters)")
-        st = self._stepper
-        t = self.time
-        if st.st[0, kn.ST_T] > t:   # the last step overshot the chunk end: the state exactly at t
-            kn.restep(st.rp[0], st.fp[0], st.pr[0], st.st[0], st.yold[0], t, st.y[0])
-        rp, _, film = rig_vector(params)
-        st.rp[0], st.fp[0] = rp, film.vector
-        st._restart(0, t)
+        self.change_rig(0, params)
         self.params = params
-        self.rigs = (params,)
 
     @property
     def speed(self) -> tuple[float, float, float]:
@@ -432,10 +460,14 @@ class Simulation(BatchSimulation):
     def advance(self, duration: float, target_speed: float, acceleration: float, sample_rate: float,
                 stations: Sequence = ("damper", "disk")) -> Chunk:
         """As :meth:`BatchSimulation.advance`, for the one rig: arrays without the rig axis."""
-        c = self._advance(duration, target_speed, acceleration, sample_rate, stations)
-        per_rig = {f: getattr(c, f)[0] for f in _PER_RIG}
-        return dataclasses.replace(c, **per_rig, contact_events=int(c.contact_events[0]),
-                                   steps=int(c.steps[0]), rejected=int(c.rejected[0]))
+        return rig_chunk(self._advance(duration, target_speed, acceleration, sample_rate, stations), 0)
+
+
+def rig_chunk(chunk: Chunk, r: int) -> Chunk:
+    """Rig ``r``'s part of a batch :class:`Chunk`: the arrays without the rig axis (views, no copy)."""
+    per_rig = {f: getattr(chunk, f)[r] for f in _PER_RIG}
+    return dataclasses.replace(chunk, **per_rig, contact_events=int(chunk.contact_events[r]),
+                               steps=int(chunk.steps[r]), rejected=int(chunk.rejected[r]))
 
 
 def simulate_batch(rigs: Sequence[RigParameters], duration: float, target_speed, acceleration,

@@ -105,7 +105,17 @@ class Stepper:
                   int(self.rp[r, kn.RP_NSTATE]))
         return out
 
-    def run(self, ts: np.ndarray, max_steps: int) -> dict:
+    def drop(self, rows) -> None:
+        """Remove the rigs ``rows`` (indices) from every array: the others go on unchanged."""
+        keep = np.setdiff1d(np.arange(self.rp.shape[0]), np.asarray(list(rows), dtype=int))
+        for name in ("rp", "fp", "atol", "pr", "y", "f", "yold", "Q", "st"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[keep]))
+        self.commands = [self.commands[r] for r in keep]
+
+    def run(self, ts: np.ndarray, max_steps: int, raise_divergence: bool = True) -> dict:
+        """Integrate every rig to the sample times ``ts`` [s]. A rig that fails raises
+        :class:`DivergenceError`, or with ``raise_divergence=False`` is reported in ``out["failed"]``
+        ({row: DivergenceError}; its rows of the output are not valid, the other rigs' are)."""
         n_rig, n = self.rp.shape[0], ts.size
         out = dict(Y=np.zeros((n_rig, n, kn.N_MAX)), P=np.empty((n_rig, n, 3)),
                    S=np.empty((n_rig, n, 6)), F=np.empty((n_rig, n, kn.OF_SIZE)),
@@ -121,9 +131,11 @@ class Stepper:
             kn.run_batch(self.rp, self.fp, self.pr, self.st, self.y, self.f, self.yold, self.Q, ts, self.rtol,
                          self.atol, self.max_step, max_steps, out["Y"], out["P"], out["S"], out["F"],
                          out["state"], out["contact"], status)
-        for r in range(n_rig):
-            if status[r] != kn.OK:
-                raise DivergenceError(self.st[r, kn.ST_T], _REASONS[int(status[r])], r if n_rig > 1 else None)
+        failed = {r: DivergenceError(self.st[r, kn.ST_T], _REASONS[int(status[r])], r if n_rig > 1 else None)
+                  for r in range(n_rig) if status[r] != kn.OK}
+        if failed and raise_divergence:
+            raise next(iter(failed.values()))
+        out["failed"] = failed
         out["steps"] = (self.st[:, kn.ST_NACC] - acc0).astype(np.int64)
         out["rejected"] = (self.st[:, kn.ST_NREJ] - rej0).astype(np.int64)
         return out
