@@ -108,8 +108,12 @@ MAX_WINDOW = PROBE_QUEUE_DEPTH - 100   # blocks: below the probes' queue depth, 
 class Simulator(Node):
     """Integrates the rig block by block in a worker thread and publishes its signals."""
 
-    def __init__(self, **node_kwargs):
+    def __init__(self, hosted: bool = False, publish_clock: bool = True, **node_kwargs):
+        """``hosted``: a rig host (:mod:`ersfd_rig.nodes.rig_host`) steps this rig with others in
+        one batch and calls the node's per-block steps; the node starts no integration thread of
+        its own. ``publish_clock``: publish ``/clock`` (a host of lock-stepped rigs has one node do it)."""
         super().__init__("simulator", **node_kwargs)
+        self.hosted, self.publish_clock = hosted, publish_clock
         self.params = declare_rig(self)
         start = self._declare_parameters()
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -118,7 +122,8 @@ class Simulator(Node):
         self.get_logger().info(f"rig: damper {self.params.damper.type}, {len(self.probe_model.channel_names)} "
                                f"probe channels at {self.sample_rate:g} Hz, blocks of {self.samples_per_block}, "
                                f"real-time factor {self.real_time_factor:g}")
-        self._worker.start()
+        if not hosted:
+            self._worker.start()
 
     def _declare_parameters(self) -> dict:
         """Declare the node's parameters; return the read-only start settings (see the module docstring)."""
@@ -166,6 +171,7 @@ class Simulator(Node):
         """The simulation, the probes and the per-run state of the published streams."""
         self.probe_model = ProbeModel(self.params, seed)
         self.sim = Simulation(self.params, start=start, omega0=initial_speed, rtol=rtol)
+        self.start_settings = (start, initial_speed, rtol)   # a rig host builds its batch from these
         self.faults = FaultSchedule(self.params, self.probe_model.channel_names)
         for spec in self._fault_specs:
             self.faults.add(spec)
@@ -374,7 +380,7 @@ class Simulator(Node):
         self.blocks_published += 1
         t_end = float(chunk.t[-1])
         self._publish_forces(chunk, t_end)
-        if self._clock_cadence.due(t_end):
+        if self._clock_cadence.due(t_end) and self.publish_clock:
             self.clock_pub.publish(Clock(clock=time_msg(round(t_end * 1e9))))
         if self._state_cadence.due(t_end):
             self._publish_state(RigState.STATUS_RUNNING, "", chunk)

@@ -12,6 +12,7 @@ and finally SIGKILL for a node that still hangs.
 """
 from __future__ import annotations
 
+import copy
 import os
 import signal
 import subprocess
@@ -53,6 +54,35 @@ class NodeSpec:
     module: str
     parameters: dict = field(default_factory=dict)
 
+    def parameters_document(self) -> dict:
+        """The ``--params-file`` content."""
+        return {self.name: {"ros__parameters": self.parameters}}
+
+    def command(self, params_path: Path) -> list[str]:
+        return [sys.executable, "-m", f"ersfd_rig.nodes.{self.module}", "--ros-args",
+                "-r", f"__node:={self.name}", "--params-file", str(params_path)]
+
+
+@dataclass
+class HostSpec:
+    """Several rigs' nodes of one kind in one process (:mod:`ersfd_rig.nodes.rig_host`): node
+    ``/<rig>/<kind>`` for each rig namespace of ``rigs`` (namespace -> that rig's parameters, over
+    the shared ``parameters``). ``name`` names the process and its log."""
+
+    name: str
+    kind: str
+    rigs: dict
+    parameters: dict = field(default_factory=dict)
+
+    def parameters_document(self) -> dict:
+        # copies: rcl's parameter-file parser refuses the YAML aliases shared values would become
+        return {f"/{rig}/{self.kind}": {"ros__parameters": copy.deepcopy({**self.parameters, **own})}
+                for rig, own in self.rigs.items()}
+
+    def command(self, params_path: Path) -> list[str]:
+        return [sys.executable, "-m", "ersfd_rig.nodes.rig_host", "--node", self.kind, "--rigs", ",".join(self.rigs),
+                "--ros-args", "--params-file", str(params_path)]
+
 
 def rig_nodes(rig_file: str | None, overrides: list[str], damper_type: str = "", *, simulator: dict | None = None,
               ramp_controller: dict | None = None, analysis: dict | None = None,
@@ -91,14 +121,13 @@ def child_environment(base: dict | None = None) -> dict:
 class NodeProcess:
     """One running node process."""
 
-    def __init__(self, spec: NodeSpec, log_dir: Path, env: dict):
+    def __init__(self, spec: NodeSpec | HostSpec, log_dir: Path, env: dict):
         self.spec = spec
         self.log_path = log_dir / f"{spec.name}.log"
         params_path = log_dir / f"{spec.name}.params.yaml"
-        params_path.write_text(yaml.safe_dump({spec.name: {"ros__parameters": spec.parameters}}))
+        params_path.write_text(yaml.safe_dump(spec.parameters_document()))
         self._log = open(self.log_path, "wb")
-        cmd = [sys.executable, "-m", f"ersfd_rig.nodes.{spec.module}", "--ros-args",
-               "-r", f"__node:={spec.name}", "--params-file", str(params_path)]
+        cmd = spec.command(params_path)
         env = {**env, PARENT_ENV: str(os.getpid())}
         self.popen = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT, env=env,
                                       stdin=subprocess.DEVNULL, start_new_session=True)
@@ -130,7 +159,7 @@ class NodeProcess:
 class NodeSet:
     """Start the given nodes as processes; stop them all (SIGINT, wait, SIGTERM, SIGKILL) on exit."""
 
-    def __init__(self, specs: list[NodeSpec], log_dir: str | Path, env: dict | None = None):
+    def __init__(self, specs: list[NodeSpec | HostSpec], log_dir: str | Path, env: dict | None = None):
         self.specs = list(specs)
         self.log_dir = Path(log_dir)
         self.env = child_environment(env)

@@ -45,30 +45,41 @@ def run(node_factory, args=None, executor_factory=None, after_spin=None) -> int:
     once the spin has ended, with the context still up (the recorder takes the messages the
     middleware still holds). The node's ``close()`` (if any) runs before the node is destroyed.
     """
+    after = None if after_spin is None else (lambda nodes, executor: after_spin(nodes[0], executor))
+    name = getattr(node_factory, "__name__", "node")
+    return run_nodes(lambda: [node_factory()], args, executor_factory, after, name=name)
+
+
+def run_nodes(nodes_factory, args=None, executor_factory=None, after_spin=None, name: str = "node") -> int:
+    """:func:`run` for several nodes in one process (one executor, one DDS participant): a rig
+    host. ``nodes_factory()`` returns the list of nodes (it may start their shared work);
+    ``after_spin(nodes, executor)`` as in :func:`run`; every node's ``close()`` runs, in reverse
+    order, before any is destroyed."""
     signals = ShutdownSignals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     start_node_process()
-    node = None
+    nodes = []
     executor = (executor_factory or SingleThreadedExecutor)()
     code = 0
     try:
-        node = node_factory()
-        signals.attach(node)
-        executor.add_node(node)
+        nodes = list(nodes_factory())
+        signals.attach(nodes[0])
+        for node in nodes:
+            executor.add_node(node)
         freeze_startup_objects()
         signals.spin(executor)
         if after_spin is not None:
-            after_spin(node, executor)
+            after_spin(nodes, executor)
     except ValueError as exc:
-        print(f"{getattr(node_factory, '__name__', 'node')}: error: {exc}", file=sys.stderr)
+        print(f"{name}: error: {exc}", file=sys.stderr)
         code = 2
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             close = getattr(node, "close", None)
             if close is not None:
                 close()
         executor.shutdown(timeout_sec=2.0)
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
