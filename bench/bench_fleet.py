@@ -1,0 +1,176 @@
+"""A fleet of N rigs in two processes (one simulator host, one analysis host), printed per N.
+
+Each step starts ``nodes.rig_host`` twice, as ``launcher.HostSpec`` does for a fleet: N Table 1
+rigs (``rig00`` ..) held at ``--speed`` (a fleet in operation), 10 kHz probes, 6 channels, probe
+blocks of ``--block`` simulated seconds (longer than a single rig's 20 ms: every message costs
+each subscriber a Python wake-up, so at fleet scale blocks must grow), the standard topics on, at
+real-time factor ``--factor`` (default 1), each rig's analysis node its required consumer (the
+back-pressure window per rig). Once every rig's analysis has taken a block, it measures
+``--seconds`` of wall time and prints:
+
+- start: wall s from launching the two processes to every rig's first block taken by its analysis;
+- CPU per rig-second: CPU s of both processes over the window / (N x simulated s), and split
+  between the simulator host and the analysis host;
+- achieved real-time factor: simulated s / wall s over the window, of the slowest rig;
+- lost blocks: over every rig, the blocks before its analysis node's ``next_sequence`` that it
+  did not take (``ConsumerProgress.blocks_taken``); the contract is 0 whatever the load;
+- RSS of each process (MB) at the end of the window;
+- other: % of one core the rest of the machine used meanwhile (a busy neighbour shows here);
+
+and at the end how the CPU per rig-second grows with N (ratio to N = 1) and the largest N that
+kept real time (achieved >= 0.98 of the factor asked) with nothing lost.
+
+    source scripts/env.sh && python bench/bench_fleet.py [--rigs 1 4 16 32 64] [--seconds 20] [--smoke]
+
+``--smoke``: N = 1 and 2, 3 s each; its figures are not the README's. Exit code 1 if a block was lost
+or a step failed.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "src" / "ersfd_rig"))
+sys.path.insert(0, str(REPO / "tests"))
+sys.path.insert(0, str(REPO / "bench"))
+import conftest  # noqa: E402,F401  (claims a ROS domain as the tests do, before rclpy loads)
+from bench_nodes import cpu_seconds, machine_cpu_seconds  # noqa: E402
+
+START_TIMEOUT = 300.0   # s (wall): a step whose rigs have not all started by then failed
+REAL_TIME = 0.98        # achieved / asked factor that counts as keeping the pace
+
+
+def rss_mb(pid: int) -> float:
+    """Resident set size [MB] of process ``pid`` (Linux /proc; 0 where unavailable)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return 0.0
+
+
+class Progress:
+    """The latest ConsumerProgress of every rig's analysis node, subscribed in this process."""
+
+    def __init__(self, node, rigs):
+        from ersfd_msgs.msg import ConsumerProgress
+        from ersfd_rig.ros.qos_profiles import PROGRESS_SUBSCRIPTION_QOS
+
+        self.latest = {rig: (0, 0) for rig in rigs}   # rig -> (next_sequence, blocks_taken)
+        for rig in rigs:
+            node.create_subscription(ConsumerProgress, f"/{rig}/probe_progress",
+                                     lambda m, rig=rig: self._on(rig, m), PROGRESS_SUBSCRIPTION_QOS)
+
+    def _on(self, rig, msg):
+        if msg.consumer == "analysis":
+            self.latest[rig] = (int(msg.next_sequence), int(msg.blocks_taken))
+
+    def snapshot(self) -> dict:
+        return dict(self.latest)
+
+
+def run_step(n: int, opts, executor, node, log_root: Path) -> dict:
+    """One fleet of ``n`` rigs: start, measure the window, stop; the figures."""
+    from ersfd_rig.ros.launcher import HostSpec, NodeSet
+
+    rigs = [f"rig{i:02d}" for i in range(n)]
+    sim = {"initial_speed": opts.speed, "real_time_factor": opts.factor, "required_consumers": ["analysis"],
+           "block_duration": opts.block}
+    specs = [HostSpec("simulators", "simulator", {r: {} for r in rigs}, sim),
+             HostSpec("analyses", "analysis", {r: {} for r in rigs}, {"theory_points": 0})]
+    progress = Progress(node, rigs)
+    t_launch = time.monotonic()
+    with NodeSet(specs, log_root / f"n{n}") as nodes:
+        pids = {s.name: nodes.process(s.name).popen.pid for s in specs}
+        while min(seq for seq, _ in progress.snapshot().values()) < 1:
+            nodes.check()
+            executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() - t_launch > START_TIMEOUT:
+                raise RuntimeError(f"N = {n}: not every rig started within {START_TIMEOUT:g} s")
+        started = time.monotonic() - t_launch
+        cpu0 = {k: cpu_seconds(p) for k, p in pids.items()}
+        p0, t0, all0 = progress.snapshot(), time.monotonic(), machine_cpu_seconds()
+        own0 = _own_cpu()
+        while time.monotonic() - t0 < opts.seconds:
+            executor.spin_once(timeout_sec=0.05)
+        nodes.check()
+        p1, t1 = progress.snapshot(), time.monotonic()
+        cpu1 = {k: cpu_seconds(p) for k, p in pids.items()}
+        rss = {k: rss_mb(p) for k, p in pids.items()}
+        other = max(0.0, 100.0 * ((machine_cpu_seconds() - all0) - (_own_cpu() - own0)
+                                  - sum(cpu1[k] - cpu0[k] for k in pids)) / (t1 - t0))
+    simulated = min(p1[r][0] - p0[r][0] for r in rigs) * opts.block   # s, the slowest rig
+    lost = sum(seq - taken for seq, taken in p1.values())
+    cpu = {k: cpu1[k] - cpu0[k] for k in pids}
+    per_rig_s = sum(cpu.values()) / (n * simulated) if simulated > 0 else float("nan")
+    return dict(n=n, start=started, cpu_per_rig_s=per_rig_s, sim_cpu=cpu["simulators"] / (n * simulated),
+                analysis_cpu=cpu["analyses"] / (n * simulated), rtf=simulated / (t1 - t0), lost=lost,
+                rss_sim=rss["simulators"], rss_analysis=rss["analyses"], other=other)
+
+
+def _own_cpu() -> float:
+    t = os.times()
+    return t.user + t.system
+
+
+def main() -> int:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rigs", nargs="+", type=int, default=[1, 4, 16, 32, 64], help="fleet sizes N")
+    ap.add_argument("--seconds", type=float, default=20.0, help="wall s measured per N (after the start)")
+    ap.add_argument("--factor", type=float, default=1.0, help="real-time factor asked (> 0)")
+    ap.add_argument("--block", type=float, default=0.1, help="probe block, simulated s (whole 0.1 ms samples)")
+    ap.add_argument("--speed", type=float, default=120.0, help="held spin speed, rad/s")
+    ap.add_argument("--smoke", action="store_true", help="check that the bench runs: N = 1, 2, 3 s each")
+    opts = ap.parse_args()
+    if opts.smoke:
+        opts.rigs, opts.seconds = [1, 2], 3.0
+    if opts.factor <= 0 or opts.seconds <= 0 or any(n < 1 for n in opts.rigs):
+        ap.error(f"--factor {opts.factor:g} and --seconds {opts.seconds:g} must be > 0, --rigs >= 1")
+    print(f"fleet bench: {os.cpu_count()} cores, 10 kHz probes x 6 channels, blocks {opts.block:g} s, "
+          f"{opts.speed:g} rad/s held, real-time factor {opts.factor:g} asked, {opts.seconds:g} s wall per N")
+    print(f"{'N':>4} {'start s':>8} {'CPU ms/rig-s':>13} {'(sim':>6} {'analysis)':>10} {'RTF':>6} {'lost':>5} "
+          f"{'RSS sim MB':>11} {'RSS ana MB':>11} {'other %':>8}")
+    rclpy.init()
+    node = rclpy.create_node("bench_fleet")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    rows, failed = [], False
+    try:
+        with tempfile.TemporaryDirectory(prefix="bench_fleet_") as tmp:
+            for n in opts.rigs:
+                try:
+                    r = run_step(n, opts, executor, node, Path(tmp))
+                except Exception as exc:   # a step that fails is reported, the others still run
+                    print(f"{n:>4} failed: {exc}")
+                    failed = True
+                    continue
+                rows.append(r)
+                failed |= r["lost"] > 0
+                print(f"{n:>4} {r['start']:8.1f} {1e3 * r['cpu_per_rig_s']:13.1f} {1e3 * r['sim_cpu']:6.1f} "
+                      f"{1e3 * r['analysis_cpu']:10.1f} {r['rtf']:6.2f} {r['lost']:5d} {r['rss_sim']:11.0f} "
+                      f"{r['rss_analysis']:11.0f} {r['other']:8.0f}", flush=True)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    if rows:
+        base = rows[0]["cpu_per_rig_s"]
+        growth = ", ".join(f"N={r['n']}: {r['cpu_per_rig_s'] / base:.2f}" for r in rows)
+        print(f"CPU per rig-second relative to N={rows[0]['n']}: {growth}")
+        kept = [r["n"] for r in rows if r["rtf"] >= REAL_TIME * opts.factor and r["lost"] == 0]
+        print(f"largest N at the pace asked with nothing lost: {max(kept) if kept else 'none'}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
