@@ -76,7 +76,7 @@ from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import StationRoots, TheoryCurves, theory_curves
 from ersfd_rig.analysis.vibration_zones import ZoneLimits
 from ersfd_rig.nodes import monitoring
-from ersfd_rig.ros.draining_subscription import create_draining_subscription
+from ersfd_rig.ros.draining_subscription import COALESCE, create_draining_subscription
 from ersfd_rig.ros.message_fields import float_array, time_msg
 from ersfd_rig.ros.node_process import freeze_startup_objects, run
 from ersfd_rig.ros.parameters import declare
@@ -143,8 +143,11 @@ def update_message(update: CurveUpdate, source: str = SOURCE) -> AmplitudeFreque
 class Analysis(Node):
     """Runs a RunUpSession on the probe stream, publishes the latched curve, writes the views."""
 
-    def __init__(self, **node_kwargs):
+    def __init__(self, hosted: bool = False, **node_kwargs):
+        """``hosted``: one of many rigs' analysis nodes in one process (:mod:`ersfd_rig.nodes.rig_host`):
+        its subscriptions never sleep to coalesce a burst, since the one executor serves every rig."""
         super().__init__("analysis", **node_kwargs)
+        self._coalesce = 0.0 if hosted else COALESCE
         self.params = declare_rig(self)
         self.channel_names = self.params.probe_channels()[0]
         w1 = linear.first_critical_speed(RotorModel.from_parameters(self.params))
@@ -230,10 +233,11 @@ class Analysis(Node):
         self.update_pub = self.create_publisher(AmplitudeFrequencyCurveUpdate, "amplitude_frequency_curve_updates",
                                                 UPDATE_QOS)
         probes = create_draining_subscription(self, ProbeBlock, "probes", self._on_probes, PROBE_QOS,
-                                              on_batch=self._after_probes)
+                                              on_batch=self._after_probes, coalesce=self._coalesce)
         self.progress = ProgressReporter(self, "analysis", probes)
         self.create_subscription(SpeedSetpoint, "speed_setpoint", self._on_setpoint, SETPOINT_QOS)
-        create_draining_subscription(self, BearingForces, "bearing_forces", self._on_forces, PROBE_QOS)
+        create_draining_subscription(self, BearingForces, "bearing_forces", self._on_forces, PROBE_QOS,
+                                     coalesce=self._coalesce)
         self.create_subscription(FaultEvent, "fault_events", self._on_fault, EVENT_QOS)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATE_QOS)
         self.order_pub = (self.create_publisher(JointState, "order_tracking", STATE_QOS)

@@ -9,6 +9,12 @@ exactly as when its node runs alone, so every tool that talks to one rig talks t
 One node per rig rather than one node with namespaced publishers, because then a hosted rig is
 the standalone node itself, not a second implementation of it.
 
+The host spins its nodes with rclpy's EventsExecutor: the default executors rebuild the wait set
+of every entity of every node in Python on each wake-up, so a host's executor cost would grow as
+N^2 (N rigs' messages, each waking a rebuild over N rigs' entities); events cost per message.
+For the same reason a hosted analysis node's subscriptions never sleep to coalesce a burst (that
+sleep would hold every rig of the host).
+
 The simulators (:class:`~ersfd_rig.nodes.simulator.Simulator` with ``hosted=True``) are stepped
 together by :class:`SimulatorHost`: one :class:`~ersfd_rig.physics.integrator.BatchSimulation`
 (numba's parallel batch kernel, one adaptive step per rig), one worker thread, lock-step blocks.
@@ -39,6 +45,7 @@ import argparse
 import threading
 import traceback
 
+from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.utilities import remove_ros_args
 
 from ersfd_msgs.msg import RigState
@@ -46,6 +53,9 @@ from ersfd_rig.pacing.simulator_pacing import RealTimePace
 from ersfd_rig.physics.integrator import BatchSimulation, rig_chunk
 from ersfd_rig.ros.node_process import run_nodes
 
+SHUTDOWN_POLL = 0.1
+"""s (wall): how often the host's executor looks for SIGINT/SIGTERM (rclpy's EventsExecutor has no
+guard condition to be woken by)."""
 NODE_KINDS = ("simulator", "analysis", "ramp_controller")
 
 
@@ -63,7 +73,7 @@ class RigSlot:
     @property
     def speed(self) -> tuple[float, float, float]:
         """(omega [rad/s], alpha [rad/s^2], phi [rad]) at :attr:`time`."""
-        return tuple(float(v) for v in self.batch.speeds[self.row])
+        return self.batch.speed_of(self.row)
 
     def change_parameters(self, params) -> None:
         """Rig ``row`` goes on with ``params`` (a fault; :meth:`BatchSimulation.change_rig`)."""
@@ -201,6 +211,8 @@ def build_nodes(kind: str, rigs: list[str]) -> list:
     """One node of ``kind`` per rig namespace of ``rigs``; for simulators, stepped by a started
     :class:`SimulatorHost` (whose ``close`` runs with the first node's)."""
     cls = node_class(kind)
+    if kind == "analysis":
+        return [cls(hosted=True, namespace=rig) for rig in rigs]
     if kind != "simulator":
         return [cls(namespace=rig) for rig in rigs]
     nodes = [cls(hosted=True, publish_clock=(i == 0), namespace=rig) for i, rig in enumerate(rigs)]
@@ -234,7 +246,8 @@ def main(args=None) -> int:
     parser.add_argument("--rigs", required=True, help="rig namespaces, comma-separated")
     opts = parser.parse_args(argv)
     rigs = parse_rigs(opts.rigs)
-    return run_nodes(lambda: build_nodes(opts.node, rigs), args, name=f"rig_host {opts.node}")
+    return run_nodes(lambda: build_nodes(opts.node, rigs), args, executor_factory=EventsExecutor,
+                     name=f"rig_host {opts.node}", poll=SHUTDOWN_POLL)
 
 
 if __name__ == "__main__":

@@ -352,6 +352,10 @@ class BatchSimulation:
         """(N, 3) rows (omega [rad/s], alpha [rad/s^2], phi [rad]) at :attr:`time`."""
         return np.array([SpeedProfile.at(pr, self.time) for pr in self._stepper.pr])
 
+    def speed_of(self, r: int) -> tuple[float, float, float]:
+        """Rig ``r``'s (omega [rad/s], alpha [rad/s^2], phi [rad]) at :attr:`time` (one row of :attr:`speeds`)."""
+        return tuple(float(v) for v in SpeedProfile.at(self._stepper.pr[r], self.time))
+
     @property
     def states(self) -> np.ndarray:
         """(N, 10) states [q, q_dot, ring centre (0 unless dynamic)] at :attr:`time`."""

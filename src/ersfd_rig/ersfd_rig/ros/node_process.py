@@ -50,11 +50,13 @@ def run(node_factory, args=None, executor_factory=None, after_spin=None) -> int:
     return run_nodes(lambda: [node_factory()], args, executor_factory, after, name=name)
 
 
-def run_nodes(nodes_factory, args=None, executor_factory=None, after_spin=None, name: str = "node") -> int:
+def run_nodes(nodes_factory, args=None, executor_factory=None, after_spin=None, name: str = "node",
+              poll: float | None = None) -> int:
     """:func:`run` for several nodes in one process (one executor, one DDS participant): a rig
     host. ``nodes_factory()`` returns the list of nodes (it may start their shared work);
     ``after_spin(nodes, executor)`` as in :func:`run`; every node's ``close()`` runs, in reverse
-    order, before any is destroyed."""
+    order, before any is destroyed. ``poll`` [s]: an executor without guard conditions
+    (rclpy's EventsExecutor) looks for a shutdown request this often instead of being woken."""
     signals = ShutdownSignals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     start_node_process()
@@ -63,11 +65,12 @@ def run_nodes(nodes_factory, args=None, executor_factory=None, after_spin=None, 
     code = 0
     try:
         nodes = list(nodes_factory())
-        signals.attach(nodes[0])
+        if poll is None:
+            signals.attach(nodes[0])
         for node in nodes:
             executor.add_node(node)
         freeze_startup_objects()
-        signals.spin(executor)
+        signals.spin(executor, poll)
         if after_spin is not None:
             after_spin(nodes, executor)
     except ValueError as exc:

@@ -39,10 +39,14 @@ class ShutdownSignals:
         if self.requested.is_set():
             self._guard.trigger()
 
-    def spin(self, executor) -> None:
-        """Spin ``executor`` until a signal was requested."""
+    def spin(self, executor, poll: float | None = None) -> None:
+        """Spin ``executor`` until a signal was requested; with ``poll`` [s], look every ``poll``
+        seconds instead of being woken (an executor without guard conditions: rclpy's EventsExecutor)."""
         while not self.requested.is_set():
-            executor.spin_once()
+            if poll is None:
+                executor.spin_once()
+            else:
+                executor.spin_once(timeout_sec=poll)
 
     def _watch(self, read_end: int) -> None:
         os.read(read_end, 1)
