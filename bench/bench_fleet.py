@@ -2,7 +2,7 @@
 
 Each step starts ``nodes.rig_host`` twice, as ``launcher.HostSpec`` does for a fleet: N Table 1
 rigs (``rig00`` ..) held at ``--speed`` (a fleet in operation), 10 kHz probes, 6 channels, probe
-blocks of ``--block`` simulated seconds (longer than a single rig's 20 ms: every message costs
+blocks of ``--block`` simulated seconds (FLEET_BLOCK, longer than a single rig's 20 ms: every message costs
 each subscriber a Python wake-up, so at fleet scale blocks must grow), the standard topics on, at
 real-time factor ``--factor`` (default 1), each rig's analysis node its required consumer (the
 back-pressure window per rig). Once every rig's analysis has taken a block, it measures
@@ -11,7 +11,8 @@ back-pressure window per rig). Once every rig's analysis has taken a block, it m
 - start: wall s from launching the two processes to every rig's first block taken by its analysis;
 - CPU per rig-second: CPU s of both processes over the window / (N x simulated s), and split
   between the simulator host and the analysis host;
-- achieved real-time factor: simulated s / wall s over the window, of the slowest rig;
+- achieved real-time factor: of the slowest rig, its analysis node's blocks taken x block length
+  over the wall time between the reports of the first and the last of them;
 - lost blocks: over every rig, the blocks before its analysis node's ``next_sequence`` that it
   did not take (``ConsumerProgress.blocks_taken``); the contract is 0 whatever the load;
 - RSS of each process (MB) at the end of the window;
@@ -22,7 +23,7 @@ kept real time (achieved >= 0.98 of the factor asked) with nothing lost.
 
     source scripts/env.sh && python bench/bench_fleet.py [--rigs 1 4 16 32 64] [--seconds 20] [--smoke]
 
-``--smoke``: N = 1 and 2, 3 s each; its figures are not the README's. Exit code 1 if a block was lost
+``--smoke``: N = 1 and 2, 3 s each (blocks of 0.1 s, so that a few reports fall in the window); its figures are not the README's. Exit code 1 if a block was lost
 or a step failed.
 """
 from __future__ import annotations
@@ -42,6 +43,10 @@ import conftest  # noqa: E402,F401  (claims a ROS domain as the tests do, before
 from bench_nodes import cpu_seconds, machine_cpu_seconds  # noqa: E402
 
 START_TIMEOUT = 300.0   # s (wall): a step whose rigs have not all started by then failed
+FLEET_BLOCK = 0.5
+"""s (simulated): probe block of a fleet's rigs. Each block costs both hosts Python per rig (the
+messages of it and of the low-rate topics that ride on it); 0.5 s cut the CPU per rig-second to
+less than half of 0.1 s blocks' in this bench, and a monitoring system trends at about 1 s anyway."""
 REAL_TIME = 0.98        # achieved / asked factor that counts as keeping the pace
 
 
@@ -63,14 +68,14 @@ class Progress:
         from ersfd_msgs.msg import ConsumerProgress
         from ersfd_rig.ros.qos_profiles import PROGRESS_SUBSCRIPTION_QOS
 
-        self.latest = {rig: (0, 0) for rig in rigs}   # rig -> (next_sequence, blocks_taken)
+        self.latest = {rig: (0, 0, 0.0) for rig in rigs}   # rig -> (next_sequence, blocks_taken, wall s it came)
         for rig in rigs:
             node.create_subscription(ConsumerProgress, f"/{rig}/probe_progress",
                                      lambda m, rig=rig: self._on(rig, m), PROGRESS_SUBSCRIPTION_QOS)
 
     def _on(self, rig, msg):
-        if msg.consumer == "analysis":
-            self.latest[rig] = (int(msg.next_sequence), int(msg.blocks_taken))
+        if msg.consumer == "analysis" and int(msg.next_sequence) != self.latest[rig][0]:
+            self.latest[rig] = (int(msg.next_sequence), int(msg.blocks_taken), time.monotonic())
 
     def snapshot(self) -> dict:
         return dict(self.latest)
@@ -89,7 +94,7 @@ def run_step(n: int, opts, executor, node, log_root: Path) -> dict:
     t_launch = time.monotonic()
     with NodeSet(specs, log_root / f"n{n}") as nodes:
         pids = {s.name: nodes.process(s.name).popen.pid for s in specs}
-        while min(seq for seq, _ in progress.snapshot().values()) < 1:
+        while min(seq for seq, _, _ in progress.snapshot().values()) < 1:
             nodes.check()
             executor.spin_once(timeout_sec=0.05)
             if time.monotonic() - t_launch > START_TIMEOUT:
@@ -106,12 +111,15 @@ def run_step(n: int, opts, executor, node, log_root: Path) -> dict:
         rss = {k: rss_mb(p) for k, p in pids.items()}
         other = max(0.0, 100.0 * ((machine_cpu_seconds() - all0) - (_own_cpu() - own0)
                                   - sum(cpu1[k] - cpu0[k] for k in pids)) / (t1 - t0))
-    simulated = min(p1[r][0] - p0[r][0] for r in rigs) * opts.block   # s, the slowest rig
-    lost = sum(seq - taken for seq, taken in p1.values())
+    simulated = sum(p1[r][0] - p0[r][0] for r in rigs) * opts.block / n   # s per rig
+    # the pace of the slowest rig, between the arrivals of its first and last reports in the window
+    rtf = min((p1[r][0] - p0[r][0]) * opts.block / (p1[r][2] - p0[r][2]) if p1[r][2] > p0[r][2] else 0.0
+              for r in rigs)
+    lost = sum(seq - taken for seq, taken, _ in p1.values())
     cpu = {k: cpu1[k] - cpu0[k] for k in pids}
     per_rig_s = sum(cpu.values()) / (n * simulated) if simulated > 0 else float("nan")
     return dict(n=n, start=started, cpu_per_rig_s=per_rig_s, sim_cpu=cpu["simulators"] / (n * simulated),
-                analysis_cpu=cpu["analyses"] / (n * simulated), rtf=simulated / (t1 - t0), lost=lost,
+                analysis_cpu=cpu["analyses"] / (n * simulated), rtf=rtf, lost=lost,
                 rss_sim=rss["simulators"], rss_analysis=rss["analyses"], other=other)
 
 
@@ -128,12 +136,12 @@ def main() -> int:
     ap.add_argument("--rigs", nargs="+", type=int, default=[1, 4, 16, 32, 64], help="fleet sizes N")
     ap.add_argument("--seconds", type=float, default=20.0, help="wall s measured per N (after the start)")
     ap.add_argument("--factor", type=float, default=1.0, help="real-time factor asked (> 0)")
-    ap.add_argument("--block", type=float, default=0.1, help="probe block, simulated s (whole 0.1 ms samples)")
+    ap.add_argument("--block", type=float, default=FLEET_BLOCK, help="probe block, simulated s (whole 0.1 ms samples)")
     ap.add_argument("--speed", type=float, default=120.0, help="held spin speed, rad/s")
     ap.add_argument("--smoke", action="store_true", help="check that the bench runs: N = 1, 2, 3 s each")
     opts = ap.parse_args()
     if opts.smoke:
-        opts.rigs, opts.seconds = [1, 2], 3.0
+        opts.rigs, opts.seconds, opts.block = [1, 2], 3.0, 0.1
     if opts.factor <= 0 or opts.seconds <= 0 or any(n < 1 for n in opts.rigs):
         ap.error(f"--factor {opts.factor:g} and --seconds {opts.seconds:g} must be > 0, --rigs >= 1")
     print(f"fleet bench: {os.cpu_count()} cores, 10 kHz probes x 6 channels, blocks {opts.block:g} s, "

@@ -17,7 +17,7 @@ sleep would hold every rig of the host).
 
 The simulators (:class:`~ersfd_rig.nodes.simulator.Simulator` with ``hosted=True``) are stepped
 together by :class:`SimulatorHost`: one :class:`~ersfd_rig.physics.integrator.BatchSimulation`
-(numba's parallel batch kernel, one adaptive step per rig), one worker thread, lock-step blocks.
+(the batch kernel run serially, one adaptive step per rig), one worker thread, lock-step blocks.
 Per turn: wait for every rig's required consumers (each rig's
 :class:`~ersfd_rig.pacing.back_pressure.ConsumerWindow`: zero loss per rig), apply each rig's due
 faults, integrate one block of all rigs (each with its own speed command), publish each rig's
@@ -45,6 +45,7 @@ import argparse
 import threading
 import traceback
 
+import numba
 from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.utilities import remove_ros_args
 
@@ -137,6 +138,9 @@ class SimulatorHost:
                     node._publish_state(*failure)
 
     def _integrate(self) -> None:
+        # the batch serially in this thread: the host shares the cores with the analysis host, and
+        # numba's OpenMP workers spin between parallel chunks (4x the CPU of a serial run at N = 4)
+        numba.set_num_threads(1)
         pace = RealTimePace(self.batch.time)
         while not self.stop.is_set() and self.active:
             for node in self.active:
