@@ -5,8 +5,10 @@ rigs (``rig00`` ..) held at ``--speed`` (a fleet in operation), 10 kHz probes, 6
 blocks of ``--block`` simulated seconds (FLEET_BLOCK, longer than a single rig's 20 ms: every message costs
 each subscriber a Python wake-up, so at fleet scale blocks must grow), the standard topics on, at
 real-time factor ``--factor`` (default 1), each rig's analysis node its required consumer (the
-back-pressure window per rig). Once every rig's analysis has taken a block, it measures
-``--seconds`` of wall time and prints:
+back-pressure window per rig). First it times the start of a single rig's 1 s ramp
+(``run-up --from 120 --to 121 --real-time-factor max --no-record --no-views --no-report``): wall s
+to the first probe block, to the goal accepted, and to the command's exit. Then per N, once every
+rig's analysis has taken a block, it measures ``--seconds`` of wall time and prints:
 
 - start: wall s from launching the two processes to every rig's first block taken by its analysis;
 - CPU per rig-second: CPU s of both processes over the window / (N x simulated s), and split
@@ -47,6 +49,9 @@ FLEET_BLOCK = 0.5
 """s (simulated): probe block of a fleet's rigs. Each block costs both hosts Python per rig (the
 messages of it and of the low-rate topics that ride on it); 0.5 s cut the CPU per rig-second to
 less than half of 0.1 s blocks' in this bench, and a monitoring system trends at about 1 s anyway."""
+RUN_UP_1S = ("run-up", "--from", "120", "--to", "121", "--real-time-factor", "max", "--no-record", "--no-views",
+             "--no-report")
+"""The 1 s ramp end to end whose start time the bench prints first."""
 REAL_TIME = 0.98        # achieved / asked factor that counts as keeping the pace
 
 
@@ -123,6 +128,41 @@ def run_step(n: int, opts, executor, node, log_root: Path) -> dict:
                 rss_sim=rss["simulators"], rss_analysis=rss["analyses"], other=other)
 
 
+def run_up_start(executor, node, cwd: Path) -> dict:
+    """The 1 s ramp end to end as a user runs it (RUN_UP_1S): wall s from launching the command to
+    the first probe block and to the goal accepted (both seen by this process), and to its exit."""
+    import subprocess
+
+    from action_msgs.msg import GoalStatus, GoalStatusArray
+    from rclpy.qos import qos_profile_action_status_default
+
+    from ersfd_msgs.msg import ProbeBlock
+    from ersfd_rig.ros.launcher import child_environment
+    from ersfd_rig.ros.qos_profiles import PROBE_QOS
+
+    seen = {}
+    t0 = time.monotonic()
+
+    def note(what):
+        seen.setdefault(what, time.monotonic() - t0)
+    subs = [node.create_subscription(ProbeBlock, "/probes", lambda m: note("probe"), PROBE_QOS),
+            node.create_subscription(GoalStatusArray, "/run_up/_action/status",
+                                     lambda m: note("accepted") if any(s.status >= GoalStatus.STATUS_ACCEPTED
+                                                                       for s in m.status_list) else None,
+                                     qos_profile_action_status_default)]
+    t0 = time.monotonic()
+    cmd = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", *RUN_UP_1S], cwd=cwd, env=child_environment(),
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    while cmd.poll() is None:
+        executor.spin_once(timeout_sec=0.01)
+    total = time.monotonic() - t0
+    for sub in subs:
+        node.destroy_subscription(sub)
+    if cmd.returncode != 0:
+        raise RuntimeError(f"run-up failed ({cmd.returncode}): {cmd.stderr.read()[-500:]}")
+    return dict(probe=seen.get("probe", float("nan")), accepted=seen.get("accepted", float("nan")), total=total)
+
+
 def _own_cpu() -> float:
     t = os.times()
     return t.user + t.system
@@ -146,8 +186,6 @@ def main() -> int:
         ap.error(f"--factor {opts.factor:g} and --seconds {opts.seconds:g} must be > 0, --rigs >= 1")
     print(f"fleet bench: {os.cpu_count()} cores, 10 kHz probes x 6 channels, blocks {opts.block:g} s, "
           f"{opts.speed:g} rad/s held, real-time factor {opts.factor:g} asked, {opts.seconds:g} s wall per N")
-    print(f"{'N':>4} {'start s':>8} {'CPU ms/rig-s':>13} {'(sim':>6} {'analysis)':>10} {'RTF':>6} {'lost':>5} "
-          f"{'RSS sim MB':>11} {'RSS ana MB':>11} {'other %':>8}")
     rclpy.init()
     node = rclpy.create_node("bench_fleet")
     executor = SingleThreadedExecutor()
@@ -155,6 +193,15 @@ def main() -> int:
     rows, failed = [], False
     try:
         with tempfile.TemporaryDirectory(prefix="bench_fleet_") as tmp:
+            try:
+                r = run_up_start(executor, node, Path(tmp))
+                print(f"start, {' '.join(RUN_UP_1S)}: first probe block {r['probe']:.1f} s, goal accepted "
+                      f"{r['accepted']:.1f} s, total {r['total']:.1f} s (wall)", flush=True)
+            except Exception as exc:
+                print(f"start, {' '.join(RUN_UP_1S)}: failed: {exc}")
+                failed = True
+            print(f"{'N':>4} {'start s':>8} {'CPU ms/rig-s':>13} {'(sim':>6} {'analysis)':>10} {'RTF':>6} {'lost':>5} "
+                  f"{'RSS sim MB':>11} {'RSS ana MB':>11} {'other %':>8}")
             for n in opts.rigs:
                 try:
                     r = run_step(n, opts, executor, node, Path(tmp))
