@@ -32,6 +32,12 @@ EXPECTED = {
                            r"probe blocks lost", r"^  \d+ messages in [\d.]+ s = \d+ msg/s"],
     "bench_studies.py": [r"^1\. harmonic-balance curve, 21 speeds", r"^2\. study numerics",
                          r"^3\. fig5c campaign \(\d+ variants, 21 speeds"],
+    "bench_identify.py": [r"^read the recording: [\d.]+ s \(\d+ speeds x 6 channels\)",
+                          r"^2 starts on Dask: +[\d.]+ s, \d+ model solves",
+                          r"^2 starts in process: +[\d.]+ s, \d+ model solves", r"^ratio in process / Dask: [\d.]+",
+                          r"^  unbalance\.delta = 0\.0035"],   # the sample is the Table 1 rig: 3.5e-3 kg m
+    "bench_import.py": [r"^read\s+[\d.]+\s+[\d.]+", r"^import\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+\d+$",
+                        r"^recording: 313 probe blocks", r"^import CPU per thread"],   # every 20 ms block written
     "bench_views.py": [r"^recording .*: 250 probe blocks", r"^  MCAP read \+ decode only",
                        r"^  working tree, without \.rrd", r"^  working tree, with \.rrd"],
 }
