@@ -13,7 +13,8 @@ from ersfd_rig.physics.integrator import DEFAULT_RTOL, Simulation
 from ersfd_rig.physics.parameters import load_parameters, parse_overrides
 from ersfd_rig.physics.probes import ProbeModel
 from ersfd_rig.ros.launcher import HostSpec, NodeSet
-from ersfd_rig.ros.qos_profiles import PROBE_QOS
+from ersfd_rig.ros.qos_profiles import PROBE_QOS, STATE_QOS
+from rosgraph_msgs.msg import Clock
 from ros_harness import wait_until
 
 W0 = 100.0           # rad/s, held (no set-point): the start speed
@@ -35,14 +36,16 @@ def _truth(overrides: list[str], blocks: int) -> list[np.ndarray]:
 def test_hosted_rigs_publish_what_each_rig_alone_gives(ros, tmp_path):
     node = ros.node("rig_host_check")
     got = {rig: ros.collect(f"/{rig}/probes", ProbeBlock, qos=PROBE_QOS, node=node) for rig in RIGS}
+    clocks = {rig: ros.collect(f"/{rig}/clock", Clock, qos=STATE_QOS, node=node) for rig in RIGS}
     simulators = HostSpec("simulators", "simulator", {r: dict(p) for r, p in RIGS.items()},
                           {"initial_speed": W0, "real_time_factor": 2.0, "required_consumers": ["analysis"]})
     analyses = HostSpec("analyses", "analysis", {r: dict(p) for r, p in RIGS.items()}, {"theory_points": 0})
     with NodeSet([simulators, analyses], tmp_path / "logs") as nodes:
         def delivered():
             nodes.check()
-            return all(len(c.messages) >= BLOCKS for c in got.values())
-        wait_until(delivered, 120.0, f"{BLOCKS} probe blocks of each rig", poll=0.2)
+            return (all(len(c.messages) >= BLOCKS for c in got.values())
+                    and all(c.messages for c in clocks.values()))
+        wait_until(delivered, 120.0, f"{BLOCKS} probe blocks and a /<rig>/clock of each rig", poll=0.2)
         nodes.check()
     for rig, overrides in RIGS.items():
         messages = list(got[rig].messages)

@@ -29,8 +29,8 @@ block on its node. Lock-step means:
   end where any rig's next fault changes it;
 - one pace: the smallest positive ``real_time_factor`` of the rigs (0 for all: as fast as the
   batch and the consumers go); the slowest consumer of any rig holds back all rigs;
-- one simulated clock: only the first rig's node publishes ``/clock`` (all rigs are at the same
-  simulated time after every block);
+- one simulated time: every rig publishes its own clock (``/<rig>/clock``, as a standalone rig
+  does), and after every block all of them show the same time;
 - a rig that diverges is dropped from the batch (its node reports STATUS_DIVERGED as a standalone
   one would); the others go on unchanged.
 
@@ -52,6 +52,7 @@ from rclpy.utilities import remove_ros_args
 from ersfd_msgs.msg import RigState
 from ersfd_rig.pacing.simulator_pacing import RealTimePace
 from ersfd_rig.physics.integrator import BatchSimulation, rig_chunk
+from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.node_process import run_nodes
 
 SHUTDOWN_POLL = 0.1
@@ -212,14 +213,15 @@ def node_class(kind: str):
 
 
 def build_nodes(kind: str, rigs: list[str]) -> list:
-    """One node of ``kind`` per rig namespace of ``rigs``; for simulators, stepped by a started
-    :class:`SimulatorHost` (whose ``close`` runs with the first node's)."""
+    """One node of ``kind`` per rig namespace of ``rigs`` (its topics and ``/clock`` under the
+    namespace, as the launcher puts a standalone node: ``rig_namespace.ros_arguments``); for
+    simulators, stepped by a started :class:`SimulatorHost` (whose ``close`` runs with the first
+    node's)."""
     cls = node_class(kind)
-    if kind == "analysis":
-        return [cls(hosted=True, namespace=rig) for rig in rigs]
+    extra = {"analysis": {"hosted": True}, "simulator": {"hosted": True}}.get(kind, {})
+    nodes = [cls(namespace=rig, cli_args=["--ros-args", *rig_namespace.ros_arguments(rig)], **extra) for rig in rigs]
     if kind != "simulator":
-        return [cls(namespace=rig) for rig in rigs]
-    nodes = [cls(hosted=True, publish_clock=(i == 0), namespace=rig) for i, rig in enumerate(rigs)]
+        return nodes
     host = SimulatorHost(nodes)
     first_close = nodes[0].close
 

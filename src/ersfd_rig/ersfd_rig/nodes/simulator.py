@@ -57,6 +57,12 @@ the integrator and the required consumers go). A simulator starved of CPU for mo
 runs on from where it is rather than bursting to catch up (which would flood the subscribers).
 RigState.real_time_factor reports the factor achieved over the last second.
 
+Namespaces (:mod:`ersfd_rig.recording.rig_namespace`): every name above but ``/clock`` and
+``/diagnostics`` is relative and moves with ``-r __ns:=/NAME``; ``/clock`` is remapped per rig
+(``-r /clock:=/NAME/clock``, what the launcher does: each rig keeps its own simulated time), and
+the statuses on ``/diagnostics`` become ``NAME/simulator`` and ``NAME/damper`` with hardware_id
+``ersfd_rig/NAME``.
+
 On a DivergenceError the node stops publishing probes, publishes RigState STATUS_DIVERGED with
 the reason, logs an error and stays alive (parameters and the last state remain inspectable).
 Nothing published is NaN.
@@ -90,6 +96,7 @@ from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, Divergen
 from ersfd_rig.physics.faults import FaultSchedule
 from ersfd_rig.physics.parameters import ParameterError
 from ersfd_rig.physics.probes import ProbeModel
+from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
 from ersfd_rig.ros.message_fields import duration_msg, finite, finite_array, float_array, time_msg
 from ersfd_rig.ros.node_process import run
@@ -108,12 +115,12 @@ MAX_WINDOW = PROBE_QUEUE_DEPTH - 100   # blocks: below the probes' queue depth, 
 class Simulator(Node):
     """Integrates the rig block by block in a worker thread and publishes its signals."""
 
-    def __init__(self, hosted: bool = False, publish_clock: bool = True, **node_kwargs):
+    def __init__(self, hosted: bool = False, **node_kwargs):
         """``hosted``: a rig host (:mod:`ersfd_rig.nodes.rig_host`) steps this rig with others in
         one batch and calls the node's per-block steps; the node starts no integration thread of
-        its own. ``publish_clock``: publish ``/clock`` (a host of lock-stepped rigs has one node do it)."""
+        its own."""
         super().__init__("simulator", **node_kwargs)
-        self.hosted, self.publish_clock = hosted, publish_clock
+        self.hosted = hosted
         self.params = declare_rig(self)
         start = self._declare_parameters()
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -380,7 +387,7 @@ class Simulator(Node):
         self.blocks_published += 1
         t_end = float(chunk.t[-1])
         self._publish_forces(chunk, t_end)
-        if self._clock_cadence.due(t_end) and self.publish_clock:
+        if self._clock_cadence.due(t_end):
             self.clock_pub.publish(Clock(clock=time_msg(round(t_end * 1e9))))
         if self._state_cadence.due(t_end):
             self._publish_state(RigState.STATUS_RUNNING, "", chunk)
@@ -477,7 +484,8 @@ class Simulator(Node):
         self._reported_events = h["events"]
         damper = monitoring.damper_status(self.params.damper.type, h["eps"], h["contact"], bool(self._last_contact),
                                           h["events"], new_events)
-        msg = DiagnosticArray(status=[simulator, damper])
+        rig = rig_namespace.from_node_namespace(self.get_namespace())
+        msg = DiagnosticArray(status=monitoring.for_rig([simulator, damper], rig))
         msg.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_pub.publish(msg)
 

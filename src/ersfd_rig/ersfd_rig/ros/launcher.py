@@ -9,6 +9,11 @@ and finally SIGKILL for a node that still hangs.
     nodes = rig_nodes(rig_file=None, overrides=[], simulator={"real_time_factor": 20.0})
     with NodeSet(nodes, log_dir) as running:
         ...   # running.check() raises NodeFailed if a node died, with its log's tail
+
+``rig_nodes(..., namespace="rig_a")`` puts the node set in ``/rig_a`` (``-r __ns:=/rig_a``) with
+its simulated clock on ``/rig_a/clock`` (``-r /clock:=/rig_a/clock``, see
+:mod:`ersfd_rig.recording.rig_namespace`); one NodeSet may hold several rigs' nodes, each known
+by its qualified name (``rig_a/simulator``, logging to ``rig_a.simulator.log``).
 """
 from __future__ import annotations
 
@@ -22,6 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+
+from ersfd_rig.recording import rig_namespace
 
 from .parent_process import PARENT_ENV
 
@@ -48,19 +55,36 @@ class NodeFailed(RuntimeError):
 
 @dataclass
 class NodeSpec:
-    """A node to launch: ROS node name, module under ersfd_rig.nodes, ROS parameters."""
+    """A node to launch: ROS node name, module under ersfd_rig.nodes, ROS parameters, and the
+    rig's namespace ("" = none; checked by :func:`~ersfd_rig.recording.rig_namespace.check_namespace`)."""
 
     name: str
     module: str
     parameters: dict = field(default_factory=dict)
+    namespace: str = ""
+
+    def __post_init__(self):
+        self.namespace = rig_namespace.check_namespace(self.namespace)
+
+    @property
+    def qualified_name(self) -> str:
+        """``rig_a/simulator``, or ``simulator`` without a namespace."""
+        return rig_namespace.status_name(self.namespace, self.name)
+
+    @property
+    def parameter_key(self) -> str:
+        """The params file's key of this node: its fully qualified name in a namespace
+        (``/rig_a/simulator``), else its name."""
+        return rig_namespace.topic(self.namespace, self.name) if self.namespace else self.name
 
     def parameters_document(self) -> dict:
         """The ``--params-file`` content."""
-        return {self.name: {"ros__parameters": self.parameters}}
+        return {self.parameter_key: {"ros__parameters": self.parameters}}
 
     def command(self, params_path: Path) -> list[str]:
         return [sys.executable, "-m", f"ersfd_rig.nodes.{self.module}", "--ros-args",
-                "-r", f"__node:={self.name}", "--params-file", str(params_path)]
+                "-r", f"__node:={self.name}", *rig_namespace.ros_arguments(self.namespace),
+                "--params-file", str(params_path)]
 
 
 @dataclass
@@ -74,6 +98,11 @@ class HostSpec:
     rigs: dict
     parameters: dict = field(default_factory=dict)
 
+    @property
+    def qualified_name(self) -> str:
+        """The process's name (its nodes are ``/<rig>/<kind>``)."""
+        return self.name
+
     def parameters_document(self) -> dict:
         # copies: rcl's parameter-file parser refuses the YAML aliases shared values would become
         return {f"/{rig}/{self.kind}": {"ros__parameters": copy.deepcopy({**self.parameters, **own})}
@@ -86,24 +115,25 @@ class HostSpec:
 
 def rig_nodes(rig_file: str | None, overrides: list[str], damper_type: str = "", *, simulator: dict | None = None,
               ramp_controller: dict | None = None, analysis: dict | None = None,
-              recorder: dict | None = None, bridge: dict | None = None) -> list[NodeSpec]:
+              recorder: dict | None = None, bridge: dict | None = None, namespace: str = "") -> list[NodeSpec]:
     """The node set of a run-up: simulator, ramp_controller, analysis (and recorder, Foxglove
     bridge if given).
 
     ``rig_file``/``overrides``/``damper_type`` go to every node that loads the rig; the dicts add
-    node parameters. The ramp controller runs on sim time (/clock from the simulator); the
+    node parameters; ``namespace`` is the rig's (all its nodes'). The ramp controller runs on sim time (/clock from the simulator); the
     recorder stamps log times with the wall clock, as ``ros2 bag record`` does by default (a
     replay at rate 1 then runs at the pace of the original run, and it takes no /clock callbacks).
     """
     rig = {"rig_file": str(rig_file or ""), "rig_overrides": list(overrides) or [""], "damper_type": damper_type}
     sim_time = {"use_sim_time": True}
-    specs = [NodeSpec("simulator", "simulator", {**rig, **(simulator or {})}),
-             NodeSpec("ramp_controller", "ramp_controller", {**sim_time, **(ramp_controller or {})}),
-             NodeSpec("analysis", "analysis", {**rig, **(analysis or {})})]
+    ns = rig_namespace.check_namespace(namespace)
+    specs = [NodeSpec("simulator", "simulator", {**rig, **(simulator or {})}, ns),
+             NodeSpec("ramp_controller", "ramp_controller", {**sim_time, **(ramp_controller or {})}, ns),
+             NodeSpec("analysis", "analysis", {**rig, **(analysis or {})}, ns)]
     if recorder is not None:
-        specs.append(NodeSpec("recorder", "recorder", dict(recorder)))
+        specs.append(NodeSpec("recorder", "recorder", dict(recorder), ns))
     if bridge is not None:
-        specs.append(NodeSpec("foxglove_bridge", "foxglove_bridge", dict(bridge)))
+        specs.append(NodeSpec("foxglove_bridge", "foxglove_bridge", dict(bridge), ns))
     return specs
 
 
@@ -123,8 +153,9 @@ class NodeProcess:
 
     def __init__(self, spec: NodeSpec | HostSpec, log_dir: Path, env: dict):
         self.spec = spec
-        self.log_path = log_dir / f"{spec.name}.log"
-        params_path = log_dir / f"{spec.name}.params.yaml"
+        stem = spec.qualified_name.replace("/", ".")
+        self.log_path = log_dir / f"{stem}.log"
+        params_path = log_dir / f"{stem}.params.yaml"
         params_path.write_text(yaml.safe_dump(spec.parameters_document()))
         self._log = open(self.log_path, "wb")
         cmd = spec.command(params_path)
@@ -134,7 +165,8 @@ class NodeProcess:
 
     @property
     def name(self) -> str:
-        return self.spec.name
+        """The node's qualified name (``rig_a/simulator``; ``simulator`` without a namespace)."""
+        return self.spec.qualified_name
 
     def alive(self) -> bool:
         return self.popen.poll() is None
