@@ -32,6 +32,9 @@ def test_run_on_the_integrator_writes_the_contract_keys_and_the_figures(tmp_path
     (["--planes", "disk,-0.62", "--speeds", "100", "--trial", "1e-3@0,1e-3@0,1e-3@0"], "one trial for all planes or one per plane (2), got 3"),
     (["--planes", "disk", "--speeds", "100", "--target-reduction", "120"], "--target-reduction = 120 % is outside (0, 100] %"),
     (["--planes", "disk", "--speeds", "100", "--slow-roll", "120"], "--slow-roll = 120 rad/s must lie in (0, 100) rad/s"),
+    (["--planes", "disk", "--speeds", "100", "--from", "90"], "--from/--to need --run-up"),
+    (["--planes", "disk", "--run-up", "--to", "150"], "must contain the top of operation.speed_range (185 rad/s)"),
+    (["--planes", "disk", "--run-up", "--slow-roll", "20"], "--slow-roll = 20 rad/s must lie in (61."),
     (["--planes", "disk", "--speeds", "100", "--set", "unbalance.masses=3"], "parameter unbalance.masses = 3 must be a list"),
 ])
 def test_bad_options(tmp_path, capsys, args, message):

@@ -102,9 +102,15 @@ def _register_run(sub) -> None:
     where = run.add_mutually_exclusive_group()
     where.add_argument("--speeds", metavar="W,...", default=None, help="balance speeds [rad/s]")
     where.add_argument("--run-up", action="store_true",
-                       help="balance speeds as read off a run-up's Bode plot: the first critical speed (the "
-                            "peak of the rig's harmonic-balance curve over 0.5..1.5 w1) and the top of "
-                            "operation.speed_range")
+                       help="balance from run-ups: every run (reference, trials, verifications) is a run-up "
+                            "over --from..--to at --ramp-rate; the balance speeds are the measured critical "
+                            "speeds of the reference run-up and the top of operation.speed_range, each run's "
+                            "1X interpolated there on its own measured curve")
+    run.add_argument("--from", dest="start", type=float, default=None, metavar="W",
+                     help="run-up start speed [rad/s] (--run-up; default 0.5 w1)")
+    run.add_argument("--to", dest="end", type=float, default=None, metavar="W",
+                     help="run-up end speed [rad/s] (--run-up; default the larger of 1.5 w1 and 1.05 x the top "
+                          "of operation.speed_range)")
     run.add_argument("--grade", type=float, default=None, metavar="G",
                      help="ISO 21940-11 balance quality grade [mm/s] to reach (stops when met)")
     run.add_argument("--target-reduction", type=float, default=95.0, metavar="PCT",
@@ -118,7 +124,8 @@ def _register_run(sub) -> None:
     run.add_argument("--real-time-factor", type=real_time_factor_arg, default=DEFAULT_REAL_TIME_FACTOR,
                      metavar="R", help="pace bound of the simulator (default max: as fast as it can)")
     run.add_argument("--ramp-rate", type=float, default=5.0, metavar="A",
-                     help="approach and ramp rate between speeds [rad/s^2] (default 5)")
+                     help="approach and ramp rate between speeds, and the run-ups' ramp rate (the same for "
+                          "every run, so the ramp lag is common to all) [rad/s^2] (default 5)")
     run.add_argument("--engine", choices=("ros", "integrator"), default="ros",
                      help="ros: the node set over ROS 2 (default); integrator: the batched integrator, no ROS")
     run.add_argument("--no-record", action="store_true", help="do not record the runs (ros engine)")
@@ -192,39 +199,58 @@ def _trials(text: str | None, n_planes: int):
     return trials
 
 
-def _run_up_speeds(params) -> list[float]:
-    from ersfd_rig.physics import linear, steady_state
+def _run_up_span(args, params) -> tuple[float, float] | None:
+    """(start, end) [rad/s] of every run-up of a --run-up session (None: dwell at --speeds)."""
+    from ersfd_rig.physics import linear
     from ersfd_rig.physics.rotor import RotorModel
 
-    rotor = RotorModel.from_parameters(params)
-    w1 = linear.first_critical_speed(rotor)
-    grid = np.linspace(0.5 * w1, 1.5 * w1, 101)
-    amp = [max(o.e for o in steady_state.harmonic_balance(rotor, w).orbits) for w in grid]
-    return sorted({round(float(grid[int(np.argmax(amp))]), 3), float(params.operation.speed_range[1])})
+    if not args.run_up:
+        if args.start is not None or args.end is not None:
+            raise CommandError("--from/--to need --run-up", exit_code=2)
+        return None
+    top = float(params.operation.speed_range[1])
+    w1 = linear.first_critical_speed(RotorModel.from_parameters(params))
+    start = 0.5 * w1 if args.start is None else args.start
+    end = max(1.5 * w1, 1.05 * top) if args.end is None else args.end
+    if not (math.isfinite(start) and math.isfinite(end) and 0.0 < start < end <= 1e4):
+        raise CommandError(f"--from/--to = {start:g}..{end:g} rad/s must satisfy 0 < from < to <= 10000 rad/s",
+                           exit_code=2)
+    if not start < top <= end:
+        raise CommandError(f"--from/--to = {start:g}..{end:g} rad/s must contain the top of operation.speed_range "
+                           f"({top:g} rad/s), a balance speed of a run-up session", exit_code=2)
+    return start, end
+
+
+def _check_points(speeds, params, planes) -> None:
+    if len(speeds) * len(params.probe_channels()[0]) < len(planes):
+        raise CommandError(f"{len(planes)} planes need at least as many measurement points (speeds x channels)",
+                           exit_code=2)
 
 
 def _options(args, params):
     planes = [_plane(p) for p in args.planes.split(",")]
     if len({params.station_z(p) for p in planes}) != len(planes):
         raise CommandError(f"--planes: {args.planes} names one plane twice", exit_code=2)
-    speeds = _speeds(args.speeds) if args.speeds else _run_up_speeds(params) if args.run_up else None
-    if speeds is None:
+    if not args.speeds and not args.run_up:
         raise CommandError("give the balance speeds: --speeds W,... or --run-up", exit_code=2)
-    if len(speeds) * len(params.probe_channels()[0]) < len(planes):
-        raise CommandError(f"{len(planes)} planes need at least as many measurement points (speeds x channels)",
-                           exit_code=2)
+    span = _run_up_span(args, params)
+    speeds = _speeds(args.speeds) if args.speeds else None
+    if speeds is not None:
+        _check_points(speeds, params, planes)
     if not (0.0 < args.target_reduction <= 100.0):
         raise CommandError(f"--target-reduction = {args.target_reduction:g} % is outside (0, 100] %", exit_code=2)
     if args.grade is not None and not (math.isfinite(args.grade) and args.grade > 0):
         raise CommandError(f"--grade = {args.grade:g} mm/s must be > 0", exit_code=2)
     if not 1 <= args.max_corrections <= 10:
         raise CommandError(f"--max-corrections = {args.max_corrections} is outside [1, 10]", exit_code=2)
-    if args.slow_roll is not None and not (math.isfinite(args.slow_roll) and 0 < args.slow_roll < min(speeds)):
-        raise CommandError(f"--slow-roll = {args.slow_roll:g} rad/s must lie in (0, {min(speeds):g}) rad/s "
-                           f"(below the balance speeds)", exit_code=2)
+    low, high = (0.0, min(speeds)) if span is None else span
+    if args.slow_roll is not None and not (math.isfinite(args.slow_roll) and low < args.slow_roll < high):
+        where = "below the balance speeds" if span is None else "within the run-up"
+        raise CommandError(f"--slow-roll = {args.slow_roll:g} rad/s must lie in ({low:g}, {high:g}) rad/s "
+                           f"({where})", exit_code=2)
     if not (math.isfinite(args.ramp_rate) and 0 < args.ramp_rate <= 100):
         raise CommandError(f"--ramp-rate = {args.ramp_rate:g} rad/s^2 is outside (0, 100] rad/s^2", exit_code=2)
-    return planes, speeds, dict(trials=_trials(args.trial, len(planes)), method=args.method,
+    return planes, speeds, span, dict(trials=_trials(args.trial, len(planes)), method=args.method,
                                 slow_roll_speed=args.slow_roll, target_reduction=args.target_reduction,
                                 grade=args.grade, max_corrections=args.max_corrections)
 
@@ -235,29 +261,51 @@ def run_balance(args):
     from ersfd_rig.commands.common import load_rig
 
     params = load_rig(args)
-    planes, speeds, session = _options(args, params)
+    planes, speeds, span, session = _options(args, params)
     if sys.stderr.isatty() and not args.json:
         session["on_run"] = lambda run: print(f"{run.label}: largest 1X {run.largest * 1e6:.3g} um", file=sys.stderr)
     run_dir = Path(args.output) / f"balance_{datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%S_%fZ')}"
     run_dir.mkdir(parents=True, exist_ok=True)
     if args.engine == "integrator":
-        result = _simulated(params, planes, speeds, session)
+        result = _simulated(params, planes, speeds, span, args.ramp_rate, session)
     else:
-        result = _over_ros(args, params, planes, speeds, session, run_dir)
+        result = _over_ros(args, params, planes, speeds, span, session, run_dir)
     return _write(result, run_dir)
 
 
-def _simulated(params, planes, speeds, session):
-    from ersfd_rig.analysis.balancing.procedure import BalancingSession, suggest_trial
+def run_up_speeds(rig, params, planes) -> list[float]:
+    """The balance speeds [rad/s] of a --run-up session, from ``rig``'s measured reference run-up."""
+    from ersfd_rig.analysis.balancing.run_up_rig import balance_speeds
+
+    try:
+        speeds = balance_speeds(rig.reference(), float(params.operation.speed_range[1]))
+    except ValueError as exc:
+        raise CommandError(str(exc)) from None
+    _check_points(speeds, params, planes)
+    return speeds
+
+
+def _simulated(params, planes, speeds, span, ramp_rate, session):
+    from ersfd_rig.analysis.balancing.run_up_rig import RunUpRig, integrator_run_up
     from ersfd_rig.analysis.balancing.simulated_rig import SimulatedRig
 
-    rig = SimulatedRig(params)
-    s = BalancingSession(rig, planes, speeds, rotor_mass=params.rotor.mass,
-                         service_speed=params.operation.speed_range[1],
-                         plane_z=[params.station_z(p) for p in planes],
-                         suggest=lambda plane, sp, ref: suggest_trial(params, plane, sp, ref, len(rig.channel_names)),
-                         **session)
-    return s.run()
+    if span is None:
+        rig = SimulatedRig(params)
+    else:
+        rig = RunUpRig(integrator_run_up(params, *span, ramp_rate), params.probe_channels()[0])
+        speeds = run_up_speeds(rig, params, planes)
+    return _session(rig, params, planes, speeds, session).run()
+
+
+def _session(rig, params, planes, speeds, session):
+    from ersfd_rig.analysis.balancing.procedure import BalancingSession, suggest_trial
+
+    return BalancingSession(rig, planes, speeds, rotor_mass=params.rotor.mass,
+                            service_speed=params.operation.speed_range[1],
+                            plane_z=[params.station_z(p) for p in planes],
+                            suggest=lambda plane, sp, ref: suggest_trial(params, plane, sp, ref,
+                                                                         len(rig.channel_names)),
+                            **session)
 
 
 def _over_ros(args, params, planes, speeds, session, run_dir: Path):
