@@ -50,3 +50,23 @@ def test_every_run_is_recorded_with_its_plane_masses_as_events(job):
     assert fitted["mass_radius"] == pytest.approx(result["corrections"][0]["mass_radius"], rel=1e-9)
     assert fitted["angle"] == pytest.approx(result["corrections"][0]["angle_deg"], abs=1e-6)
     assert sorted(p.name for p in run_dir.glob("balance_*.png")) == ["balance_100.png", "balance_150.png"]
+
+
+def test_run_up_session_over_ros_under_a_namespace_balances_from_the_measured_curves(tmp_path):
+    """Every run a run-up over the node set, under a namespace: the speeds are the measured critical
+    speed (the rig's w1 = 123 rad/s lifted by the 5 rad/s^2 ramp's lag) and the top of the
+    operating range; the correction, from 1X read off the run-ups' curves at the critical speed
+    (where the SFD film is least linear), is still minus the applied unbalance within 6 % and 3 deg."""
+    code = cli.main(["balance", "run", "--planes", "disk", "--run-up", "--trial", "2e-3@0",
+                     "--set", "damper.type=sfd", "--set", "unbalance.phase=1.0", "--max-corrections", "1",
+                     "--namespace", "rig_a", "--output", str(tmp_path), "--json"])
+    assert code == 0
+    [run_dir] = list(tmp_path.glob("balance_*"))
+    result = json.loads((run_dir / "result.json").read_text())
+    low, top = result["speeds"]
+    assert 123.0 < low < 130.0 and top == 185.0
+    [c] = result["corrections"]
+    assert c["mass_radius"] == pytest.approx(3.5e-3, rel=0.06)
+    assert (c["angle_deg"] - math.degrees(1.0) - 180.0 + 180.0) % 360.0 - 180.0 == pytest.approx(0.0, abs=3.0)
+    assert [r["label"] for r in result["runs"]] == ["reference", "trial 1 (disk)", "verification 1"]
+    assert all(r["recording"] for r in result["runs"]) and result["reduction_percent"] >= 90.0

@@ -24,6 +24,7 @@ from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, ad
 
 STARTUP_TIMEOUT = 90.0   # s (wall) for the nodes to come up
 DEFAULT_REAL_TIME_FACTOR = 0.0   # as fast as the consumers allow: a balancing job is many dwells
+RUN_UP_SETTLE = 2.0   # s (simulated) at a run-up's start speed: 5 time constants of Table 1's first mode
 
 SOLVE_EPILOG = """\
 The file (YAML; 1X vectors and masses as amplitude@phase_deg, e.g. "170@112"):
@@ -75,7 +76,12 @@ coefficients updated from the runs made (Broyden's secant update), until the lar
 balance speeds has fallen by --target-reduction, the residual unbalance meets --grade, a
 correction no longer helps, or --max-corrections were made.
 
-Dwell: at each balance speed the 1X is read over windows of 10 revolutions after 1 s at speed,
+Run-up (--run-up): every run (reference, trials, verifications) is a run-up over --from..--to
+at --ramp-rate, the same for all, so the ramp lag is common to them; the balance speeds are the
+critical speeds the run-up analysis finds on the MEASURED reference curve (peaks of different
+channels within 5 % are one) and the top of operation.speed_range; each run's complex 1X is
+interpolated at them on its own measured (order-tracked) 1X curve.
+Dwell (--speeds): at each balance speed the 1X is read over windows of 10 revolutions after 1 s at speed,
 until two successive windows agree within 0.5 % of the largest 1X (at most 30 s).
 Trial mass without --trial: the one the rig's linear model says changes the largest reference
 1X by 30 % (the field's 30 % rule), at 0 deg.
@@ -308,7 +314,7 @@ def _session(rig, params, planes, speeds, session):
                             **session)
 
 
-def _over_ros(args, params, planes, speeds, session, run_dir: Path):
+def _over_ros(args, params, planes, speeds, span, session, run_dir: Path):
     import yaml
 
     from ersfd_rig.analysis.offline import PARAMETERS_KEY
@@ -318,10 +324,11 @@ def _over_ros(args, params, planes, speeds, session, run_dir: Path):
     specs = rig_nodes(args.config, args.overrides, "",
                       simulator={"real_time_factor": float(args.real_time_factor), "block_wall_period": 0.02,
                                  "required_consumers": ["analysis"] + (["recorder"] if record else [])},
-                      # the dwell rule waits for the 1X to settle: the controller's own settle would add to it
-                      ramp_controller={"settle_time": 0.0},
-                      analysis={"theory_speed_min": max(min(speeds) * 0.9, 1e-3),
-                                "theory_speed_max": max(speeds) * 1.1},
+                      # the dwell rule waits for the 1X to settle: the controller's own settle would add to it;
+                      # a run-up starts from the settled start speed, as the integrator's does from its orbit
+                      ramp_controller={"settle_time": 0.0 if span is None else RUN_UP_SETTLE},
+                      analysis={"theory_speed_min": max(min(speeds or span) * 0.9, 1e-3),
+                                "theory_speed_max": max(speeds or span) * 1.1},
                       recorder={"output": str(run_dir / "recording"),
                                 "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"]}
                       if record else None, namespace=args.namespace or "")
@@ -332,10 +339,12 @@ def _over_ros(args, params, planes, speeds, session, run_dir: Path):
 
         nodes.start()
         client = BalancingClient(params, planes, speeds, ramp_rate=args.ramp_rate, record=record,
-                                 check=nodes.check, namespace=args.namespace or "", **session)
+                                 check=nodes.check, namespace=args.namespace or "", run_up=span, **session)
         client.wait_until_ready(STARTUP_TIMEOUT)
+        if span is not None:
+            _check_points(client.balance_speeds(), params, planes)
         return client.run()
-    except (NodeFailed, TimeoutError, RuntimeError) as exc:
+    except (NodeFailed, TimeoutError, RuntimeError, ValueError) as exc:
         raise CommandError(str(exc).splitlines()[0]) from None
     finally:
         try:

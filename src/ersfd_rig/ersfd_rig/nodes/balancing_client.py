@@ -6,7 +6,12 @@ the run's plane masses through the simulator's ``inject_fault`` service (``plane
 recorded on ``fault_events``), visits each balance speed with a ``RunUp`` goal (start = end =
 the speed: the controller's approach and settle, then a dwell) and reads the 1X from the
 ``probes`` topic by the dwell rule of :mod:`~ersfd_rig.analysis.balancing.one_x`; once settled
-the goal is cancelled (the rig holds its speed) and the next speed follows. From a script, with
+the goal is cancelled (the rig holds its speed) and the next speed follows. With ``run_up=(start,
+end)`` every run is instead one ``RunUp`` goal over that span at ``ramp_rate``, analysed from
+the ``probes`` topic by :class:`~ersfd_rig.analysis.run_up.RunUpAnalyzer` (the analysis node's
+core), and the balance points are read off the measured curves
+(:mod:`~ersfd_rig.analysis.balancing.run_up_rig`); without ``speeds`` they are the reference
+run-up's measured critical speeds and the top of the operating range. From a script, with
 the rig running::
 
     from ersfd_rig.nodes.balancing_client import BalancingClient
@@ -36,6 +41,8 @@ from ersfd_msgs.srv import InjectFault
 from ersfd_rig.analysis.balancing.notation import angle_deg
 from ersfd_rig.analysis.balancing.one_x import DwellRule, settle
 from ersfd_rig.analysis.balancing.procedure import BalancingSession, suggest_trial
+from ersfd_rig.analysis.balancing.run_up_rig import RunUpRig, balance_speeds
+from ersfd_rig.analysis.run_up import RunUpAnalyzer
 from ersfd_rig.nodes.run_up_client import RunUpClient
 from ersfd_rig.ros.qos_profiles import PROBE_QOS
 
@@ -61,6 +68,7 @@ class RosBalancingRig:
         self.inject = self.node.create_client(InjectFault, "inject_fault")
         self._lock = threading.Lock()
         self._samples: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []   # (x (C, n), phi, omega)
+        self._blocks: list | None = None   # during a run-up: (t0, sample rate, sequence, x, phi, omega)
         self._installed: dict[float, complex] = {}
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -78,8 +86,12 @@ class RosBalancingRig:
             return
         x = np.asarray(msg.displacements, dtype=float).reshape(-1, n)
         phi = np.asarray(msg.shaft_angles, dtype=float) - float(msg.keyphasor_angle)
+        omega = np.asarray(msg.shaft_speeds, dtype=float)
         with self._lock:
-            self._samples.append((x, phi, np.asarray(msg.shaft_speeds, dtype=float)))
+            self._samples.append((x, phi, omega))
+            if self._blocks is not None:
+                t0 = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+                self._blocks.append((t0, float(msg.sample_rate), int(msg.sequence), x, phi, omega))
 
     # --- plane masses ------------------------------------------------------------------------
 
@@ -144,6 +156,33 @@ class RosBalancingRig:
             recordings += [p for p in (result.recording_paths if result is not None else []) if p not in recordings]
         return readings, ", ".join(recordings)
 
+    def run_up(self, masses, start: float, end: float):
+        """One run-up with ``masses`` fitted: a ``RunUp`` goal ``start`` -> ``end`` [rad/s] at the
+        ramp rate; returns its measured curve (RunUpResult) and recording. Only the ramp is
+        analysed: the samples after the last one at ``start`` (the approach and settle come first)."""
+        self.install(masses)
+        with self._lock:
+            self._blocks = []
+        try:
+            if not self.client.run_up(start, end, self.ramp_rate, 0.0, self.record, check=self.check):
+                raise RuntimeError(f"the ramp controller rejected the run-up {start:g} -> {end:g} rad/s: "
+                                   f"{self.client.rejection or 'no reason given'}")
+            self.client.wait_for(self.client.is_task_complete, READ_TIMEOUT, "the run-up to end", self.check)
+        finally:
+            with self._lock:
+                blocks, self._blocks = self._blocks, None
+        result = self.client.get_result()
+        return self._analysed(blocks, start), ", ".join(result.recording_paths if result is not None else [])
+
+    def _analysed(self, blocks, start: float):
+        analyzer = RunUpAnalyzer(self.channel_names, operating_range=tuple(self.params.operation.speed_range))
+        held = [(b, np.flatnonzero(b[5] <= start * (1 + SPEED_MATCH))) for b in blocks]
+        first = max((i for i, (_, at) in enumerate(held) if at.size), default=0)
+        for i, ((t0, fs, seq, x, phi, omega), at) in enumerate(held[first:], start=first):
+            k = int(at[-1]) if i == first and at.size else 0
+            analyzer.feed(t0 + k / fs, fs, x[:, k:], phi[k:], omega[k:], sequence=seq)
+        return analyzer.result()
+
     def _at_speed(self, omega: float) -> bool:
         s = self.client.state
         return s is not None and abs(s.speed - omega) <= SPEED_MATCH * omega
@@ -165,17 +204,40 @@ class BalancingClient:
     target_reduction, grade, max_corrections, slow_roll_speed, max_mass) and the rig's
     (``rule``, ``ramp_rate``, ``record``)."""
 
-    def __init__(self, params, planes, speeds, *, rule: DwellRule = DwellRule(), ramp_rate: float = 5.0,
-                 record: bool = True, check=None, namespace: str = "", **session):
-        self.params = params
+    def __init__(self, params, planes, speeds=None, *, rule: DwellRule = DwellRule(), ramp_rate: float = 5.0,
+                 record: bool = True, check=None, namespace: str = "", run_up: tuple | None = None, **session):
+        self.params, self.planes, self._options = params, list(planes), session
         self.client = RunUpClient("balancing_client", namespace=namespace)   # the rig under /namespace
         self.rig = RosBalancingRig(self.client, params, rule, ramp_rate, record, check)
         self.check = check
-        n = len(self.rig.channel_names)
-        self.session = BalancingSession(
-            self.rig, list(planes), list(speeds), rotor_mass=params.rotor.mass,
-            service_speed=params.operation.speed_range[1], plane_z=[params.station_z(p) for p in planes],
-            suggest=lambda plane, sp, ref: suggest_trial(params, plane, sp, ref, n), **session)
+        self.measuring = self.rig if run_up is None else RunUpRig(lambda m: self.rig.run_up(m, *run_up),
+                                                                  self.rig.channel_names)
+        if speeds is None and run_up is None:
+            raise ValueError("speeds: give the balance speeds [rad/s], or run_up=(start, end) [rad/s]")
+        self._session = None if speeds is None else self._new_session(speeds)
+
+    def _new_session(self, speeds) -> BalancingSession:
+        params, n = self.params, len(self.rig.channel_names)
+        return BalancingSession(
+            self.measuring, self.planes, list(speeds), rotor_mass=params.rotor.mass,
+            service_speed=params.operation.speed_range[1], plane_z=[params.station_z(p) for p in self.planes],
+            suggest=lambda plane, sp, ref: suggest_trial(params, plane, sp, ref, n), **self._options)
+
+    @property
+    def session(self) -> BalancingSession:
+        """The procedure; in a run-up session without speeds, made once the reference run-up has
+        given them (:meth:`balance_speeds`)."""
+        if self._session is None:
+            self.balance_speeds()
+        return self._session
+
+    def balance_speeds(self) -> list[float]:
+        """The balance speeds [rad/s]: given, or read off the measured reference run-up (its
+        critical speeds and the top of operation.speed_range; runs the reference run-up)."""
+        if self._session is None:
+            top = float(self.params.operation.speed_range[1])
+            self._session = self._new_session(balance_speeds(self.measuring.reference(), top))
+        return list(self._session.speeds)
 
     def wait_until_ready(self, timeout: float = math.inf) -> None:
         self.client.wait_until_ready(timeout, recorder=self.rig.record, check=self.check)
