@@ -40,8 +40,8 @@ def test_the_balance_speeds_are_the_measured_critical_speed_and_the_top_of_the_o
         # every other balance speed is one of the analysis's critical speeds of the reference run
         # (a fast ramp's ripple past the resonance can be one), the lowest the resonance itself
         assert speeds[:-1] and set(speeds[:-1]) <= {c.speed for c in ref.critical_speeds}
-        # the finder refines the peak between grid points: within a few cells of the largest point
-        assert abs(speeds[0] - peak) <= 3 * spacing + 0.5, (speeds[0], peak, spacing)
+        # the finder refines the peak between grid points: within the curve's resolution there
+        assert abs(speeds[0] - peak) <= spacing, (speeds[0], peak, spacing)
         chosen[k2] = (speeds[0], linear.first_critical_speed(RotorModel.from_parameters(p)))
     (w_soft, w1_soft), (w_stiff, w1_stiff) = chosen[3.0e6], chosen[6.0e6]
     # a stiffer third support raises the measured critical speed as it raises the model's w1,

@@ -37,14 +37,13 @@ SAME_CRITICAL = 0.05      # relative: peaks of different channels this close are
 def vectors_at(result: RunUpResult, speeds: Sequence[float]) -> list[np.ndarray]:
     """(C,) complex 1X [m] per speed [rad/s], interpolated on ``result``'s measured curve."""
     w = np.asarray(result.speeds, dtype=float)
+    curves = [c.amplitude_1x * np.exp(-1j * c.phase_1x) for c in result.channels]
     out = []
     for s in speeds:
         if w.size < 2 or not w[0] <= s <= w[-1]:
             span = f"[{w[0]:g}, {w[-1]:g}]" if w.size else "(empty)"
             raise ValueError(f"balance speed {s:g} rad/s is outside the measured run-up {span} rad/s")
-        out.append(np.array([np.interp(s, w, (c.amplitude_1x * np.exp(-1j * c.phase_1x)).real)
-                             + 1j * np.interp(s, w, (c.amplitude_1x * np.exp(-1j * c.phase_1x)).imag)
-                             for c in result.channels]))
+        out.append(np.array([np.interp(s, w, x.real) + 1j * np.interp(s, w, x.imag) for x in curves]))
     return out
 
 
