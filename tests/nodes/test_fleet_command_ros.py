@@ -1,8 +1,10 @@
-"""``ersfd-rig fleet`` end to end on this session's domain: two rigs, faults scheduled on one.
+"""``ersfd-rig fleet`` end to end on this session's domain: two rigs, faults scheduled on one,
+wear steps on the other.
 
 The truth is what the rigs published, heard by this test's own subscribers (started before the
 command): each rig's ``fault_events`` and the /diagnostics statuses. The command's ground-truth
-log must hold exactly those fault events under the rig that published them (same kind, spec,
+log must hold exactly those fault events (as ``fault`` lines, wear steps as ``wear`` lines)
+under the rig that published them (same kind, spec,
 active flag, and the simulated time of the message's stamp to 1 ns), and for every status the
 levels it logged must be the level changes this test saw, in order (see :func:`agree` for where
 the two may differ: the edges of their listening). No event may sit under
@@ -34,6 +36,7 @@ PACE = 4.0              # simulated s per wall s
 FAULTS = [{"at": 2.0, "fault": "blade_loss:delta=2e-3,angle=90"}, {"at": 3.0, "fault": "keyphasor_loss:duration=6"}]
 PUBLISHED = [("blade_loss", True), ("keyphasor_loss", True), ("keyphasor_loss", False)]   # a timed fault ends
 # 6 s simulated = 1.5 s wall at PACE: at least one of the analysis node's 1 s (wall) diagnostics while it lasts
+WEAR = {"unbalance_growth": {"rate": 1e-5}, "update_interval": 3.0}   # kg m/s: ra's wear steps at 3, 6, 9 s
 COMMAND_TIMEOUT = 150.0  # s wall: start-up of 4 node processes on 2 shared cores, the run, the stop
 STAMP_TOLERANCE = 1e-9   # s: the log's time is the message's stamp
 
@@ -73,7 +76,7 @@ def agree(logged, heard):
 def fleet_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("fleet")
     fleet = {"seed": 3, "profiles": {"run": [{"ramp": {"to": 100.0, "duration": 2.0}}, {"hold": {"duration": 60.0}}]},
-             "profile": "run", "rigs": [{"name": "ra"}, {"name": "rb", "faults": FAULTS}]}
+             "profile": "run", "rigs": [{"name": "ra", "wear": WEAR}, {"name": "rb", "faults": FAULTS}]}
     path = tmp / "FLEET.yaml"
     path.write_text(yaml.safe_dump(fleet))
     harness = RosHarness()
@@ -103,13 +106,20 @@ def test_result_names_each_rig_with_no_block_lost(fleet_run):
 
 def test_logged_faults_are_the_published_ones_under_their_rig(fleet_run):
     _, events, _, published = fleet_run
-    assert [(m.kind, m.active) for m in published["rb"]] == PUBLISHED and not published["ra"]
+    assert [(m.kind, m.active) for m in published["rb"]] == PUBLISHED
+    assert {m.kind for m in published["ra"]} == {"wear"} and len(published["ra"]) >= 3
     for rig in ("ra", "rb"):
+        faults = [m for m in published[rig] if m.kind != "wear"]
         logged = [e for e in events if e.event == "fault" and e.rig == rig]
         assert [(e.values["kind"], e.values["spec"], e.values["active"]) for e in logged] == \
-            [(m.kind, m.spec, m.active) for m in published[rig]]
-        for e, m in zip(logged, published[rig]):
+            [(m.kind, m.spec, m.active) for m in faults]
+        wear = [m for m in published[rig] if m.kind == "wear"]
+        logged_wear = [e for e in events if e.event == "wear" and e.rig == rig]
+        assert [e.values["spec"] for e in logged_wear] == [m.spec for m in wear]
+        for e, m in zip(logged + logged_wear, faults + wear):
             assert abs(e.time - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)) <= STAMP_TOLERANCE
+    for e in (e for e in events if e.event == "wear"):   # the parameters the step set, as planned
+        assert e.values["unbalance.delta"] == pytest.approx(float(e.values["spec"].split("delta=")[1].split(",")[0]))
     acted = [e.time for e in events if e.event == "fault" and e.values["active"]]
     assert all(f["at"] <= t for f, t in zip(FAULTS, acted))   # a fault acts when sent, never before its time
 
@@ -128,7 +138,7 @@ def test_logged_diagnostics_transitions_are_the_published_ones(fleet_run):
     for status, levels in logged.items():
         assert agree(levels, heard[status]), (status, levels, heard[status])
     assert max(logged["rb/analysis"]) > 0, "the keyphasor loss did not reach rb's analysis status"
-    assert max(logged["ra/analysis"]) == 0
+    assert max(logged["ra/analysis"]) == 0   # ra's keyphasor never went
 
 
 def test_profile_and_stop_events_are_in_simulated_time(fleet_run):

@@ -169,14 +169,15 @@ def _drive(nodes, timelines, duration: float, log, options: FleetOptions, client
         nodes.start()
         client = FleetClient(names, client_name)
         if options.foxglove is not None:
-            print(f"foxglove live at ws://127.0.0.1:{options.foxglove}, every rig of this part", file=sys.stderr)
+            print(f"foxglove live at ws://127.0.0.1:{options.foxglove}: every rig on this ROS domain", file=sys.stderr)
         drivers = {t.name: RigDriver(t) for t in timelines}
-        pace = _play(client, drivers, duration, log, nodes, options.real_time_factor)
+        wear_values = {}   # (rig, spec) -> the parameters a wear step sets, until the rig says it acted
+        pace = _play(client, drivers, duration, log, nodes, options.real_time_factor, wear_values)
         if options.record:
             _wait(lambda: all(client.caught_up(r, "recorder") for r in names), RECORDER_CATCH_UP,
                   "the recorders to write the blocks the analysis took", nodes)
         time.sleep(DIAGNOSTICS_WAIT)   # each analysis node's counts after its last block
-        _log_heard(client, log)
+        _log_heard(client, log, wear_values)
         return [_stop_line(client, log, name, pace[name]) for name in names]
     except (NodeFailed, TimeoutError) as exc:
         raise CommandError(str(exc)) from None
@@ -197,7 +198,7 @@ def _wait(condition, timeout: float, what: str, nodes) -> None:
         time.sleep(LOOP_PERIOD)
 
 
-def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: float) -> dict:
+def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: float, wear_values: dict) -> dict:
     """Every rig along its timeline, from when it is up until it has run ``duration`` simulated
     s; per rig (simulated s, wall s) from its first step to its end, for its real-time factor."""
     from ersfd_rig.fleet.driver import Injection
@@ -227,19 +228,26 @@ def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: 
                     client.inject(name, command.spec)
                 else:
                     client.set_speed(name, command.speed, command.acceleration)
+            wear_specs = iter([c.spec for c in step.commands if isinstance(c, Injection) and c.event == "wear"])
             for when, event, values in step.events:
-                if event != "wear":   # a wear step is logged when the rig says it acted (its FaultEvent)
+                if event == "wear":   # logged when the rig says it acted (its FaultEvent), with these values
+                    wear_values[(name, next(wear_specs))] = values   # the driver sends one per wear event, in order
+                else:
                     log.write(when, name, event, values)
             if t >= duration:
                 last[name] = (t, time.monotonic())
-        _log_heard(client, log)
+        _log_heard(client, log, wear_values)
         time.sleep(LOOP_PERIOD)
     return {name: (last[name][0] - first[name][0], last[name][1] - first[name][1]) for name in drivers}
 
 
-def _log_heard(client, log) -> None:
+def _log_heard(client, log, wear_values: dict) -> None:
+    """Writes what the rigs published; a wear step's line carries the parameters it set."""
     for heard in client.take():
-        log.write(max(heard.time, 0.0), heard.rig, heard.event, heard.values)
+        values = heard.values
+        if heard.event == "wear":
+            values = {**wear_values.pop((heard.rig, heard.values["spec"]), {}), **values}
+        log.write(max(heard.time, 0.0), heard.rig, heard.event, values)
 
 
 def _stop_line(client, log, name: str, pace: tuple) -> dict:
