@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from ersfd_rig.commands.common import CommandError, add_json_flag
+from ersfd_rig.commands.common import CommandError, add_json_flag, progress_bar
 from ersfd_rig.commands.run_up import STARTUP_TIMEOUT, real_time_factor_arg
 
 DEFAULT_REAL_TIME_FACTOR = 1.0
@@ -79,6 +79,7 @@ class FleetOptions:
     part: str = "1/1"
     seed: int | None = None
     output: str = "recordings"
+    progress: bool = False   # a bar of the slowest rig's simulated time on stderr (a terminal only)
 
 
 @dataclass(frozen=True)
@@ -105,7 +106,7 @@ class FleetResult:
 
 def run(args):
     return execute(FleetOptions(args.fleet_file, args.rigs, args.duration, args.real_time_factor, args.record,
-                                args.foxglove, args.part, args.seed, args.output))
+                                args.foxglove, args.part, args.seed, args.output, not args.json))
 
 
 def fleet_spec(options: FleetOptions):
@@ -172,7 +173,8 @@ def _drive(nodes, timelines, duration: float, log, options: FleetOptions, client
             print(f"foxglove live at ws://127.0.0.1:{options.foxglove}: every rig on this ROS domain", file=sys.stderr)
         drivers = {t.name: RigDriver(t) for t in timelines}
         wear_values = {}   # (rig, spec) -> the parameters a wear step sets, until the rig says it acted
-        pace = _play(client, drivers, duration, log, nodes, options.real_time_factor, wear_values)
+        with progress_bar("fleet (slowest rig, simulated s)", quiet=not options.progress) as progress:
+            pace = _play(client, drivers, duration, log, nodes, options.real_time_factor, wear_values, progress)
         if options.record:
             _wait(lambda: all(client.caught_up(r, "recorder") for r in names), RECORDER_CATCH_UP,
                   "the recorders to write the blocks the analysis took", nodes)
@@ -198,7 +200,8 @@ def _wait(condition, timeout: float, what: str, nodes) -> None:
         time.sleep(LOOP_PERIOD)
 
 
-def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: float, wear_values: dict) -> dict:
+def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: float, wear_values: dict,
+          progress) -> dict:
     """Every rig along its timeline, from when it is up until it has run ``duration`` simulated
     s; per rig (simulated s, wall s) from its first step to its end, for its real-time factor."""
     from ersfd_rig.fleet.driver import Injection
@@ -237,6 +240,7 @@ def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: 
             if t >= duration:
                 last[name] = (t, time.monotonic())
         _log_heard(client, log, wear_values)
+        progress(min(min(client.sim_time(r) or 0.0, duration) for r in drivers), duration)
         time.sleep(LOOP_PERIOD)
     return {name: (last[name][0] - first[name][0], last[name][1] - first[name][1]) for name in drivers}
 
