@@ -5,14 +5,15 @@ list, whatever the file size):
 
 1. statistics of every mapped channel (:class:`~ersfd_rig.daq.signal_checks.ChannelStats`: means
    for the gap voltage, pulse levels, NaN/Inf and saturation), and the time column's checks
-   (backwards, gaps, a rate other than the map's);
+   (backwards, gaps, a rate other than the map's: :mod:`time_base`);
 2. the keyphasor channel alone: its pulses (:mod:`keyphasor`), checked for regularity; a speed
    channel instead is integrated in pass 4 and no 1X phase reference exists (one at its own
    rate, which the file must state, is read whole and interpolated linearly to the probes' time
    base; both start at the file's first sample);
 3. with ``slow_roll``: the samples up to the end of that band, for its 1X vector (:mod:`runout`);
-4. every channel again: repaired, converted to m, runout subtracted, cut into probe blocks of
-   20 ms of samples (the rig's block length at 1x) and written.
+4. every channel again: repaired, converted to m, runout subtracted (:mod:`sample_conversion`),
+   cut into probe blocks of 20 ms of samples (the rig's block length at 1x, :mod:`probe_blocks`)
+   and written on the bag's own thread (:mod:`threaded_bag`).
 
 The recording (``--output DIR``): ``DIR/metadata.yaml`` and ``DIR/DIR_0.mcap``, chunks
 uncompressed by default (rosbag2's default; noisy float64 samples shrink by only about 7 % with
@@ -46,143 +47,25 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ersfd_rig.analysis.samples import PHASE_RAMP
 from ersfd_rig.physics.parameters import load_parameters
-from ersfd_rig.recording.definitions import DefinitionSource
-from ersfd_rig.recording.message_types import PROBE_TYPE, SETPOINT_TYPE
-from ersfd_rig.recording.metadata import TopicMetadata
-from ersfd_rig.recording.qos import QosProfile
 from ersfd_rig.recording.writer import BagWriter
 
-from . import cdr_messages
+from . import time_base
+from .bag_layout import create_topics, write_setpoint
 from .channel_map import ChannelMap
-from .keyphasor import PulseDetector, ShaftAngle, SpeedIntegrator, check_pulses, default_threshold
+from .import_result import ImportResult
+from .keyphasor import PulseDetector, ShaftAngle, check_pulses, default_threshold
+from .probe_blocks import BLOCK_DURATION, BlockWriter, probe_fields
 from .probe_conversion import channel_scales
-from .runout import RunoutEstimator, subtract
+from .runout import RunoutEstimator
+from .sample_conversion import Converter, SpeedTrace
 from .signal_checks import ChannelStats, HoldRepair
 from .source import DEFAULT_CHUNK, PREFETCH_CPU, DaqError, DaqSource, open_source, prefetch
 from .threaded_bag import ThreadedBag
 
-BLOCK_DURATION = 0.02       # s of samples per ProbeBlock, as the rig's at real time
-PROBES_TOPIC, SETPOINT_TOPIC, VOLTAGES_TOPIC = "/probes", "/speed_setpoint", "/probe_voltages"
-JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 IMPORT_KEY = "ersfd_rig.import"
 PARAMETERS_KEY = "ersfd_rig.parameters"
 OPERATING_RANGE_KEY = "ersfd_rig.operating_range"   # YAML [N_min, N_max], rad/s: the separation margins' range
-FRAME_ID = "rig"
-GAP_FACTOR = 1.5            # a time step this many nominal steps long is a gap
-RATE_TOLERANCE = 1e-3       # relative: rates that differ by more are different rates
-_QOS = {PROBES_TOPIC: QosProfile(history="keep_last", depth=1000),
-        SETPOINT_TOPIC: QosProfile(history="keep_last", depth=1, durability="transient_local"),
-        VOLTAGES_TOPIC: QosProfile(history="keep_last", depth=50)}
-
-
-@dataclass
-class ImportResult:
-    """What an import did (``to_dict`` is ``import --json``)."""
-
-    source: Path
-    format: str
-    output: Path
-    sample_rate: float
-    samples: int
-    channels: list[str]
-    blocks: int
-    pulses: int
-    duration: float
-    speed_range: tuple[float, float]
-    speed_reference: str
-    defects: list = field(default_factory=list)
-    slow_roll: dict | None = None
-    rig: str | None = None
-    raw_bytes: int = 0
-    notes: list[str] = field(default_factory=list)
-    cpu_seconds: dict = field(default_factory=dict)   # per thread: main, reader (prefetch), writer
-
-    def to_dict(self) -> dict:
-        return {"source": str(self.source), "format": self.format, "output": str(self.output),
-                "sample_rate_hz": self.sample_rate, "samples_per_channel": self.samples,
-                "channels": self.channels, "probe_blocks": self.blocks, "keyphasor_pulses": self.pulses,
-                "duration_s": self.duration, "speed_range_rad_s": list(self.speed_range),
-                "speed_reference": self.speed_reference, "defects": [d.to_dict() for d in self.defects],
-                "defect_count": sum(d.samples for d in self.defects), "slow_roll": self.slow_roll,
-                "rig": self.rig, "raw_bytes": self.raw_bytes, "notes": self.notes, "cpu_seconds": self.cpu_seconds}
-
-    def format_text(self) -> str:
-        lo, hi = self.speed_range
-        lines = [f"imported {self.source.name} ({self.format}) -> {self.output}",
-                 f"{len(self.channels)} probe channels ({', '.join(self.channels)}) at {self.sample_rate:g} Hz, "
-                 f"{self.samples} samples each ({self.duration:.3f} s), {self.blocks} probe blocks",
-                 f"speed: {lo:.2f} .. {hi:.2f} rad/s from {self.speed_reference}"
-                 + (f" ({self.pulses} pulses)" if self.pulses else ""),
-                 f"rig: {self.rig or 'none (no model figures: the map names no rig file)'}"]
-        if self.slow_roll:
-            lines.append(f"slow roll: 1X runout of {self.slow_roll['revolutions']:.1f} revolutions in "
-                         f"{self.slow_roll['band_rad_s']} rad/s subtracted")
-        lines.append(f"defects: {len(self.defects) or 'none'}")
-        lines += [f"  {d.text()}" for d in self.defects]
-        lines += [f"note: {n}" for n in self.notes]
-        return "\n".join(lines)
-
-
-class _TimeCheck:
-    """The time column, chunk by chunk: strictly increasing, no gaps, at the nominal rate."""
-
-    def __init__(self, name: str):
-        self.name = name
-        self.first: float | None = None
-        self.last: float | None = None
-        self.n = 0
-        self.problems: list[str] = []
-        self._diffs: list[float] = []
-
-    def feed(self, t: np.ndarray) -> None:
-        joined = t if self.last is None else np.concatenate(([self.last], t))
-        d = np.diff(joined)
-        if self.first is None:
-            self.first = float(t[0])
-        back = np.flatnonzero(~(d > 0))
-        if back.size and not self.problems:
-            i = back[0]
-            row = self.n + i + (0 if self.last is None else -1) + 1
-            self.problems.append(f"time channel {self.name!r} goes backwards (or repeats) at sample {row}: "
-                                 f"{joined[i]:.9g} s -> {joined[i + 1]:.9g} s")
-        if len(self._diffs) < 1000:
-            self._diffs.extend(d[:1000].tolist())
-        self._check_gaps(d, joined)
-        self.last = float(t[-1])
-        self.n += t.size
-
-    def _check_gaps(self, d, joined) -> None:
-        if len(self._diffs) < 3 or self.problems:
-            return
-        step = float(np.median(self._diffs))
-        gap = np.flatnonzero(d > GAP_FACTOR * step)
-        if gap.size:
-            i = gap[0]
-            self.problems.append(f"time channel {self.name!r} has a gap of {d[i]:.6g} s (nominal step {step:.6g} s) "
-                                 f"after t = {joined[i]:.9g} s ({gap.size} gap(s) in that chunk)")
-
-    def rate(self) -> float:
-        return (self.n - 1) / (self.last - self.first)
-
-
-def _file_rate(source: DaqSource, names: list[str]) -> tuple[float | None, float | None, int | None]:
-    """(sample rate the file gives, start time, length): all channels must agree (names both)."""
-    infos = [source.info(n) for n in names]
-    rated = [i for i in infos if i.sample_rate]
-    for a in rated[1:]:
-        if abs(a.sample_rate - rated[0].sample_rate) > RATE_TOLERANCE * rated[0].sample_rate:
-            raise DaqError(f"channels at different rates: {rated[0].name!r} at {rated[0].sample_rate:g} Hz, "
-                           f"{a.name!r} at {a.sample_rate:g} Hz; resample them to one rate before importing")
-    sized = [i for i in infos if i.length is not None]
-    for a in sized[1:]:
-        if a.length != sized[0].length:
-            raise DaqError(f"channels of different lengths: {sized[0].name!r} has {sized[0].length} samples, "
-                           f"{a.name!r} {a.length}; a different rate or a cut recording")
-    starts = [i.start_time for i in infos if i.start_time is not None]
-    return (rated[0].sample_rate if rated else None, starts[0] if starts else None,
-            sized[0].length if sized else None)
 
 
 class _Progress:
@@ -205,7 +88,7 @@ class _Progress:
 def _first_pass(source, channel_map, names, chunk, progress):
     saturation = {c.channel: p.saturation for p in channel_map.probes for c in p.channels}
     stats = {n: ChannelStats(n, saturation.get(n)) for n in names}
-    timing = _TimeCheck(channel_map.time) if channel_map.time else None
+    timing = time_base.TimeCheck(channel_map.time) if channel_map.time else None
     for arrays in prefetch(source.read(names, chunk)):
         for name, values in zip(names, arrays):
             stats[name].feed(values)
@@ -220,21 +103,6 @@ def _first_pass(source, channel_map, names, chunk, progress):
     if timing is not None and timing.problems:
         raise DaqError(timing.problems[0])
     return stats, timing
-
-
-def _sample_rate(channel_map, file_rate, timing, source) -> float:
-    rate = channel_map.sample_rate or file_rate
-    time_rate = timing.rate() if timing is not None and timing.n > 1 else None
-    if rate is None and time_rate is None:
-        raise DaqError(f"{source.path.name}: no sample rate: the file gives none; set sample_rate [Hz] or time "
-                       f"(a time channel) in the map")
-    if channel_map.sample_rate and file_rate and abs(file_rate - channel_map.sample_rate) > RATE_TOLERANCE * file_rate:
-        raise DaqError(f"sample rates differ: the map's sample_rate {channel_map.sample_rate:g} Hz, "
-                       f"the file's {file_rate:g} Hz")
-    if rate and time_rate and abs(time_rate - rate) > RATE_TOLERANCE * rate:
-        raise DaqError(f"sample rates differ: time channel {channel_map.time!r} at {time_rate:g} Hz, "
-                       f"{'the map' if channel_map.sample_rate else 'the file'} says {rate:g} Hz")
-    return float(rate or time_rate)
 
 
 def _pulses(source, channel_map, stats, rate, t0, chunk, progress):
@@ -262,101 +130,6 @@ def _direction_note(channel_map, w_first: float, w_last: float) -> str | None:
             f"{w_last:.2f} rad/s (a {measured}); the analysis takes the direction from the speeds")
 
 
-class _BlockWriter:
-    """Cuts converted chunks into blocks of ``block`` samples and writes them to the bag."""
-
-    def __init__(self, bag, rate, t0, block, probe_fields, scales):
-        self.bag, self.rate, self.t0, self.block = bag, rate, t0, block
-        self.fields, self.scales = probe_fields, scales
-        self.encoder = cdr_messages.ProbeBlockEncoder(frame_id=FRAME_ID, sample_rate=rate, **probe_fields)
-        self.voltages = cdr_messages.JointStateEncoder(FRAME_ID, probe_fields["channel_names"])
-        self._gaps = np.array([s.gap_voltage for s in scales])
-        self._sens = np.array([s.sensitivity for s in scales])
-        self._pending: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        self._pending_n = 0
-        self.start = 0        # global index of the first pending sample
-        self.blocks = 0
-
-    def add(self, d, phi, omega) -> None:
-        self._pending.append((d, phi, omega))
-        self._pending_n += d.shape[1]
-        if self._pending_n >= self.block:
-            self._emit(final=False)
-
-    def _emit(self, final: bool) -> None:
-        if not self._pending:
-            return
-        d = np.concatenate([p[0] for p in self._pending], axis=1)
-        phi = np.concatenate([p[1] for p in self._pending])
-        omega = np.concatenate([p[2] for p in self._pending])
-        full = d.shape[1] if final else (d.shape[1] // self.block) * self.block
-        for a in range(0, full, self.block):
-            b = min(a + self.block, full)
-            self._write(d[:, a:b], phi[a:b], omega[a:b], self.start + a)
-        self.start += full
-        rest = d.shape[1] - full
-        self._pending = [(d[:, full:], phi[full:], omega[full:])] if rest else []
-        self._pending_n = rest
-
-    def _write(self, d, phi, omega, index) -> None:
-        ns = int(round((self.t0 + index / self.rate) * 1e9))
-        data = self.encoder.encode(ns, self.blocks, d, phi, omega)
-        self.bag.write(PROBES_TOPIC, data, ns, ns)
-        volts = self._gaps - self._sens * d.mean(axis=1)   # the mean probe voltage (0 V: a displacement channel)
-        self.bag.write(VOLTAGES_TOPIC, self.voltages.encode(ns, volts), ns, ns)
-        self.blocks += 1
-
-    def finish(self) -> None:
-        self._emit(final=True)
-
-
-def _probe_fields(channel_map, scales, geometry) -> dict:
-    names, stations, z, theta = [], [], [], []
-    for pair in channel_map.probes:
-        for probe, name in zip(pair.channels, pair.channel_names):
-            names.append(name)
-            stations.append(pair.name)
-            z.append(geometry.station_z(pair.station))
-            theta.append(probe.angle)
-    return dict(station_names=stations, channel_names=names, axial_positions=z, orientations=theta,
-                sensitivities=[s.sensitivity for s in scales], gap_voltages=[s.gap_voltage for s in scales],
-                keyphasor_angle=channel_map.keyphasor.angle % (2 * math.pi))
-
-
-class _Converter:
-    """A chunk of file channels -> (d (channels, n) m, phi, omega) of the recording."""
-
-    def __init__(self, channel_map, names, stats, scales, rate, shaft, runout, slow_speed=None):
-        self.names = list(names)
-        self.slow_speed = slow_speed
-        self.probe_idx = [self.names.index(s.channel) for s in scales]
-        self.scales, self.rate, self.shaft, self.runout = scales, rate, shaft, runout
-        self.repairs = {n: HoldRepair(stats[n].low) for n in self.names}
-        kp = channel_map.keyphasor
-        self.speed_idx = None if kp.speed_channel not in self.names else self.names.index(kp.speed_channel)
-        self.speed_scale = kp.speed_scale
-        self.integrator = None if kp.speed_channel is None else SpeedIntegrator(rate, kp.angle)
-        self.index = 0
-
-    def convert(self, arrays):
-        n = arrays[0].size
-        d = np.empty((len(self.scales), n))
-        for row, (i, scale) in enumerate(zip(self.probe_idx, self.scales)):
-            d[row] = scale.to_metres(self.repairs[self.names[i]].feed(arrays[i]))
-        if self.slow_speed is not None:
-            omega = self.slow_speed.at(np.arange(self.index, self.index + n) / self.rate)
-            phi = self.integrator.feed(omega)
-        elif self.integrator is not None:
-            omega = self.repairs[self.names[self.speed_idx]].feed(arrays[self.speed_idx]) * self.speed_scale
-            phi = self.integrator.feed(omega)
-        else:
-            phi, omega = self.shaft.at(np.arange(self.index, self.index + n, dtype=float))
-        self.index += n
-        if self.runout is not None:
-            d = subtract(d, phi, self.runout)
-        return d, phi, omega
-
-
 def _slow_roll(source, channel_map, names, stats, scales, rate, shaft, pulses, chunk, progress):
     """(vectors, revolutions) of the slow-roll band, read up to the band's last pulse."""
     lo, hi = channel_map.slow_roll
@@ -366,7 +139,7 @@ def _slow_roll(source, channel_map, names, stats, scales, rate, shaft, pulses, c
         raise DaqError(f"slow_roll = [{lo:g}, {hi:g}] rad/s: the run has no whole revolution in that band "
                        f"(its speeds: {pulse_speed.min():.2f} .. {pulse_speed.max():.2f} rad/s)")
     end = int(math.ceil(pulses[inside[-1]])) + 1
-    converter = _Converter(channel_map, names, stats, scales, rate, shaft, None)
+    converter = Converter(channel_map, names, stats, scales, rate, shaft, None)
     phi_at = shaft.at(pulses[[inside[0], inside[-1]]])[0]
     estimator = RunoutEstimator(len(scales), float(phi_at[0]), float(phi_at[1]))
     for arrays in prefetch(source.read(names, chunk)):
@@ -429,28 +202,9 @@ def _own_speed_rate(source, channel_map, names) -> float | None:
         return None
     own = source.info(kp.speed_channel).sample_rate
     probes = [source.info(c.channel).sample_rate for p in channel_map.probes for c in p.channels]
-    if own and probes[0] and abs(own - probes[0]) > RATE_TOLERANCE * probes[0]:
+    if own and probes[0] and abs(own - probes[0]) > time_base.RATE_TOLERANCE * probes[0]:
         return float(own)
     return None
-
-
-@dataclass
-class _SpeedTrace:
-    """A speed channel at its own rate: omega [rad/s] at times t [s] from the file's first sample."""
-
-    t: np.ndarray
-    omega: np.ndarray
-
-    @classmethod
-    def read(cls, source, kp, rate: float) -> "_SpeedTrace":
-        values = np.concatenate([a[0] for a in source.read([kp.speed_channel])])
-        if not np.isfinite(values).any():
-            raise DaqError(f"speed channel {kp.speed_channel!r}: every one of its {values.size} samples is NaN or Inf")
-        values = HoldRepair(float(values[np.isfinite(values)][0])).feed(values)
-        return cls(np.arange(values.size) / rate, values * kp.speed_scale)
-
-    def at(self, t: np.ndarray) -> np.ndarray:
-        return np.interp(t, self.t, self.omega)
 
 
 @dataclass
@@ -472,7 +226,7 @@ class _Plan:
     slow: dict | None = None
     notes: list = field(default_factory=list)
     names: list = field(default_factory=list)   # the channels the streaming passes read
-    slow_speed: "_SpeedTrace | None" = None      # a speed channel at its own rate
+    slow_speed: "SpeedTrace | None" = None      # a speed channel at its own rate
 
     def reference(self, kp) -> str:
         return f"keyphasor {kp.channel!r}" if kp.channel else f"speed channel {kp.speed_channel!r}"
@@ -486,12 +240,12 @@ def _plan(source: DaqSource, channel_map, chunk, progress) -> _Plan:
     speed_rate = _own_speed_rate(source, channel_map, names)
     if speed_rate is not None:
         names = [n for n in names if n != kp.speed_channel]
-    file_rate, start_time, length = _file_rate(source, [n for n in names if n != channel_map.time])
+    file_rate, start_time, length = time_base.file_rate(source, [n for n in names if n != channel_map.time])
     passes = 2 + (kp.channel is not None) + (channel_map.slow_roll is not None)
     if length is not None:
         progress.expect(length * passes)
     stats, timing = _first_pass(source, channel_map, names, chunk, progress)
-    rate = _sample_rate(channel_map, file_rate, timing, source)
+    rate = time_base.sample_rate(channel_map, file_rate, timing, source)
     n = stats[names[0]].n
     t0 = timing.first if timing is not None else 0.0
     progress.expect(n * passes)
@@ -500,7 +254,7 @@ def _plan(source: DaqSource, channel_map, chunk, progress) -> _Plan:
     plan = _Plan(rate=rate, t0=t0, n=n, start_time=start_time, stats=stats, defects=defects,
                  scales=channel_scales(channel_map, {k: s.mean for k, s in stats.items()}), names=names)
     if speed_rate is not None:
-        plan.slow_speed = _SpeedTrace.read(source, kp, speed_rate)
+        plan.slow_speed = SpeedTrace.read(source, kp, speed_rate)
         plan.notes.append(f"speed channel {kp.speed_channel!r} at its own rate {speed_rate:g} Hz, interpolated "
                           f"linearly to the probes' {rate:g} Hz (both from the file's first sample)")
     if kp.channel is not None:
@@ -536,10 +290,10 @@ def _custom_data(source, channel_map, plan: _Plan, rig_text: str | None) -> dict
 def _import(source: DaqSource, channel_map, output, chunk, compression, progress) -> ImportResult:
     plan = _plan(source, channel_map, chunk, progress)
     geometry, rig_text = _rig(channel_map)
-    fields = _probe_fields(channel_map, plan.scales, geometry)
+    fields = probe_fields(channel_map, plan.scales, geometry)
     bag = BagWriter(output, custom_data=_custom_data(source, channel_map, plan, rig_text),
                     compression=compression, fsync=False)
-    _create_topics(bag)
+    create_topics(bag)
     threaded = ThreadedBag(bag)
     try:
         blocks, w_first, w_last, w_lo, w_hi = _write(threaded, source, channel_map, plan, fields, chunk, progress)
@@ -562,20 +316,12 @@ def _import(source: DaqSource, channel_map, output, chunk, compression, progress
                         cpu_seconds={"writer": threaded.cpu_seconds})
 
 
-def _create_topics(bag) -> None:
-    source_defs = DefinitionSource()
-    for topic, type_name in ((SETPOINT_TOPIC, SETPOINT_TYPE), (PROBES_TOPIC, PROBE_TYPE),
-                             (VOLTAGES_TOPIC, JOINT_STATE_TYPE)):
-        bag.create_topic(TopicMetadata(name=topic, type=type_name, offered_qos_profiles=(_QOS[topic],)),
-                         source_defs.definition(type_name))
-
-
 def _write(bag, source, channel_map, plan: _Plan, fields, chunk, progress):
     """Pass 4: every sample converted and written in probe blocks; (blocks, first, last, lowest,
     highest speed [rad/s])."""
-    converter = _Converter(channel_map, plan.names, plan.stats, plan.scales, plan.rate, plan.shaft, plan.vectors,
+    converter = Converter(channel_map, plan.names, plan.stats, plan.scales, plan.rate, plan.shaft, plan.vectors,
                            plan.slow_speed)
-    writer = _BlockWriter(bag, plan.rate, plan.t0, max(1, int(round(BLOCK_DURATION * plan.rate))), fields,
+    writer = BlockWriter(bag, plan.rate, plan.t0, max(1, int(round(BLOCK_DURATION * plan.rate))), fields,
                           plan.scales)
     w_first = w_last = None
     w_lo, w_hi = math.inf, -math.inf
@@ -584,7 +330,7 @@ def _write(bag, source, channel_map, plan: _Plan, fields, chunk, progress):
         if w_first is None:
             w_first = float(omega[0])
             w_end = float(plan.shaft.at(np.array([plan.n - 1.0]))[1][0]) if plan.shaft is not None else None
-            _write_setpoint(bag, plan.t0, plan.n / plan.rate, w_first, w_end)
+            write_setpoint(bag, plan.t0, plan.n / plan.rate, w_first, w_end)
         w_last = float(omega[-1])
         w_lo, w_hi = min(w_lo, float(omega.min())), max(w_hi, float(omega.max()))
         writer.add(d, phi, omega)
@@ -592,11 +338,3 @@ def _write(bag, source, channel_map, plan: _Plan, fields, chunk, progress):
     writer.finish()
     return writer.blocks, w_first, w_last, w_lo, w_hi
 
-
-def _write_setpoint(bag, t0, duration, w_first, w_end) -> None:
-    """One RAMP set-point at the first sample: the measured curve starts with the data."""
-    target = w_end if w_end is not None else w_first
-    ns = int(round(t0 * 1e9))
-    rate = abs(target - w_first) / duration if duration > 0 else 0.0
-    bag.write(SETPOINT_TOPIC, cdr_messages.speed_setpoint(stamp_ns=ns, speed=max(target, 0.0),
-                                                          acceleration=rate, phase=PHASE_RAMP), ns, ns)
