@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from ersfd_rig.analysis.samples import CONTACT_STATE_LABELS, ForceSample, ProbeBlockData
-from ersfd_rig.analysis.session import HISTORY_PIECES, RunUpSession
+from ersfd_rig.analysis.run_history import HISTORY_PIECES
+from ersfd_rig.analysis.session import RunUpSession
 
 FS, BLOCK, RATE = 1000.0, 100, 250.0   # Hz, samples per block, history Hz (stride 4)
 NAMES = ("a_x", "a_y")
