@@ -91,6 +91,7 @@ from ersfd_msgs.msg import BearingForces, ConsumerProgress, FaultEvent, ProbeBlo
 from ersfd_msgs.srv import InjectFault
 from ersfd_rig.nodes import monitoring
 from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, ConsumerWindow
+from ersfd_rig.pacing.force_sampling import ForceSampler
 from ersfd_rig.pacing.simulator_pacing import AchievedRate, BlockSizer, Cadence, RealTimePace, samples_per_block
 from ersfd_rig.physics.integrator import DEFAULT_RTOL, MAX_SAMPLE_RATE, DivergenceError, Simulation
 from ersfd_rig.physics.faults import FaultSchedule
@@ -184,10 +185,7 @@ class Simulator(Node):
             self.faults.add(spec)
         self.damper_type = RigState.DAMPER_SFD if self.params.damper.type == "sfd" else RigState.DAMPER_ERSFD
         self._command = (initial_speed, 0.0)   # (target speed rad/s, acceleration rad/s^2)
-        self._force_phase = 0                  # samples since the last bearing-force sample
-        self._forces: list[dict] = []          # force samples of the block not yet published
-        self._contact_events = 0               # rub events so far (rising edges of chunk.contact)
-        self._last_contact = False
+        self._forces = ForceSampler()          # force samples not yet published, rub events so far
         self._sequence = 0
         self._diverged: str | None = None
         self._achieved = AchievedRate()
@@ -400,28 +398,12 @@ class Simulator(Node):
         """Sample this chunk's forces every ``1 / force_rate`` s of simulated time (one grid across
         chunks) and publish the samples gathered so far as one BearingForces block at the end of
         every ``force_period``."""
-        stride = max(1, int(round(self.sample_rate / self.force_rate)))
-        n = chunk.t.size
-        first = (-self._force_phase) % stride
-        self._force_phase = (self._force_phase + n) % stride
-        rising = chunk.contact & ~np.concatenate(([self._last_contact], chunk.contact[:-1]))
-        events = self._contact_events + np.cumsum(rising)          # rub events up to each sample
-        self._last_contact = bool(chunk.contact[-1])
-        if first < n:
-            k = np.arange(first, n, stride)
-            # forces on the shaft: the negated support reactions and film force
-            self._forces.append(dict(
-                t=chunk.t[k], support=-chunk.support_force[k], fr=chunk.film_fr[k], ft=chunk.film_ft[k],
-                fx=-chunk.film_fx[k], fy=-chunk.film_fy[k], e=chunk.film_e[k], eps=chunk.film_eps[k],
-                whirl=chunk.film_whirl[k], journal=chunk.journal[k], ring=chunk.ring[k],
-                state=chunk.film_state[k], rub=chunk.contact[k],
-                rub_force=chunk.film_rub_force[k], vd=chunk.film_vd[k], events=events[k]))
-        self._contact_events = int(events[-1])
-        if self._forces and self._force_cadence.due(t_end):
-            self.force_pub.publish(self._force_message())
+        self._forces.add(chunk, max(1, int(round(self.sample_rate / self.force_rate))))
+        if self._forces.parts and self._force_cadence.due(t_end):
+            last = self._forces.parts[-1]
+            self.force_pub.publish(self._force_message(self._forces.take()))
             if self.wrench_pubs is not None:
-                self._publish_wrenches(self._forces[-1])
-            self._forces = []
+                self._publish_wrenches(last)
 
     def _publish_wrenches(self, last: dict) -> None:
         """The last force sample of a block as one WrenchStamped per support and for the film."""
@@ -430,10 +412,8 @@ class Simulator(Node):
         for pub, frame, (fx, fy) in zip(self.wrench_pubs, WRENCH_FRAMES, forces):
             pub.publish(monitoring.wrench(frame, stamp, fx, fy))
 
-    def _force_message(self) -> BearingForces:
-        """The BearingForces block of the samples gathered since the last one."""
-        parts = self._forces
-        cat = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+    def _force_message(self, cat: dict) -> BearingForces:
+        """The BearingForces block of the samples gathered since the last one (``ForceSampler.take``)."""
         support = finite_array(cat["support"])                        # (n, 3, 2) N
         msg = BearingForces(
             sample_rate=self.force_rate, samples=cat["t"].size,
@@ -461,12 +441,12 @@ class Simulator(Node):
         msg = RigState(sim_time=duration_msg(round(self.sim.time * 1e9)), speed=finite(omega),
                        acceleration=finite(alpha), shaft_angle=finite(phi),
                        real_time_factor=finite(self._achieved.update(self.sim.time)), damper_type=self.damper_type,
-                       contact_event_count=self._contact_events, status=status, message=message)
+                       contact_event_count=self._forces.contact_events, status=status, message=message)
         if chunk is not None:
             msg.contact_state = int(chunk.film_state[-1])
             msg.eccentricity_ratio = finite(chunk.film_eps[-1])
         self._health.update(status=status, message=message, eps=msg.eccentricity_ratio, contact=msg.contact_state,
-                            events=self._contact_events, rtf=msg.real_time_factor, sim_time=self.sim.time)
+                            events=self._forces.contact_events, rtf=msg.real_time_factor, sim_time=self.sim.time)
         msg.header.stamp = self.get_clock().now().to_msg()
         self.state_pub.publish(msg)
 
@@ -482,7 +462,7 @@ class Simulator(Node):
             values={"blocks_published": self.blocks_published, **self._pace_values()})
         new_events = h["events"] - self._reported_events
         self._reported_events = h["events"]
-        damper = monitoring.damper_status(self.params.damper.type, h["eps"], h["contact"], bool(self._last_contact),
+        damper = monitoring.damper_status(self.params.damper.type, h["eps"], h["contact"], self._forces.last_contact,
                                           h["events"], new_events)
         rig = rig_namespace.from_node_namespace(self.get_namespace())
         msg = DiagnosticArray(status=monitoring.for_rig([simulator, damper], rig))
