@@ -7,7 +7,7 @@ start that is not the answer (unbalance 2e-3 kg m at 1 rad, zeta1 0.03; from Tab
 fit has nothing to do). Printed: reading the recording (the rig's offline analysis), the
 LocalCluster's start, the fit on Dask and the same starts in this process (their ratio, the model
 solves, and that both find the same optimum), then, without ``--smoke``, the whole command in a
-fresh process (imports, reading, cluster, fit, twin, PNGs) against the issue's 20 s target. The
+fresh process (imports, reading, cluster, fit, twin, PNGs) against the 20 s target. The
 machine's load average is printed beside them: the machine is shared, say under what load a
 figure was measured.
 
@@ -32,7 +32,7 @@ REPO = Path(__file__).resolve().parents[1]
 RECORDING = REPO / "recordings" / "table1_ersfd_run_up.mcap"
 KEYS = ["unbalance.delta", "unbalance.phase", "supports.zeta1"]
 START = {"unbalance.delta": 2e-3, "unbalance.phase": 1.0, "supports.zeta1": 0.03}
-TARGET_WALL = 20.0     # s, the target for the whole command on 2 cores
+TARGET_WALL = 20.0     # s, the target for the whole command on 2 cores
 
 
 def whole_command(starts: int) -> tuple[float, dict]:

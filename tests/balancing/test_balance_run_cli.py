@@ -1,4 +1,4 @@
-"""``ersfd-rig balance run``: the issue's JSON keys and the files written (the integrator engine,
+"""``ersfd-rig balance run``: the contract's JSON keys and the files written (the integrator engine,
 no ROS: the same session as over the node set), and bad options as one line with exit 2."""
 import json
 

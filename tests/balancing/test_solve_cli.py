@@ -1,4 +1,4 @@
-"""``ersfd-rig balance solve``: the issue's file as written, its JSON keys, and bad input as one
+"""``ersfd-rig balance solve``: the documented field-data file as written, its JSON keys, and bad input as one
 line on stderr with a non-zero exit."""
 import json
 import textwrap

@@ -1,5 +1,5 @@
 """Splitting onto holes against the closed-form vector split, ISO 21940-11's U_per against the
-standard's formula and the issue's Table 1 figure, and the amp@phase parser's errors."""
+standard's formula and the Table 1 rotor's figure, and the amp@phase parser's errors."""
 import math
 
 import numpy as np
@@ -47,7 +47,7 @@ def test_split_rejects_bad_weights():
 
 
 def test_iso_permissible_residual_unbalance_of_the_table1_rotor():
-    # the issue: 643 kg at 1767 r/min with 3500 g mm is about G 1; U_per = 9549 G m / n
+    # Table 1's rotor: 643 kg at 1767 r/min with 3500 g mm is about G 1; U_per = 9549 G m / n
     u = iso21940.permissible_residual_unbalance(1.0, 643.0, 1767.0)
     assert u == pytest.approx(9549.0 * 643.0 / 1767.0)
     assert 3500.0 / u == pytest.approx(1.0, abs=0.01)

@@ -75,7 +75,7 @@ def run(seed: int = 20, runout: float = RUNOUT, noise: float = NOISE) -> dict:
 
 
 def map_node(**extra) -> dict:
-    """The channel map of these files (as the issue writes it), with ``extra`` keys added."""
+    """The channel map of these files (the documented schema as written), with ``extra`` keys added."""
     node = {"sample_rate": SAMPLE_RATE, "time": "Time", "rotation": "ccw",
             "keyphasor": {"channel": "Keyphasor", "edge": "rising", "angle_deg": 0, "pulses_per_rev": 1},
             "probes": [{"name": name, "station": name,

@@ -1,7 +1,7 @@
 """Recover known machines from rig-format run-ups (1 um rms probe noise), starting from Table 1.
 
 The recordings are made off ROS by the batched integrator at rtol 1e-9 (twin_recordings.py);
-the fit's model runs at its own, looser numerics. Tolerances are the issue's.
+the fit's model runs at its own, looser numerics. Tolerances are the requirement's.
 """
 import math
 

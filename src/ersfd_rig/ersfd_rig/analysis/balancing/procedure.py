@@ -225,7 +225,7 @@ def _plane_name(p) -> str:
 
 @dataclass(frozen=True)
 class BalanceResult:
-    """What ``balance run`` reports (JSON keys of the issue's contract first)."""
+    """What ``balance run`` reports (the JSON contract's keys first)."""
 
     session: BalancingSession
 
