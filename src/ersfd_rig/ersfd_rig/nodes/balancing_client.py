@@ -52,6 +52,15 @@ READ_TIMEOUT = 600.0     # s (wall) for one window of probe samples at a speed
 DWELL_MARGIN = 5.0       # s (simulated) of goal dwell beyond the rule's longest
 
 
+def _check_contiguous(blocks) -> None:
+    """A run-up's probe blocks must have consecutive sequence numbers: a missing block would
+    leave a hole in the 1X curve the correction is read from."""
+    sequences = [b[2] for b in blocks]
+    gaps = [(a, b) for a, b in zip(sequences, sequences[1:]) if b != a + 1]
+    if gaps:
+        raise RuntimeError(f"the balancing client lost probe blocks of the run-up (sequences after/before: {gaps[:5]})")
+
+
 class RosBalancingRig:
     """``measure(label, masses, speeds)`` over ROS (module docstring)."""
 
@@ -168,11 +177,21 @@ class RosBalancingRig:
                 raise RuntimeError(f"the ramp controller rejected the run-up {start:g} -> {end:g} rad/s: "
                                    f"{self.client.rejection or 'no reason given'}")
             self.client.wait_for(self.client.is_task_complete, READ_TIMEOUT, "the run-up to end", self.check)
+            # this subscriber is no back-pressure consumer: when the goal ends, the ramp's last
+            # blocks may still be on their way to it
+            self.client.wait_for(lambda: self._reached(end), READ_TIMEOUT,
+                                 f"the probe blocks up to {end:g} rad/s", self.check)
         finally:
             with self._lock:
                 blocks, self._blocks = self._blocks, None
+        _check_contiguous(blocks)
         result = self.client.get_result()
         return self._analysed(blocks, start), ", ".join(result.recording_paths if result is not None else [])
+
+    def _reached(self, omega: float) -> bool:
+        """Whether a probe block of this run-up has reached ``omega`` [rad/s]."""
+        with self._lock:
+            return any(b[5].size and b[5][-1] >= omega * (1 - SPEED_MATCH) for b in self._blocks or ())
 
     def _analysed(self, blocks, start: float):
         analyzer = RunUpAnalyzer(self.channel_names, operating_range=tuple(self.params.operation.speed_range))
