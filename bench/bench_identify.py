@@ -1,7 +1,7 @@
 """``ersfd-rig identify`` on the sample run-up: the multi-start on Dask against the same starts
 one after another in one process, side by side, and the whole command's wall time.
 
-The issue's case: fit unbalance (magnitude, phase) and zeta1 to recordings/table1_ersfd_run_up.mcap
+The benchmarked case: fit unbalance (magnitude, phase) and zeta1 to recordings/table1_ersfd_run_up.mcap
 (the ROS rig's Table 1 run-up, 105 -> 140 rad/s at 2 rad/s^2, 6 channels, ~330 speeds), from a
 start that is not the answer (unbalance 2e-3 kg m at 1 rad, zeta1 0.03; from Table 1 itself the
 fit has nothing to do). Printed: reading the recording (the rig's offline analysis), the

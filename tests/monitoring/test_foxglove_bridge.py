@@ -179,7 +179,7 @@ LEGACY = "foxglove.websocket.v1"   # the protocol's older name, all @foxglove/ws
 
 def test_the_sdk_alone_refuses_the_older_subprotocol_name():
     """Why the bridge has a front: foxglove-sdk's own server answers HTTP 400 to a client that
-    offers only foxglove.websocket.v1 (if a later SDK accepts it, the front is no longer needed)."""
+    offers only foxglove.websocket.v1."""
     import foxglove
     from websockets.exceptions import InvalidStatus
 

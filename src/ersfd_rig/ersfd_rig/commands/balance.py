@@ -74,7 +74,7 @@ vector subtracted with --slow-roll), the correction, a verification run with it,
 residual beside the predicted one, and, for the nonlinear damper, more corrections with the
 coefficients updated from the runs made (Broyden's secant update), until the largest 1X at the
 balance speeds has fallen by --target-reduction, the residual unbalance meets --grade, a
-correction no longer helps, or --max-corrections were made.
+correction does not lower the largest 1X, or --max-corrections were made.
 
 Run-up (--run-up): every run (reference, trials, verifications) is a run-up over --from..--to
 at --ramp-rate, the same for all, so the ramp lag is common to them; the balance speeds are the
