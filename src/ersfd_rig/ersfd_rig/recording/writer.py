@@ -15,6 +15,11 @@ message up to the last closed chunk; :mod:`ersfd_rig.recording.recover` rebuilds
 Differences from rosbag2, all within the MCAP/rosbag2 contract: the library string names this
 writer, chunks carry CRCs (rosbag2 sets ``noChunkCRC``), zstd is on by default (rosbag2's
 default is uncompressed; ``--storage-preset-profile zstd_fast`` gives zstd).
+
+zstd runs at a fast level (:data:`ZSTD_LEVEL`), not the library's default 3: the probes' float64
+samples carry noise in their low bits and compress little at any level, while level 3 was the
+largest part of the recorder's CPU at max pace (bench/bench_nodes.py prints each node's CPU).
+Any zstd reader decodes every level; the chunks' ``compression`` stays ``zstd``.
 """
 from __future__ import annotations
 
@@ -22,6 +27,8 @@ import os
 import time
 from pathlib import Path
 
+import zstandard
+from mcap import writer as mcap_writer
 from mcap.writer import CompressionType, Writer
 from mcap.writer import __version__ as MCAP_VERSION
 
@@ -39,6 +46,21 @@ COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none"
 DEFAULT_CHUNK_SIZE = 1024 * 1024
 DEFAULT_CHUNK_INTERVAL = 1.0
 _NEVER = 2**62  # hand chunking to McapFileWriter's own size/age policy
+ZSTD_LEVEL = -1
+"""zstd level of the chunks (negative: zstd's fast levels; module docstring)."""
+
+
+class _LeveledZstd:
+    """What mcap's Writer calls to compress a zstd chunk (``zstandard.compress(data)``), at
+    :data:`ZSTD_LEVEL`: the Writer has no level option, so this takes the module's place there.
+    A compressor per call: writers in several threads never share one."""
+
+    @staticmethod
+    def compress(data) -> bytes:
+        return zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress(data)
+
+
+mcap_writer.zstandard = _LeveledZstd
 
 # Per-message overhead in a chunk: record opcode+length, channel id, sequence, two times.
 _MESSAGE_RECORD_OVERHEAD = 1 + 8 + 2 + 4 + 8 + 8
