@@ -17,6 +17,10 @@ the critical speed, 10 kHz probes, 6 channels, blocks of about 20 ms wall) at on
   window and the latency is about that window's wall time: no target there);
 - the CPU everything else on the machine used meanwhile ("other", % of one core): on a shared
   machine a step with a busy "other" column measured the neighbours, not the rig;
+- the integrator alone on the same ramp, as the reference: ``physics.integrator.Simulation`` (the
+  simulator node's kernel, its rtol, its probe stations, 10 kHz) advanced in blocks as long as the
+  simulator's longest (``max_block_factor`` x ``block_duration``), in this process, no ROS: CPU
+  per simulated second and the factor one core gives it;
 - each node process's CPU time over the ramp (from its first curve update to its last), per
   simulated second: stable under load, where the wall-clock figures are not. Their sum, and the
   largest, bound the factor a quiet 2-core machine allows (2 cores / sum, 1 core / largest).
@@ -42,6 +46,9 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE_RAMP = {"start": 118.0, "end": 128.0, "rate": 5.0}   # rad/s, rad/s, rad/s^2: 2 s through w1
+SAMPLE_RATE = 10_000.0             # Hz: the simulator node's default probe rate
+REFERENCE_BLOCK_DURATION = 0.02    # s: the simulator node's default block_duration
+REFERENCE_BLOCK_FACTOR = 50        # its default max_block_factor: the longest block, at max pace
 sys.path.insert(0, str(REPO / "src" / "ersfd_rig"))
 sys.path.insert(0, str(REPO / "tests"))
 import conftest  # noqa: E402,F401  (claims a ROS domain as the tests do, before rclpy loads)
@@ -115,6 +122,29 @@ class NodeCpu:
         return {name: last[name] - first.get(name, 0.0) for name in last}
 
 
+def integrator_alone(ramp: dict) -> tuple[float, float]:
+    """CPU ms per simulated s of the integrator alone on the run-up's ramp (``ramp``: start, end
+    speeds rad/s and rate rad/s^2, empty: the run-up's defaults) and the simulated seconds."""
+    from ersfd_rig.commands.run_up import RunUpOptions, _first_critical, _rig_parameters, goal_for
+    from ersfd_rig.physics.integrator import DEFAULT_RTOL, Simulation
+    from ersfd_rig.physics.probes import ProbeModel
+
+    options = RunUpOptions(**ramp)
+    params = _rig_parameters(options)
+    goal = goal_for(options, _first_critical(params))
+    stations = ProbeModel(params, 0).stations
+    block = REFERENCE_BLOCK_FACTOR * REFERENCE_BLOCK_DURATION
+    Simulation(params, start="orbit", omega0=goal.start_speed).advance(block, goal.start_speed, 0.0, SAMPLE_RATE,
+                                                                       stations=stations)   # numba loaded
+    sim = Simulation(params, start="orbit", omega0=goal.start_speed, rtol=DEFAULT_RTOL)
+    samples, per_block = round((goal.end_speed - goal.start_speed) / goal.ramp_rate * SAMPLE_RATE), round(block * SAMPLE_RATE)
+    t0 = time.process_time()
+    for done in range(0, samples, per_block):
+        n = min(per_block, samples - done)
+        sim.advance(n / SAMPLE_RATE, goal.end_speed, goal.ramp_rate, SAMPLE_RATE, stations=stations)
+    return 1e3 * (time.process_time() - t0) / sim.time, sim.time
+
+
 def main() -> int:
     import numpy as np
     import rclpy
@@ -133,7 +163,7 @@ def main() -> int:
     ap.add_argument("--no-views", action="store_true", help="without the analysis node's Rerun views")
     ap.add_argument("--smoke", action="store_true", help="check that the bench runs: one short run-up at max")
     opts = ap.parse_args()
-    ramp = SMOKE_RAMP if opts.smoke else {}
+    ramp_options = SMOKE_RAMP if opts.smoke else {}
     if opts.smoke:
         opts.factors = ["max"]
     factors = [(f, real_time_factor_arg(f)) for f in opts.factors]
@@ -161,7 +191,7 @@ def main() -> int:
     spinner = threading.Thread(target=spin)
     spinner.start()
 
-    what = ("a short run-up ({start:g} -> {end:g} rad/s at {rate:g} rad/s^2".format(**ramp) if ramp else
+    what = ("a short run-up ({start:g} -> {end:g} rad/s at {rate:g} rad/s^2".format(**ramp_options) if ramp_options else
             "the default run-up (0.5 -> 1.5 w1 at 1 rad/s^2")
     print(f"{what}, 10 kHz x 6 channels, blocks of ~20 ms wall), recorded, "
           f"views {'off' if opts.no_views else 'on'}; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} (locked)")
@@ -176,7 +206,7 @@ def main() -> int:
         own0 = own.user + own.system + own.children_user + own.children_system
         sampler = NodeCpu()
         report = execute(RunUpOptions(real_time_factor=factor, output=str(out), record=True,
-                                      views=not opts.no_views, report=False, **ramp))
+                                      views=not opts.no_views, report=False, **ramp_options))
         sampler.stop()
         other = machine_other_cpu(t0, all0, own0)
         if not report.success or "recording" not in report.blocks:
@@ -185,8 +215,8 @@ def main() -> int:
             continue
         b, r, pace = report.blocks, report.blocks["recording"], report.pace
         first = min((u[0] for u in updates), default=float("inf"))   # the curve starts with the ramp
-        ramp = [(s, w) for s, w in states if s >= first]
-        lat = latencies(ramp, [u[:2] for u in updates])
+        on_ramp = [(s, w) for s, w in states if s >= first]
+        lat = latencies(on_ramp, [u[:2] for u in updates])
         if updates:   # node CPU over the ramp: first to last curve update, per simulated second
             used = sampler.between(updates[0][2], updates[-1][2])
             simulated = max(updates[-1][0] - updates[0][0], 1e-9)
@@ -204,11 +234,18 @@ def main() -> int:
     for text, (achieved, lost, rec_lost, p99) in rows.items():
         if base and text != opts.factors[0]:
             print(f"{text} / {opts.factors[0]}: {achieved / base[0]:.2f}x the achieved factor")
+    own = os.times()
+    t0, all0, own0 = time.monotonic(), machine_cpu_seconds(), own.user + own.system + own.children_user + own.children_system
+    alone, simulated = integrator_alone(ramp_options)
+    other = machine_other_cpu(t0, all0, own0)
     for text, per_node in cpu_rows.items():
         total, largest = sum(per_node.values()), max(per_node.values())
         nodes = ", ".join(f"{name} {ms:.1f}" for name, ms in per_node.items())
         print(f"{text:>9}: node CPU ms per simulated s over the ramp: {nodes}; sum {total:.1f} "
-              f"-> a quiet 2-core machine allows <= {min(2e3 / total, 1e3 / largest):.0f}x")
+              f"-> a quiet 2-core machine allows <= {min(2e3 / total, 1e3 / largest):.0f}x; "
+              f"{total / alone:.1f}x the integrator alone")
+    print(f"integrator alone, same ramp ({simulated:.1f} s simulated, no ROS): {alone:.2f} ms CPU per simulated s "
+          f"-> {1e3 / alone:.0f}x on one core (other CPU {other:.0f} %)")
     print(f"targets: >= 50x with zero lost blocks at the analysis node and in the recording; update p99 "
           f"< 50 ms at 20x. Runs in {out}")
     if opts.smoke and not failed:
