@@ -10,9 +10,12 @@ from builtin_interfaces.msg import Duration, Time
 
 
 def float_array(values) -> array.array:
-    """A float64 ``array.array`` (what rosidl fields take without a per-element Python check)."""
+    """A float64 ``array.array`` (what rosidl fields take without a per-element Python check).
+
+    One copy, from the array's own buffer: ``tobytes()`` first would allocate and fill a bytes
+    object of the whole block (the probe blocks at max pace hold 60,000 samples) to copy it again."""
     out = array.array("d")
-    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).reshape(-1).view(np.uint8))
     return out
 
 
