@@ -137,7 +137,8 @@ def integrator_alone(ramp: dict) -> tuple[float, float]:
     Simulation(params, start="orbit", omega0=goal.start_speed).advance(block, goal.start_speed, 0.0, SAMPLE_RATE,
                                                                        stations=stations)   # numba loaded
     sim = Simulation(params, start="orbit", omega0=goal.start_speed, rtol=DEFAULT_RTOL)
-    samples, per_block = round((goal.end_speed - goal.start_speed) / goal.ramp_rate * SAMPLE_RATE), round(block * SAMPLE_RATE)
+    samples = round((goal.end_speed - goal.start_speed) / goal.ramp_rate * SAMPLE_RATE)
+    per_block = round(block * SAMPLE_RATE)
     t0 = time.process_time()
     for done in range(0, samples, per_block):
         n = min(per_block, samples - done)
@@ -235,7 +236,8 @@ def main() -> int:
         if base and text != opts.factors[0]:
             print(f"{text} / {opts.factors[0]}: {achieved / base[0]:.2f}x the achieved factor")
     own = os.times()
-    t0, all0, own0 = time.monotonic(), machine_cpu_seconds(), own.user + own.system + own.children_user + own.children_system
+    own0 = own.user + own.system + own.children_user + own.children_system
+    t0, all0 = time.monotonic(), machine_cpu_seconds()
     alone, simulated = integrator_alone(ramp_options)
     other = machine_other_cpu(t0, all0, own0)
     for text, per_node in cpu_rows.items():
@@ -246,8 +248,8 @@ def main() -> int:
               f"{total / alone:.1f}x the integrator alone")
     print(f"integrator alone, same ramp ({simulated:.1f} s simulated, no ROS): {alone:.2f} ms CPU per simulated s "
           f"-> {1e3 / alone:.0f}x on one core (other CPU {other:.0f} %)")
-    print(f"targets: >= 50x with zero lost blocks at the analysis node and in the recording; update p99 "
-          f"< 50 ms at 20x. Runs in {out}")
+    print(f"targets: >= 50x (>= 100x at max) with zero lost blocks at the analysis node and in the recording; "
+          f"update p99 < 50 ms at 20x. Runs in {out}")
     if opts.smoke and not failed:
         shutil.rmtree(out)
     return 1 if failed else 0
