@@ -35,7 +35,7 @@ gets the last set-point). Subscribes ``rig_state`` and ``amplitude_frequency_cur
 Execution: one thread (a SingleThreadedExecutor). The goal runs as a coroutine that sleeps until
 something can change its course: a rig state or curve arrives, a cancel request, the sim-time
 timer of a settle or dwell, or a wall-clock tick every ``WAKE_PERIOD`` while a goal runs (for
-cancels, timeouts and feedback). Between goals nothing but the subscriptions and /clock runs.
+timeouts and feedback when nothing else arrives). Between goals nothing but the subscriptions and /clock runs.
 """
 from __future__ import annotations
 
@@ -79,7 +79,9 @@ def goal_error(goal, max_speed: float, max_ramp_rate: float) -> str | None:
 _NUMERIC_PARAMETERS = ("max_speed", "max_ramp_rate", "approach_rate", "settle_time", "speed_tolerance",
                        "state_timeout", "curve_timeout", "feedback_period")
 COVERAGE_SLACK = 0.05  # s (simulated): the final curve may end this much before the goal's end (a block)
-WAKE_PERIOD = 0.02     # s (wall): a running goal checks cancel, timeouts and feedback at least this often
+WAKE_PERIOD = 0.05     # s (wall): a running goal checks timeouts and feedback at least this often (half the
+                       # default feedback period); states, curves and cancels wake it at once, and each
+                       # wake-up costs the executor a wait-set rebuild, which at max pace is most of its CPU
 RECORDER_DISCOVERY = 10.0  # s (wall) a record goal waits for the recorder node to appear: several 3 s
                            # announcement periods, as a recorder process started beside the goal is slow under load
 RECORDER_POLL = 0.1        # s (wall) between looks at the graph meanwhile
