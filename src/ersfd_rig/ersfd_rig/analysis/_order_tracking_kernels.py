@@ -17,14 +17,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ersfd_rig.physics.kernel_cache import kernel
 from ersfd_rig.physics.units import TWO_PI
 
 INV_PI = 1.0 / (np.pi + 0.0 * (0.0 / np.pi))   # numpy's scale factor for a complex division by pi + 0i
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def block_is_valid(t, phi, omega, x):
     """True if every value is finite, ``t`` strictly increasing and ``phi`` non-decreasing (the
     value checks of ``OrderTracker.update``; the shapes are checked by the caller)."""
@@ -42,19 +42,19 @@ def block_is_valid(t, phi, omega, x):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _times_real(re, im, r):
     """(re + i im) * (r + 0i), as numpy's complex product computes it."""
     return re * r - im * 0.0, re * 0.0 + im * r
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _real_times(r, re, im):
     """(r + 0i) * (re + i im), as numpy's complex product computes it."""
     return r * re - 0.0 * im, r * im + 0.0 * re
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def last_boundary(phi_end):
     """Index m of the last keyphasor event 2 pi m at or before ``phi_end`` (rad)."""
     m = int(math.floor(phi_end / TWO_PI))
@@ -65,7 +65,7 @@ def last_boundary(phi_end):
     return m
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _joined(block, last, joined):
     """The block's rows (samples along the last axis) with the previous sample in front if ``joined``."""
     off = 1 if joined else 0
@@ -79,7 +79,7 @@ def _joined(block, last, joined):
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _joined_1d(block, last, joined):
     """``block`` (n,) with ``last`` in front if ``joined``."""
     off = 1 if joined else 0
@@ -91,7 +91,7 @@ def _joined_1d(block, last, joined):
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _integrals(cum, seg, before, after, carried, out):
     """Trapezoid integrals between consecutive boundaries from the cumulative sum ``cum`` (N,)
     of the sample pieces: ``out`` (M+1,) gets the M pieces closed by the boundaries in sample
@@ -108,7 +108,7 @@ def _integrals(cum, seg, before, after, carried, out):
         out[i] = head + cum[last] - cum[first] + tail
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _cumulative(pieces, cum):
     """cum[0] = 0, cum[j + 1] = pieces[0] + ... + pieces[j] (summed in order, as numpy's cumsum)."""
     cum[0] = 0.0
@@ -118,7 +118,7 @@ def _cumulative(pieces, cum):
         cum[j + 1] = cum[j] + pieces[j]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def track_block(t, phi, omega, x, last_t, last_phi, last_w, last_x, joined, orders, next_m, is_open,
                 t_open, acc_x, acc_w, acc_n):
     """Integrate one block (module docstring for the layouts); ``next_m``: index of the next

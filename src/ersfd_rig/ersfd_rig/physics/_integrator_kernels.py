@@ -24,8 +24,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
+from ersfd_rig.physics.kernel_cache import kernel
 from ersfd_rig.physics.oil_film import FP_C_S, FP_MODE, FP_RING_MASS, FP_VD, MODE_DYNAMIC, film_xy
 from ersfd_rig.physics.ring import ring_xy
 from ersfd_rig.physics.rolling_bearing import BP_CAGE, BP_SIZE, support_force
@@ -80,7 +81,7 @@ _P = np.array([
     [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423]])
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def profile(pr, t, seg):
     """(omega [rad/s], alpha [rad/s^2], phi [rad]) at time t [s] in segment seg (0 ramp, 1 hold)."""
     if seg == 0:
@@ -92,7 +93,7 @@ def profile(pr, t, seg):
     return pr[PR_TARGET], 0.0, phir + pr[PR_TARGET] * (t - pr[PR_TR])
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _rolling(rp, i, phi, ux, uy, vx, vy):
     """Rolling-element support i's reaction (fx, fy) [N] at station motion u [m], v [m/s]."""
     b = rp[RP_BEAR + i * BP_SIZE: RP_BEAR + (i + 1) * BP_SIZE]
@@ -100,7 +101,7 @@ def _rolling(rp, i, phi, ux, uy, vx, vy):
     return fx, fy
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _row(rp, r, w, y, linear):
     """Row r of (C + omega G) q' (+ K q for linear supports)."""
     s = 0.0
@@ -113,7 +114,7 @@ def _row(rp, r, w, y, linear):
 
 # inlined at numba IR level: with v_d in its return LLVM does not inline it into rhs by itself,
 # and every right-hand side call pays the call (bench_integrator.py --ring measures the kernel)
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(error_model="numpy", inline="always")
 def damper(rp, fp, t, y):
     """The damper at state y, time t [s]: (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, wx, wy, v_d).
 
@@ -136,7 +137,7 @@ def damper(rp, fp, t, y):
     return fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub, 0.0, 0.0, fp[FP_VD]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def rhs(rp, fp, pr, seg, t, y, dy):
     """dy/dt of the rig's state y = [q, q'] (+ the ring's centre) at time t [s]; returns the
     damper's (d_r, k_r).
@@ -181,7 +182,7 @@ def rhs(rp, fp, pr, seg, t, y, dy):
     return d_r, k_r
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _step(rp, fp, pr, seg, t, y, f, h, K, ynew):
     """One DP5 step of size h from (t, y) with f = y'(t): fills the stages K (7, 8) and ynew;
     returns the film's (d_r, k_r) at the new point (from the FSAL stage)."""
@@ -213,7 +214,7 @@ def _step(rp, fp, pr, seg, t, y, f, h, K, ynew):
     return rhs(rp, fp, pr, seg, t + h, ynew, K[6])
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _error(K, y, ynew, h, rtol, atol, n):
     s = 0.0
     for i in range(n):
@@ -225,7 +226,7 @@ def _error(K, y, ynew, h, rtol, atol, n):
     return math.sqrt(s / n)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _cap(rp, d_r, k_r, max_step):
     m = rp[RP_MEFF]
     rate = d_r / m + math.sqrt(k_r / m)
@@ -234,7 +235,7 @@ def _cap(rp, d_r, k_r, max_step):
     return max_step
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _dense(yold, Q, h, theta, out, n):
     """Shampine's quartic dense output of the first n states of the stored step at fraction theta."""
     p1 = theta
@@ -245,7 +246,7 @@ def _dense(yold, Q, h, theta, out, n):
         out[i] = yold[i] + h * (Q[i, 0] * p1 + Q[i, 1] * p2 + Q[i, 2] * p3 + Q[i, 3] * p4)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
     """Write sample k at time t of state y: y, (phi, omega, alpha), support forces and the film's
     (fx, fy, fr, ft, eps, e [m], whirl rate [rad/s], rub force [N], x_d, y_d [m], v_d [m/s]) (``OF_*``)."""
@@ -275,7 +276,7 @@ def _sample(rp, fp, pr, t, y, k, oY, oP, oS, oF, oState, oContact):
     oContact[k] = contact
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _carried(yold, ys):
     """A dense-output state inside the stored step takes the ring velocity carried at its start
     (yold, ys: ``N_ALLOC`` long)."""
@@ -283,7 +284,7 @@ def _carried(yold, ys):
         ys[i] = yold[i]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _store_dense(K, Q, n):
     for i in range(n):
         for c in range(4):
@@ -293,7 +294,7 @@ def _store_dense(K, Q, n):
             Q[i, c] = s
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def run(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
         oY, oP, oS, oF, oState, oContact):
     """Step one rig until every sample time ts (ascending, > the previous call's) is served.
@@ -386,7 +387,7 @@ def run(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
     return status
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def restep(rp, fp, pr, st, yold, t_to, y):
     """Recompute the state at t_to inside the stored last step exactly (one RK step from its
     start, under the segment it was taken in). Writes y; returns nothing."""
@@ -405,7 +406,7 @@ def restep(rp, fp, pr, st, yold, t_to, y):
         y[Y_WX], y[Y_WY], y[Y_TW] = K[6, Y_WX], K[6, Y_WY], t_to
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True, error_model="numpy")
 def run_batch(rp, fp, pr, st, y, f, yold, Q, ts, rtol, atol, max_step, max_steps,
               oY, oP, oS, oF, oState, oContact, status):
     """:func:`run` for N rigs at once (rows of every array), in parallel."""

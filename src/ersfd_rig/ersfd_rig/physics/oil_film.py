@@ -93,9 +93,9 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from ersfd_rig.physics.boss_contact import boss_stiffness
+from ersfd_rig.physics.kernel_cache import kernel
 from ersfd_rig.physics.parameters import DamperParameters, ParameterError
 from ersfd_rig.physics.ring_states import BOTH_BOSSES, INNER_BOSSES, OUTER_BOSSES, SUSPENSION, contact_state
 from ersfd_rig.physics.seepage import hole_coefficients
@@ -111,7 +111,7 @@ STATE_FROM_RING = -3   # FP_STATE: from the ring's own position (dynamic, :mod:`
 _BISECTIONS = 48
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def film_rt(a, c, e, edot, vt, vd, eps_max, k_contact):
     """One pi-film: (F_r, F_t, d_r, k_r, F_rub) [N, N, N s/m, N/m, N] at eccentricity e [m] (eq. 10-11).
 
@@ -145,7 +145,7 @@ def film_rt(a, c, e, edot, vt, vd, eps_max, k_contact):
     return fr, ft, d_r, k_r, rub
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def mean_pressure(kp, c, e, eps_max):
     """The pi-film's circumferential mean pressure at mid-length (z = 0) per unit velocities, for
     forward whirl: (p_edot, p_vt, p_vd) [Pa s/m] with ``p_mean = p_edot e_dot + s p_vt v_t + p_vd v_d``
@@ -167,7 +167,7 @@ def mean_pressure(kp, c, e, eps_max):
     return kp * 1.5 * math.pi * c * ef * ig25, p_vt, -kp * 0.5 * math.pi * (2.0 * c * c + ef * ef) * ig25
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _series_rt(fp, e, edot, vt):
     """Inner and outer films in series through the massless ring (see module docstring).
 
@@ -204,7 +204,7 @@ def _series_rt(fp, e, edot, vt):
     return fr_i, ft_i, d_r, k_r, rub_i, lam
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def film_xy(fp, xd, yd, vxd, vyd):
     """The film at the damper station: (fx, fy, fr, ft, eps, state, contact, d_r, k_r, rub).
 
@@ -245,7 +245,7 @@ def film_xy(fp, xd, yd, vxd, vyd):
     return fx, fy, fr, ft, e / c_s, state, contact, d_r, k_r, rub
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _film_many(fp, xd, yd, vxd, vyd, out, state, contact):
     for i in range(xd.size):
         fx, fy, fr, ft, eps, st, ct, d_r, k_r, rub = film_xy(fp, xd[i], yd[i], vxd[i], vyd[i])

@@ -71,8 +71,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from numba import njit
-
+from ersfd_rig.physics.kernel_cache import kernel
 from ersfd_rig.physics.oil_film import (FP_A, FP_C_IN, FP_C_OUT, FP_C_S, FP_EPS_MAX, FP_H00, FP_HOLE_A,
                                         FP_HOLE_B, FP_HOLE_BETA, FP_K, FP_K_BOSS, FP_P_MEAN, FP_RING_MASS, FP_VD,
                                         film_rt, mean_pressure)
@@ -82,7 +81,7 @@ from ersfd_rig.physics.seepage import hole_velocity
 _SIGN_TRIES = 4
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _affine(a, c, e, vd, em, k, gap, kb):
     """One film of clearance c at eccentricity e, with its boss row (gap [m], stiffness kb [N/m]),
     as ``F = f0 + D (e_dot, v_t)`` for forward whirl (s = +1).
@@ -100,7 +99,7 @@ def _affine(a, c, e, vd, em, k, gap, kb):
     return fr0, ft0, fr1 - fr0, fr2 - fr0, ft1 - ft0, ft2 - ft0, k_r, rub
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _frame(px, py):
     """Radial unit vector of (px, py) (+x at the centre) and the length."""
     e = math.sqrt(px * px + py * py)
@@ -109,7 +108,7 @@ def _frame(px, py):
     return 1.0, 0.0, 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _xy(ux, uy, fr0, ft0, drr, drt, dtr, dtt, s):
     """(g_x, g_y, B_xx, B_xy, B_yx, B_yy): the film's force ``g + B v`` in x, y for whirl sign s."""
     tx, ty = -uy, ux
@@ -125,7 +124,7 @@ def _xy(ux, uy, fr0, ft0, drr, drt, dtr, dtt, s):
     return gx, gy, bxx, bxy, byx, byy
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def ring_xy(fp, xd, yd, vxd, vyd, xr, yr, wx_n=0.0, wy_n=0.0, dt=math.nan):
     """The damper with the ring as its own body at journal (xd, yd) [m], (vxd, vyd) [m/s] and ring
     centre (xr, yr) [m]; a ring with mass (``FP_RING_MASS`` > 0) takes its velocity (wx_n, wy_n)
@@ -201,7 +200,7 @@ def ring_xy(fp, xd, yd, vxd, vyd, xr, yr, wx_n=0.0, wy_n=0.0, dt=math.nan):
     return fx, fy, fr, ft, e / fp[FP_C_S], state, contact, fi[2], fi[6], rub, wx, wy, ring_rate, q
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _seepage_terms(fp, c, e):
     """One film's seepage coefficients for forward whirl: (V_r, V_t) [N s/m] its force per unit v_d
     (from the film kernel, so the v_d terms of eq. 10-11 have one home) and (p_edot, p_vt, p_vd)
@@ -213,7 +212,7 @@ def _seepage_terms(fp, c, e):
     return fr1 - fr0, ft1 - ft0, p_edot, p_vt, p_vd
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _with_holes(fp, uix, uiy, uox, uoy, si, so, hi, ho, mxx, mxy, myx, myy, det, vxd, vyd, w0x, w0y, dv):
     """The balance with the holes' seepage q = v_d,in = -v_d,out [m/s] (:mod:`seepage`):
     ``(B_in + B_out) w = r0 + (V_in + V_out) q`` (with mass: the implicit step's matrix, and dv = dt

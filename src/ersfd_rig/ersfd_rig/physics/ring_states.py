@@ -15,7 +15,8 @@ series films' split) or a contact state forced for the whole run.
 """
 from __future__ import annotations
 
-from numba import njit
+from ersfd_rig.physics.kernel_cache import kernel
+
 
 SUSPENSION, INNER_BOSSES, OUTER_BOSSES, BOTH_BOSSES = 0, 1, 2, 3
 CONTACT_STATES = ("suspension", "inner_bosses", "outer_bosses", "both_bosses")
@@ -26,7 +27,7 @@ RING_STATE_CHOICES = RING_MODELS + CONTACT_STATES
 """Every allowed ``damper.ring_state``."""
 
 
-@njit(cache=True)
+@kernel
 def contact_state(inner: bool, outer: bool) -> int:
     """The contact-state code from which boss rows bear: ``inner`` (the inner bosses on the race),
     ``outer`` (the outer bosses on the housing); the code is ``INNER_BOSSES * inner + OUTER_BOSSES

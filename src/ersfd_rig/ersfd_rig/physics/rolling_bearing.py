@@ -45,8 +45,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ersfd_rig.physics.kernel_cache import kernel
 from ersfd_rig.physics.parameters import BearingParameters, ParameterError
 
 ALPHA = {"ball": 1.5, "roller": 10.0 / 9.0}
@@ -57,7 +57,7 @@ BP_SIZE = 8
 _NEWTON_MAX = 30
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _elements(bp, cage_angle, rx, ry):
     """Elastic bearing force (fx, fy) [N] and tangent stiffness at relative displacement r [m]."""
     kj, alpha, nb, pre = bp[BP_KJ], bp[BP_ALPHA], int(bp[BP_NB]), bp[BP_PRELOAD]
@@ -77,7 +77,7 @@ def _elements(bp, cage_angle, rx, ry):
     return fx, fy, kxx, kxy, kyy
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def support_force(bp, cage_angle, ux, uy, vx, vy):
     """One rolling-element support: (fx, fy, wx, wy, iterations).
 
@@ -123,7 +123,7 @@ def support_force(bp, cage_angle, ux, uy, vx, vy):
     return fx, fy, wx, wy, it
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def _support_many(bp, cage, ux, uy, vx, vy, out):
     for i in range(ux.size):
         fx, fy, wx, wy, it = support_force(bp, cage[i], ux[i], uy[i], vx[i], vy[i])

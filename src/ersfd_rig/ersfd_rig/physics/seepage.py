@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from ersfd_rig.physics.kernel_cache import kernel
 
 
 def hole_coefficients(viscosity: float, thickness: float, radius: float, length: float, count: int,
@@ -56,7 +56,7 @@ def hole_coefficients(viscosity: float, thickness: float, radius: float, length:
     return a_h, b_h, beta
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def hole_velocity(alpha, b_h, a0):
     """v_h [m/s] with ``alpha v_h + b_h v_h |v_h| = a0`` (alpha [Pa s/m] = a_h - A1 beta, a0 [Pa]):
     the root of the quadratic on the side of a0, in the cancellation-free form
