@@ -8,7 +8,8 @@ from ersfd_rig.ros.launcher import HostSpec
 
 def test_rig_names_are_checked():
     assert parse_rigs("rig00, rig01,/rig_b") == ["rig00", "rig01", "rig_b"]
-    for bad in ("", "rig0,rig0", "0rig", "rig-1", "a,,b b"):
+    assert parse_rigs("site_a/rig1,site_b/rig1") == ["site_a/rig1", "site_b/rig1"]   # a fleet's nested names
+    for bad in ("", "rig0,rig0", "0rig", "rig-1", "a,,b b", "a/0b", "a//b", "a__b"):
         with pytest.raises(ValueError, match="--rigs"):
             parse_rigs(bad)
 

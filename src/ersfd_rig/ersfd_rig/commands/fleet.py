@@ -3,8 +3,12 @@ timeline (operating profile, wear, faults), and write the ground-truth log a mon
 alarms are scored against.
 
 ``fleet FLEET.yaml`` runs the fleet the file describes (:mod:`ersfd_rig.fleet.schema`);
-``fleet --rigs N`` runs N Table 1 rigs spread as built (schema.DEFAULT_SPREADS). The rigs' node
-sets come from :func:`~ersfd_rig.ros.fleet_launch.fleet_node_set`; one
+``fleet --rigs N`` runs N Table 1 rigs spread as built (schema.DEFAULT_SPREADS). The rigs'
+processes come from :func:`~ersfd_rig.ros.fleet_launch.fleet_processes`: by default
+(``--layout hosts``) one simulator host stepping all the part's rigs as one batch and one
+analysis host, whatever the number of rigs (``--layout per-rig``: a simulator and an analysis
+process per rig; rigs whose probe stations differ cannot share a simulator host and run so,
+with a warning saying why). One
 :class:`~ersfd_rig.nodes.fleet_client.FleetClient` plays every rig's
 :class:`~ersfd_rig.fleet.driver.RigDriver` against the simulated time the rig reports (set-points
 on its ``speed_setpoint``, faults and wear steps through its ``inject_fault``) until every rig
@@ -62,6 +66,9 @@ def register(subparsers) -> None:
                         help="seed of the spreads and random faults (default: the file's, else 0)")
     parser.add_argument("--output", default="recordings", metavar="DIR",
                         help="output directory (default recordings/)")
+    parser.add_argument("--layout", default="hosts", metavar="{hosts,per-rig}",
+                        help="hosts (default): one simulator and one analysis process for all rigs of the part; "
+                             "per-rig: both per rig")
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
@@ -80,11 +87,13 @@ class FleetOptions:
     seed: int | None = None
     output: str = "recordings"
     progress: bool = False   # a bar of the slowest rig's simulated time on stderr (a terminal only)
+    layout: str = "hosts"    # ros.fleet_launch.LAYOUTS
 
 
 @dataclass(frozen=True)
 class FleetResult:
-    """``rigs``: per rig name, blocks_lost, real_time_factor and counts; where the files are."""
+    """``rigs``: per rig name, blocks_lost, real_time_factor, counts and ``start_time`` (wall s
+    from the launch of the processes to the rig up); where the files are; the ``layout`` run."""
 
     rigs: list
     part: str
@@ -92,12 +101,13 @@ class FleetResult:
     output: str
     ground_truth: str
     events: int
+    layout: str = "hosts"
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
 
     def format_text(self) -> str:
-        lines = [f"fleet part {self.part}: {len(self.rigs)} rigs, {self.duration:g} s simulated; "
+        lines = [f"fleet part {self.part} ({self.layout}): {len(self.rigs)} rigs, {self.duration:g} s simulated; "
                  f"{self.events} events in {self.ground_truth}"]
         lines += [f"  {r['name']}: {r['sim_time']:.1f} s, real-time factor {r['real_time_factor']:.2f}, "
                   f"blocks lost {r['blocks_lost']}, faults {r['faults']}" for r in self.rigs]
@@ -106,12 +116,13 @@ class FleetResult:
 
 def run(args):
     return execute(FleetOptions(args.fleet_file, args.rigs, args.duration, args.real_time_factor, args.record,
-                                args.foxglove, args.part, args.seed, args.output, not args.json))
+                                args.foxglove, args.part, args.seed, args.output, not args.json, args.layout))
 
 
 def fleet_spec(options: FleetOptions):
     """The fleet of the options (FLEET.yaml or --rigs N, --seed), checked; CommandError otherwise."""
     from ersfd_rig.fleet.schema import DEFAULT_DURATION, fleet_of, load_fleet
+    from ersfd_rig.ros.fleet_launch import LAYOUTS
 
     if (options.fleet_file is None) == (options.rigs is None):
         raise CommandError("give FLEET.yaml or --rigs N (one of them)", exit_code=2)
@@ -121,6 +132,8 @@ def fleet_spec(options: FleetOptions):
         raise CommandError(f"--seed = {options.seed}; allowed: an integer >= 0", exit_code=2)
     if options.foxglove is not None and not 0 < options.foxglove <= 65535:
         raise CommandError(f"--foxglove = {options.foxglove}; the port must be in [1, 65535]", exit_code=2)
+    if options.layout not in LAYOUTS:
+        raise CommandError(f"--layout = {options.layout!r}; allowed: {', '.join(LAYOUTS)}", exit_code=2)
     if options.rigs is not None:
         spec = fleet_of(options.rigs, options.seed or 0, DEFAULT_DURATION)
     else:
@@ -135,7 +148,6 @@ def execute(options: FleetOptions) -> FleetResult:
     from ersfd_rig.analysis.offline import PARAMETERS_KEY
     from ersfd_rig.fleet.ground_truth import GroundTruthLog
     from ersfd_rig.fleet.scenario import fleet_timelines, parse_part
-    from ersfd_rig.ros.fleet_launch import fleet_node_set
 
     spec = fleet_spec(options)
     k, n = parse_part(options.part)
@@ -145,12 +157,26 @@ def execute(options: FleetOptions) -> FleetResult:
         raise CommandError(f"--part {k}/{n}: no rig of the fleet's {len(spec.rigs)} falls in this part", exit_code=2)
     stamp = f"{datetime.now(timezone.utc):%Y_%m_%d-%H_%M_%S_%f}" + ("" if n == 1 else f"_part{k}_of_{n}")
     run_dir = Path(options.output) / f"fleet_{stamp}"
-    nodes = fleet_node_set(timelines, run_dir, PARAMETERS_KEY if options.record else None, options.foxglove)
+    nodes, layout = _processes(timelines, run_dir, PARAMETERS_KEY if options.record else None, options)
     log_path = run_dir / "ground_truth.jsonl"
     with GroundTruthLog(log_path) as log:
         rigs = _drive(nodes, timelines, duration, log, options, f"fleet_client_{k}_of_{n}")
         events = _count_lines(log_path)
-    return FleetResult(rigs, f"{k}/{n}", duration, str(run_dir), str(log_path), events)
+    return FleetResult(rigs, f"{k}/{n}", duration, str(run_dir), str(log_path), events, layout)
+
+
+def _processes(timelines, run_dir: Path, record: str | None, options: FleetOptions):
+    """The rigs' NodeSet in ``options.layout`` and the layout it has: ``per-rig`` (with a
+    warning naming the reason) where the rigs cannot share hosts."""
+    from ersfd_rig.ros.fleet_launch import fleet_processes, host_refusal
+
+    layout = options.layout
+    refusal = host_refusal(timelines) if layout == "hosts" else None
+    if refusal is not None:
+        print(f"ersfd-rig fleet: warning: {refusal}: running one simulator and analysis process per rig",
+              file=sys.stderr)
+        layout = "per-rig"
+    return fleet_processes(timelines, run_dir, record, options.foxglove, layout), layout
 
 
 def _count_lines(path: Path) -> int:
@@ -165,30 +191,35 @@ def _drive(nodes, timelines, duration: float, log, options: FleetOptions, client
     from ersfd_rig.ros.launcher import NodeFailed
 
     names = [t.name for t in timelines]
-    client = None
+    launched = time.monotonic()
     try:
-        nodes.start()
-        client = FleetClient(names, client_name)
-        if options.foxglove is not None:
-            print(f"foxglove live at ws://127.0.0.1:{options.foxglove}: every rig on this ROS domain", file=sys.stderr)
-        drivers = {t.name: RigDriver(t) for t in timelines}
-        wear_values = {}   # (rig, spec) -> the parameters a wear step sets, until the rig says it acted
-        with progress_bar("fleet (slowest rig, simulated s)", quiet=not options.progress) as progress:
-            pace = _play(client, drivers, duration, log, nodes, options.real_time_factor, wear_values, progress)
-        if options.record:
-            _wait(lambda: all(client.caught_up(r, "recorder") for r in names), RECORDER_CATCH_UP,
-                  "the recorders to write the blocks the analysis took", nodes)
-        time.sleep(DIAGNOSTICS_WAIT)   # each analysis node's counts after its last block
-        _log_heard(client, log, wear_values)
-        return [_stop_line(client, log, name, pace[name]) for name in names]
+        with nodes, FleetClient(names, client_name) as client:   # the client closes before the nodes stop
+            if options.foxglove is not None:
+                print(f"foxglove live at ws://127.0.0.1:{options.foxglove}: every rig on this ROS domain",
+                      file=sys.stderr)
+            drivers = {t.name: RigDriver(t) for t in timelines}
+            wear_values = {}   # (rig, spec) -> the parameters a wear step sets, until the rig says it acted
+            with progress_bar("fleet (slowest rig, simulated s)", quiet=not options.progress) as progress:
+                pace = _play(client, drivers, duration, log, nodes, options.real_time_factor, wear_values,
+                             progress)
+            if options.record:
+                _wait(lambda: all(client.caught_up(r, "recorder") for r in names), RECORDER_CATCH_UP,
+                      "the recorders to write the blocks the analysis took", nodes)
+            time.sleep(DIAGNOSTICS_WAIT)   # each analysis node's counts after its last block
+            _log_heard(client, log, wear_values)
+            return [{**_stop_line(client, log, name, pace[name]), "start_time": pace[name][2] - launched}
+                    for name in names]
     except (NodeFailed, TimeoutError) as exc:
-        raise CommandError(str(exc)) from None
-    finally:
-        try:
-            if client is not None:
-                client.close()
-        finally:
-            nodes.stop()
+        raise CommandError(_failure(exc, nodes)) from None
+
+
+def _failure(exc, nodes) -> str:
+    """The error's message; a dying host's also names the rigs it took down with it."""
+    spec = next((p.spec for p in nodes.processes if p.name == getattr(exc, "node", None)), None)
+    rigs = getattr(spec, "rigs", None)
+    if not rigs:
+        return str(exc)
+    return f"{exc}\n(the {spec.kind} host of rigs {', '.join(rigs)}; every other process of the fleet was stopped)"
 
 
 def _wait(condition, timeout: float, what: str, nodes) -> None:
@@ -203,7 +234,8 @@ def _wait(condition, timeout: float, what: str, nodes) -> None:
 def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: float, wear_values: dict,
           progress) -> dict:
     """Every rig along its timeline, from when it is up until it has run ``duration`` simulated
-    s; per rig (simulated s, wall s) from its first step to its end, for its real-time factor."""
+    s; per rig (simulated s, wall s) from its first step to its end, for its real-time factor, and
+    the wall clock (time.monotonic) of its first step."""
     from ersfd_rig.fleet.driver import Injection
 
     first, last = {}, {}
@@ -242,7 +274,8 @@ def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: 
         _log_heard(client, log, wear_values)
         progress(min(min(client.sim_time(r) or 0.0, duration) for r in drivers), duration)
         time.sleep(LOOP_PERIOD)
-    return {name: (last[name][0] - first[name][0], last[name][1] - first[name][1]) for name in drivers}
+    return {name: (last[name][0] - first[name][0], last[name][1] - first[name][1], first[name][1])
+            for name in drivers}
 
 
 def _log_heard(client, log, wear_values: dict) -> None:
@@ -259,7 +292,7 @@ def _stop_line(client, log, name: str, pace: tuple) -> dict:
     from ersfd_rig.recording.rig_namespace import status_name
 
     counts = client.diagnostics.get(status_name(name, "analysis"), {})
-    sim, wall = pace
+    sim, wall = pace[:2]
     t = client.sim_time(name) or 0.0
     values = {"sim_time": t, "blocks_received": int(counts.get("blocks_received", 0)),
               "blocks_lost": int(counts.get("blocks_lost", 0)),

@@ -235,12 +235,15 @@ def build_nodes(kind: str, rigs: list[str]) -> list:
 
 
 def parse_rigs(text: str) -> list[str]:
-    """Rig namespaces from ``a,b,c`` (each a valid ROS name token), else ValueError."""
-    rigs = [r.strip().strip("/") for r in text.split(",") if r.strip()]
-    bad = [r for r in rigs if not r.replace("_", "a").isalnum() or r[0].isdigit()]
-    if not rigs or bad or len(set(rigs)) != len(rigs):
-        raise ValueError(f"--rigs {text!r}: give distinct names of letters, digits and _ (not starting "
-                         "with a digit), separated by commas")
+    """Rig namespaces from ``a,b,site/c`` (each a valid ROS namespace, nested ones too:
+    :func:`~ersfd_rig.recording.rig_namespace.check_namespace`), else ValueError."""
+    rigs = [r.strip() for r in text.split(",") if r.strip()]
+    try:
+        rigs = [rig_namespace.check_namespace(r, "--rigs") for r in rigs]
+    except ValueError as exc:
+        raise ValueError(f"--rigs {text!r}: {exc}") from None
+    if not rigs or "" in rigs or len(set(rigs)) != len(rigs):
+        raise ValueError(f"--rigs {text!r}: give distinct rig namespaces, separated by commas")
     return rigs
 
 
