@@ -1,0 +1,114 @@
+"""``ersfd-rig fleet`` as a user runs it, in both process layouts side by side, per fleet size N.
+
+For each N it runs ``ersfd-rig fleet --rigs N --duration D --json --layout L`` for L = hosts
+(one simulator host stepping all rigs, one analysis host: ``ros/fleet_launch.py``) and L =
+per-rig (a simulator and an analysis process per rig), one right after the other so that both
+see the same load, and prints per run:
+
+- up s: wall s from the command's launch of its processes to the last rig up (its simulator's
+  rig_state heard, its services ready: the ``start_time`` the command reports per rig), max over
+  the rigs;
+- RTF: the achieved real-time factor of the slowest rig (the command's ``real_time_factor``,
+  simulated s over wall s from its first step to its end), asked ``--factor``;
+- lost: blocks lost over every rig (each analysis node's count; the contract is 0);
+- CPU s: user + system CPU of the command and every process it started (``RUSAGE_CHILDREN``, the
+  processes it waited for), and that per rig and simulated second;
+- wall s: the command from launch to exit;
+- other %: of one core, what the rest of the machine used meanwhile (a busy neighbour shows here);
+
+and at the end, per N, the ratios per-rig / hosts of the start, the CPU and the wall time.
+
+    source scripts/env.sh && python bench/bench_fleet_command.py [--rigs 4 16 32] [--duration 60] [--smoke]
+
+``--smoke``: N = 2, 1 s simulated at real-time factor 4 (the same code paths; its figures are not
+the README's). Exit code 1 if a block was lost or a run failed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "src" / "ersfd_rig"))
+sys.path.insert(0, str(REPO / "tests"))
+sys.path.insert(0, str(REPO / "bench"))
+import conftest  # noqa: E402,F401  (claims a ROS domain as the tests do)
+from bench_nodes import machine_cpu_seconds  # noqa: E402
+
+LAYOUTS = ("hosts", "per-rig")
+RUN_TIMEOUT = 1800.0   # s (wall): a run that has not ended by then hangs
+
+
+def children_cpu() -> float:
+    """CPU s (user + system) of this process's waited-for descendants so far."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def run_fleet(n: int, layout: str, opts, output: Path) -> dict:
+    """One ``ersfd-rig fleet`` run; its figures (module docstring)."""
+    from ersfd_rig.ros.launcher import child_environment
+
+    cmd = [sys.executable, "-m", "ersfd_rig.cli", "fleet", "--rigs", str(n), "--duration", str(opts.duration),
+           "--real-time-factor", str(opts.factor), "--layout", layout, "--output", str(output), "--json"]
+    cpu0, all0, t0 = children_cpu(), machine_cpu_seconds(), time.monotonic()
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_TIMEOUT, env=child_environment())
+    wall, cpu = time.monotonic() - t0, children_cpu() - cpu0
+    other = max(0.0, 100.0 * (machine_cpu_seconds() - all0 - cpu) / wall)
+    if done.returncode != 0:
+        raise RuntimeError(done.stderr.strip().splitlines()[-1] if done.stderr.strip() else f"exit {done.returncode}")
+    rigs = json.loads(done.stdout)["rigs"]
+    simulated = sum(r["sim_time"] for r in rigs)
+    return dict(n=n, layout=layout, up=max(r["start_time"] for r in rigs), rtf=min(r["real_time_factor"] for r in rigs),
+                lost=sum(r["blocks_lost"] for r in rigs), cpu=cpu, cpu_per_rig_s=cpu / simulated, wall=wall,
+                other=other)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rigs", nargs="+", type=int, default=[4, 16, 32], help="fleet sizes N")
+    ap.add_argument("--duration", type=float, default=60.0, help="simulated s per rig (> 0)")
+    ap.add_argument("--factor", type=float, default=1.0, help="real-time factor asked (> 0)")
+    ap.add_argument("--smoke", action="store_true", help="check that the bench runs: N = 2, 1 s at 4x")
+    opts = ap.parse_args()
+    if opts.smoke:
+        opts.rigs, opts.duration, opts.factor = [2], 1.0, 4.0
+    if opts.factor <= 0 or opts.duration <= 0 or any(n < 1 for n in opts.rigs):
+        ap.error(f"--factor {opts.factor:g} and --duration {opts.duration:g} must be > 0, --rigs >= 1")
+    load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
+    print(f"fleet command bench: {os.cpu_count()} cores, load average {load} at the start; --rigs N --duration "
+          f"{opts.duration:g} --real-time-factor {opts.factor:g}, both layouts per N")
+    print(f"{'N':>4} {'layout':>8} {'up s':>7} {'RTF':>6} {'lost':>5} {'CPU s':>8} {'CPU ms/rig-s':>13} "
+          f"{'wall s':>7} {'other %':>8}", flush=True)
+    rows, failed = {}, False
+    with tempfile.TemporaryDirectory(prefix="bench_fleet_command_") as tmp:
+        for n in opts.rigs:
+            for layout in LAYOUTS:
+                try:
+                    r = run_fleet(n, layout, opts, Path(tmp) / f"{layout}_{n}")
+                except Exception as exc:   # a run that fails is reported, the others still run
+                    print(f"{n:>4} {layout:>8} failed: {exc}", flush=True)
+                    failed = True
+                    continue
+                rows[(n, layout)] = r
+                failed |= r["lost"] > 0
+                print(f"{n:>4} {layout:>8} {r['up']:7.1f} {r['rtf']:6.2f} {r['lost']:5d} {r['cpu']:8.1f} "
+                      f"{1e3 * r['cpu_per_rig_s']:13.1f} {r['wall']:7.1f} {r['other']:8.0f}", flush=True)
+    for n in opts.rigs:
+        if (n, "hosts") in rows and (n, "per-rig") in rows:
+            h, p = rows[(n, "hosts")], rows[(n, "per-rig")]
+            print(f"N={n}: per-rig / hosts: up {p['up'] / h['up']:.2f}x, CPU {p['cpu'] / h['cpu']:.2f}x, "
+                  f"wall {p['wall'] / h['wall']:.2f}x")
+    print(f"load average {', '.join(f'{v:.1f}' for v in os.getloadavg())} at the end")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
