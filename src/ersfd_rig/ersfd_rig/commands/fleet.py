@@ -42,6 +42,10 @@ DEFAULT_REAL_TIME_FACTOR = 1.0
 LOOP_PERIOD = 0.02      # s (wall) between two passes over the rigs' timelines
 RECORDER_CATCH_UP = 30.0  # s (wall) the recorders may take to write the blocks the analysis took
 DIAGNOSTICS_WAIT = 1.5  # s (wall): one diagnostics period and a margin, for each rig's final counts
+RIG_STARTUP = 2.0
+"""s (wall) the start may take per rig of the part beyond run-up's STARTUP_TIMEOUT: a host builds its
+rigs' nodes one after the other (each analysis node solves its rig's theory curve at start), so
+the start grows with the number of rigs."""
 
 
 def register(subparsers) -> None:
@@ -239,12 +243,13 @@ def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: 
     from ersfd_rig.fleet.driver import Injection
 
     first, last = {}, {}
-    deadline = time.monotonic() + STARTUP_TIMEOUT
+    startup = STARTUP_TIMEOUT + RIG_STARTUP * len(drivers)
+    deadline = time.monotonic() + startup
     while len(last) < len(drivers):
         nodes.check()
         if len(first) < len(drivers) and time.monotonic() > deadline:
             late = ", ".join(sorted(set(drivers) - set(first)))
-            raise TimeoutError(f"timed out after {STARTUP_TIMEOUT:g} s waiting for the nodes of {late} to come up")
+            raise TimeoutError(f"timed out after {startup:g} s waiting for the nodes of {late} to come up")
         for name, driver in drivers.items():
             if name in last or not (name in first or client.is_ready(name)):
                 continue   # each rig starts its timeline as soon as it is up, not when the last one is
