@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
 
 from ersfd_rig.commands.common import CommandError, add_json_flag, add_rig_options, load_rig
 
@@ -85,7 +84,9 @@ def _roots(solution) -> str:
                      for o in solution.orbits) or "-"
 
 
-def _speeds(args, w1: float) -> np.ndarray:
+def _speeds(args, w1: float) -> "np.ndarray":
+    import numpy as np   # lazy: numpy costs a quarter second of every command's --help
+
     w_from = 0.5 * w1 if args.w_from is None else args.w_from
     w_to = 1.5 * w1 if args.w_to is None else args.w_to
     for name, value in (("--from", w_from), ("--to", w_to)):

@@ -14,9 +14,9 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 
 from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options, load_rig
+from ersfd_rig.identification.multi_start import DEFAULT_STARTS
 
 
 def _keys(items: list[str]) -> list[str]:
@@ -141,8 +141,6 @@ def run(args):
 
 
 def register(subparsers) -> None:
-    from ersfd_rig.identification.fit import DEFAULT_STARTS
-
     parser = subparsers.add_parser(
         "identify", help="fit rig parameters to run-up recordings (a digital twin), with 95 %% intervals",
         description="Fit the listed float rig parameters to the recordings' measured complex 1X response "

@@ -35,13 +35,12 @@ import scipy.optimize
 import scipy.stats
 
 from ersfd_rig.identification.identifiability import identifiability
+from ersfd_rig.identification.multi_start import DEFAULT_STARTS
 from ersfd_rig.identification.parameter_space import LOG, PERIODIC, ParameterSpace, wrap_phase
 from ersfd_rig.identification.problem import PENALTY, FitError, FitProblem, forward_steps
 from ersfd_rig.physics.parameters import load_parameters
 
 RELATIVE_FLOOR = 1e-9        # s_i / s_max below this: a null direction of the covariance's pseudo-inverse
-DEFAULT_STARTS = 2           # the rig file's start and one off it (the linear unbalance step takes the phase's
-                             # periodicity away; more starts for a film with jumps: --starts N)
 START_FACTOR = 2.0           # the further starts' scale parameters: a factor 2 up or down
 MAX_EVALUATIONS = 60         # least_squares max_nfev per start
 
