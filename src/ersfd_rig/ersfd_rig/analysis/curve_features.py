@@ -26,11 +26,11 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy.signal import find_peaks, savgol_filter
 
 from ersfd_rig.physics.units import RAD_S_PER_RPM
 
 from ._validate import finite_array, positive
+from .peaks import find_peaks
 
 HALF_POWER_RATIO = 1.0 / np.sqrt(2.0)  # API 684's "0.707 of the peak"
 AF_MARGIN_THRESHOLD = 2.5  # below this AF, API 684 requires no separation margin
@@ -201,7 +201,7 @@ def find_critical_speeds(
     top = float(amp.max())
     if top <= 0.0:
         return []
-    peaks, _ = find_peaks(amp, prominence=min_prominence * top)
+    peaks = find_peaks(amp, prominence=min_prominence * top)
     valleys = [p + int(np.argmin(amp[p:q + 1])) for p, q in zip(peaks[:-1], peaks[1:])]
     lows = [0] + valleys
     highs = valleys + [s.size - 1]
@@ -238,6 +238,8 @@ def _smooth(name: str, y: np.ndarray, points: int) -> np.ndarray:
         return y
     if points % 2 == 0 or points > y.size:
         raise ValueError(f"{name}: must be odd and <= the number of points ({y.size}), got {points}")
+    from scipy.signal import savgol_filter   # lazy: scipy.signal, only for a smoothed curve, is most of a node's start
+
     return savgol_filter(y, int(points), 2, mode="interp")
 
 

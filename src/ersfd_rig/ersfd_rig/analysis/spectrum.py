@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
-from scipy.signal import get_window
 
 from ._validate import finite_array, positive, same_length
 
@@ -69,6 +68,8 @@ class Cascade:
 
 
 def _window(window: str, n: int) -> np.ndarray:
+    from scipy.signal import get_window   # lazy: scipy.signal is most of an analysis node's start, a cascade is not
+
     try:
         return get_window(window, n, fftbins=True)
     except (ValueError, TypeError) as exc:

@@ -99,7 +99,6 @@ from ersfd_rig.ros.rig_parameters import declare_rig
 from ersfd_rig.physics import linear
 from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.views.background import BackgroundViews
-from ersfd_rig.views.rerun_views import RunUpViews
 
 SOURCE = "run_up"
 COST_FACTOR = 5.0  # a full curve waits at least this many times its own compute time
@@ -276,6 +275,8 @@ class Analysis(Node):
         """The run's Rerun views (None when neither a file nor a live server is asked for)."""
         if not (rrd_path or serve):
             return None
+        from ersfd_rig.views.rerun_views import RunUpViews   # lazy: rerun, only when the views are asked for
+
         # on a worker thread: the probe callback only hands the views' work over
         views = BackgroundViews(RunUpViews.open(rrd_path or None, serve=serve, port=port, theory=overlay))
         views.prepare(self.channel_names)   # now, not with the first probe block
