@@ -61,14 +61,12 @@ from ersfd_rig.physics.parameters import load_parameters, with_default_sections
 from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.recording import BagReader, RecordingError
 from ersfd_rig.recording import rig_namespace
+from ersfd_rig.recording.custom_data import IMPORT_KEY, OPERATING_RANGE_KEY, PARAMETERS_KEY
 from ersfd_rig.recording.message_types import CURVE_TYPE, FAULT_TYPE, FORCES_TYPE, PROBE_TYPE, SETPOINT_TYPE
 
 ReplayProgress = Callable[[int, int], None]
 """``progress(done, total)``: messages replayed so far and in all (a terminal bar in the commands)."""
 
-PARAMETERS_KEY = "ersfd_rig.parameters"
-OPERATING_RANGE_KEY = "ersfd_rig.operating_range"   # "[N_min, N_max]", rad/s (YAML)
-IMPORT_KEY = "ersfd_rig.import"                     # provenance of an imported recording (YAML mapping)
 IMPORT_RANGE_FIELD = "operating_range_rad_s"        # the map's operating range in that provenance
 DEFAULT_THEORY_POINTS = 121
 STAMP_TOLERANCE = 1e-6      # s: a curve's stamp against its last block's newest sample time (headers round to ns)

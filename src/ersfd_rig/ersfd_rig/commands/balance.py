@@ -316,7 +316,7 @@ def _session(rig, params, planes, speeds, session):
 def _over_ros(args, params, planes, speeds, span, session, run_dir: Path):
     import yaml
 
-    from ersfd_rig.analysis.offline import PARAMETERS_KEY
+    from ersfd_rig.recording.custom_data import PARAMETERS_KEY
     from ersfd_rig.ros.launcher import NodeFailed, NodeSet, rig_nodes
 
     record = not args.no_record

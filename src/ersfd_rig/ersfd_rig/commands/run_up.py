@@ -34,6 +34,7 @@ import yaml
 from ersfd_rig.commands.common import (CommandError, _jsonable, add_json_flag, add_namespace_option, add_rig_options,
                                       progress_bar)
 from ersfd_rig.pacing.back_pressure import probe_sequence
+from ersfd_rig.recording.custom_data import PARAMETERS_KEY
 from ersfd_rig.ros.launcher import NodeFailed, NodeSet, rig_nodes
 
 DEFAULT_SPAN = (0.5, 1.5)        # x w1: the default run goes through the first critical speed
@@ -230,8 +231,6 @@ def _first_critical(params) -> float:
 
 def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Path | None):
     """The launcher's NodeSet of the run (not started): the nodes with this run's parameters."""
-    from ersfd_rig.analysis.offline import PARAMETERS_KEY   # lazy: analysis loads numba and scipy
-
     lo, hi = sorted((goal.start_speed, goal.end_speed))
     extra = options.node_parameters
     specs = rig_nodes(

@@ -48,6 +48,7 @@ import numpy as np
 import yaml
 
 from ersfd_rig.physics.parameters import load_parameters
+from ersfd_rig.recording.custom_data import IMPORT_KEY, OPERATING_RANGE_KEY, PARAMETERS_KEY
 from ersfd_rig.recording.writer import BagWriter
 
 from . import time_base
@@ -63,9 +64,6 @@ from .signal_checks import ChannelStats, HoldRepair
 from .source import DEFAULT_CHUNK, PREFETCH_CPU, DaqError, DaqSource, open_source, prefetch
 from .threaded_bag import ThreadedBag
 
-IMPORT_KEY = "ersfd_rig.import"
-PARAMETERS_KEY = "ersfd_rig.parameters"
-OPERATING_RANGE_KEY = "ersfd_rig.operating_range"   # YAML [N_min, N_max], rad/s: the separation margins' range
 
 
 class _Progress:
