@@ -7,7 +7,9 @@ each subscriber a Python wake-up, so at fleet scale blocks must grow), the stand
 real-time factor ``--factor`` (default 1), each rig's analysis node its required consumer (the
 back-pressure window per rig). First it times the start of a single rig's 1 s ramp
 (``run-up --from 120 --to 121 --real-time-factor max --no-record --no-views --no-report``): wall s
-to the first probe block, to the goal accepted, and to the command's exit. Then per N, once every
+to the first probe block, to the goal accepted, and to the command's exit, with the CPU s the
+command and its node processes used and the machine's 1-minute load average before and after
+(wall time on 2 shared cores follows the load; the CPU s much less). Then per N, once every
 rig's analysis has taken a block, it measures ``--seconds`` of wall time and prints:
 
 - start: wall s from launching the two processes to every rig's first block taken by its analysis;
@@ -23,7 +25,7 @@ rig's analysis has taken a block, it measures ``--seconds`` of wall time and pri
 and at the end how the CPU per rig-second grows with N (ratio to N = 1) and the largest N that
 kept real time (achieved >= 0.98 of the factor asked) with nothing lost.
 
-    source scripts/env.sh && python bench/bench_fleet.py [--rigs 1 4 16 32 64] [--seconds 20] [--smoke]
+    source scripts/env.sh && python bench/bench_fleet.py [--rigs 1 4 16 32 64] [--seconds 20] [--start-only K] [--smoke]
 
 ``--smoke``: N = 1 and 2, 3 s each (blocks of 0.1 s, so that a few reports fall in the window); its figures are not the README's. Exit code 1 if a block was lost
 or a step failed.
@@ -150,6 +152,8 @@ def run_up_start(executor, node, cwd: Path) -> dict:
                                      lambda m: note("accepted") if any(s.status >= GoalStatus.STATUS_ACCEPTED
                                                                        for s in m.status_list) else None,
                                      qos_profile_action_status_default)]
+    load = os.getloadavg()[0]
+    cpu = _children_cpu()
     t0 = time.monotonic()
     cmd = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", *RUN_UP_1S], cwd=cwd, env=child_environment(),
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -160,7 +164,15 @@ def run_up_start(executor, node, cwd: Path) -> dict:
         node.destroy_subscription(sub)
     if cmd.returncode != 0:
         raise RuntimeError(f"run-up failed ({cmd.returncode}): {cmd.stderr.read()[-500:]}")
-    return dict(probe=seen.get("probe", float("nan")), accepted=seen.get("accepted", float("nan")), total=total)
+    return dict(probe=seen.get("probe", float("nan")), accepted=seen.get("accepted", float("nan")), total=total,
+                cpu=_children_cpu() - cpu, load=(load, os.getloadavg()[0]))
+
+
+def _children_cpu() -> float:
+    """CPU s (user + system) of this process's waited-for children and theirs (the nodes a command
+    started and reaped count in the command's)."""
+    t = os.times()
+    return t.children_user + t.children_system
 
 
 def _own_cpu() -> float:
@@ -179,9 +191,13 @@ def main() -> int:
     ap.add_argument("--block", type=float, default=FLEET_BLOCK, help="probe block, simulated s (whole 0.1 ms samples)")
     ap.add_argument("--speed", type=float, default=120.0, help="held spin speed, rad/s")
     ap.add_argument("--smoke", action="store_true", help="check that the bench runs: N = 1, 2, 3 s each")
+    ap.add_argument("--start-only", type=int, default=0, metavar="K",
+                    help="only time the 1 s ramp's start, K times (no fleet steps)")
     opts = ap.parse_args()
     if opts.smoke:
         opts.rigs, opts.seconds, opts.block = [1, 2], 3.0, 0.1
+    if opts.start_only:
+        opts.rigs = []
     if opts.factor <= 0 or opts.seconds <= 0 or any(n < 1 for n in opts.rigs):
         ap.error(f"--factor {opts.factor:g} and --seconds {opts.seconds:g} must be > 0, --rigs >= 1")
     print(f"fleet bench: {os.cpu_count()} cores, 10 kHz probes x 6 channels, blocks {opts.block:g} s, "
@@ -193,13 +209,17 @@ def main() -> int:
     rows, failed = [], False
     try:
         with tempfile.TemporaryDirectory(prefix="bench_fleet_") as tmp:
-            try:
-                r = run_up_start(executor, node, Path(tmp))
-                print(f"start, {' '.join(RUN_UP_1S)}: first probe block {r['probe']:.1f} s, goal accepted "
-                      f"{r['accepted']:.1f} s, total {r['total']:.1f} s (wall)", flush=True)
-            except Exception as exc:
-                print(f"start, {' '.join(RUN_UP_1S)}: failed: {exc}")
-                failed = True
+            for _ in range(max(1, opts.start_only)):
+                try:
+                    r = run_up_start(executor, node, Path(tmp))
+                    print(f"start, {' '.join(RUN_UP_1S)}: first probe block {r['probe']:.1f} s, goal accepted "
+                          f"{r['accepted']:.1f} s, total {r['total']:.1f} s (wall); CPU {r['cpu']:.1f} s; load "
+                          f"{r['load'][0]:.1f} -> {r['load'][1]:.1f}", flush=True)
+                except Exception as exc:
+                    print(f"start, {' '.join(RUN_UP_1S)}: failed: {exc}")
+                    failed = True
+            if opts.start_only:
+                return 1 if failed else 0
             print(f"{'N':>4} {'start s':>8} {'CPU ms/rig-s':>13} {'(sim':>6} {'analysis)':>10} {'RTF':>6} {'lost':>5} "
                   f"{'RSS sim MB':>11} {'RSS ana MB':>11} {'other %':>8}")
             for n in opts.rigs:

@@ -17,7 +17,8 @@ HANG = 600.0
 turns a hang into a failure with the bench's output."""
 
 EXPECTED = {
-    "bench_fleet.py": [r"^start, run-up .*: first probe block [\d.]+ s, goal accepted [\d.]+ s, total [\d.]+ s",
+    "bench_fleet.py": [r"^start, run-up .*: first probe block [\d.]+ s, goal accepted [\d.]+ s, total [\d.]+ s "
+                       r"\(wall\); CPU [\d.]+ s; load [\d.]+ -> [\d.]+$",
                        r"^\s+1\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",   # nothing lost
                        r"^\s+2\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",
                        r"^CPU per rig-second relative to N=1: N=1: 1.00, N=2: "],
