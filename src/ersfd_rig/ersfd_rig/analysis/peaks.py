@@ -1,7 +1,8 @@
 """Prominent peaks of a sampled curve: ``scipy.signal.find_peaks(x, prominence=p)[0]``, exactly.
 
 The critical-speed search needs only this one call of scipy.signal, whose import (with the
-scipy.stats it pulls in) is most of an analysis node's start; here it is in a few numpy lines.
+scipy.stats it pulls in) is most of an analysis node's start; here it is in a few numpy lines
+and scipy's prominence walk compiled with numba (the analysis already loads numba).
 
 Definitions (those of scipy.signal, Wikipedia "Topographic prominence"):
 
@@ -15,6 +16,7 @@ Definitions (those of scipy.signal, Wikipedia "Topographic prominence"):
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 def local_maxima(x: np.ndarray) -> np.ndarray:
@@ -32,15 +34,35 @@ def local_maxima(x: np.ndarray) -> np.ndarray:
 
 def prominences(x: np.ndarray, peaks: np.ndarray) -> np.ndarray:
     """The prominence of each of ``peaks`` (indices into ``x``), in the unit of ``x``."""
-    x = np.asarray(x, dtype=float)
-    out = np.empty(len(peaks))
-    for k, p in enumerate(peaks):
-        higher_left = np.flatnonzero(x[:p] > x[p])
-        higher_right = np.flatnonzero(x[p + 1:] > x[p])
-        lo = higher_left[-1] + 1 if higher_left.size else 0
-        hi = p + 1 + higher_right[0] if higher_right.size else x.size
-        out[k] = x[p] - max(x[lo:p + 1].min(), x[p:hi].min())
+    return _prominences(np.ascontiguousarray(x, dtype=np.float64), np.asarray(peaks, dtype=np.int64))
+
+
+@njit(cache=True)
+def _prominences(x, peaks):
+    """scipy's walk: from each peak outward, sample by sample, until a higher sample or the end;
+    compiled, as a noisy curve has hundreds of peaks and a Python step per sample is slow."""
+    out = np.empty(peaks.size)
+    for k in range(peaks.size):
+        p = peaks[k]
+        top = x[p]
+        left_min = top
+        i = p
+        while i >= 0 and x[i] <= top:
+            left_min = min(left_min, x[i])
+            i -= 1
+        right_min = top
+        i = p
+        while i < x.size and x[i] <= top:
+            right_min = min(right_min, x[i])
+            i += 1
+        out[k] = top - max(left_min, right_min)
     return out
+
+
+def compile_kernels() -> None:
+    """Compile (or load from numba's cache) the prominence kernel now, so that the first curve
+    with a peak does not wait for the compiler (the analysis node calls this before it subscribes)."""
+    find_peaks(np.array([0.0, 1.0, 0.0]), 0.0)
 
 
 def find_peaks(x: np.ndarray, prominence: float) -> np.ndarray:

@@ -79,6 +79,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, CriticalSpeed,
                             FaultEvent, ProbeBlock, ProbeCurve, SpeedSetpoint, TheoryCurve)
 from ersfd_rig.analysis.channel_set import NO_RIG_MODEL, is_rig_channel_set
+from ersfd_rig.analysis import peaks
 from ersfd_rig.analysis.order_tracking import compile_kernels
 from ersfd_rig.analysis.probe_monitor import ProbeMonitor
 from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
@@ -179,6 +180,7 @@ class Analysis(Node):
                             gap_voltages=[p.gap_voltage for p in probes for _ in "xy"],
                             sensitivities=[p.sensitivity for p in probes for _ in "xy"])
         compile_kernels()   # before the probe subscription exists, so no block waits for numba
+        peaks.compile_kernels()
         self._create_interfaces()
         self._publish_if_new()
 
