@@ -16,7 +16,8 @@ Definitions (those of scipy.signal, Wikipedia "Topographic prominence"):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ersfd_rig.physics.kernel_cache import kernel
 
 
 def local_maxima(x: np.ndarray) -> np.ndarray:
@@ -37,7 +38,7 @@ def prominences(x: np.ndarray, peaks: np.ndarray) -> np.ndarray:
     return _prominences(np.ascontiguousarray(x, dtype=np.float64), np.asarray(peaks, dtype=np.int64))
 
 
-@njit(cache=True)
+@kernel
 def _prominences(x, peaks):
     """scipy's walk: from each peak outward, sample by sample, until a higher sample or the end;
     compiled, as a noisy curve has hundreds of peaks and a Python step per sample is slow."""

@@ -40,9 +40,11 @@ import numba
 from numba.core.caching import FunctionCache
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
-KERNEL_SOURCES = (PACKAGE_DIR / "physics", PACKAGE_DIR / "analysis" / "_order_tracking_kernels.py")
+KERNEL_SOURCES = (PACKAGE_DIR / "physics", PACKAGE_DIR / "analysis" / "_order_tracking_kernels.py",
+                  PACKAGE_DIR / "analysis" / "peaks.py")
 """The files whose text a kernel's machine code can depend on: the physics package (kernels,
-their callees, index constants, units) and the order-tracking kernels (which read physics.units)."""
+their callees, index constants, units), the order-tracking kernels (which read physics.units)
+and the peaks' prominence kernel."""
 LOCK_NAME = "ersfd_kernel_cache.lock"
 """The lock file in each cache directory (one per directory: saves are short, so one lock for all
 functions of a directory costs nothing and cannot deadlock)."""
