@@ -149,7 +149,7 @@ def fleet_spec(options: FleetOptions):
 
 def execute(options: FleetOptions) -> FleetResult:
     """Run the part of the fleet; write the ground-truth log; return the per-rig result."""
-    from ersfd_rig.analysis.offline import PARAMETERS_KEY
+    from ersfd_rig.recording.custom_data import PARAMETERS_KEY
     from ersfd_rig.fleet.ground_truth import GroundTruthLog
     from ersfd_rig.fleet.scenario import fleet_timelines, parse_part
 
