@@ -79,6 +79,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from ersfd_msgs.msg import (AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, CriticalSpeed,
                             FaultEvent, ProbeBlock, ProbeCurve, SpeedSetpoint, TheoryCurve)
 from ersfd_rig.analysis.channel_set import NO_RIG_MODEL, is_rig_channel_set
+from ersfd_rig.analysis import peaks
 from ersfd_rig.analysis.order_tracking import compile_kernels
 from ersfd_rig.analysis.probe_monitor import ProbeMonitor
 from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
@@ -99,7 +100,6 @@ from ersfd_rig.ros.rig_parameters import declare_rig
 from ersfd_rig.physics import linear
 from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.views.background import BackgroundViews
-from ersfd_rig.views.rerun_views import RunUpViews
 
 SOURCE = "run_up"
 COST_FACTOR = 5.0  # a full curve waits at least this many times its own compute time
@@ -180,6 +180,7 @@ class Analysis(Node):
                             gap_voltages=[p.gap_voltage for p in probes for _ in "xy"],
                             sensitivities=[p.sensitivity for p in probes for _ in "xy"])
         compile_kernels()   # before the probe subscription exists, so no block waits for numba
+        peaks.compile_kernels()
         self._create_interfaces()
         self._publish_if_new()
 
@@ -276,6 +277,8 @@ class Analysis(Node):
         """The run's Rerun views (None when neither a file nor a live server is asked for)."""
         if not (rrd_path or serve):
             return None
+        from ersfd_rig.views.rerun_views import RunUpViews   # lazy: rerun, only when the views are asked for
+
         # on a worker thread: the probe callback only hands the views' work over
         views = BackgroundViews(RunUpViews.open(rrd_path or None, serve=serve, port=port, theory=overlay))
         views.prepare(self.channel_names)   # now, not with the first probe block
