@@ -33,8 +33,6 @@ import threading
 import time
 
 import numpy as np
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 
 from ersfd_msgs.msg import ProbeBlock
 from ersfd_msgs.srv import InjectFault
@@ -45,6 +43,7 @@ from ersfd_rig.analysis.balancing.run_up_rig import RunUpRig, balance_speeds
 from ersfd_rig.analysis.run_up import RunUpAnalyzer
 from ersfd_rig.nodes.run_up_client import RunUpClient
 from ersfd_rig.ros.qos_profiles import PROBE_QOS
+from ersfd_rig.ros.spin_thread import SpinThread
 
 SPEED_MATCH = 1e-6       # relative: a sample belongs to a balance speed within this of it
 SERVICE_TIMEOUT = 30.0   # s (wall) for inject_fault to answer
@@ -69,25 +68,16 @@ class RosBalancingRig:
         self.client, self.params, self.rule = client, params, rule
         self.ramp_rate, self.record, self.check = float(ramp_rate), bool(record), check
         self.channel_names = params.probe_channels()[0]
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         # in the client's namespace: the probes and inject_fault of the same rig
-        self.node = rclpy.create_node("balancing_probes", context=self.context, namespace=client.node.get_namespace())
+        self._spin = SpinThread("balancing_probes", namespace=client.node.get_namespace())
+        self.context, self.node, self.executor = self._spin.context, self._spin.node, self._spin.executor
         self.node.create_subscription(ProbeBlock, "probes", self._on_probes, PROBE_QOS)
         self.inject = self.node.create_client(InjectFault, "inject_fault")
         self._lock = threading.Lock()
         self._samples: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []   # (x (C, n), phi, omega)
         self._blocks: list | None = None   # during a run-up: (t0, sample rate, sequence, x, phi, omega)
         self._installed: dict[float, complex] = {}
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, name="balancing_probes", daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
+        self._spin.start()
 
     def _on_probes(self, msg) -> None:
         n = int(msg.samples_per_channel)
@@ -207,12 +197,8 @@ class RosBalancingRig:
         return s is not None and abs(s.speed - omega) <= SPEED_MATCH * omega
 
     def close(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=5.0)
-        if not self._thread.is_alive():
-            self.executor.shutdown()
-            self.node.destroy_node()
-            self.context.try_shutdown()
+        """Stop spinning and destroy the probe node (:meth:`~ersfd_rig.ros.spin_thread.SpinThread.close`)."""
+        self._spin.close()
 
 
 class BalancingClient:

@@ -18,22 +18,18 @@ from __future__ import annotations
 
 import collections
 import sys
-import threading
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from rclpy.executors import SingleThreadedExecutor
 
 from ersfd_msgs.msg import ConsumerProgress, FaultEvent, RigState, SpeedSetpoint
 from ersfd_msgs.srv import InjectFault
 from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.message_fields import seconds
 from ersfd_rig.ros.qos_profiles import EVENT_QOS, LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
+from ersfd_rig.ros.spin_thread import SpinThread
 
-SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn
-CLOSE_WAIT = 5.0     # s (wall) close() waits for the spin thread to stop
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 """diagnostic_msgs/DiagnosticStatus levels by byte value."""
 
@@ -48,9 +44,8 @@ class FleetClient:
 
     def __init__(self, rigs, node_name: str = "fleet_client"):
         self.rigs = [rig_namespace.check_namespace(r, "rig") for r in rigs]
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.node = rclpy.create_node(node_name, context=self.context)
+        self._spin = SpinThread(node_name)
+        self.context, self.node, self.executor = self._spin.context, self._spin.node, self._spin.executor
         self.states: dict[str, RigState] = {}        # the last rig_state of each rig
         self.levels: dict[str, int] = {}             # status name -> its last level
         self.diagnostics: dict[str, dict] = {}       # status name -> its last values (str)
@@ -71,11 +66,7 @@ class FleetClient:
                                           lambda msg, rig=rig: self._on_progress(rig, msg), PROGRESS_SUBSCRIPTION_QOS)
         self.node.create_subscription(DiagnosticArray, rig_namespace.DIAGNOSTICS_TOPIC, self._on_diagnostics,
                                       STATE_QOS)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, name=node_name, daemon=True)
-        self._thread.start()
+        self._spin.start()
 
     # --- the rigs ----------------------------------------------------------------------------
 
@@ -135,10 +126,6 @@ class FleetClient:
 
     # --- callbacks ---------------------------------------------------------------------------
 
-    def _spin(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            self.executor.spin_once(timeout_sec=SPIN_PERIOD)
-
     def fault_count(self, rig: str) -> int:
         """FaultEvents the rig published but wear steps (a timed fault's end counts too)."""
         return self._faults[rig]
@@ -185,16 +172,9 @@ class FleetClient:
     # --- lifetime ----------------------------------------------------------------------------
 
     def close(self) -> None:
-        """Stop spinning, destroy the node and its context (as RunUpClient.close, same reasons)."""
-        self._stop.set()
-        self._thread.join(timeout=CLOSE_WAIT)
-        if self._thread.is_alive():
-            print(f"warning: the {self.node.get_name()} spin thread did not stop in {CLOSE_WAIT:g} s; "
-                  f"its node is left to the process's exit", file=sys.stderr)
-            return
-        self.executor.shutdown(timeout_sec=2.0)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        """Stop spinning and destroy the node and its context; a callback that hangs leaves them
+        to the process's exit with a warning (:meth:`~ersfd_rig.ros.spin_thread.SpinThread.close`)."""
+        self._spin.close()
 
     def __enter__(self) -> "FleetClient":
         return self

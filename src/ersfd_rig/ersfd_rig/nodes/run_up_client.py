@@ -30,26 +30,21 @@ Speeds rad/s, ramp rate rad/s^2, dwell and timeouts s.
 from __future__ import annotations
 
 import math
-import sys
-import threading
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Log
-from rclpy.executors import SingleThreadedExecutor
 
 from ersfd_msgs.action import RunUp
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, ConsumerProgress, FaultEvent, RigState
 from ersfd_rig.analysis.samples import FaultEventSample
 from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.qos_profiles import EVENT_QOS, LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
+from ersfd_rig.ros.spin_thread import SpinThread
 from ersfd_rig.nodes.action_client import ThreadSafeActionClient
 
-SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn
 POLL_PERIOD = 0.02   # s (wall) between checks while waiting for a condition
 REJECTION_WAIT = 2.0  # s (wall) a rejected goal waits for the controller's logged reason
-CLOSE_WAIT = 5.0     # s (wall) close() waits for the spin thread to stop
 REJECTED = "run_up goal rejected: "   # the ramp controller's log line of a rejection
 
 
@@ -60,11 +55,10 @@ class RunUpClient:
         self.namespace = rig_namespace.check_namespace(namespace)
         self._status_names = {rig_namespace.status_name(self.namespace, n): n for n in ("analysis", "simulator")}
         self._controller_logger = rig_namespace.logger_name(self.namespace, "ramp_controller")
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.node = rclpy.create_node(node_name, context=self.context,
-                                      namespace=rig_namespace.node_namespace(self.namespace))
-        self.action = ThreadSafeActionClient(self.node, RunUp, "run_up")   # goals go from the caller's thread
+        self._spin = SpinThread(node_name, namespace=rig_namespace.node_namespace(self.namespace))
+        self.context, self.node, self.executor = self._spin.context, self._spin.node, self._spin.executor
+        # goals go from the caller's thread; destroy_node leaves an action client alone
+        self.action = self._spin.own(ThreadSafeActionClient(self.node, RunUp, "run_up"))
         self.state: RigState | None = None       # the last rig_state
         self.curve: AmplitudeFrequencyCurve | None = None   # the last amplitude_frequency_curve
         self.diagnostics: dict = {}              # the analysis node's last status values (str)
@@ -84,11 +78,7 @@ class RunUpClient:
         self._result_future = None
         self._feedback: RunUp.Feedback | None = None
         self._feedback_callback = None
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, name=node_name, daemon=True)
-        self._thread.start()
+        self._spin.start()
 
     # --- the rig ---------------------------------------------------------------------------
 
@@ -178,22 +168,9 @@ class RunUpClient:
     # --- lifetime --------------------------------------------------------------------------
 
     def close(self) -> None:
-        """Stop spinning and destroy the node and its context.
-
-        Destroying rclpy entities while another thread spins them is a segfault (ros2/rclpy#255,
-        #260): if the spin thread has not stopped in :data:`CLOSE_WAIT` s (a callback that
-        hangs), they are left for the process's exit instead, with a warning. The executor goes
-        first: it drops its wait in progress, which holds the entities in use."""
-        self._stop.set()
-        self._thread.join(timeout=CLOSE_WAIT)
-        if self._thread.is_alive():
-            print(f"warning: the {self.node.get_name()} spin thread did not stop in {CLOSE_WAIT:g} s; "
-                  f"its node is left to the process's exit", file=sys.stderr)
-            return
-        self.executor.shutdown(timeout_sec=2.0)
-        self.action.destroy()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        """Stop spinning and destroy the node and its context; a callback that hangs leaves them
+        to the process's exit with a warning (:meth:`~ersfd_rig.ros.spin_thread.SpinThread.close`)."""
+        self._spin.close()
 
     def __enter__(self) -> "RunUpClient":
         return self
@@ -202,10 +179,6 @@ class RunUpClient:
         self.close()
 
     # --- callbacks -------------------------------------------------------------------------
-
-    def _spin(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            self.executor.spin_once(timeout_sec=SPIN_PERIOD)
 
     def _on_state(self, msg: RigState) -> None:
         self.state = msg
