@@ -123,9 +123,14 @@ class Cache:
 
 
 @contextlib.contextmanager
-def dask_client(scheduler: str | None = None, workers: int | None = None):
-    """A ``distributed.Client``: on ``scheduler`` if given (ClusterError if it does not answer
-    within CONNECT_TIMEOUT s), else on a new LocalCluster of ``workers`` processes."""
+def connected_client(scheduler: str | None = None, workers: int | None = None):
+    """A ``distributed.Client``, closed on exit: on ``scheduler`` if given (ClusterError if it
+    does not answer within CONNECT_TIMEOUT s), else on a new :func:`local_cluster` of
+    ``workers`` processes (closed after the client). No warm-up: each caller warms its own way.
+
+    Closed with ``close()``, not as the Client's own context manager: that sets the current
+    client in a ContextVar, which a command that enters this lazily and leaves it from another
+    context (``study``'s exit stack) cannot reset."""
     if scheduler:
         try:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT)
@@ -133,7 +138,6 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
             raise ClusterError(f"the Dask scheduler at {scheduler} does not answer within "
                                f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__})") from None
         try:
-            _warm_up(client, scheduler)
             yield client
         finally:
             client.close()
@@ -141,10 +145,18 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
     with local_cluster(workers) as cluster:
         client = Client(cluster)
         try:
-            _warm_up(client, "the LocalCluster")
             yield client
         finally:
             client.close()
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None):
+    """A ``distributed.Client`` as :func:`connected_client`, its workers warmed up by
+    :class:`WarmUp` before it is handed out."""
+    with connected_client(scheduler, workers) as client:
+        _warm_up(client, scheduler or "the LocalCluster")
+        yield client
 
 
 def _warm_up(client, where: str) -> None:

@@ -64,22 +64,9 @@ def cluster_client(scheduler: str | None = None, workers: int | None = None):
     (the campaign's: one thread each, numba pinned to one thread). Every worker runs
     :func:`warm_up` first, not waited for: it overlaps the caller's reading of the recordings
     (the campaign's warm-up plugin, a harmonic-balance curve too, would block)."""
-    from distributed import Client
+    from ersfd_rig.campaign.cluster import connected_client
 
-    from ersfd_rig.campaign.cluster import CONNECT_TIMEOUT, ClusterError, local_cluster
-
-    if scheduler:
-        try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise ClusterError(f"the Dask scheduler at {scheduler} does not answer within "
-                               f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__})") from None
-        with client:
-            warming = _warm_workers(client)
-            yield client
-            del warming
-        return
-    with local_cluster(workers) as cluster, Client(cluster) as client:
+    with connected_client(scheduler, workers) as client:
         warming = _warm_workers(client)
         yield client
         del warming
