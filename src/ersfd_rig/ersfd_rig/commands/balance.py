@@ -12,6 +12,7 @@ run, its plane masses as fault events) and ``logs/``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 from pathlib import Path
@@ -333,25 +334,23 @@ def _over_ros(args, params, planes, speeds, span, session, run_dir: Path):
                                 "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"]}
                       if record else None, namespace=args.namespace or "")
     nodes = NodeSet(specs, run_dir / "logs")
-    client = None
     try:
         from ersfd_rig.nodes.balancing_client import BalancingClient
 
-        nodes.start()
-        client = BalancingClient(params, planes, speeds, ramp_rate=args.ramp_rate, record=record,
-                                 check=nodes.check, namespace=args.namespace or "", run_up=span, **session)
-        client.wait_until_ready(STARTUP_TIMEOUT)
-        if span is not None:
-            _check_points(client.balance_speeds(), params, planes)
-        return client.run()
+        # unwound in reverse: the client closes before its rig's nodes stop; stop is registered
+        # before start so that nodes a failed start left running are stopped too
+        with contextlib.ExitStack() as stack:
+            stack.callback(nodes.stop)
+            nodes.start()
+            client = stack.enter_context(BalancingClient(
+                params, planes, speeds, ramp_rate=args.ramp_rate, record=record, check=nodes.check,
+                namespace=args.namespace or "", run_up=span, **session))
+            client.wait_until_ready(STARTUP_TIMEOUT)
+            if span is not None:
+                _check_points(client.balance_speeds(), params, planes)
+            return client.run()
     except (NodeFailed, TimeoutError, RuntimeError, ValueError) as exc:
         raise CommandError(str(exc).splitlines()[0]) from None
-    finally:
-        try:
-            if client is not None:
-                client.close()
-        finally:
-            nodes.stop()
 
 
 def _write(result, run_dir: Path):

@@ -211,15 +211,23 @@ class BalancingClient:
 
     def __init__(self, params, planes, speeds=None, *, rule: DwellRule = DwellRule(), ramp_rate: float = 5.0,
                  record: bool = True, check=None, namespace: str = "", run_up: tuple | None = None, **session):
+        if speeds is None and run_up is None:   # before any node exists: nothing to close
+            raise ValueError("speeds: give the balance speeds [rad/s], or run_up=(start, end) [rad/s]")
         self.params, self.planes, self._options = params, list(planes), session
         self.client = RunUpClient("balancing_client", namespace=namespace)   # the rig under /namespace
-        self.rig = RosBalancingRig(self.client, params, rule, ramp_rate, record, check)
+        try:
+            self.rig = RosBalancingRig(self.client, params, rule, ramp_rate, record, check)
+        except BaseException:   # the caller gets no object to close: the client's node must not outlive this
+            self.client.close()
+            raise
         self.check = check
         self.measuring = self.rig if run_up is None else RunUpRig(lambda m: self.rig.run_up(m, *run_up),
                                                                   self.rig.channel_names)
-        if speeds is None and run_up is None:
-            raise ValueError("speeds: give the balance speeds [rad/s], or run_up=(start, end) [rad/s]")
-        self._session = None if speeds is None else self._new_session(speeds)
+        try:
+            self._session = None if speeds is None else self._new_session(speeds)
+        except BaseException:
+            self.close()
+            raise
 
     def _new_session(self, speeds) -> BalancingSession:
         params, n = self.params, len(self.rig.channel_names)
