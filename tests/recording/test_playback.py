@@ -81,3 +81,27 @@ def test_bad_rate_and_offsets_are_rejected():
         _play(start_offset=-1)
     with pytest.raises(RecordingError, match="skips every message"):
         _play(start_offset=10.0)
+
+
+def test_a_late_wake_up_delays_only_its_message_and_is_reported():
+    """A sleep that overshoots by 7 ms once: that message goes out 7 ms late, the next ones on
+    their own deadlines again (absolute, not relative to the late one), and max_lateness says 7 ms."""
+    clock, published = FakeClock(), []
+    overshoot = {3: 7_000_000}   # the 4th message's wait oversleeps by 7 ms
+
+    def sleep(seconds):
+        clock.sleep(seconds)
+        clock.t += overshoot.pop(len(published), 0) if seconds > 0 else 0
+
+    stats = play_messages(_messages, lambda m: published.append(clock.now()), now=clock.now, sleep=sleep)
+    offsets = [t - published[0] for t in published]
+    on_time = [lt - LOG_TIMES[0] for lt in LOG_TIMES]
+    assert offsets[3] == on_time[3] + 7_000_000
+    assert offsets[:3] == on_time[:3] and offsets[5:] == on_time[5:]
+    assert offsets[4] == offsets[3]   # recorded at the same time as the late one: sent at once after it
+    assert stats.max_lateness == pytest.approx(7e-3, abs=1e-9)
+
+
+def test_on_schedule_the_lateness_is_zero():
+    _, stats, _, _ = _play(rate=2.0, clock_period=0.01)
+    assert stats.max_lateness == 0.0

@@ -58,6 +58,8 @@ class PlayResult:
     subscribers_at_start: dict   # topic -> subscriptions matched when the replay began
     corrupt_chunks: list         # CorruptChunk.to_dict() of each chunk skipped (its messages not sent)
     waited_s: dict               # --paced-by consumer -> wall s the replay waited for it
+    max_lateness_s: float = 0.0  # wall s the latest message went out after its deadline
+    realtime_scheduling: bool = False   # the release loop ran at real-time priority (OS permitting)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -70,6 +72,8 @@ class PlayResult:
                   for topic, left in self.converted_topics.items()]
         lines += [f"skipped corrupt {chunk['description']}" for chunk in self.corrupt_chunks]
         lines += [f"waited {w:.2f} s for consumer {name}" for name, w in self.waited_s.items()]
+        lines.append(f"the latest message went out {self.max_lateness_s * 1e3:.1f} ms after its deadline "
+                     f"({'real-time' if self.realtime_scheduling else 'default'} scheduling)")
         unheard = sorted(t for t, n in self.subscribers_at_start.items() if n == 0)
         if unheard:
             lines.append(f"no subscriber was matched when the replay began on: {', '.join(unheard)} "
@@ -169,4 +173,5 @@ def run(args):
                       skipped_topics=player.skipped, converted_topics=player.converted,
                       subscribers_at_start=matched,
                       corrupt_chunks=[c.to_dict() for c in reader.corrupt_chunks],
-                      waited_s={c.name: round(c.waited, 3) for c in player.gate.consumers.values()})
+                      waited_s={c.name: round(c.waited, 3) for c in player.gate.consumers.values()},
+                      max_lateness_s=stats.max_lateness, realtime_scheduling=player.realtime)

@@ -6,6 +6,9 @@ plus ``start_offset``. Between messages, if a clock sink is given, the current b
 ``bag_start + (now - wall_start) * rate`` is emitted every ``clock_period`` (wall s), as
 ``ros2 bag play --clock`` publishes ``/clock``. With ``loop`` the messages restart from the
 beginning when they run out and the clock jumps back, as ``ros2 bag play --loop`` does.
+
+Deadlines are absolute, so a late wake-up delays that one message and never the ones after it;
+how late the worst one went out is kept (``max_lateness``), as the replay's own timing record.
 """
 from __future__ import annotations
 
@@ -42,11 +45,13 @@ def check_options(rate: float = 1.0, start_offset: float = 0.0, clock_hz: float 
 
 @dataclass
 class PlaybackStats:
-    """Messages published, loops completed and the wall time taken (s)."""
+    """Messages published, loops completed, the wall time taken (s) and the most any message was
+    released after its deadline (s, wall; 0 when every one went out on time)."""
 
     published: int = 0
     loops: int = 0
     wall_time: float = 0.0
+    max_lateness: float = 0.0
 
 
 def play_messages(messages: Callable[[], Iterable[RawMessage]], publish: Callable[[RawMessage], None], *,
@@ -80,6 +85,7 @@ def play_messages(messages: Callable[[], Iterable[RawMessage]], publish: Callabl
                 clock(bag_start + int((current - wall_start) * rate))
                 next_clock = current + int(clock_period * 1e9)
             if current >= target:
+                stats.max_lateness = max(stats.max_lateness, (current - target) / 1e9)
                 return True
             wake = target if clock is None else min(target, next_clock)
             sleep(max(0.0, (wake - current) / 1e9))

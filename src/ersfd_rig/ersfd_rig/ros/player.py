@@ -34,6 +34,7 @@ from ersfd_rig.recording.message_types import PROBE_TYPE
 from ersfd_rig.recording.playback import PlaybackStats, check_options, play_messages
 from ersfd_rig.recording.qos import playback_profile
 from ersfd_rig.recording.reader import BagReader, RawMessage
+from ersfd_rig.recording.timing_priority import TimingPriority
 
 from .qos_profiles import PROGRESS_SUBSCRIPTION_QOS
 from .recorded_qos import to_rclpy
@@ -89,6 +90,7 @@ class RosPlayer:
                                      lambda m: self.gate.update(m.consumer, m.next_sequence, m.blocks_taken),
                                      PROGRESS_SUBSCRIPTION_QOS)
         self.clock_hz = clock_hz
+        self.realtime = False   # whether the last play() ran at real-time priority
         self._clock_type = Clock
         self._clock_publisher = None
         if clock_hz is not None:
@@ -124,15 +126,21 @@ class RosPlayer:
              should_stop=lambda: False, ack_timeout: float = ACK_TIMEOUT) -> PlaybackStats:
         """Replay (blocking) until the end, or forever with ``loop``, or until ``should_stop()``.
 
+        The release loop runs at real-time priority where the OS permits
+        (:class:`~ersfd_rig.recording.timing_priority.TimingPriority`; ``self.realtime`` says
+        whether it did), so a loaded machine does not make it late.
+
         Then wait up to ``ack_timeout`` s for reliable subscribers to acknowledge the last
         messages (``ros2 bag play --wait-for-all-acked``), so leaving does not cut them off.
         """
         topics = list(self.publishers)
-        stats = play_messages(
-            lambda: self.reader.messages(topics=topics), self.publish, rate=rate,
-            start_offset=start_offset, loop=loop,
-            clock=self.publish_clock if self._clock_publisher is not None else None,
-            clock_period=1.0 / self.clock_hz if self.clock_hz else 0.025, should_stop=should_stop)
+        with TimingPriority() as priority:
+            self.realtime = priority.realtime
+            stats = play_messages(
+                lambda: self.reader.messages(topics=topics), self.publish, rate=rate,
+                start_offset=start_offset, loop=loop,
+                clock=self.publish_clock if self._clock_publisher is not None else None,
+                clock_period=1.0 / self.clock_hz if self.clock_hz else 0.025, should_stop=should_stop)
         for publisher in self.publishers.values() if self.node.context.ok() else ():
             publisher.wait_for_all_acked(Duration(nanoseconds=int(ack_timeout * 1e9)))
         return stats
