@@ -39,7 +39,10 @@ def test_play_reproduces_order_timing_and_clock(tmp_path):
     span = (log_times[-1] - log_times[0]) / 1e9 / RATE
     out = tmp_path / "received.json"
     subscriber = start(HERE / "_subscriber.py", "/rig/probes", len(log_times), 60.0, out)
-    assert subscriber.stdout.readline().strip() == "ready"
+    line = subscriber.stdout.readline()
+    while line and line.strip() != "ready":   # the middleware may log to stdout first (Fast DDS)
+        line = subscriber.stdout.readline()
+    assert line.strip() == "ready"
     player = start("-m", "ersfd_rig.cli", "play", path, "--rate", RATE, "--clock", 1 / CLOCK_PERIOD, "--loop",
                    "--json")
     subscriber.communicate(timeout=90)

@@ -132,9 +132,14 @@ def run(args):
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
+    from ersfd_rig.recording.timing_priority import TimingPriority
     from ersfd_rig.ros.player import RosPlayer
     from ersfd_rig.ros.shutdown import ShutdownSignals
 
+    # Real-time priority from before rclpy.init: the middleware's threads inherit it, so none
+    # holds a lock the release loop's publish waits for while the load keeps it off the CPU
+    # (priority inversion). Restored once the node is gone (a failed start-up exits anyway).
+    priority = TimingPriority().__enter__()
     # SIGINT/SIGTERM end the replay as they stop a node: the context stays up so the last
     # messages are delivered.
     signals = ShutdownSignals()
@@ -168,10 +173,11 @@ def run(args):
             spinner.join(timeout=2.0)
         node.destroy_node()
         rclpy.try_shutdown()
+        priority.__exit__()
     return PlayResult(path=str(reader.path), published=stats.published, loops=stats.loops,
                       wall_time_s=stats.wall_time, replayed_topics=sorted(player.publishers),
                       skipped_topics=player.skipped, converted_topics=player.converted,
                       subscribers_at_start=matched,
                       corrupt_chunks=[c.to_dict() for c in reader.corrupt_chunks],
                       waited_s={c.name: round(c.waited, 3) for c in player.gate.consumers.values()},
-                      max_lateness_s=stats.max_lateness, realtime_scheduling=player.realtime)
+                      max_lateness_s=stats.max_lateness, realtime_scheduling=priority.realtime)

@@ -9,8 +9,11 @@ machine, a bare release loop woke up to ~140 ms late, and within 0.25 ms under S
 for as long as it runs: it sleeps nearly always, so it takes little CPU from anyone, and
 Linux's real-time throttling (sched_rt_runtime_us) still bounds it.
 
-Only the calling thread changes (Linux applies the policy per thread): the middleware's own
-threads, created before, keep theirs. Where the OS does not permit it (no CAP_SYS_NICE and no
+Only the calling thread changes (Linux applies the policy per thread); threads it creates
+inside inherit it. ``ersfd-rig play`` enters it before rclpy.init, so the middleware's threads
+run at the same priority: a lock one of them holds is then never held up by the load while the
+release loop's publish waits for it (a priority inversion that left one message ~100 ms late
+when only the loop was real-time). Where the OS does not permit it (no CAP_SYS_NICE and no
 RLIMIT_RTPRIO, or not Linux) the loop runs at the default policy and says so
 (:attr:`TimingPriority.realtime` False), as ``ros2 bag play`` always does.
 """
