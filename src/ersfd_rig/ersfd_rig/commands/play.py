@@ -58,6 +58,8 @@ class PlayResult:
     subscribers_at_start: dict   # topic -> subscriptions matched when the replay began
     corrupt_chunks: list         # CorruptChunk.to_dict() of each chunk skipped (its messages not sent)
     waited_s: dict               # --paced-by consumer -> wall s the replay waited for it
+    max_lateness_s: float = 0.0  # wall s the latest message went out after its deadline
+    realtime_scheduling: bool = False   # the release loop ran at real-time priority (OS permitting)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -70,6 +72,8 @@ class PlayResult:
                   for topic, left in self.converted_topics.items()]
         lines += [f"skipped corrupt {chunk['description']}" for chunk in self.corrupt_chunks]
         lines += [f"waited {w:.2f} s for consumer {name}" for name, w in self.waited_s.items()]
+        lines.append(f"the latest message went out {self.max_lateness_s * 1e3:.1f} ms after its deadline "
+                     f"({'real-time' if self.realtime_scheduling else 'default'} scheduling)")
         unheard = sorted(t for t, n in self.subscribers_at_start.items() if n == 0)
         if unheard:
             lines.append(f"no subscriber was matched when the replay began on: {', '.join(unheard)} "
@@ -128,9 +132,14 @@ def run(args):
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
+    from ersfd_rig.recording.timing_priority import TimingPriority
     from ersfd_rig.ros.player import RosPlayer
     from ersfd_rig.ros.shutdown import ShutdownSignals
 
+    # Real-time priority from before rclpy.init: the middleware's threads inherit it, so none
+    # holds a lock the release loop's publish waits for while the load keeps it off the CPU
+    # (priority inversion). Restored once the node is gone (a failed start-up exits anyway).
+    priority = TimingPriority().__enter__()
     # SIGINT/SIGTERM end the replay as they stop a node: the context stays up so the last
     # messages are delivered.
     signals = ShutdownSignals()
@@ -164,9 +173,11 @@ def run(args):
             spinner.join(timeout=2.0)
         node.destroy_node()
         rclpy.try_shutdown()
+        priority.__exit__()
     return PlayResult(path=str(reader.path), published=stats.published, loops=stats.loops,
                       wall_time_s=stats.wall_time, replayed_topics=sorted(player.publishers),
                       skipped_topics=player.skipped, converted_topics=player.converted,
                       subscribers_at_start=matched,
                       corrupt_chunks=[c.to_dict() for c in reader.corrupt_chunks],
-                      waited_s={c.name: round(c.waited, 3) for c in player.gate.consumers.values()})
+                      waited_s={c.name: round(c.waited, 3) for c in player.gate.consumers.values()},
+                      max_lateness_s=stats.max_lateness, realtime_scheduling=priority.realtime)
