@@ -145,10 +145,14 @@ def test_profile_and_stop_events_are_in_simulated_time(fleet_run):
     _, events, _, _ = fleet_run
     for rig in ("ra", "rb"):
         mine = [e for e in events if e.rig == rig and e.event != "diagnostics"]   # heard from the nodes start
-        assert mine[0].event == "start"
+        start = mine[0]
+        assert start.event == "start" and start.time >= 0.0
         ramp = next(e for e in mine if e.event == "ramp")
         hold = next(e for e in mine if e.event == "hold")
-        assert 0.0 <= ramp.time < 1.0 and 2.0 <= hold.time < 3.0
+        # the timeline begins at the take-over (however late the rig came up): the profile's
+        # ramp at once, and its hold 2 s later, so the 2 s ramp to 100 rad/s runs whole
+        assert ramp.time == start.time
+        assert 2.0 <= hold.time - ramp.time < 3.0
         assert ramp.values["to"] == 100.0
 
 

@@ -239,7 +239,13 @@ def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: 
           progress) -> dict:
     """Every rig along its timeline, from when it is up until it has run ``duration`` simulated
     s; per rig (simulated s, wall s) from its first step to its end, for its real-time factor, and
-    the wall clock (time.monotonic) of its first step."""
+    the wall clock (time.monotonic) of its first step.
+
+    A rig's timeline is played from its take-over: the simulated time it has reached (at rest,
+    at STARTUP_PACE) when the command first hears it is the timeline's origin, so a rig that comes
+    up late has every segment, fault and wear step shifted by that much, never a ramp cut short by
+    the hold planned after it. The log's times are the rig's own clock (origin + planned), as its
+    messages are stamped."""
     from ersfd_rig.fleet.driver import Injection
 
     first, last = {}, {}
@@ -262,7 +268,8 @@ def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: 
                       file=sys.stderr)
                 last[name] = (t, time.monotonic())
                 continue
-            step = driver.step(min(t, duration))
+            origin = first[name][0]
+            step = driver.step(min(t - origin, duration))
             for command in step.commands:
                 if isinstance(command, Injection):
                     client.inject(name, command.spec)
@@ -273,11 +280,11 @@ def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: 
                 if event == "wear":   # logged when the rig says it acted (its FaultEvent), with these values
                     wear_values[(name, next(wear_specs))] = values   # the driver sends one per wear event, in order
                 else:
-                    log.write(when, name, event, values)
-            if t >= duration:
+                    log.write(origin + when, name, event, values)
+            if t - origin >= duration:
                 last[name] = (t, time.monotonic())
         _log_heard(client, log, wear_values)
-        progress(min(min(client.sim_time(r) or 0.0, duration) for r in drivers), duration)
+        progress(min(min((client.sim_time(r) or 0.0) - first.get(r, (0.0,))[0], duration) for r in drivers), duration)
         time.sleep(LOOP_PERIOD)
     return {name: (last[name][0] - first[name][0], last[name][1] - first[name][1], first[name][1])
             for name in drivers}
