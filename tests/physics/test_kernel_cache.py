@@ -114,7 +114,7 @@ def test_an_edit_of_a_callee_in_another_file_compiles_the_caller_again(tmp_path)
     assert _run(cwd, "-c", probe) == "10 0"
     assert _run(cwd, "-c", probe) == "10 1"          # unchanged sources: loaded from the cache
     (cwd / "callee.py").write_text("from kern import kernel\n\n@kernel\ndef h():\n    return 2\n")
-    assert _run(cwd, "-c", probe) == "20 0"          # caller.py untouched, its entry no longer used
+    assert _run(cwd, "-c", probe) == "20 0"          # caller.py untouched: the callee's edit alone is a miss
 
 
 def test_the_digest_follows_every_kernel_source_and_nothing_else(tmp_path):
