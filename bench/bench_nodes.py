@@ -115,11 +115,15 @@ class NodeCpu:
         self._done.set()
         self._thread.join()
 
-    def between(self, t0: float, t1: float) -> dict:
-        """CPU s each node used from wall time t0 to t1 (the samples nearest inside)."""
-        inside = [(t, c) for t, c in self.samples if t0 <= t <= t1] or self.samples[-1:]
-        (_, first), (_, last) = inside[0], inside[-1]
-        return {name: last[name] - first.get(name, 0.0) for name in last}
+    def between(self, t0: float, t1: float) -> tuple[dict, float] | None:
+        """CPU s each node used between the first and last samples inside wall times t0..t1, and
+        those samples' wall span [s]; None when fewer than two samples fall inside (a short ramp
+        at max pace can fit between two samples)."""
+        inside = [(t, c) for t, c in self.samples if t0 <= t <= t1]
+        if len(inside) < 2:
+            return None
+        (w0, first), (w1, last) = inside[0], inside[-1]
+        return {name: last[name] - first.get(name, 0.0) for name in last}, w1 - w0
 
 
 def integrator_alone(ramp: dict) -> tuple[float, float]:
@@ -218,10 +222,14 @@ def main() -> int:
         first = min((u[0] for u in updates), default=float("inf"))   # the curve starts with the ramp
         on_ramp = [(s, w) for s, w in states if s >= first]
         lat = latencies(on_ramp, [u[:2] for u in updates])
-        if updates:   # node CPU over the ramp: first to last curve update, per simulated second
-            used = sampler.between(updates[0][2], updates[-1][2])
-            simulated = max(updates[-1][0] - updates[0][0], 1e-9)
-            cpu_rows[text] = {name: 1e3 * v / simulated for name, v in sorted(used.items())}
+        # node CPU over the ramp (first to last curve update) per simulated second, at the ramp's pace
+        sampled = sampler.between(updates[0][2], updates[-1][2]) if updates else None
+        if sampled is None:
+            cpu_rows[text] = None
+        else:
+            used, span = sampled
+            per_wall = max(updates[-1][0] - updates[0][0], 1e-9) / max(updates[-1][2] - updates[0][2], 1e-9)
+            cpu_rows[text] = {name: 1e3 * v / (per_wall * span) for name, v in sorted(used.items())}
         rows[text] = (pace["achieved"], b["blocks_lost"], r["blocks_lost"], float(np.nanpercentile(lat, 99)))
         print(f"{text:>9} {pace['achieved']:8.1f} {pace['held_back_by'] or '-':>12} {b['blocks_published']:9d} "
               f"{b['blocks_received']:8d} {b['blocks_lost']:5d} {r['probe_blocks']:8d} {r['blocks_lost']:5d} "
@@ -241,6 +249,9 @@ def main() -> int:
     alone, simulated = integrator_alone(ramp_options)
     other = machine_other_cpu(t0, all0, own0)
     for text, per_node in cpu_rows.items():
+        if not per_node:
+            print(f"{text:>9}: node CPU over the ramp not resolved (the ramp took less than two 0.1 s CPU samples)")
+            continue
         total, largest = sum(per_node.values()), max(per_node.values())
         nodes = ", ".join(f"{name} {ms:.1f}" for name, ms in per_node.items())
         print(f"{text:>9}: node CPU ms per simulated s over the ramp: {nodes}; sum {total:.1f} "

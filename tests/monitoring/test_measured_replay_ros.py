@@ -7,8 +7,9 @@ single-mass rotor with a closed-form 1X response, no rig parameters. The node mu
 stream's channels: its curve starts at the recorded RAMP set-point, has those six channels and no theory (the rig's model is not this
 machine's), equals the offline analysis of the same file, puts the critical speed where the
 closed form does (0.3 %) with the separation margin against the operating range it was given, and
-/diagnostics carries a status per imported probe whose overall level is the closed form's
-pk-pk at the reported speed (5 %: the 0.1 s window holds a few revolutions while the speed ramps).
+/diagnostics carries a status per imported probe whose overall level lies within the closed
+form's pk-pk over the monitor's level window (1 %): the window holds a few revolutions while the
+speed ramps, so the level at the reported (newest) speed alone is not the truth near the peak.
 """
 import json
 import subprocess
@@ -22,6 +23,7 @@ from sensor_msgs.msg import JointState
 import measured_run as run
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, ProbeBlock
 from ersfd_rig.analysis.offline import analyze_recording
+from ersfd_rig.analysis.probe_monitor import DEFAULT_LEVEL_WINDOW
 from ersfd_rig.ros.launcher import NodeSet, NodeSpec, child_environment
 from ersfd_rig.ros.message_fields import float_array
 from ersfd_rig.ros.qos_profiles import LATCHED_QOS, PROBE_QOS, STATE_QOS
@@ -34,6 +36,8 @@ DISCOVERY_DELAY = 4.0  # s the player waits for discovery (see tests/nodes/test_
 RELATIVE = 1e-9        # live against offline 1X amplitude, relative to the largest
 OPERATING = (170.0, 190.0)   # rad/s, given to the node as a user replaying a DAQ file would
 STALE = DiagnosticStatus.STALE[0]
+LEVEL_TOLERANCE = 0.01  # overall pk-pk against the window's closed-form envelope: noise (0.05 um rms
+                        # on >= 97 um pk-pk) and 80 samples a revolution (peaks 0.08 % low)
 RAMP_FROM = 4.0        # s into the run (120 rad/s): the RAMP set-point, heard before the first block,
                        # must carry over to the session the stream's channels make
 
@@ -50,6 +54,16 @@ def _rig_block(names, z, angles, n=200, fs=10_000.0, omega=120.0) -> ProbeBlock:
     msg.shaft_angles = float_array(omega * t)
     msg.shaft_speeds = float_array(np.full(n, omega))
     return msg
+
+
+def _window_envelope_pp(speed: float, mode: float) -> tuple[float, float]:
+    """um pk-pk: twice the smallest and the largest closed-form 1X amplitude over the monitor's
+    level window that ends at ``speed`` [rad/s] (the newest sample's): its revolutions span the
+    speeds ``speed - RAMP_RATE * window`` to ``speed``, so the window's pk-pk lies between them.
+    Near the peak the amplitude moves by about 5 % across that window."""
+    speeds = np.linspace(speed - run.RAMP_RATE * DEFAULT_LEVEL_WINDOW, speed, 101)
+    amplitudes = 2 * UM_PER_M * mode * np.abs(run.response(speeds))
+    return float(amplitudes.min()), float(amplitudes.max())
 
 
 def _probe_statuses(msg) -> dict:
@@ -129,8 +143,10 @@ def test_replayed_measured_run_drives_the_analysis_and_the_probe_monitor(ros, tm
             if not run.W_FROM + 5.0 < speed < run.W_TO:
                 continue
             mode = run.MODE[run.PAIRS.index(name[:-2])]
-            expected = 2 * UM_PER_M * mode * abs(run.response(speed))   # um pk-pk
-            assert abs(float(values["overall_um_pp"]) / expected - 1.0) < 0.05, (name, speed, values)
+            low, high = _window_envelope_pp(speed, mode)
+            overall = float(values["overall_um_pp"])
+            assert low * (1.0 - LEVEL_TOLERANCE) <= overall <= high * (1.0 + LEVEL_TOLERANCE), \
+                (name, speed, low, high, values)
             judged += 1
     assert judged >= 6, f"only {judged} fresh per-probe statuses during the replay"
     assert order_names[:2] == ["brg1_x/amplitude_1x_um_pp", "brg1_x/phase_1x_deg"]
