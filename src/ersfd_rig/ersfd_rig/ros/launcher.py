@@ -4,7 +4,8 @@ Each node runs as its own process (``python -m ersfd_rig.nodes.<module> --ros-ar
 --params-file ...``), in the caller's environment (its ``ROS_DOMAIN_ID`` and discovery range are
 used as they are), with stdout and stderr going to ``<log_dir>/<node>.log``. Shutdown is what a
 terminal's Ctrl-C does to ``ros2 launch``: SIGINT to every node, a grace period, then SIGTERM
-and finally SIGKILL for a node that still hangs.
+and finally SIGKILL for a node that still hangs; the recorders stop last, once the other nodes
+have exited, so that they take everything those published.
 
     nodes = rig_nodes(rig_file=None, overrides=[], simulator={"real_time_factor": 20.0})
     with NodeSet(nodes, log_dir) as running:
@@ -40,6 +41,10 @@ loopback, no shared memory. Fast DDS 2.14's shared-memory transport does not sur
 killed mid-run: after a SIGKILLed node, a survivor can die with SIGSEGV while destroying its
 node (``SharedMemChannelResource::release`` under ``rcl_node_fini`` locking a mutex in a port
 segment already unmapped). Over UDP a dead peer is only silence."""
+DDS_PROFILES = PACKAGE_ROOT / "config" / "fastdds_profiles.xml"
+"""Fast DDS XML profiles of the node processes (``FASTRTPS_DEFAULT_PROFILES_FILE``): reliable
+writers send heartbeats every 0.1 s, so a datagram lost in a burst of probe blocks is repaired
+before a recorder that stops soon after has gone (the file says why)."""
 KILL_GRACE = 3.0        # s, from SIGTERM to SIGKILL
 
 
@@ -77,6 +82,11 @@ class NodeSpec:
         (``/rig_a/simulator``), else its name."""
         return rig_namespace.topic(self.namespace, self.name) if self.namespace else self.name
 
+    @property
+    def records(self) -> bool:
+        """Whether this node records (recorders stop last: :meth:`NodeSet.stop`)."""
+        return self.module == "recorder"
+
     def parameters_document(self) -> dict:
         """The ``--params-file`` content."""
         return {self.parameter_key: {"ros__parameters": self.parameters}}
@@ -102,6 +112,11 @@ class HostSpec:
     def qualified_name(self) -> str:
         """The process's name (its nodes are ``/<rig>/<kind>``)."""
         return self.name
+
+    @property
+    def records(self) -> bool:
+        """Whether this process records (recorders stop last: :meth:`NodeSet.stop`)."""
+        return self.kind == "recorder"
 
     def parameters_document(self) -> dict:
         # copies: rcl's parameter-file parser refuses the YAML aliases shared values would become
@@ -138,13 +153,15 @@ def rig_nodes(rig_file: str | None, overrides: list[str], damper_type: str = "",
 
 
 def child_environment(base: dict | None = None) -> dict:
-    """The caller's environment, with this ersfd_rig first on PYTHONPATH (same code in the nodes)
-    and Fast DDS on :data:`DDS_TRANSPORTS` unless the caller chose its transports."""
+    """The caller's environment, with this ersfd_rig first on PYTHONPATH (same code in the nodes),
+    Fast DDS on :data:`DDS_TRANSPORTS` and with :data:`DDS_PROFILES`, unless the caller chose its
+    own transports or profiles file."""
     env = dict(os.environ if base is None else base)
     paths = [str(PACKAGE_ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
     env.setdefault("PYTHONUNBUFFERED", "1")
     env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", DDS_TRANSPORTS)
+    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(DDS_PROFILES))
     return env
 
 
@@ -189,7 +206,8 @@ class NodeProcess:
 
 
 class NodeSet:
-    """Start the given nodes as processes; stop them all (SIGINT, wait, SIGTERM, SIGKILL) on exit."""
+    """Start the given nodes as processes; stop them all (SIGINT, wait, SIGTERM, SIGKILL; the
+    recorders last) on exit."""
 
     def __init__(self, specs: list[NodeSpec | HostSpec], log_dir: str | Path, env: dict | None = None):
         self.specs = list(specs)
@@ -225,24 +243,32 @@ class NodeSet:
                 raise NodeFailed(f"node {p.name} {how}; log {p.log_path}:\n{p.log_tail()}", p.name, code)
 
     def stop(self, grace: float = SHUTDOWN_GRACE) -> dict[str, int]:
-        """SIGINT every node, wait up to ``grace`` s, then SIGTERM, then SIGKILL; exit codes by name."""
-        for p in self.processes:
-            p.signal(signal.SIGINT)
-        self._wait_all(grace)
-        for sig, wait in ((signal.SIGTERM, KILL_GRACE), (signal.SIGKILL, KILL_GRACE)):
-            stuck = [p for p in self.processes if p.alive()]
-            for p in stuck:
-                p.signal(sig)
-            if stuck:
-                self._wait_all(wait)
+        """Stop every node, the recorders last; exit codes by name.
+
+        Each group gets SIGINT, up to ``grace`` s, then SIGTERM, then SIGKILL. The recorders stop
+        only once every other node has exited: a node's last messages, and any it is still
+        repairing after a lost datagram, reach a recorder that is still listening (each node waits
+        for its reliable readers' acknowledgements before it exits, :mod:`.node_process`)."""
+        recorders = [p for p in self.processes if p.spec.records]
+        for group in ([p for p in self.processes if p not in recorders], recorders):
+            self._stop_group(group, grace)
         for p in self.processes:
             self.exit_codes[p.name] = p.popen.returncode
             p.close_log()
         return dict(self.exit_codes)
 
-    def _wait_all(self, timeout: float) -> None:
+    def _stop_group(self, group: list[NodeProcess], grace: float) -> None:
+        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, KILL_GRACE), (signal.SIGKILL, KILL_GRACE)):
+            stuck = [p for p in group if p.alive()]
+            for p in stuck:
+                p.signal(sig)
+            if stuck:
+                self._wait_all(stuck, wait)
+
+    @staticmethod
+    def _wait_all(processes: list[NodeProcess], timeout: float) -> None:
         deadline = time.monotonic() + timeout
-        for p in self.processes:
+        for p in processes:
             try:
                 p.popen.wait(max(deadline - time.monotonic(), 0.0))
             except subprocess.TimeoutExpired:

@@ -1,20 +1,45 @@
 """A node process's main: signals, crash reports, dying with the launcher, a quiet shutdown.
 
 :func:`run` is every node module's ``main()`` (and ``ersfd-rig bridge``'s): the node spins until
-SIGINT/SIGTERM, then its ``close()``, its destruction and the context's shutdown follow in order.
+SIGINT/SIGTERM, then its ``close()``, the delivery of what it published, its destruction and the
+context's shutdown follow in order.
 """
 from __future__ import annotations
 
 import faulthandler
 import gc
 import sys
+import time
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from .parent_process import die_with_parent
 from .shutdown import ShutdownSignals
+
+
+ACK_TIMEOUT = 1.0
+"""s (wall): at shutdown, how long a process waits in all for its reliable readers to acknowledge
+what its nodes published (:func:`deliver_published`). A reader of a killed node stays matched
+until its lease runs out, so the wait is bounded."""
+
+
+def deliver_published(nodes, timeout: float = ACK_TIMEOUT) -> bool:
+    """Wait until every reliable reader has acknowledged all that ``nodes`` published, ``timeout``
+    s at most in all; whether they all had.
+
+    A node's last messages may still be in flight, or lost and awaiting the writer's next
+    heartbeat; they are delivered only while the writer exists, so the process waits before it
+    destroys its publishers (the launcher keeps the recorders listening until then)."""
+    deadline = time.monotonic() + timeout
+    for node in nodes:
+        for publisher in node.publishers:
+            left = deadline - time.monotonic()
+            if left <= 0.0 or not publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                return False
+    return True
 
 
 def freeze_startup_objects() -> None:
@@ -81,6 +106,8 @@ def run_nodes(nodes_factory, args=None, executor_factory=None, after_spin=None, 
             close = getattr(node, "close", None)
             if close is not None:
                 close()
+        if nodes and rclpy.ok():   # close() may publish a last message (the simulator's STOPPED state)
+            deliver_published(nodes)
         executor.shutdown(timeout_sec=2.0)
         for node in nodes:
             node.destroy_node()
