@@ -8,6 +8,9 @@ see the same load, and prints per run:
 - up s: wall s from the command's launch of its processes to the last rig up (its simulator's
   rig_state heard, its services ready: the ``start_time`` the command reports per rig), max over
   the rigs;
+- block s: wall s from the launch to the last rig's first probe block taken by its analysis
+  node (the command's ``first_block_time``, max over the rigs): when every rig's data flows;
+  the start figure a monitoring team sees (a fleet has no RunUp goal, so no "goal accepted");
 - RTF: the achieved real-time factor of the slowest rig (the command's ``real_time_factor``,
   simulated s over wall s from its first step to its end), asked ``--factor``;
 - lost: blocks lost over every rig (each analysis node's count; the contract is 0);
@@ -18,10 +21,11 @@ see the same load, and prints per run:
 
 and at the end, per N, the ratios per-rig / hosts of the start, the CPU and the wall time.
 
-    source scripts/env.sh && python bench/bench_fleet_command.py [--rigs 4 16 32] [--duration 60] [--smoke]
+    source scripts/env.sh && python bench/bench_fleet_command.py [--rigs 4 16 32] [--duration 60]
+        [--layouts hosts per-rig] [--smoke]
 
 ``--smoke``: N = 2, 1 s simulated at real-time factor 4 (the same code paths; its figures are not
-the README's). Exit code 1 if a block was lost or a run failed.
+the README's). Exit code 1 if a block was lost, a rig's analysis took none, or a run failed.
 """
 from __future__ import annotations
 
@@ -66,7 +70,9 @@ def run_fleet(n: int, layout: str, opts, output: Path) -> dict:
         raise RuntimeError(done.stderr.strip().splitlines()[-1] if done.stderr.strip() else f"exit {done.returncode}")
     rigs = json.loads(done.stdout)["rigs"]
     simulated = sum(r["sim_time"] for r in rigs)
-    return dict(n=n, layout=layout, up=max(r["start_time"] for r in rigs), rtf=min(r["real_time_factor"] for r in rigs),
+    blocks = [r["first_block_time"] for r in rigs]
+    return dict(n=n, layout=layout, up=max(r["start_time"] for r in rigs),
+                block=None if None in blocks else max(blocks), rtf=min(r["real_time_factor"] for r in rigs),
                 lost=sum(r["blocks_lost"] for r in rigs), cpu=cpu, cpu_per_rig_s=cpu / simulated, wall=wall,
                 other=other)
 
@@ -76,6 +82,8 @@ def main() -> int:
     ap.add_argument("--rigs", nargs="+", type=int, default=[4, 16, 32], help="fleet sizes N")
     ap.add_argument("--duration", type=float, default=60.0, help="simulated s per rig (> 0)")
     ap.add_argument("--factor", type=float, default=1.0, help="real-time factor asked (> 0)")
+    ap.add_argument("--layouts", nargs="+", choices=LAYOUTS, default=list(LAYOUTS),
+                    help="layouts to run per N (default both; the ratios need both)")
     ap.add_argument("--smoke", action="store_true", help="check that the bench runs: N = 2, 1 s at 4x")
     opts = ap.parse_args()
     if opts.smoke:
@@ -84,13 +92,13 @@ def main() -> int:
         ap.error(f"--factor {opts.factor:g} and --duration {opts.duration:g} must be > 0, --rigs >= 1")
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
     print(f"fleet command bench: {os.cpu_count()} cores, load average {load} at the start; --rigs N --duration "
-          f"{opts.duration:g} --real-time-factor {opts.factor:g}, both layouts per N")
-    print(f"{'N':>4} {'layout':>8} {'up s':>7} {'RTF':>6} {'lost':>5} {'CPU s':>8} {'CPU ms/rig-s':>13} "
+          f"{opts.duration:g} --real-time-factor {opts.factor:g}, layouts {' '.join(opts.layouts)} per N")
+    print(f"{'N':>4} {'layout':>8} {'up s':>7} {'block s':>8} {'RTF':>6} {'lost':>5} {'CPU s':>8} {'CPU ms/rig-s':>13} "
           f"{'wall s':>7} {'other %':>8}", flush=True)
     rows, failed = {}, False
     with tempfile.TemporaryDirectory(prefix="bench_fleet_command_") as tmp:
         for n in opts.rigs:
-            for layout in LAYOUTS:
+            for layout in opts.layouts:
                 try:
                     r = run_fleet(n, layout, opts, Path(tmp) / f"{layout}_{n}")
                 except Exception as exc:   # a run that fails is reported, the others still run
@@ -98,8 +106,9 @@ def main() -> int:
                     failed = True
                     continue
                 rows[(n, layout)] = r
-                failed |= r["lost"] > 0
-                print(f"{n:>4} {layout:>8} {r['up']:7.1f} {r['rtf']:6.2f} {r['lost']:5d} {r['cpu']:8.1f} "
+                failed |= r["lost"] > 0 or r["block"] is None
+                block = "none" if r["block"] is None else f"{r['block']:.1f}"
+                print(f"{n:>4} {layout:>8} {r['up']:7.1f} {block:>8} {r['rtf']:6.2f} {r['lost']:5d} {r['cpu']:8.1f} "
                       f"{1e3 * r['cpu_per_rig_s']:13.1f} {r['wall']:7.1f} {r['other']:8.0f}", flush=True)
     for n in opts.rigs:
         if (n, "hosts") in rows and (n, "per-rig") in rows:

@@ -44,8 +44,7 @@ RECORDER_CATCH_UP = 30.0  # s (wall) the recorders may take to write the blocks 
 DIAGNOSTICS_WAIT = 1.5  # s (wall): one diagnostics period and a margin, for each rig's final counts
 RIG_STARTUP = 2.0
 """s (wall) the start may take per rig of the part beyond run-up's STARTUP_TIMEOUT: a host builds its
-rigs' nodes one after the other (each analysis node solves its rig's theory curve at start), so
-the start grows with the number of rigs."""
+rigs' nodes one after the other, so the start grows with the number of rigs."""
 
 
 def register(subparsers) -> None:
@@ -96,8 +95,9 @@ class FleetOptions:
 
 @dataclass(frozen=True)
 class FleetResult:
-    """``rigs``: per rig name, blocks_lost, real_time_factor, counts and ``start_time`` (wall s
-    from the launch of the processes to the rig up); where the files are; the ``layout`` run."""
+    """``rigs``: per rig name, blocks_lost, real_time_factor, counts, ``start_time`` (wall s
+    from the launch of the processes to the rig up) and ``first_block_time`` (wall s from the launch
+    to its analysis node's first probe block taken; None: none taken); where the files are; the ``layout`` run."""
 
     rigs: list
     part: str
@@ -211,10 +211,16 @@ def _drive(nodes, timelines, duration: float, log, options: FleetOptions, client
                       "the recorders to write the blocks the analysis took", nodes)
             time.sleep(DIAGNOSTICS_WAIT)   # each analysis node's counts after its last block
             _log_heard(client, log, wear_values)
-            return [{**_stop_line(client, log, name, pace[name]), "start_time": pace[name][2] - launched}
+            return [{**_stop_line(client, log, name, pace[name]), "start_time": pace[name][2] - launched,
+                     "first_block_time": _since(client.first_taken.get(name), launched)}
                     for name in names]
     except (NodeFailed, TimeoutError) as exc:
         raise CommandError(_failure(exc, nodes)) from None
+
+
+def _since(when: float | None, launched: float) -> float | None:
+    """wall s from the launch to ``when`` (time.monotonic); None: it never happened."""
+    return None if when is None else when - launched
 
 
 def _failure(exc, nodes) -> str:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import collections
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -50,6 +51,7 @@ class FleetClient:
         self.levels: dict[str, int] = {}             # status name -> its last level
         self.diagnostics: dict[str, dict] = {}       # status name -> its last values (str)
         self.consumers: dict[tuple, int] = {}     # (rig, consumer) -> next_sequence (blocks before it taken)
+        self.first_taken: dict[str, float] = {}   # rig -> time.monotonic() when its analysis had taken a block
         self._heard: collections.deque = collections.deque()
         self._faults: collections.Counter = collections.Counter()   # rig -> fault events heard (begin or end)
         self._setpoints, self._inject, self._parameters = {}, {}, {}
@@ -143,6 +145,8 @@ class FleetClient:
     def _on_progress(self, rig: str, msg: ConsumerProgress) -> None:
         key = (rig, msg.consumer)
         self.consumers[key] = max(self.consumers.get(key, 0), int(msg.next_sequence))
+        if msg.consumer == "analysis" and msg.next_sequence > 0:
+            self.first_taken.setdefault(rig, time.monotonic())
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
