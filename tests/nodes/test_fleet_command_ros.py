@@ -98,6 +98,7 @@ def test_result_names_each_rig_with_no_block_lost(fleet_run):
     for rig in result["rigs"]:
         assert rig["blocks_lost"] == 0
         assert rig["blocks_received"] > 0
+        assert rig["first_block_time"] > 0.0, rig   # its analysis took a block, after the launch
         assert 0.0 < rig["real_time_factor"] <= PACE * 1.1, rig   # the simulator caps the pace
         assert rig["sim_time"] >= DURATION
     stops = [e for e in events if e.event == "stop"]
