@@ -47,7 +47,9 @@ def test_hosted_analysis_takes_probes_before_its_theory_and_has_it_when_the_run_
                 return bool(theory_before_block)
             wait_until(block_taken, 60.0, "the analysis node's first probe block taken", poll=0.02)
             lengths = theory_before_block[0]
-            assert lengths and not any(lengths), f"theory lengths of the curves before the first block: {lengths}"
+            assert not any(lengths), f"theory lengths of the curves before the first block: {lengths}"
+            wait_until(lambda: bool(curves.messages), 30.0, "the node's first curve")
+            assert not curves.messages[0].theory, "the first curve comes before the theory is solved"
             setpoints = node.create_publisher(SpeedSetpoint, f"/{RIG}/speed_setpoint", SETPOINT_QOS)
             wait_until(lambda: setpoints.get_subscription_count() > 0, 30.0, "the set-point subscribers")
             count = len(curves.messages)
