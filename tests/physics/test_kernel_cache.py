@@ -37,9 +37,11 @@ def f(x):
 # The savers' steps in the order that breaks an unguarded cache: both read the empty index, the
 # first writes its index, the second its index and data file (both named number 1), the first its
 # data file last, so the index names the second's signature and the file holds the first's code.
-# Every wait has a deadline (WAIT s): under the guard the one that took the lock waits in vain for
-# the other, which cannot start its save until the first has finished, and then reads an index
-# that holds the first's entry.
+# Every wait ends at a deadline (WAIT s) or as soon as the other process is seen blocked on a
+# lock of a file in the cache directory (a "->" line of /proc/locks): under the guard the one that
+# took the lock would wait in vain for the other, which cannot start its save until the first has
+# finished, and then reads an index that holds the first's entry. Without a guard nobody blocks,
+# so the forced interleaving is as strict as with the deadline alone.
 SAVER = """\
 import os, sys, time
 import numba.core.caching as caching
@@ -48,21 +50,25 @@ other = "second" if role == "first" else "first"
 WAIT = 3.0
 def mark(name):
     open(name, "w").close()
-def wait(name):
+def someone_blocked_on(directory):
+    inodes = {str(os.stat(os.path.join(directory, f)).st_ino) for f in os.listdir(directory)}
+    with open("/proc/locks") as locks:
+        return any(line.split()[1] == "->" and line.split()[6].rsplit(":", 1)[1] in inodes for line in locks)
+def wait(name, directory):
     deadline = time.monotonic() + WAIT
-    while not os.path.exists(name) and time.monotonic() < deadline:
+    while not os.path.exists(name) and time.monotonic() < deadline and not someone_blocked_on(directory):
         time.sleep(0.01)
 def save(self, key, data):
     overloads = self._load_index()
     mark(role + "_read")
-    wait(other + "_read")
+    wait(other + "_read", self._cache_path)
     if role == "second":
-        wait("first_wrote_index")
+        wait("first_wrote_index", self._cache_path)
     overloads[key] = self._data_name(1 + len(overloads))
     self._save_index(overloads)
     if role == "first":
         mark("first_wrote_index")
-        wait("second_done")
+        wait("second_done", self._cache_path)
     self._save_data(overloads[key], data)
     mark(role + "_done")
 caching.IndexDataCacheFile.save = save
