@@ -1,5 +1,9 @@
 """Recording tests: a private ROS domain on loopback (tests/conftest.py usually sets it first),
-the working tree importable, and helpers to run the CLI and ROS helper processes."""
+the working tree importable, and helpers to run the CLI (in a child process where the test is
+about the process: exit code, stderr; in this process where it is about the command's output)
+and ROS helper processes."""
+import contextlib
+import io
 import os
 import random
 import subprocess
@@ -32,6 +36,18 @@ def run_cli(*args, timeout=60) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=timeout)
 
 
+def run_cli_here(*args) -> subprocess.CompletedProcess:
+    """``ersfd-rig ARGS`` through ``cli.main`` in this process, its stdout and stderr captured:
+    the same parser and command as the console script without a child's interpreter start and
+    imports, for tests of what a command outputs."""
+    from ersfd_rig import cli
+    argv = [str(a) for a in args]
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = cli.main(argv)
+    return subprocess.CompletedProcess(["ersfd-rig", *argv], code, out.getvalue(), err.getvalue())
+
+
 def start(*args, env=None, **kwargs) -> subprocess.Popen:
     """Start a Python child process (``-m module`` or a script); ``env`` adds variables."""
     return subprocess.Popen([sys.executable, *map(str, args)], env=child_env(env), stdout=subprocess.PIPE,
@@ -41,3 +57,8 @@ def start(*args, env=None, **kwargs) -> subprocess.Popen:
 @pytest.fixture
 def cli():
     return run_cli
+
+
+@pytest.fixture
+def cli_here():
+    return run_cli_here

@@ -94,21 +94,21 @@ def test_reader_names_the_chunk_counts_its_messages_and_reads_the_rest(corrupt):
         assert reader.topics[topic].lost_in_corrupt_chunks == n
 
 
-def test_info_and_analyze_name_the_chunk_and_no_value_of_it_reaches_the_curve(corrupt, cli):
+def test_info_and_analyze_name_the_chunk_and_no_value_of_it_reaches_the_curve(corrupt, cli_here):
     path, chunk = corrupt
     probes_lost = _lost_by_topic(_messages_of_chunk(SAMPLE, CHUNK))["/probes"]
     assert probes_lost > 0
 
-    info = cli("info", path, "--json")
+    info = cli_here("info", path, "--json")
     assert info.returncode == 0, info.stderr
     data = json.loads(info.stdout)
     [named] = data["corrupt_chunks"]
     assert (named["index"], named["offset"], named["lost"]["/probes"]) == (CHUNK, chunk.chunk_start_offset,
                                                                           probes_lost)
-    text = cli("info", path).stdout
+    text = cli_here("info", path).stdout
     assert f"chunk {CHUNK} at byte {chunk.chunk_start_offset}" in text
 
-    analyzed = cli("analyze", path, "--json", "--no-rrd", "--no-theory", timeout=120)
+    analyzed = cli_here("analyze", path, "--json", "--no-rrd", "--no-theory")
     assert analyzed.returncode == 0, analyzed.stderr
     out = json.loads(analyzed.stdout)
     summary = out["summary"]
@@ -116,7 +116,7 @@ def test_info_and_analyze_name_the_chunk_and_no_value_of_it_reaches_the_curve(co
     # the probe blocks of the chunk are the gap in the block sequence, nothing else is lost
     assert summary["blocks_lost"] == probes_lost
     # every amplitude a finite, physical value: at most the largest of the untouched recording's curve
-    reference = json.loads(cli("analyze", SAMPLE, "--json", "--no-rrd", "--no-theory", timeout=120).stdout)
+    reference = json.loads(cli_here("analyze", SAMPLE, "--json", "--no-rrd", "--no-theory").stdout)
     top = max(max(c["amplitude_1x_m"]) for c in reference["curve"]["channels"])
     amplitudes = np.concatenate([c["amplitude_1x_m"] for c in out["curve"]["channels"]])
     assert np.all(np.isfinite(amplitudes)) and amplitudes.max() <= top * (1 + 1e-9)

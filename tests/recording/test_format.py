@@ -190,7 +190,7 @@ def test_our_reader_decodes_with_installed_types(tmp_path):
         assert raw.type == "sensor_msgs/msg/Imu"
 
 
-def test_type_not_installed_is_listed_and_decoded_from_the_schema(tmp_path, cli):
+def test_type_not_installed_is_listed_and_decoded_from_the_schema(tmp_path, cli_here):
     from mcap_ros2._dynamic import serialize_dynamic
 
     from ersfd_rig.recording.definitions import MessageDefinition
@@ -206,18 +206,18 @@ def test_type_not_installed_is_listed_and_decoded_from_the_schema(tmp_path, cli)
     bag.close()
     values = [(m.omega, m.note, list(m.ids)) for _, m in BagReader(path).decoded()]
     assert values == [(10.0 * i, f"n{i}", [i, i + 1]) for i in range(5)]
-    result = cli("info", path, "--json")
+    result = cli_here("info", path, "--json")
     assert result.returncode == 0, result.stderr
     [topic] = json.loads(result.stdout)["topics"]
     assert topic["name"] == "/ghost" and topic["count"] == 5 and topic["type_installed"] is False
-    text = cli("info", path).stdout
+    text = cli_here("info", path).stdout
     assert "type not installed" in text
 
 
-def test_info_lists_topics_counts_and_times(tmp_path, cli):
+def test_info_lists_topics_counts_and_times(tmp_path, cli_here):
     path = tmp_path / "run.mcap"
     sent = _write_sample(path)
-    result = cli("info", path, "--json")
+    result = cli_here("info", path, "--json")
     assert result.returncode == 0, result.stderr
     info = json.loads(result.stdout)
     assert info["message_count"] == 300 and info["complete"] is True
@@ -226,7 +226,7 @@ def test_info_lists_topics_counts_and_times(tmp_path, cli):
     assert info["compression"] == ["zstd"]
     assert {t["name"]: (t["type"], t["count"]) for t in info["topics"]} == {
         "/imu": ("sensor_msgs/msg/Imu", 100), "/rig/probes": ("std_msgs/msg/Float64MultiArray", 200)}
-    text = cli("info", path).stdout
+    text = cli_here("info", path).stdout
     assert "Messages:           300" in text and "Topic: /imu | Type: sensor_msgs/msg/Imu | Count: 100" in text
 
 

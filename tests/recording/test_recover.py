@@ -83,18 +83,18 @@ def test_cut_between_chunks_keeps_exactly_the_whole_chunks(whole, tmp_path):
     assert _indices(BagReader(cut_path)) == list(range(expected))
 
 
-def test_recover_cli_reports_kept_messages(whole, tmp_path, cli):
+def test_recover_cli_reports_kept_messages(whole, tmp_path, cli_here):
     cut_path = tmp_path / "cut.mcap"
     cut_path.write_bytes(whole.read_bytes()[: whole.stat().st_size * 2 // 3])
-    result = cli("recover", cut_path, "--json")
+    result = cli_here("recover", cut_path, "--json")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     out = tmp_path / "cut.recovered.mcap"
     assert report["output"] == str(out) and report["messages_kept"] == BagReader(out).message_count > 0
     assert BagReader(out).complete
-    info = json.loads(cli("info", cut_path, "--json").stdout)
+    info = json.loads(cli_here("info", cut_path, "--json").stdout)
     assert info["complete"] is False and info["message_count"] == report["messages_kept"]
-    text = cli("recover", cut_path, "-o", tmp_path / "again.mcap")
+    text = cli_here("recover", cut_path, "-o", tmp_path / "again.mcap")
     assert f"kept {report['messages_kept']} messages" in text.stdout
 
 

@@ -9,7 +9,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from conftest import REPO, run_cli
+from conftest import REPO, run_cli_here
 from ersfd_rig.analysis.offline import recorded_parameters
 from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.physics.steady_state import harmonic_balance_curve
@@ -33,7 +33,7 @@ def analyzed():
 
     def get(damper):
         if damper not in cache:
-            done = run_cli("analyze", SAMPLES[damper], "--json", "--no-rrd", timeout=120)
+            done = run_cli_here("analyze", SAMPLES[damper], "--json", "--no-rrd")
             assert done.returncode == 0, done.stderr
             cache[damper] = json.loads(done.stdout)
         return cache[damper]
