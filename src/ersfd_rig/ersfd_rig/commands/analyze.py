@@ -54,14 +54,16 @@ def analyze_with_views(path, params=None, *, rrd=True, spawn: bool = False, serv
     in the result's ``views`` until the caller closes them; otherwise they are closed here.
     ``options``: the other keywords of ``analyze_recording``.
     """
-    # lazy: analysis loads numba and scipy, the views rerun (commands' --help stays fast)
+    # lazy: analysis loads numba and scipy (commands' --help stays fast)
     from ersfd_rig.analysis.offline import analyze_recording, default_rrd
-    from ersfd_rig.views.rerun_views import RunUpViews
 
     out = default_rrd(path) if rrd is True else (Path(rrd) if rrd else None)
     opener = None
     if out is not None or spawn or serve:
         def opener():
+            # lazy: rerun loads only when views are opened (not with --no-rrd, nor before a bad file fails)
+            from ersfd_rig.views.rerun_views import RunUpViews
+
             return RunUpViews.open(out, spawn=spawn, serve=serve, port=port)
     analysis = analyze_recording(path, params, views=opener, rrd=out, **options)
     if analysis.views is not None and not serve:
