@@ -25,6 +25,7 @@ import json
 import logging
 import math
 import os
+import socket
 import threading
 import time
 from dataclasses import asdict, dataclass
@@ -32,6 +33,7 @@ from pathlib import Path
 
 import dask
 from distributed import Client, LocalCluster, as_completed
+from distributed.comm.addressing import parse_address, parse_host_port
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from ersfd_rig.campaign.studies import Study
@@ -122,6 +124,21 @@ class Cache:
         tmp.replace(self.dir / f"{key}.json")
 
 
+def _refuse_closed_port(scheduler: str) -> None:
+    """ClusterError at once if nothing listens on a TCP scheduler address: ``Client`` retries a
+    refused connection until CONNECT_TIMEOUT, a wait that tells the user nothing more."""
+    scheme, location = parse_address(scheduler)
+    if scheme != "tcp":
+        return
+    try:
+        with socket.create_connection(parse_host_port(location), timeout=CONNECT_TIMEOUT):
+            pass
+    except ConnectionRefusedError:
+        raise ClusterError(f"the Dask scheduler at {scheduler} does not answer (connection refused)") from None
+    except (OSError, ValueError):
+        pass   # a timeout or a name that does not resolve: Client reports it, within CONNECT_TIMEOUT
+
+
 @contextlib.contextmanager
 def connected_client(scheduler: str | None = None, workers: int | None = None):
     """A ``distributed.Client``, closed on exit: on ``scheduler`` if given (ClusterError if it
@@ -132,6 +149,7 @@ def connected_client(scheduler: str | None = None, workers: int | None = None):
     client in a ContextVar, which a command that enters this lazily and leaves it from another
     context (``study``'s exit stack) cannot reset."""
     if scheduler:
+        _refuse_closed_port(scheduler)
         try:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT)
         except (OSError, TimeoutError, ValueError) as exc:
