@@ -1,10 +1,13 @@
 """A slow monitoring tool: subscribes ``probes`` (reliable, keep_last 10) and takes 50 ms per block.
 
-Usage: python _slow_subscriber.py SECONDS OUT.json; prints "ready" once subscribed, then writes the
-sequences it received to OUT.json after SECONDS of wall time.
+Usage: python _slow_subscriber.py SECONDS OUT.json; prints "ready" once subscribed and listens
+until its stdin closes (the test closes it once the rig's nodes have stopped) or SECONDS of wall
+time pass (a guard against a hung test). It then takes what is still in its queue, until nothing
+has come for IDLE, and writes the sequences it received to OUT.json.
 """
 import json
 import sys
+import threading
 import time
 
 import rclpy
@@ -13,9 +16,11 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from ersfd_msgs.msg import ProbeBlock
 
 SECONDS, OUT = float(sys.argv[1]), sys.argv[2]
+IDLE = 1.0   # s without a block once told to stop: the queue of 10 is drained in 0.5 s
 rclpy.init()
 node = rclpy.create_node("slow_monitor")
 sequences = []
+told_to_stop = threading.Event()
 
 
 def on_block(msg):
@@ -23,12 +28,24 @@ def on_block(msg):
     time.sleep(0.05)
 
 
+def wait_for_stdin_to_close():
+    sys.stdin.read()
+    told_to_stop.set()
+
+
 node.create_subscription(ProbeBlock, "probes", on_block,
                          QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE))
+threading.Thread(target=wait_for_stdin_to_close, daemon=True).start()
 print("ready", flush=True)
 end = time.monotonic() + SECONDS
-while time.monotonic() < end:
+while time.monotonic() < end and not told_to_stop.is_set():
     rclpy.spin_once(node, timeout_sec=0.1)
+last_block = time.monotonic()
+while time.monotonic() - last_block < IDLE:
+    taken = len(sequences)
+    rclpy.spin_once(node, timeout_sec=0.1)
+    if len(sequences) > taken:
+        last_block = time.monotonic()
 with open(OUT, "w") as f:
     json.dump({"sequences": sequences}, f)
 node.destroy_node()

@@ -21,6 +21,7 @@ from ros_harness import analysis_status, wait_until
 HERE = Path(__file__).resolve().parent
 RUN = 15.0          # s (wall) the monitor listens
 QUEUES = 10 + 1000 + 50
+MONITOR_GUARD = 150.0   # s: the monitor stops on its own only if the test hangs before telling it
 
 
 def simulator_status(msg):
@@ -39,8 +40,8 @@ def test_a_slow_subscriber_does_not_slow_the_rig(ros, tmp_path):
     setpoints = node.create_publisher(SpeedSetpoint, "speed_setpoint", LATCHED_QOS)
     setpoints.publish(SpeedSetpoint(speed=200.0, acceleration=2.0, phase=SpeedSetpoint.PHASE_RAMP))
     out = tmp_path / "monitor.json"
-    monitor = subprocess.Popen([sys.executable, str(HERE / "_slow_subscriber.py"), str(RUN + 30.0), str(out)],
-                               env=child_environment(), stdout=subprocess.PIPE, text=True)
+    monitor = subprocess.Popen([sys.executable, str(HERE / "_slow_subscriber.py"), str(MONITOR_GUARD), str(out)],
+                               env=child_environment(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
         assert monitor.stdout.readline().strip() == "ready"
         specs = [NodeSpec("simulator", "simulator", {"real_time_factor": 0.0, "initial_speed": 50.0,
@@ -56,6 +57,7 @@ def test_a_slow_subscriber_does_not_slow_the_rig(ros, tmp_path):
             nodes.check()
             sim = [s for s in map(simulator_status, list(diagnostics.messages)) if s][-1]
             analysis = [s for s in map(analysis_status, list(diagnostics.messages)) if s][-1]
+        monitor.stdin.close()   # the simulator is gone: the monitor takes what is left in its queue
         monitor.wait(timeout=60)
     finally:
         if monitor.poll() is None:
