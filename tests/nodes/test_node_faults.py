@@ -3,7 +3,7 @@
 ``ersfd-rig run-up`` runs as a user runs it (a child process); once the ramp is under way (the
 analysis node logs the curve start) one node process is SIGKILLed. The command must name that
 node on stderr within 2 s, stop the others, print the partial result (exit code 1) and leave a
-recording that ``info`` and ``analyze`` read, with no process left behind. And the command
+recording that ``info`` and ``analyze`` read, ending mid-ramp, with no process left behind. And the command
 itself SIGKILLed: its nodes must not outlive it.
 """
 import json
@@ -20,7 +20,8 @@ from ersfd_rig.ros.launcher import child_environment
 from process_tree import live_children as _live_children, running as _running
 
 NODES = ("simulator", "ramp_controller", "analysis", "recorder")
-ARGS = ("--from", "100", "--to", "116", "--rate", "2", "--real-time-factor", "2", "--no-views", "--no-report")
+START, END = 100.0, 124.0   # rad/s: the ramp of 12 s simulated outlasts the kill (asserted)
+ARGS = ("--from", f"{START:g}", "--to", f"{END:g}", "--rate", "2", "--real-time-factor", "4", "--no-views", "--no-report")
 NAMED_WITHIN = 2.0   # s
 ORPHANS_GONE_WITHIN = 15.0   # s: SIGTERM's clean shutdown of every node, the recorder closing its file
 
@@ -53,6 +54,14 @@ def _wait_for_the_ramp(run, run_dir, lines) -> None:
             assert run.poll() is None, f"run-up ended during the ramp: {[l for _, l in lines]}"
             assert time.monotonic() < deadline, "the recording did not grow"
             time.sleep(0.05)
+
+
+def _assert_cut_mid_ramp(summary) -> None:
+    """The recording holds revolutions of the ramp and ends before its end speed: the kill came
+    while the rig was ramping, not before the ramp or after it."""
+    assert summary["revolutions"] > 0
+    low, high = summary["speed_range_rad_s"]
+    assert START < high < END, (low, high)
 
 
 def _log_tail(run_dir, node: str, lines: int = 40) -> str:
@@ -102,7 +111,7 @@ def test_a_killed_node_is_named_the_others_stop_and_the_recording_reads(victim, 
     assert json.loads(info.stdout)["complete"]
     analyzed = _cli("analyze", recording, "--json", "--no-rrd", "--no-theory")
     assert analyzed.returncode == 0, analyzed.stderr
-    assert json.loads(analyzed.stdout)["summary"]["revolutions"] > 0
+    _assert_cut_mid_ramp(json.loads(analyzed.stdout)["summary"])
     assert result["blocks"]["recording"]["blocks_lost"] == 0
     others = {name: code for name, code in result["exit_codes"].items() if name != victim}
     assert all(code == 0 for code in others.values()), result["exit_codes"]
@@ -162,4 +171,4 @@ def test_the_nodes_of_a_killed_command_stop_and_leave_a_whole_recording(tmp_path
     assert info["complete"], info
     analyzed = _cli("analyze", bag, "--json", "--no-rrd", "--no-theory")
     assert analyzed.returncode == 0, analyzed.stderr
-    assert json.loads(analyzed.stdout)["summary"]["revolutions"] > 0
+    _assert_cut_mid_ramp(json.loads(analyzed.stdout)["summary"])
