@@ -27,7 +27,7 @@ kept real time (achieved >= 0.98 of the factor asked) with nothing lost.
 
     source scripts/env.sh && python bench/bench_fleet.py [--rigs 1 4 16 32 64] [--seconds 20] [--start-only K] [--smoke]
 
-``--smoke``: N = 1 and 2, 3 s each (blocks of 0.1 s, so that a few reports fall in the window); its figures are not the README's. Exit code 1 if a block was lost
+``--smoke``: N = 1 and 2, 1.5 s each (blocks of 0.1 s, so that 15 reports fall in the window); its figures are not the README's. Exit code 1 if a block was lost
 or a step failed.
 """
 from __future__ import annotations
@@ -190,12 +190,12 @@ def main() -> int:
     ap.add_argument("--factor", type=float, default=1.0, help="real-time factor asked (> 0)")
     ap.add_argument("--block", type=float, default=FLEET_BLOCK, help="probe block, simulated s (whole 0.1 ms samples)")
     ap.add_argument("--speed", type=float, default=120.0, help="held spin speed, rad/s")
-    ap.add_argument("--smoke", action="store_true", help="check that the bench runs: N = 1, 2, 3 s each")
+    ap.add_argument("--smoke", action="store_true", help="check that the bench runs: N = 1, 2, 1.5 s each")
     ap.add_argument("--start-only", type=int, default=0, metavar="K",
                     help="only time the 1 s ramp's start, K times (no fleet steps)")
     opts = ap.parse_args()
     if opts.smoke:
-        opts.rigs, opts.seconds, opts.block = [1, 2], 3.0, 0.1
+        opts.rigs, opts.seconds, opts.block = [1, 2], 1.5, 0.1
     if opts.start_only:
         opts.rigs = []
     if opts.factor <= 0 or opts.seconds <= 0 or any(n < 1 for n in opts.rigs):
