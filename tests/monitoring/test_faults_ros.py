@@ -18,7 +18,7 @@ from ersfd_rig.recording import BagReader
 from ersfd_rig.views.report import run_up_text, summary_text
 from ros_harness import wait_until
 
-W_START, W_END, RATE = 110.0, 136.0, 1.0     # rad/s, rad/s^2 (through w1 = 122.9 rad/s)
+W_START, W_END, RATE = 110.0, 131.0, 1.0     # rad/s, rad/s^2: through w1 = 122.9 rad/s and the last fault at 128
 KEYPHASOR_AT, KEYPHASOR_FOR = 6.0, 3.0       # s after the ramp begins: 116 .. 119 rad/s
 FAULTS = ["oil_loss:duration=1@time=1",
           "probe:channel=support3_y,mode=stuck@time=2",
