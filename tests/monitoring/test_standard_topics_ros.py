@@ -15,7 +15,7 @@ from ersfd_rig.commands.run_up import RunUpOptions, execute
 from ersfd_rig.physics import load_parameters, steady_state
 from ersfd_rig.physics.rotor import RotorModel
 
-W_START, W_END, RATE = 110.0, 136.0, 1.0   # rad/s, rad/s^2: through w1 = 122.9 rad/s (1174 rpm)
+W_START, W_END, RATE = 110.0, 131.0, 1.0   # rad/s, rad/s^2: through w1 = 122.9 rad/s (1174 rpm) and past its peak
 SUBSCRIBER = Path(__file__).with_name("_standard_subscriber.py")
 # Zone limits chosen against the harmonic-balance damper orbit (test_limits_force_a_c_crossing
 # checks it): A/B above the response at the ramp's start, B/C below the resonance peak.
