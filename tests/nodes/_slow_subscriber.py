@@ -1,6 +1,6 @@
-"""A slow monitoring tool: subscribes ``probes`` (reliable, keep_last 10) and takes 50 ms per block.
+"""A slow monitoring tool: subscribes ``probes`` (reliable, keep_last 10) and takes TAKE_S s per block.
 
-Usage: python _slow_subscriber.py SECONDS OUT.json; prints "ready" once subscribed and listens
+Usage: python _slow_subscriber.py SECONDS OUT.json TAKE_S; prints "ready" once subscribed and listens
 until its stdin closes (the test closes it once the rig's nodes have stopped) or SECONDS of wall
 time pass (a guard against a hung test). It then takes what is still in its queue, until nothing
 has come for IDLE, and writes the sequences it received to OUT.json.
@@ -15,8 +15,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ersfd_msgs.msg import ProbeBlock
 
-SECONDS, OUT = float(sys.argv[1]), sys.argv[2]
-IDLE = 1.0   # s without a block once told to stop: the queue of 10 is drained in 0.5 s
+SECONDS, OUT, TAKE_S = float(sys.argv[1]), sys.argv[2], float(sys.argv[3])
+IDLE = 20 * TAKE_S   # s without a block once told to stop: twice the time its queue of 10 takes
 rclpy.init()
 node = rclpy.create_node("slow_monitor")
 sequences = []
@@ -25,7 +25,7 @@ told_to_stop = threading.Event()
 
 def on_block(msg):
     sequences.append(int(msg.sequence))
-    time.sleep(0.05)
+    time.sleep(TAKE_S)
 
 
 def wait_for_stdin_to_close():

@@ -42,7 +42,8 @@ def test_a_slow_subscriber_does_not_slow_the_rig(ros, tmp_path):
     setpoints = node.create_publisher(SpeedSetpoint, "speed_setpoint", LATCHED_QOS)
     setpoints.publish(SpeedSetpoint(speed=200.0, acceleration=2.0, phase=SpeedSetpoint.PHASE_RAMP))
     out = tmp_path / "monitor.json"
-    monitor = subprocess.Popen([sys.executable, str(HERE / "_slow_subscriber.py"), str(MONITOR_GUARD), str(out)],
+    monitor = subprocess.Popen([sys.executable, str(HERE / "_slow_subscriber.py"), str(MONITOR_GUARD), str(out),
+                                str(TAKE_TIME)],
                                env=child_environment(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     started = time.monotonic()
     try:
