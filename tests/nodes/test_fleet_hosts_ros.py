@@ -7,6 +7,7 @@ and the graph, seen by this test). The ground-truth log must hold exactly the fa
 faulted rig published (heard by this test's own subscribers) and none for the others. Then a
 host killed mid-run: the command fails naming it and the rigs it hosted, and stops the rest.
 """
+import contextlib
 import json
 import os
 import signal
@@ -36,6 +37,21 @@ def fleet_command(*args):
     return [sys.executable, "-m", "ersfd_rig.cli", "fleet", *map(str, args), "--json"]
 
 
+@contextlib.contextmanager
+def fleet_process(harness, *args):
+    """The fleet command running with ``args``; killed if the test leaves it running, and the
+    test's ``harness`` closed."""
+    proc = subprocess.Popen(fleet_command(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=child_environment())
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        harness.close()
+
+
 def hosts_of(pid):
     """The command's rig-host processes: {kind: pid}; and every process it started."""
     children = live_children(pid)
@@ -54,19 +70,12 @@ def test_three_rigs_run_on_two_hosts_and_the_log_holds_what_they_published(tmp_p
     harness = RosHarness()
     node = harness.node("host_watcher")
     faults = {rig: harness.collect(f"/{rig}/fault_events", FaultEvent, EVENT_QOS) for rig in RIGS}
-    proc = subprocess.Popen(fleet_command(path, "--duration", DURATION, "--real-time-factor", PACE,
-                                          "--output", tmp_path / "out"),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=child_environment())
-    try:
+    with fleet_process(harness, path, "--duration", DURATION, "--real-time-factor", PACE,
+                       "--output", tmp_path / "out") as proc:
         expected = sorted((f"/{rig}", kind) for rig in RIGS for kind in ("analysis", "simulator"))
         wait_until(lambda: graph(node) == expected, UP_TIMEOUT, "every rig's simulator and analysis node")
         hosts, children = hosts_of(proc.pid)
         out, err = proc.communicate(timeout=COMMAND_TIMEOUT)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        harness.close()
     assert proc.returncode == 0, err[-3000:]
     assert sorted(hosts) == ["analysis", "simulator"]
     assert len(children) == 2, children   # 2 processes for 3 rigs, not 6
@@ -94,19 +103,12 @@ def test_three_rigs_run_on_two_hosts_and_the_log_holds_what_they_published(tmp_p
 def test_a_dying_host_is_named_with_its_rigs_and_the_rest_stopped(tmp_path):
     harness = RosHarness()
     node = harness.node("host_killer")
-    proc = subprocess.Popen(fleet_command("--rigs", 2, "--duration", 600, "--output", tmp_path),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=child_environment())
-    try:
+    with fleet_process(harness, "--rigs", 2, "--duration", 600, "--output", tmp_path) as proc:
         expected = [("/rig00", "analysis"), ("/rig00", "simulator"), ("/rig01", "analysis"), ("/rig01", "simulator")]
         wait_until(lambda: graph(node) == expected, UP_TIMEOUT, "both rigs' nodes")
         hosts, _ = hosts_of(proc.pid)
         os.kill(hosts["simulator"], signal.SIGKILL)
         out, err = proc.communicate(timeout=STOP_TIMEOUT)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        harness.close()
     assert proc.returncode != 0 and out == ""
     assert "simulator_host was killed by signal 9" in err, err[-3000:]
     assert "the simulator host of rigs rig00, rig01" in err, err[-3000:]
