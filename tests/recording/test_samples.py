@@ -28,7 +28,8 @@ MAPPING_DIFFERENCE = 0.025        # SFD of clearance c + h00 vs the ERSFD peak: 
 
 @pytest.fixture(scope="module")
 def analyzed():
-    """``ersfd-rig analyze --json`` of each sample, run once per module (damper -> output)."""
+    """``ersfd-rig analyze --json`` of each sample (cli.main in this process), run once per module
+    (damper -> output)."""
     cache = {}
 
     def get(damper):
