@@ -15,7 +15,7 @@ Publishes
     ``amplitude_frequency_curve`` (ersfd_msgs/AmplitudeFrequencyCurve, reliable, TRANSIENT_LOCAL,
     depth 1): the measured curve with its critical speeds (API 684 half-power AF; separation
     margin against the rig's ``operation.speed_range``) and the harmonic-balance steady-state
-    theory curve of every probe station (``physics.steady_state``, computed once; Theory): every
+    theory curve of every probe station (``physics.steady_state``, computed once at start): every
     root, with the ones a slow run-up / run-down follows marked (``ersfd-rig run-up`` rebuilds
     its per-channel theory from them, ``analysis.theory.theory_from_stations``).
     Published every ``curve_period`` (wall s, default 0.2) when new revolutions arrived, but never
@@ -59,16 +59,6 @@ Views
     callback waits for it, so the views slow the run (through ``probe_progress``) rather than lose
     anything.
 
-Theory
-    A standalone node solves its rig's theory curve before it subscribes (``ersfd-rig run-up``'s
-    result and views have it from the start). A hosted node (``hosted=True``: one of a fleet
-    host's rigs) without views hands the solve to the process's one worker
-    (:mod:`ersfd_rig.analysis.theory_solver`; rigs with equal parameters and grid share one
-    solve) and is ready at once: its curves carry no theory until the solve is done, then every
-    curve carries it. Where a run's curve starts (the first RAMP set-point) the node takes the
-    theory first, solving it there if the worker has not begun it, so a run's curve always has its
-    theory. Only the start order changes: the theory messages are those of the solve at start.
-
 Message fields that the analysis library defines differently from the message comments:
 ``CriticalSpeed.separation_margin`` is the API 684 margin (curve_features) as a fraction, relative
 to the nearer edge of the operating range (negative inside the range; -1 when no range is set);
@@ -76,7 +66,6 @@ to the nearer edge of the operating range (negative inside the range; -1 when no
 """
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
@@ -97,7 +86,6 @@ from ersfd_rig.analysis.run_up import CurveUpdate, RunUpResult
 from ersfd_rig.analysis.samples import FaultEventSample, ForceSample, ProbeBlockData, SetpointSample
 from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import StationRoots, TheoryCurves, theory_curves
-from ersfd_rig.analysis.theory_solver import shared_solver
 from ersfd_rig.analysis.vibration_zones import ZoneLimits
 from ersfd_rig.nodes import monitoring
 from ersfd_rig.recording import rig_namespace
@@ -177,12 +165,7 @@ class Analysis(Node):
         self.channel_names = self.params.probe_channels()[0]
         w1 = linear.first_critical_speed(RotorModel.from_parameters(self.params))
         settings = self._declare_parameters(w1)
-        rrd_path, serve, _ = settings["views"]
-        # hosted without views, the theory is solved off the start path (module docstring, Theory);
-        # the views draw it from their start, so with views it is solved here
-        background = hosted and not (rrd_path or serve)
-        self.theory, self._rig_theory, self._on_rig_channels, self._theory_job = [], [], True, None
-        overlay = None if background else self._solve_theory(*settings["theory"])
+        overlay = self._solve_theory(*settings["theory"])
         self.views = self._open_views(*settings["views"], overlay)
         self._session_settings = dict(speed_resolution=settings["resolution"], min_prominence=settings["prominence"],
                                       views=self.views,
@@ -199,8 +182,6 @@ class Analysis(Node):
         compile_kernels()   # before the probe subscription exists, so no block waits for numba
         peaks.compile_kernels()
         self._create_interfaces()
-        if background:
-            self._submit_theory(*settings["theory"])
         self._publish_if_new()
 
     def _declare_parameters(self, w1: float) -> dict:
@@ -270,7 +251,6 @@ class Analysis(Node):
         if not all(len(v) == n for v in volts):
             volts = (None, None)
         self._start_session(block.channel_names, operating_range, *volts)
-        self._on_rig_channels = rig
         self.theory = self._rig_theory if rig else []
         self._dirty = True
         self.get_logger().info(
@@ -280,57 +260,18 @@ class Analysis(Node):
                                        else f"{operating_range[0]:g}..{operating_range[1]:g} rad/s")))
 
     def _solve_theory(self, lo: float, hi: float, points: int) -> TheoryCurves | None:
-        """The steady-state theory on ``points`` speeds lo..hi rad/s, solved now: ``self.theory`` (the
+        """The steady-state theory on ``points`` speeds lo..hi rad/s, solved once: ``self.theory`` (the
         messages: every root per station) and the returned overlay of the views (None: no theory)."""
-        overlay, self.theory, seconds = self._theory_solve(lo, hi, points)()
+        started = time.monotonic()
+        self.theory, overlay = [], None
+        if points:
+            _, positions, angles = self.params.probe_channels()
+            overlay = theory_curves(self.params, np.linspace(lo, hi, points), self.channel_names, positions, angles)
+            self.theory = [theory_message(roots) for roots in overlay.stations]
         self._rig_theory = self.theory   # what a stream of the rig's probes gets back after another machine's
-        self._log_theory(lo, hi, points, seconds)
-        return overlay
-
-    def _theory_solve(self, lo: float, hi: float, points: int):
-        """A function solving this rig's theory: () -> (overlay or None, TheoryCurve messages, solve s)."""
-        params, names = self.params, list(self.channel_names)
-
-        def solve():
-            started = time.monotonic()
-            if not points:
-                return None, [], 0.0
-            _, positions, angles = params.probe_channels()
-            overlay = theory_curves(params, np.linspace(lo, hi, points), names, positions, angles)
-            return overlay, [theory_message(roots) for roots in overlay.stations], time.monotonic() - started
-        return solve
-
-    def _submit_theory(self, lo: float, hi: float, points: int) -> None:
-        """Hand the theory to the process's solver (rigs with equal parameters and grid share one
-        solve); taken by :meth:`_take_theory`."""
-        if not points:
-            self._log_theory(lo, hi, points, 0.0)
-            return
-        key = (json.dumps(self.params.to_dict(), sort_keys=True, default=str), float(lo), float(hi), int(points))
-        self._theory_job = (shared_solver().submit(key, self._theory_solve(lo, hi, points)), (lo, hi, points))
-        self.get_logger().info(f"theory curve: {points} speeds {lo:.6g}..{hi:.6g} rad/s, solving in the background")
-
-    def _take_theory(self, wait: bool) -> None:
-        """Take the background theory once solved (``wait``: now, solving it here if not begun);
-        the next curve carries it. A failed solve is logged and leaves the curve without theory."""
-        if self._theory_job is None or not (wait or self._theory_job[0].done()):
-            return
-        job, grid = self._theory_job
-        self._theory_job = None
-        try:
-            _, messages, seconds = job.result()
-        except Exception as exc:   # the probes and the curve go on; only the overlay is missing
-            self.get_logger().error(f"theory curve not solved: {type(exc).__name__}: {exc}")
-            return
-        self._rig_theory = messages
-        if self._on_rig_channels:
-            self.theory = messages
-        self._dirty = True
-        self._log_theory(*grid, seconds)
-
-    def _log_theory(self, lo: float, hi: float, points: int, seconds: float) -> None:
         self.get_logger().info(f"theory curve: {points} speeds {lo:.6g}..{hi:.6g} rad/s in "
-                               f"{seconds:.2f} s; channels {', '.join(self.channel_names)}")
+                               f"{time.monotonic() - started:.2f} s; channels {', '.join(self.channel_names)}")
+        return overlay
 
     def _open_views(self, rrd_path: str, serve: bool, port: int, overlay):
         """The run's Rerun views (None when neither a file nor a live server is asked for)."""
@@ -411,7 +352,6 @@ class Analysis(Node):
             self._heard.append(setpoint)
         self.session.feed_setpoint(setpoint)
         if self.session.curve_start != before:
-            self._take_theory(wait=True)   # a run's curve has its theory from its start
             self.get_logger().info(f"curve starts at t = {self.session.curve_start:.3f} s (ramp set-point)")
             self._dirty = True
             self._publish_if_new(force=True)
@@ -476,7 +416,6 @@ class Analysis(Node):
         self.diagnostics_pub.publish(self._stamped(DiagnosticArray(status=statuses + [self._data_path_status()])))
 
     def _publish_if_new(self, force: bool = False) -> None:
-        self._take_theory(wait=False)
         now = time.monotonic()
         if not self._dirty or (not force and now < self._next_publish):
             return
