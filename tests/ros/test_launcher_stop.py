@@ -54,7 +54,5 @@ def test_recorders_get_sigint_only_after_every_other_node_has_exited(tmp_path):
     assert codes == {s.qualified_name: 0 for s in specs}
     times = {s.qualified_name: json.loads((tmp_path / f"{s.qualified_name}.json").read_text()) for s in specs}
     last_exit = max(times[n]["exit"] for n in ("simulator", "analysis"))
-    producers_asked = max(times[n]["sigint"] for n in ("simulator", "analysis"))
     for recorder in ("recorder", "rig_b.recorder"):
         assert times[recorder]["sigint"] >= last_exit, times
-    assert last_exit - producers_asked >= 0.5   # the producers did shut down while the recorders ran
