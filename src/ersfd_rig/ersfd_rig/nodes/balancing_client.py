@@ -60,6 +60,23 @@ def _check_contiguous(blocks) -> None:
         raise RuntimeError(f"the balancing client lost probe blocks of the run-up (sequences after/before: {gaps[:5]})")
 
 
+def ramp_start(blocks, start: float) -> int:
+    """Index of the run-up's last block with a sample at or below ``start`` [rad/s] (its ramp
+    begins there), -1 if none has come in yet. ``blocks``: (t0, sample rate, sequence, x, phi,
+    omega) as received, omega [rad/s] per sample."""
+    return max((i for i, b in enumerate(blocks) if np.any(b[5] <= start * (1 + SPEED_MATCH))), default=-1)
+
+
+def ramp_reached(blocks, start: float, end: float) -> bool:
+    """Whether a block of the ramp (from :func:`ramp_start` on) has reached ``end`` [rad/s].
+
+    The first blocks a run-up's subscriber takes can be the previous run's last ones, still at
+    that run's end speed: the subscriber is no back-pressure consumer and lags at full pace. They
+    must not count, or the wait ends while this ramp is still on its way and its curve is cut."""
+    first = ramp_start(blocks, start)
+    return first >= 0 and any(b[5].size and b[5][-1] >= end * (1 - SPEED_MATCH) for b in blocks[first:])
+
+
 class RosBalancingRig:
     """``measure(label, masses, speeds)`` over ROS (module docstring)."""
 
@@ -169,7 +186,7 @@ class RosBalancingRig:
             self.client.wait_for(self.client.is_task_complete, READ_TIMEOUT, "the run-up to end", self.check)
             # this subscriber is no back-pressure consumer: when the goal ends, the ramp's last
             # blocks may still be on their way to it
-            self.client.wait_for(lambda: self._reached(end), READ_TIMEOUT,
+            self.client.wait_for(lambda: self._reached(start, end), READ_TIMEOUT,
                                  f"the probe blocks up to {end:g} rad/s", self.check)
         finally:
             with self._lock:
@@ -178,15 +195,15 @@ class RosBalancingRig:
         result = self.client.get_result()
         return self._analysed(blocks, start), ", ".join(result.recording_paths if result is not None else [])
 
-    def _reached(self, omega: float) -> bool:
-        """Whether a probe block of this run-up has reached ``omega`` [rad/s]."""
+    def _reached(self, start: float, end: float) -> bool:
+        """Whether this run-up's ramp has come in up to ``end`` [rad/s] (:func:`ramp_reached`)."""
         with self._lock:
-            return any(b[5].size and b[5][-1] >= omega * (1 - SPEED_MATCH) for b in self._blocks or ())
+            return ramp_reached(list(self._blocks or ()), start, end)
 
     def _analysed(self, blocks, start: float):
         analyzer = RunUpAnalyzer(self.channel_names, operating_range=tuple(self.params.operation.speed_range))
         held = [(b, np.flatnonzero(b[5] <= start * (1 + SPEED_MATCH))) for b in blocks]
-        first = max((i for i, (_, at) in enumerate(held) if at.size), default=0)
+        first = max(ramp_start(blocks, start), 0)
         for i, ((t0, fs, seq, x, phi, omega), at) in enumerate(held[first:], start=first):
             k = int(at[-1]) if i == first and at.size else 0
             analyzer.feed(t0 + k / fs, fs, x[:, k:], phi[k:], omega[k:], sequence=seq)
