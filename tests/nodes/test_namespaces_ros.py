@@ -18,7 +18,7 @@ from ersfd_rig.physics.rotor import RotorModel
 from ersfd_rig.recording import BagReader
 from ersfd_rig.ros.launcher import NodeSet, rig_nodes
 from ersfd_rig.ros.qos_profiles import STATE_QOS
-from ros_harness import RosHarness
+from ros_harness import RosHarness, wait_until
 
 W_START, W_END, RATE = 80.0, 96.0, 4.0   # rad/s, rad/s^2: 4 s simulated, well below w1 = 122.9 rad/s
 DELTA = {"a": 3.5e-3, "b": 0.875e-3}     # kg m: each rig's unbalance
@@ -40,6 +40,13 @@ def steady_amplitude(ns, speed):
     return float(steady_state.harmonic_balance_curve(rotor, [speed], stability=False).run_up.e[0])
 
 
+EVERY_STATUS = {f"{ns}/{node}" for ns in DELTA for node in ("analysis", "simulator", "damper")}
+
+
+def _status_names(diagnostics) -> set:
+    return {status.name for msg in list(diagnostics.messages) for status in msg.status}
+
+
 @pytest.fixture(scope="module")
 def fleet(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("namespaces")
@@ -53,6 +60,10 @@ def fleet(tmp_path_factory):
             clients[ns] = RunUpClient(f"client_{ns}", namespace=ns)
         for client in clients.values():
             client.wait_until_ready(timeout=90.0, recorder=True, check=nodes.check)
+        # /diagnostics is volatile: a status published before this collector matched its node's
+        # writer never reaches it, and a run at full pace is over within a few 1 s status periods
+        wait_until(lambda: nodes.check() or _status_names(diagnostics) >= EVERY_STATUS, 60.0,
+                   "a status of every rig's nodes on /diagnostics")
 
         def run(ns):
             client = clients[ns]
