@@ -6,9 +6,10 @@ blocks of ``--block`` simulated seconds (FLEET_BLOCK, longer than a single rig's
 each subscriber a Python wake-up, so at fleet scale blocks must grow), the standard topics on, at
 real-time factor ``--factor`` (default 1), each rig's analysis node its required consumer (the
 back-pressure window per rig). First it times the start of a single rig's 1 s ramp
-(``run-up --from 120 --to 121 --real-time-factor max --no-record --no-views --no-report``): wall s
-to the first probe block, to the goal accepted, and to the command's exit, with the CPU s the
-command and its node processes used and the machine's 1-minute load average before and after
+(``run-up --from 120 --to 121 --real-time-factor max --no-record --no-views --no-report``), with
+the node processes forked from the command (its default) and side by side started as
+interpreters of their own (``ERSFD_RIG_FORK=0``): wall s to the first probe block, to the goal
+accepted, and to the command's exit, with the CPU s the command and its node processes used and the machine's 1-minute load average before and after
 (wall time on 2 shared cores follows the load; the CPU s much less). Then per N, once every
 rig's analysis has taken a block, it measures ``--seconds`` of wall time and prints:
 
@@ -130,16 +131,18 @@ def run_step(n: int, opts, executor, node, log_root: Path) -> dict:
                 rss_sim=rss["simulators"], rss_analysis=rss["analyses"], other=other)
 
 
-def run_up_start(executor, node, cwd: Path) -> dict:
+def run_up_start(executor, node, cwd: Path, fork: bool = True) -> dict:
     """The 1 s ramp end to end as a user runs it (RUN_UP_1S): wall s from launching the command to
-    the first probe block and to the goal accepted (both seen by this process), and to its exit."""
+    the first probe block and to the goal accepted (both seen by this process), and to its exit;
+    the node processes forked from the command (its default), or with ``fork=False`` started as
+    interpreters of their own (``ERSFD_RIG_FORK=0``)."""
     import subprocess
 
     from action_msgs.msg import GoalStatus, GoalStatusArray
     from rclpy.qos import qos_profile_action_status_default
 
     from ersfd_msgs.msg import ProbeBlock
-    from ersfd_rig.ros.launcher import child_environment
+    from ersfd_rig.ros.launcher import FORK_ENV, child_environment
     from ersfd_rig.ros.qos_profiles import PROBE_QOS
 
     seen = {}
@@ -155,7 +158,8 @@ def run_up_start(executor, node, cwd: Path) -> dict:
     load = os.getloadavg()[0]
     cpu = _children_cpu()
     t0 = time.monotonic()
-    cmd = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", *RUN_UP_1S], cwd=cwd, env=child_environment(),
+    env = {**child_environment(), FORK_ENV: "1" if fork else "0"}
+    cmd = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", *RUN_UP_1S], cwd=cwd, env=env,
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     while cmd.poll() is None:
         executor.spin_once(timeout_sec=0.01)
@@ -209,15 +213,24 @@ def main() -> int:
     rows, failed = [], False
     try:
         with tempfile.TemporaryDirectory(prefix="bench_fleet_") as tmp:
+            print(f"start of `{' '.join(RUN_UP_1S)}`, the node processes forked from the command (its "
+                  f"default) and, side by side, each an interpreter of its own (ERSFD_RIG_FORK=0):")
+            totals = {True: [], False: []}
             for _ in range(max(1, opts.start_only)):
-                try:
-                    r = run_up_start(executor, node, Path(tmp))
-                    print(f"start, {' '.join(RUN_UP_1S)}: first probe block {r['probe']:.1f} s, goal accepted "
-                          f"{r['accepted']:.1f} s, total {r['total']:.1f} s (wall); CPU {r['cpu']:.1f} s; load "
-                          f"{r['load'][0]:.1f} -> {r['load'][1]:.1f}", flush=True)
-                except Exception as exc:
-                    print(f"start, {' '.join(RUN_UP_1S)}: failed: {exc}")
-                    failed = True
+                for fork in (True, False):
+                    how = "forked" if fork else "exec'd"
+                    try:
+                        r = run_up_start(executor, node, Path(tmp), fork)
+                        totals[fork].append(r["total"])
+                        print(f"  {how}: first probe block {r['probe']:.1f} s, goal accepted {r['accepted']:.1f} s, "
+                              f"total {r['total']:.1f} s (wall); CPU {r['cpu']:.1f} s; load "
+                              f"{r['load'][0]:.1f} -> {r['load'][1]:.1f}", flush=True)
+                    except Exception as exc:
+                        print(f"  {how}: failed: {exc}")
+                        failed = True
+            if totals[True] and totals[False]:
+                print(f"  total wall, exec'd / forked: {min(totals[False]) / min(totals[True]):.2f} "
+                      f"(best of {len(totals[True])} each)")
             if opts.start_only:
                 return 1 if failed else 0
             print(f"{'N':>4} {'start s':>8} {'CPU ms/rig-s':>13} {'(sim':>6} {'analysis)':>10} {'RTF':>6} {'lost':>5} "

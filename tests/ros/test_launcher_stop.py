@@ -44,7 +44,7 @@ class ScriptSpec:
 def test_recorders_get_sigint_only_after_every_other_node_has_exited(tmp_path):
     specs = [ScriptSpec("recorder", True, 0.0, tmp_path), ScriptSpec("simulator", False, 0.6, tmp_path),
              ScriptSpec("analysis", False, 0.3, tmp_path), ScriptSpec("rig_b.recorder", True, 0.0, tmp_path)]
-    nodes = NodeSet(specs, tmp_path / "logs")
+    nodes = NodeSet(specs, tmp_path / "logs", fork=False)   # scripts, not node modules
     nodes.start()
     deadline = time.monotonic() + 20.0
     while not all((tmp_path / f"{s.qualified_name}.json.up").exists() for s in specs):

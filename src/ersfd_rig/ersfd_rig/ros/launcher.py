@@ -1,8 +1,10 @@
 """Process management for the rig's node set, like ``ros2 launch`` without the launch package.
 
-Each node runs as its own process (``python -m ersfd_rig.nodes.<module> --ros-args
---params-file ...``), in the caller's environment (its ``ROS_DOMAIN_ID`` and discovery range are
-used as they are), with stdout and stderr going to ``<log_dir>/<node>.log``. Shutdown is what a
+Each node runs as its own process, in the caller's environment (its ``ROS_DOMAIN_ID`` and
+discovery range are used as they are), with stdout and stderr going to ``<log_dir>/<node>.log``:
+forked from the caller, which imports the node's module once for all of them
+(:mod:`.forked_process`), or where forking is not safe (or :data:`FORK_ENV` is ``0``) started as
+``python -m ersfd_rig.nodes.<module> --ros-args --params-file ...``. Shutdown is what a
 terminal's Ctrl-C does to ``ros2 launch``: SIGINT to every node, a grace period, then SIGTERM
 and finally SIGKILL for a node that still hangs; the recorders stop last, once the other nodes
 have exited, so that they take everything those published.
@@ -31,6 +33,7 @@ import yaml
 
 from ersfd_rig.recording import rig_namespace
 
+from .forked_process import ForkedProcess, fork_is_safe
 from .parent_process import PARENT_ENV
 
 PACKAGE_ROOT = Path(__file__).resolve().parents[2]   # the directory holding ersfd_rig/
@@ -46,6 +49,10 @@ DDS_PROFILES = PACKAGE_ROOT / "config" / "fastdds_profiles.xml"
 writers send heartbeats every 0.1 s, so a datagram lost in a burst of probe blocks is repaired
 before a recorder that stops soon after has gone (the file says why)."""
 KILL_GRACE = 3.0        # s, from SIGTERM to SIGKILL
+FORK_ENV = "ERSFD_RIG_FORK"
+"""Environment variable: ``0`` starts every node process as a new interpreter (``python -m
+ersfd_rig.nodes.<module>``) instead of forking it from the command (:mod:`.forked_process`), for
+a profiler or a debugger that follows exec'd processes."""
 
 
 class NodeFailed(RuntimeError):
@@ -91,10 +98,24 @@ class NodeSpec:
         """The ``--params-file`` content."""
         return {self.parameter_key: {"ros__parameters": self.parameters}}
 
-    def command(self, params_path: Path) -> list[str]:
-        return [sys.executable, "-m", f"ersfd_rig.nodes.{self.module}", "--ros-args",
-                "-r", f"__node:={self.name}", *rig_namespace.ros_arguments(self.namespace),
+    @property
+    def module_name(self) -> str:
+        """The node's module, whose ``main(argv)`` runs it."""
+        return f"ersfd_rig.nodes.{self.module}"
+
+    @property
+    def preload(self) -> tuple[str, ...]:
+        """The modules a forked node shares with its parent: its own."""
+        return (self.module_name,)
+
+    def arguments(self, params_path: Path) -> list[str]:
+        """The node's command-line arguments (after ``python -m MODULE``)."""
+        return ["--ros-args", "-r", f"__node:={self.name}", *rig_namespace.ros_arguments(self.namespace),
                 "--params-file", str(params_path)]
+
+    def command(self, params_path: Path) -> list[str]:
+        """The command that runs the node in an interpreter of its own."""
+        return [sys.executable, "-m", self.module_name, *self.arguments(params_path)]
 
 
 @dataclass
@@ -123,9 +144,21 @@ class HostSpec:
         return {f"/{rig}/{self.kind}": {"ros__parameters": copy.deepcopy({**self.parameters, **own})}
                 for rig, own in self.rigs.items()}
 
+    module_name = "ersfd_rig.nodes.rig_host"
+
+    @property
+    def preload(self) -> tuple[str, ...]:
+        """The modules a forked host shares with its parent: the host's and its nodes' (which
+        the host imports only once it runs)."""
+        return self.module_name, f"ersfd_rig.nodes.{self.kind}"
+
+    def arguments(self, params_path: Path) -> list[str]:
+        """The host's command-line arguments (after ``python -m MODULE``)."""
+        return ["--node", self.kind, "--rigs", ",".join(self.rigs), "--ros-args", "--params-file", str(params_path)]
+
     def command(self, params_path: Path) -> list[str]:
-        return [sys.executable, "-m", "ersfd_rig.nodes.rig_host", "--node", self.kind, "--rigs", ",".join(self.rigs),
-                "--ros-args", "--params-file", str(params_path)]
+        """The command that runs the host in an interpreter of its own."""
+        return [sys.executable, "-m", self.module_name, *self.arguments(params_path)]
 
 
 def rig_nodes(rig_file: str | None, overrides: list[str], damper_type: str = "", *, simulator: dict | None = None,
@@ -165,20 +198,36 @@ def child_environment(base: dict | None = None) -> dict:
     return env
 
 
-class NodeProcess:
-    """One running node process."""
+def fork_from_environment(environ=os.environ) -> bool:
+    """Whether :data:`FORK_ENV` lets a NodeSet fork its processes (unset or ``1``: yes; ``0``: no);
+    ValueError for any other value."""
+    value = environ.get(FORK_ENV, "1")
+    if value not in ("0", "1"):
+        raise ValueError(f"environment variable {FORK_ENV} = {value!r}; allowed: 1 (fork the node processes "
+                         f"from the command where safe) or 0 (a new interpreter per node)")
+    return value == "1"
 
-    def __init__(self, spec: NodeSpec | HostSpec, log_dir: Path, env: dict):
+
+class NodeProcess:
+    """One running node process: forked from this process when ``fork`` (the node's module
+    imported here first, :mod:`.forked_process`), else a new interpreter (``popen`` either way:
+    ``pid``, ``poll``, ``wait``, ``send_signal``, ``returncode``)."""
+
+    def __init__(self, spec: NodeSpec | HostSpec, log_dir: Path, env: dict, fork: bool = False):
         self.spec = spec
         stem = spec.qualified_name.replace("/", ".")
         self.log_path = log_dir / f"{stem}.log"
         params_path = log_dir / f"{stem}.params.yaml"
         params_path.write_text(yaml.safe_dump(spec.parameters_document()))
         self._log = open(self.log_path, "wb")
-        cmd = spec.command(params_path)
         env = {**env, PARENT_ENV: str(os.getpid())}
-        self.popen = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT, env=env,
-                                      stdin=subprocess.DEVNULL, start_new_session=True)
+        if fork:
+            self.popen = ForkedProcess(spec.module_name, spec.arguments(params_path), env, self._log.fileno(),
+                                       spec.preload)
+        else:
+            self.popen = subprocess.Popen(spec.command(params_path), stdout=self._log,
+                                          stderr=subprocess.STDOUT, env=env, stdin=subprocess.DEVNULL,
+                                          start_new_session=True)
 
     @property
     def name(self) -> str:
@@ -207,12 +256,20 @@ class NodeProcess:
 
 class NodeSet:
     """Start the given nodes as processes; stop them all (SIGINT, wait, SIGTERM, SIGKILL; the
-    recorders last) on exit."""
+    recorders last) on exit.
 
-    def __init__(self, specs: list[NodeSpec | HostSpec], log_dir: str | Path, env: dict | None = None):
+    With ``fork`` the processes are forked from this one where that is safe
+    (:func:`~.forked_process.fork_is_safe`, checked at :meth:`start`), each node's module imported
+    here once and shared; else each is a new interpreter. ``fork=None`` (the default) reads
+    :data:`FORK_ENV` (fork unless it is ``0``)."""
+
+    def __init__(self, specs: list[NodeSpec | HostSpec], log_dir: str | Path, env: dict | None = None,
+                 fork: bool | None = None):
         self.specs = list(specs)
         self.log_dir = Path(log_dir)
         self.env = child_environment(env)
+        self.fork = fork_from_environment() if fork is None else bool(fork)
+        self.forked = False
         self.processes: list[NodeProcess] = []
         self.exit_codes: dict[str, int] = {}
 
@@ -225,8 +282,9 @@ class NodeSet:
 
     def start(self) -> None:
         self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.forked = self.fork and fork_is_safe()
         for spec in self.specs:
-            self.processes.append(NodeProcess(spec, self.log_dir, self.env))
+            self.processes.append(NodeProcess(spec, self.log_dir, self.env, fork=self.forked))
 
     def process(self, name: str) -> NodeProcess:
         for p in self.processes:

@@ -1,0 +1,134 @@
+"""A node process forked from the launcher, which has imported the node's module already.
+
+Every node process would otherwise start an interpreter and import numpy, scipy, numba and
+rclpy, about 1-2 s of CPU each: most of a short run's start, paid once per node. Forked, a child
+shares the modules its parent imported (copy-on-write pages): the launcher imports each node's
+module once, and the child only runs the module's ``main``.
+
+Forking is safe only while no DDS participant, executor or other thread of the launcher holds
+a lock that the child would inherit held: :func:`fork_is_safe` admits a process whose only
+Python thread is the main one and whose other threads are unnamed pools (their name is the main
+thread's). Those are numpy's and scipy's OpenBLAS workers, idle from the import on; OpenBLAS
+stops them before a fork and starts them again in the child (``pthread_atfork``), as every
+``multiprocessing`` fork with numpy relies on. Fast DDS names its threads (``dds.*``), so a
+process with a participant is refused. Anywhere else (a test process that spins rclpy, another
+OS) the launcher starts an interpreter per node.
+
+:class:`ForkedProcess` gives the parent the part of :class:`subprocess.Popen` that the launcher
+uses (``pid``, ``poll``, ``wait``, ``send_signal``, ``returncode``). The child starts a session
+of its own (as ``start_new_session=True`` does), reads no stdin, writes stdout and stderr to
+the node's log, takes the given environment, closes every other descriptor it inherited, runs
+``main(argv)`` and leaves with ``os._exit`` (never through the parent's ``atexit`` handlers or
+buffers).
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import select
+import subprocess
+import sys
+import threading
+import traceback
+
+FORK_AVAILABLE = sys.platform.startswith("linux") and hasattr(os, "pidfd_open")
+
+
+def fork_is_safe() -> bool:
+    """Whether this process may fork node processes now (module docstring): Linux, one Python
+    thread, every other thread an unnamed pool."""
+    if not FORK_AVAILABLE or threading.active_count() != 1:
+        return False
+    try:
+        names = {_thread_name(task) for task in os.listdir("/proc/self/task")}
+        main = _thread_name(str(os.getpid()))
+    except OSError:
+        return False
+    return names == {main}
+
+
+def _thread_name(task: str) -> str:
+    with open(f"/proc/self/task/{task}/comm") as comm:
+        return comm.read().strip()
+
+
+class ForkedProcess:
+    """``main(argv)`` of ``module`` in a forked child, with ``env`` as its environment and
+    ``log_fd`` as its stdout and stderr (module docstring). ``module`` and the ``preload``
+    modules are imported here first (once per process), so that the child shares them."""
+
+    def __init__(self, module: str, argv: list[str], env: dict, log_fd: int, preload: tuple[str, ...] = ()):
+        for name in preload:
+            importlib.import_module(name)
+        main = importlib.import_module(module).main
+        for stream in (sys.stdout, sys.stderr):   # else the child would write the parent's buffers again
+            try:
+                if stream is not None:
+                    stream.flush()
+            except (OSError, ValueError):   # a reader gone, a stream closed: nothing to write twice then
+                pass
+        self.returncode: int | None = None
+        self.args = [module, *argv]
+        pid = os.fork()
+        if pid == 0:
+            _child(main, self.args, env, log_fd)   # never returns
+        self.pid = pid
+        self._pidfd = os.pidfd_open(pid)
+
+    def poll(self) -> int | None:
+        """The exit code (negative: the signal that killed it), or None while it runs."""
+        if self.returncode is None:
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+            if pid:
+                self._reaped(status)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        """Wait for the exit, at most ``timeout`` s (subprocess.TimeoutExpired after it)."""
+        if self.poll() is not None:
+            return self.returncode
+        ready, _, _ = select.select([self._pidfd], [], [], timeout)
+        if not ready:
+            raise subprocess.TimeoutExpired(self.args, timeout)
+        _, status = os.waitpid(self.pid, 0)
+        self._reaped(status)
+        return self.returncode
+
+    def send_signal(self, sig: int) -> None:
+        if self.poll() is None:
+            os.kill(self.pid, sig)
+
+    def _reaped(self, status: int) -> None:
+        self.returncode = os.waitstatus_to_exitcode(status)
+        os.close(self._pidfd)
+
+
+def _child(main, args: list[str], env: dict, log_fd: int) -> None:
+    """The forked child: its session, descriptors and environment, then ``main(args)``; exits."""
+    code = 1
+    try:
+        os.setsid()
+        devnull = os.open(os.devnull, os.O_RDONLY)
+        os.dup2(devnull, 0)
+        os.dup2(log_fd, 1)
+        os.dup2(log_fd, 2)
+        os.closerange(3, os.sysconf("SC_OPEN_MAX"))
+        sys.stdin = None
+        sys.stdout = open(1, "w", buffering=1, encoding="utf-8", errors="backslashreplace", closefd=False)
+        sys.stderr = open(2, "w", buffering=1, encoding="utf-8", errors="backslashreplace", closefd=False)
+        os.environ.clear()
+        os.environ.update(env)
+        sys.argv = list(args)
+        code = main(list(args))
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        if not isinstance(exc.code, int) and exc.code is not None:
+            print(exc.code, file=sys.stderr)
+    except BaseException:
+        traceback.print_exc()
+    finally:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            os._exit(code if isinstance(code, int) else 0)
