@@ -23,7 +23,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'ersfd-rig = ersfd_rig.cli:main',
+            'ersfd-rig = ersfd_rig.cli:entry_point',
             'simulator = ersfd_rig.nodes.simulator:main',
             'ramp_controller = ersfd_rig.nodes.ramp_controller:main',
             'analysis = ersfd_rig.nodes.analysis:main',

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import faulthandler
+import gc
 import importlib
 import os
 import pkgutil
@@ -69,5 +70,19 @@ def main(argv: list[str] | None = None) -> int:
     return int(getattr(result, "exit_code", 0))   # a partial result (e.g. a node died) prints, then fails
 
 
+def entry_point() -> None:
+    """The console script (and ``python -m ersfd_rig.cli``): :func:`main`, then the exit.
+
+    Before the interpreter's exit, every object alive is frozen out of the garbage collector
+    (``gc.freeze``): its last collections would traverse all that the imports created (numpy,
+    scipy, numba's type registry, rclpy), which at a short run's end cost more than the run. What
+    reference counting frees is still finalized; objects in reference cycles are left to the
+    process's end uncollected, which is safe because every command has closed its files and
+    nodes when :func:`main` returns. In-process callers use :func:`main`, which freezes nothing."""
+    code = main()
+    gc.freeze()
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry_point()
