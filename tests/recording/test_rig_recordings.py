@@ -2,7 +2,8 @@
 them) made from the sample run-up: rig a's probe blocks as recorded, rig b's with every
 displacement halved. Order tracking is linear in the displacements, so rig b's curve must be
 exactly half of rig a's, and rig a's equal to the sample's own: each command found the rig it
-was asked for. Without --namespace, info lists both rigs and analyze names them and asks."""
+was asked for (an export's samples and identify's measured response are linear in them too).
+Without --namespace, info lists both rigs and analyze, export and identify name them and ask."""
 import json
 from pathlib import Path
 
@@ -105,3 +106,42 @@ def test_play_replays_one_rig_of_several(two_rigs):
     assert replayed_rig(reader, None, ["/a/probes"]) == ("a", ["/a/probes"])   # the topics' rig
     assert replayed_rig(reader, None, ["/a/probes", "/b/probes"]) == ("", ["/a/probes", "/b/probes"])
     assert replayed_rig(BagReader(SAMPLE), None, None) == ("", None)         # one rig, no namespace: all
+
+
+def test_export_writes_the_rig_it_is_asked_for(two_rigs, tmp_path):
+    from ersfd_rig.daq.exporter import export_recording
+    from ersfd_rig.daq.source import DaqError
+
+    out = {rig: export_recording(two_rigs, "csv", tmp_path / f"{rig}.csv", namespace=rig) for rig in ("a", "b")}
+    assert out["a"].samples == out["b"].samples > 1000 and out["a"].channels == out["b"].channels
+    cols = {rig: np.loadtxt(r.output, delimiter=",", skiprows=1) for rig, r in out.items()}
+    damper_x = out["a"].channels.index("damper_x")
+    np.testing.assert_array_equal(cols["a"][:, 0], cols["b"][:, 0])               # Time
+    xa, xb = cols["a"][:, damper_x], cols["b"][:, damper_x]
+    assert np.abs(xa).max() > 1e-6
+    np.testing.assert_allclose(xb, SCALE_B * xa, rtol=1e-9, atol=1e-15)
+    with pytest.raises(DaqError, match=r"2 ersfd_msgs/msg/ProbeBlock topics \(/a/probes, /b/probes\); the export "
+                                       r"needs exactly one \(--namespace NAME"):
+        export_recording(two_rigs, "csv", tmp_path / "x.csv")
+    with pytest.raises(DaqError, match=r"--namespace 'c': no ersfd_msgs/msg/ProbeBlock topic /c/probes"):
+        export_recording(two_rigs, "csv", tmp_path / "x.csv", namespace="c")
+
+
+def test_identify_measures_the_rig_it_is_asked_for(two_rigs):
+    from ersfd_rig.identification.measured_response import measured_response
+
+    a, b = (measured_response(two_rigs, namespace=rig) for rig in ("a", "b"))
+    np.testing.assert_array_equal(a.speeds, b.speeds)
+    np.testing.assert_allclose(b.response, SCALE_B * a.response, rtol=1e-9)
+    with pytest.raises(RecordingError, match=r"holds 2 rigs \(a, b\): choose one with --namespace NAME"):
+        measured_response(two_rigs)
+
+
+def test_identify_and_export_take_namespace(two_rigs, cli, tmp_path):
+    exported = cli("export", two_rigs, "--format", "csv", "--output", tmp_path / "b.csv", "--namespace", "b", "--json")
+    assert exported.returncode == 0, exported.stderr
+    assert json.loads(exported.stdout)["samples_per_channel"] > 1000
+    for command in (("export", two_rigs, "--format", "csv", "--output", tmp_path / "c.csv"),
+                    ("identify", two_rigs, "--fit", "unbalance.delta", "--output", tmp_path / "twin", "--starts", "1")):
+        bad = cli(*command, "--namespace", "9rig")
+        assert bad.returncode == 2 and "--namespace = '9rig' is not a valid ROS namespace" in bad.stderr, bad.stderr

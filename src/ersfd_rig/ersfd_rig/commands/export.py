@@ -6,7 +6,7 @@ for people who work in MATLAB or LabVIEW; a channel map beside the file imports 
 """
 from __future__ import annotations
 
-from ersfd_rig.commands.common import CommandError, add_json_flag, progress_bar
+from ersfd_rig.commands.common import CommandError, add_json_flag, add_namespace_option, progress_bar
 from ersfd_rig.daq.formats import EXPORT_FORMATS, EXPORT_UNITS
 
 
@@ -20,6 +20,8 @@ def register(subparsers) -> None:
     parser.add_argument("--output", "-o", required=True, metavar="FILE", help="output file")
     parser.add_argument("--units", choices=EXPORT_UNITS, default="si",
                         help="probe channels as displacement in m (si, default) or probe voltage in V (volts)")
+    add_namespace_option(parser, "the rig to export from a recording of several (its topics under /NAME/); "
+                                 "default: the recording's only probe topic")
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
@@ -31,6 +33,7 @@ def run(args):
 
     try:
         with progress_bar("export", quiet=args.json) as progress:
-            return export_recording(args.path, args.format, args.output, units=args.units, progress=progress)
+            return export_recording(args.path, args.format, args.output, units=args.units, progress=progress,
+                                    namespace=args.namespace)
     except (RecordingError, OSError) as exc:
         raise CommandError(str(exc)) from exc

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 
-from ersfd_rig.commands.common import CommandError, _jsonable, add_json_flag, add_rig_options, load_rig
+from ersfd_rig.commands.common import (CommandError, _jsonable, add_json_flag, add_namespace_option, add_rig_options,
+                                      load_rig)
 from ersfd_rig.identification.multi_start import DEFAULT_STARTS
 
 
@@ -32,7 +33,7 @@ def _measure(args) -> list:
         if not Path(path).exists():
             raise CommandError(f"recording {path}: no such file or directory")
         try:
-            out.append(measured_response(path, args.speed_range, args.channels))
+            out.append(measured_response(path, args.speed_range, args.channels, args.namespace))
         except RecordingError as exc:
             raise CommandError(str(exc)) from exc
     return out
@@ -154,6 +155,8 @@ def register(subparsers) -> None:
     parser.add_argument("--speed-range", metavar=("LO", "HI"), nargs=2, type=float, default=None,
                         help="fit only the measured speeds in [LO, HI] rad/s")
     parser.add_argument("--channels", metavar="C", nargs="+", default=None, help="probe channels to fit (default all)")
+    add_namespace_option(parser, "the rig to fit in recordings of several (its topics under /NAME/); "
+                                 "default: each recording's only rig")
     parser.add_argument("--output", metavar="DIR", required=True, help="directory for twin.yaml, PNGs, identify.json")
     parser.add_argument("--scheduler", metavar="ADDR", default=None,
                         help="Dask scheduler address (tcp://HOST:8786); default: a LocalCluster")

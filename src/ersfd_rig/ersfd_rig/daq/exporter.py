@@ -33,7 +33,7 @@ import yaml
 
 from ersfd_rig.analysis.samples import ProbeBlockData
 from ersfd_rig.physics.units import RPM_PER_RAD_S, TWO_PI
-from ersfd_rig.recording import BagReader
+from ersfd_rig.recording import BagReader, rig_namespace
 from ersfd_rig.recording.message_types import PROBE_TYPE
 
 from .formats import EXPORT_FORMATS, EXPORT_UNITS
@@ -225,23 +225,32 @@ def _sink(fmt: str, path: Path, names, rate):
     return _Uff58(path, names, rate)
 
 
-def _probe_topic(reader: BagReader) -> str:
+def _probe_topic(reader: BagReader, namespace: str | None = None) -> str:
+    """The probe topic to export: the rig ``namespace``'s (``/NAME/probes``), else the only one."""
     found = sorted(t.name for t in reader.topics.values() if t.type == PROBE_TYPE)
+    if namespace is not None:
+        topic = rig_namespace.topic(namespace, "probes")
+        if topic not in found:
+            raise DaqError(f"{reader.path}: --namespace {namespace!r}: no {PROBE_TYPE} topic {topic}; "
+                           f"the recording has {', '.join(found) or 'none'}")
+        return topic
     if len(found) != 1:
         raise DaqError(f"{reader.path}: {len(found)} {PROBE_TYPE} topics ({', '.join(found) or 'none'}); "
-                       f"the export needs exactly one")
+                       f"the export needs exactly one (--namespace NAME chooses a rig's /NAME/probes)")
     return found[0]
 
 
-def export_recording(recording, fmt: str, output, *, units: str = "si", progress=None) -> ExportResult:
+def export_recording(recording, fmt: str, output, *, units: str = "si", progress=None,
+                     namespace: str | None = None) -> ExportResult:
     """Write the probe blocks of ``recording`` to ``output`` in ``fmt`` (module docstring);
-    ``progress(done, total)`` is told the probe blocks written (None: nobody is told)."""
+    ``progress(done, total)`` is told the probe blocks written (None: nobody is told);
+    ``namespace``: the rig of a recording of several (None: the recording's only probe topic)."""
     if fmt not in EXPORT_FORMATS:
         raise DaqError(f"--format {fmt!r}: allowed {', '.join(EXPORT_FORMATS)}")
     if units not in UNITS:
         raise DaqError(f"--units {units!r}: allowed {', '.join(UNITS)}")
     reader = BagReader(recording)
-    topic = _probe_topic(reader)
+    topic = _probe_topic(reader, namespace)
     total = reader.topics[topic].message_count
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)

@@ -113,16 +113,18 @@ def _ramp(t: np.ndarray, w: np.ndarray, lo: float, hi: float, direction: str) ->
     return Ramp(alpha, lo, hi, min(origin, lo))
 
 
-def measured_response(path, speed_range=None, channels: Sequence[str] | None = None) -> MeasuredResponse:
+def measured_response(path, speed_range=None, channels: Sequence[str] | None = None,
+                      namespace: str | None = None) -> MeasuredResponse:
     """The measured 1X response of the recording at ``path`` (module docstring).
 
     ``speed_range``: (lo, hi) [rad/s], the band to fit (None: all measured speeds);
-    ``channels``: channel names to keep (None: all).
+    ``channels``: channel names to keep (None: all); ``namespace``: the rig of a recording of
+    several (None: its only rig; ``analysis.offline.analyze_recording``).
     """
     from ersfd_rig.analysis.offline import analyze_recording
 
     band = _check_range(speed_range)
-    analysis = analyze_recording(path, theory=False)
+    analysis = analyze_recording(path, theory=False, namespace=namespace)
     results = analysis.direction_results or {"run_up": analysis.result}
     direction = max(results, key=lambda d: len(results[d].speeds))
     first = analysis.session.first_block
