@@ -115,3 +115,13 @@ def guarded_kernel_decorator(sources):
 
 kernel = guarded_kernel_decorator(KERNEL_SOURCES)
 """``@kernel`` or ``@kernel(error_model="numpy", ...)``: ``numba.njit`` with the guarded disk cache."""
+
+
+def initialize_target() -> None:
+    """numba's CPU target made ready now, as the first kernel load or compile of a process makes
+    it (``CPUContext.refresh``: it imports and registers numba's implementation library, the bulk
+    of a node's first kernel load). A launcher calls it before forking node processes
+    (``ros.forked_process``), so that no child does it again; a second call does nothing."""
+    from numba.core.registry import cpu_target   # numba's internals, as this module's cache hooks
+
+    cpu_target.target_context.refresh()

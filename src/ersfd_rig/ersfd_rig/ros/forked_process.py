@@ -3,7 +3,11 @@
 Every node process would otherwise start an interpreter and import numpy, scipy, numba and
 rclpy, about 1-2 s of CPU each: most of a short run's start, paid once per node. Forked, a child
 shares the modules its parent imported (copy-on-write pages): the launcher imports each node's
-module once, and the child only runs the module's ``main``.
+module once, and the child only runs the module's ``main``. Two more first-time costs of a
+node are paid once in the parent (:func:`_prepare_for_children`): numba's CPU target
+(``physics.kernel_cache.initialize_target``: a process's first kernel load imports and registers
+numba's implementation library) and ``inspect``'s table of module files (rclpy's logger looks up
+the module of every log call's caller, resolving the path of every imported module the first time).
 
 Forking is safe only while no DDS participant, executor or other thread of the launcher holds
 a lock that the child would inherit held: :func:`fork_is_safe` admits a process whose only
@@ -19,11 +23,15 @@ uses (``pid``, ``poll``, ``wait``, ``send_signal``, ``returncode``). The child s
 of its own (as ``start_new_session=True`` does), reads no stdin, writes stdout and stderr to
 the node's log, takes the given environment, closes every other descriptor it inherited, runs
 ``main(argv)`` and leaves with ``os._exit`` (never through the parent's ``atexit`` handlers or
-buffers).
+buffers). It freezes what it inherited out of the garbage collector at once (``gc.freeze``), as
+a node freezes its start-up objects (``ros.node_process.freeze_startup_objects``): the node's
+first collection would otherwise traverse everything the parent had imported, in every child.
 """
 from __future__ import annotations
 
+import gc
 import importlib
+import inspect
 import os
 import select
 import subprocess
@@ -52,6 +60,18 @@ def _thread_name(task: str) -> str:
         return comm.read().strip()
 
 
+def _prepare_for_children() -> None:
+    """Do here, once, what every child would otherwise do first (module docstring): set up
+    numba's CPU target (if the node runs kernels) and fill ``inspect``'s table of module files,
+    which rclpy's logger walks to find a log call's caller (the realpath of every module
+    imported: the first log line of a node otherwise pays it; later ones only for new modules)."""
+    if "numba" in sys.modules:
+        from ersfd_rig.physics.kernel_cache import initialize_target
+
+        initialize_target()
+    inspect.getmodule(sys._getframe(), _filename="")
+
+
 class ForkedProcess:
     """``main(argv)`` of ``module`` in a forked child, with ``env`` as its environment and
     ``log_fd`` as its stdout and stderr (module docstring). ``module`` and the ``preload``
@@ -61,6 +81,7 @@ class ForkedProcess:
         for name in preload:
             importlib.import_module(name)
         main = importlib.import_module(module).main
+        _prepare_for_children()
         for stream in (sys.stdout, sys.stderr):   # else the child would write the parent's buffers again
             try:
                 if stream is not None:
@@ -107,6 +128,7 @@ def _child(main, args: list[str], env: dict, log_fd: int) -> None:
     """The forked child: its session, descriptors and environment, then ``main(args)``; exits."""
     code = 1
     try:
+        gc.freeze()   # what the parent had is this process's start-up too: never traversed again here
         os.setsid()
         devnull = os.open(os.devnull, os.O_RDONLY)
         os.dup2(devnull, 0)
