@@ -8,8 +8,10 @@ real-time factor ``--factor`` (default 1), each rig's analysis node its required
 back-pressure window per rig). First it times the start of a single rig's 1 s ramp
 (``run-up --from 120 --to 121 --real-time-factor max --no-record --no-views --no-report``), with
 the node processes forked from the command (its default) and side by side started as
-interpreters of their own (``ERSFD_RIG_FORK=0``): wall s to the first probe block, to the goal
-accepted, and to the command's exit, with the CPU s the command and its node processes used and the machine's 1-minute load average before and after
+interpreters of their own (``ERSFD_RIG_FORK=0``): wall s to the first probe block and to the goal
+accepted (the stamps of the simulator's and the ramp controller's log lines, timed before this
+bench has a DDS participant of its own), and to the command's exit, with the CPU s the command
+and its node processes used and the machine's 1-minute load average before and after
 (wall time on 2 shared cores follows the load; the CPU s much less). Then per N, once every
 rig's analysis has taken a block, it measures ``--seconds`` of wall time and prints:
 
@@ -35,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 import tempfile
 import time
@@ -131,45 +134,45 @@ def run_step(n: int, opts, executor, node, log_root: Path) -> dict:
                 rss_sim=rss["simulators"], rss_analysis=rss["analyses"], other=other)
 
 
-def run_up_start(executor, node, cwd: Path, fork: bool = True) -> dict:
+LOG_STAMP = re.compile(r"^\[\w+\] \[(\d+\.\d+)\] \[[^\]]+\]: (.*)$")
+FIRST_BLOCK_LINE = "required consumers ready; the simulation starts"   # the simulator's, before its first block
+ACCEPTED_LINE = "run_up goal accepted"                                # the ramp controller's
+
+
+def run_up_start(cwd: Path, fork: bool = True) -> dict:
     """The 1 s ramp end to end as a user runs it (RUN_UP_1S): wall s from launching the command to
-    the first probe block and to the goal accepted (both seen by this process), and to its exit;
-    the node processes forked from the command (its default), or with ``fork=False`` started as
-    interpreters of their own (``ERSFD_RIG_FORK=0``)."""
+    its first probe block and to its goal accepted, and to its exit; the node processes forked
+    from the command (its default), or with ``fork=False`` started as interpreters of their own
+    (``ERSFD_RIG_FORK=0``). The first two are the wall-clock stamps of the simulator's and the ramp
+    controller's log lines (:data:`FIRST_BLOCK_LINE`, :data:`ACCEPTED_LINE`): a subscriber of this
+    bench would add a reader to every block and match the command's nodes only after they came up."""
     import subprocess
 
-    from action_msgs.msg import GoalStatus, GoalStatusArray
-    from rclpy.qos import qos_profile_action_status_default
-
-    from ersfd_msgs.msg import ProbeBlock
     from ersfd_rig.ros.launcher import FORK_ENV, child_environment
-    from ersfd_rig.ros.qos_profiles import PROBE_QOS
 
-    seen = {}
-    t0 = time.monotonic()
-
-    def note(what):
-        seen.setdefault(what, time.monotonic() - t0)
-    subs = [node.create_subscription(ProbeBlock, "/probes", lambda m: note("probe"), PROBE_QOS),
-            node.create_subscription(GoalStatusArray, "/run_up/_action/status",
-                                     lambda m: note("accepted") if any(s.status >= GoalStatus.STATUS_ACCEPTED
-                                                                       for s in m.status_list) else None,
-                                     qos_profile_action_status_default)]
+    out = Path(tempfile.mkdtemp(prefix="run_up_", dir=cwd))
     load = os.getloadavg()[0]
     cpu = _children_cpu()
-    t0 = time.monotonic()
     env = {**child_environment(), FORK_ENV: "1" if fork else "0"}
-    cmd = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", *RUN_UP_1S], cwd=cwd, env=env,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    while cmd.poll() is None:
-        executor.spin_once(timeout_sec=0.01)
+    launched, t0 = time.time(), time.monotonic()
+    done = subprocess.run([sys.executable, "-m", "ersfd_rig.cli", *RUN_UP_1S, "--output", str(out)], cwd=cwd,
+                          env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=300)
     total = time.monotonic() - t0
-    for sub in subs:
-        node.destroy_subscription(sub)
-    if cmd.returncode != 0:
-        raise RuntimeError(f"run-up failed ({cmd.returncode}): {cmd.stderr.read()[-500:]}")
-    return dict(probe=seen.get("probe", float("nan")), accepted=seen.get("accepted", float("nan")), total=total,
+    if done.returncode != 0:
+        raise RuntimeError(f"run-up failed ({done.returncode}): {done.stderr[-500:]}")
+    [logs] = out.glob("run_up_*/logs")
+    return dict(probe=_logged(logs / "simulator.log", FIRST_BLOCK_LINE) - launched,
+                accepted=_logged(logs / "ramp_controller.log", ACCEPTED_LINE) - launched, total=total,
                 cpu=_children_cpu() - cpu, load=(load, os.getloadavg()[0]))
+
+
+def _logged(log: Path, text: str) -> float:
+    """The wall-clock stamp [s since the epoch] of the first line of ``log`` that starts with ``text``."""
+    for line in log.read_text(errors="replace").splitlines():
+        m = LOG_STAMP.match(line)
+        if m and m.group(2).startswith(text):
+            return float(m.group(1))
+    raise RuntimeError(f"{log}: no line {text!r}")
 
 
 def _children_cpu() -> float:
@@ -206,33 +209,35 @@ def main() -> int:
         ap.error(f"--factor {opts.factor:g} and --seconds {opts.seconds:g} must be > 0, --rigs >= 1")
     print(f"fleet bench: {os.cpu_count()} cores, 10 kHz probes x 6 channels, blocks {opts.block:g} s, "
           f"{opts.speed:g} rad/s held, real-time factor {opts.factor:g} asked, {opts.seconds:g} s wall per N")
+    failed = False
+    with tempfile.TemporaryDirectory(prefix="bench_fleet_start_") as tmp:   # before this bench's own DDS participant
+        print(f"start of `{' '.join(RUN_UP_1S)}`, the node processes forked from the command (its "
+              f"default) and, side by side, each an interpreter of its own (ERSFD_RIG_FORK=0):")
+        totals = {True: [], False: []}
+        for _ in range(max(1, opts.start_only)):
+            for fork in (True, False):
+                how = "forked" if fork else "exec'd"
+                try:
+                    r = run_up_start(Path(tmp), fork)
+                    totals[fork].append(r["total"])
+                    print(f"  {how}: first probe block {r['probe']:.2f} s, goal accepted {r['accepted']:.2f} s, "
+                          f"total {r['total']:.2f} s (wall); CPU {r['cpu']:.1f} s; load "
+                          f"{r['load'][0]:.1f} -> {r['load'][1]:.1f}", flush=True)
+                except Exception as exc:
+                    print(f"  {how}: failed: {exc}")
+                    failed = True
+        if totals[True] and totals[False]:
+            print(f"  total wall, exec'd / forked: {min(totals[False]) / min(totals[True]):.2f} "
+                  f"(best of {len(totals[True])} each)")
+    if opts.start_only:
+        return 1 if failed else 0
     rclpy.init()
     node = rclpy.create_node("bench_fleet")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    rows, failed = [], False
+    rows = []
     try:
         with tempfile.TemporaryDirectory(prefix="bench_fleet_") as tmp:
-            print(f"start of `{' '.join(RUN_UP_1S)}`, the node processes forked from the command (its "
-                  f"default) and, side by side, each an interpreter of its own (ERSFD_RIG_FORK=0):")
-            totals = {True: [], False: []}
-            for _ in range(max(1, opts.start_only)):
-                for fork in (True, False):
-                    how = "forked" if fork else "exec'd"
-                    try:
-                        r = run_up_start(executor, node, Path(tmp), fork)
-                        totals[fork].append(r["total"])
-                        print(f"  {how}: first probe block {r['probe']:.1f} s, goal accepted {r['accepted']:.1f} s, "
-                              f"total {r['total']:.1f} s (wall); CPU {r['cpu']:.1f} s; load "
-                              f"{r['load'][0]:.1f} -> {r['load'][1]:.1f}", flush=True)
-                    except Exception as exc:
-                        print(f"  {how}: failed: {exc}")
-                        failed = True
-            if totals[True] and totals[False]:
-                print(f"  total wall, exec'd / forked: {min(totals[False]) / min(totals[True]):.2f} "
-                      f"(best of {len(totals[True])} each)")
-            if opts.start_only:
-                return 1 if failed else 0
             print(f"{'N':>4} {'start s':>8} {'CPU ms/rig-s':>13} {'(sim':>6} {'analysis)':>10} {'RTF':>6} {'lost':>5} "
                   f"{'RSS sim MB':>11} {'RSS ana MB':>11} {'other %':>8}")
             for n in opts.rigs:

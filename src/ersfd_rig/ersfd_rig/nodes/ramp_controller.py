@@ -167,6 +167,8 @@ class RampController(Node):
             self.get_logger().warning(f"run_up goal rejected: {why}")
             return GoalResponse.REJECT
         self._busy = True
+        self.get_logger().info(f"run_up goal accepted: {goal.start_speed:g} -> {goal.end_speed:g} rad/s at "
+                               f"{goal.ramp_rate:g} rad/s^2")
         return GoalResponse.ACCEPT
 
     async def _recorder_discovered(self, timeout: float) -> bool:
