@@ -17,14 +17,18 @@ HANG = 600.0
 turns a hang into a failure with the bench's output."""
 
 EXPECTED = {
-    "bench_fleet.py": [r"^start, run-up .*: first probe block [\d.]+ s, goal accepted [\d.]+ s, total [\d.]+ s "
+    "bench_fleet.py": [r"^  forked: first probe block [\d.]+ s, goal accepted [\d.]+ s, total [\d.]+ s "
                        r"\(wall\); CPU [\d.]+ s; load [\d.]+ -> [\d.]+$",
+                       r"^  exec'd: first probe block [\d.]+ s, goal accepted [\d.]+ s, total [\d.]+ s ",
+                       r"^  total wall, exec'd / forked: [\d.]+ ",
                        r"^\s+1\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",   # nothing lost
                        r"^\s+2\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",
                        r"^CPU per rig-second relative to N=1: N=1: 1.00, N=2: "],
-    "bench_fleet_command.py": [r"^\s+2\s+hosts\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",   # data flowed, nothing lost
-                               r"^\s+2\s+per-rig\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",
-                               r"^N=2: per-rig / hosts: up [\d.]+x, CPU [\d.]+x, wall [\d.]+x"],
+    "bench_fleet_command.py": [r"^\s+2\s+hosts\s+forked\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",   # data flowed, nothing lost
+                               r"^\s+2\s+hosts\s+exec\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",
+                               r"^\s+2\s+per-rig\s+forked\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",
+                               r"^N=2: per-rig / hosts: up [\d.]+x, CPU [\d.]+x, wall [\d.]+x",
+                               r"^N=2: hosts, exec'd / forked: up [\d.]+x, CPU [\d.]+x, wall [\d.]+x"],
     "bench_integrator.py": [r"^reference: rig integrator rtol 1e-11", r"^  rig DP5\s+rtol", r"^  DOP853\s+rtol",
                             r"^  N =\s+4:", r"^  dynamic\s+\d+ ns = [\d.]+x reduced", r"^  run-up, dynamic :",
                             r"^total bench time"],

@@ -13,6 +13,7 @@ import os
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import yaml
 
@@ -53,9 +54,20 @@ def fleet_process(harness, *args):
 
 
 def hosts_of(pid):
-    """The command's rig-host processes: {kind: pid}; and every process it started."""
+    """The command's rig-host processes: {kind: pid}, by their process names (a host forked from
+    the command is named ``<kind>_host``, fleet_launch's name for it) or, started as interpreters
+    of their own, their command lines; and every process the command started."""
     children = live_children(pid)
-    hosts = {cmd.split("--node ")[1].split()[0]: child for child, cmd in children if "ersfd_rig.nodes.rig_host" in cmd}
+    hosts = {}
+    for child, cmd in children:
+        try:
+            name = Path(f"/proc/{child}/comm").read_text().strip()
+        except OSError:
+            continue   # gone meanwhile
+        if name.endswith("_host"):
+            hosts[name[:-len("_host")]] = child
+        elif "ersfd_rig.nodes.rig_host" in cmd:
+            hosts[cmd.split("--node ")[1].split()[0]] = child
     return hosts, children
 
 

@@ -13,6 +13,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -70,8 +71,14 @@ def _log_tail(run_dir, node: str, lines: int = 40) -> str:
 
 
 def _node_pid(parent: int, module: str):
+    """The command's node process of ``module``: by its process name (a node forked from the command
+    is named after its node) or, started as an interpreter of its own, by its command line."""
     for pid, cmd in _live_children(parent):
-        if f"ersfd_rig.nodes.{module} " in cmd + " ":
+        try:
+            name = Path(f"/proc/{pid}/comm").read_text().strip()
+        except OSError:
+            continue   # gone meanwhile
+        if name == module or f"ersfd_rig.nodes.{module} " in cmd + " ":
             return pid
     return None
 

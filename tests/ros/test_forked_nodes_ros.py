@@ -33,6 +33,7 @@ SCRIPT = textwrap.dedent("""
         cmdlines = {p.name: open(f"/proc/{p.popen.pid}/cmdline", "rb").read().split(b"\\0")[:-1]
                     for p in nodes.processes}
         own = open("/proc/self/cmdline", "rb").read().split(b"\\0")[:-1]
+        names = {p.name: open(f"/proc/{p.popen.pid}/comm").read().strip() for p in nodes.processes}
         assert client.run_up(120.0, 121.0, 2.0, check=nodes.check)
         client.wait_for(client.is_task_complete, 120.0, "the run-up result", nodes.check)
         result = client.get_result()
@@ -42,7 +43,7 @@ SCRIPT = textwrap.dedent("""
         codes = nodes.stop()
     print(json.dumps({"forked": nodes.forked, "codes": codes, "success": result.success,
                       "speeds": [min(result.curve.speeds), max(result.curve.speeds)], "n": len(result.curve.speeds), "msg": result.message,
-                      "own_cmdline": [c.decode() for c in own],
+                      "own_cmdline": [c.decode() for c in own], "names": names,
                       "cmdlines": {k: [c.decode() for c in v] for k, v in cmdlines.items()}}))
 """)
 
@@ -62,6 +63,7 @@ def test_nodes_forked_or_exec_run_a_run_up_and_exit_cleanly(tmp_path, fork):
     for name, cmdline in seen["cmdlines"].items():
         if fork == "1":
             assert cmdline == seen["own_cmdline"], name
+            assert seen["names"][name] == name[:15]   # ps and top tell them apart by their process names
         else:
             assert cmdline[1:3] == ["-m", f"ersfd_rig.nodes.{name}"], cmdline
     for log in (tmp_path / "logs").glob("*.log"):   # a clean shutdown: no traceback, no crash report

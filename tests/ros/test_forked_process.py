@@ -27,7 +27,7 @@ CHILD = textwrap.dedent("""
         if mode == "report":
             print(json.dumps({"args": args, "env": os.environ.get("FORK_TEST"), "pid": os.getpid(),
                               "sid": os.getsid(0), "fds": sorted(int(f) for f in os.listdir("/proc/self/fd")),
-                              "stdin": os.read(0, 10).decode()}))
+                              "stdin": os.read(0, 10).decode(), "comm": open("/proc/self/comm").read().strip()}))
             print("to stderr", file=sys.stderr)
             return 3
         if mode == "wait":
@@ -50,19 +50,19 @@ def child_module(tmp_path, monkeypatch):
     sys.modules.pop("forked_child_module", None)
 
 
-def start(module, tmp_path, *argv, env=None):
+def start(module, tmp_path, *argv, env=None, name=""):
     log = open(tmp_path / "child.log", "wb")
     try:
-        return ForkedProcess(module, list(argv), env or {"FORK_TEST": "yes"}, log.fileno())
+        return ForkedProcess(module, list(argv), env or {"FORK_TEST": "yes"}, log.fileno(), name=name)
     finally:
         log.close()   # the child has its own copy
 
 
-def test_child_runs_main_with_its_arguments_environment_log_and_session(child_module, tmp_path):
+def test_child_runs_main_with_its_arguments_environment_name_log_and_session(child_module, tmp_path):
     extra = os.open(tmp_path / "inherited", os.O_CREAT | os.O_WRONLY)   # a descriptor the child must not keep
     os.set_inheritable(extra, True)
     try:
-        proc = start(child_module, tmp_path, "report")
+        proc = start(child_module, tmp_path, "report", name="rig_a/ramp_controller")
     finally:
         os.close(extra)
     assert proc.wait(20.0) == 3 and proc.returncode == 3 and proc.poll() == 3
@@ -75,6 +75,7 @@ def test_child_runs_main_with_its_arguments_environment_log_and_session(child_mo
     assert set(seen["fds"]) <= {0, 1, 2, 3}             # 3: the directory listing /proc/self/fd itself
     assert seen["stdin"] == ""                          # /dev/null
     assert err == "to stderr"
+    assert seen["comm"] == "rig_a/ramp_cont"                # its node's name, the kernel's 15 bytes of it
 
 
 def test_signal_wait_and_timeout(child_module, tmp_path):

@@ -21,7 +21,8 @@ OS) the launcher starts an interpreter per node.
 :class:`ForkedProcess` gives the parent the part of :class:`subprocess.Popen` that the launcher
 uses (``pid``, ``poll``, ``wait``, ``send_signal``, ``returncode``). The child starts a session
 of its own (as ``start_new_session=True`` does), reads no stdin, writes stdout and stderr to
-the node's log, takes the given environment, closes every other descriptor it inherited, runs
+the node's log, takes the given environment, closes every other descriptor it inherited, takes
+the node's name as its process name (its command line is the parent's), runs
 ``main(argv)`` and leaves with ``os._exit`` (never through the parent's ``atexit`` handlers or
 buffers). It freezes what it inherited out of the garbage collector at once (``gc.freeze``), as
 a node freezes its start-up objects (``ros.node_process.freeze_startup_objects``): the node's
@@ -29,6 +30,7 @@ first collection would otherwise traverse everything the parent had imported, in
 """
 from __future__ import annotations
 
+import ctypes
 import gc
 import importlib
 import inspect
@@ -40,6 +42,7 @@ import threading
 import traceback
 
 FORK_AVAILABLE = sys.platform.startswith("linux") and hasattr(os, "pidfd_open")
+PR_SET_NAME = 15   # prctl(2) option, <linux/prctl.h>
 
 
 def fork_is_safe() -> bool:
@@ -60,6 +63,15 @@ def _thread_name(task: str) -> str:
         return comm.read().strip()
 
 
+def _set_process_name(name: str) -> None:
+    """The kernel's name of this process (``/proc/PID/comm``, what ``ps -e``, ``top`` and ``pgrep``
+    show; at most 15 bytes): a forked child's command line is its parent's, so the name tells
+    the node processes apart."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(PR_SET_NAME, name.encode()[:15], 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "prctl(PR_SET_NAME) failed")
+
+
 def _prepare_for_children() -> None:
     """Do here, once, what every child would otherwise do first (module docstring): set up
     numba's CPU target (if the node runs kernels) and fill ``inspect``'s table of module files,
@@ -77,9 +89,10 @@ class ForkedProcess:
     ``log_fd`` as its stdout and stderr (module docstring). ``module`` and the ``preload``
     modules are imported here first (once per process), so that the child shares them."""
 
-    def __init__(self, module: str, argv: list[str], env: dict, log_fd: int, preload: tuple[str, ...] = ()):
-        for name in preload:
-            importlib.import_module(name)
+    def __init__(self, module: str, argv: list[str], env: dict, log_fd: int, preload: tuple[str, ...] = (),
+                 name: str = ""):
+        for preloaded in preload:
+            importlib.import_module(preloaded)
         main = importlib.import_module(module).main
         _prepare_for_children()
         for stream in (sys.stdout, sys.stderr):   # else the child would write the parent's buffers again
@@ -92,7 +105,7 @@ class ForkedProcess:
         self.args = [module, *argv]
         pid = os.fork()
         if pid == 0:
-            _child(main, self.args, env, log_fd)   # never returns
+            _child(main, self.args, env, log_fd, name)   # never returns
         self.pid = pid
         self._pidfd = os.pidfd_open(pid)
 
@@ -124,11 +137,13 @@ class ForkedProcess:
         os.close(self._pidfd)
 
 
-def _child(main, args: list[str], env: dict, log_fd: int) -> None:
-    """The forked child: its session, descriptors and environment, then ``main(args)``; exits."""
+def _child(main, args: list[str], env: dict, log_fd: int, name: str) -> None:
+    """The forked child: its name, session, descriptors and environment, then ``main(args)``; exits."""
     code = 1
     try:
         gc.freeze()   # what the parent had is this process's start-up too: never traversed again here
+        if name:
+            _set_process_name(name)
         os.setsid()
         devnull = os.open(os.devnull, os.O_RDONLY)
         os.dup2(devnull, 0)

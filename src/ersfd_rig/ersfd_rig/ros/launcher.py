@@ -223,7 +223,7 @@ class NodeProcess:
         env = {**env, PARENT_ENV: str(os.getpid())}
         if fork:
             self.popen = ForkedProcess(spec.module_name, spec.arguments(params_path), env, self._log.fileno(),
-                                       spec.preload)
+                                       spec.preload, name=spec.qualified_name)
         else:
             self.popen = subprocess.Popen(spec.command(params_path), stdout=self._log,
                                           stderr=subprocess.STDOUT, env=env, stdin=subprocess.DEVNULL,
