@@ -1,6 +1,7 @@
 """A slow monitoring tool: subscribes ``probes`` (reliable, keep_last 10) and takes TAKE_S s per block.
 
-Usage: python _slow_subscriber.py SECONDS OUT.json TAKE_S; prints "ready" once subscribed and listens
+Usage: python _slow_subscriber.py SECONDS OUT.json TAKE_S; prints "ready" once subscribed, creates
+OUT.json.first when it has taken its first block, and listens
 until its stdin closes (the test closes it once the rig's nodes have stopped) or SECONDS of wall
 time pass (a guard against a hung test). It then takes what is still in its queue, until nothing
 has come for IDLE, and writes the sequences it received to OUT.json.
@@ -24,6 +25,8 @@ told_to_stop = threading.Event()
 
 
 def on_block(msg):
+    if not sequences:
+        open(OUT + ".first", "w").close()
     sequences.append(int(msg.sequence))
     time.sleep(TAKE_S)
 

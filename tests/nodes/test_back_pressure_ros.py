@@ -5,7 +5,9 @@ monitoring process that takes 50 ms per probe block with a reliable keep_last 10
 Had the simulator waited for it, it could have published at most what the monitor took plus the
 queues in between (its 10, the writer's 1000, the window of 50); it publishes far more, the
 analysis node loses nothing, and only the monitor misses blocks. The rig runs until that is
-decided: until the simulator has published more than the monitor could take at its fastest.
+decided: until the monitor has taken a block (its subscription may match the simulator only after
+the simulator's first thousand blocks) and the simulator has published more than the monitor
+could take at its fastest.
 """
 import json
 import sys
@@ -42,6 +44,7 @@ def test_a_slow_subscriber_does_not_slow_the_rig(ros, tmp_path):
     setpoints = node.create_publisher(SpeedSetpoint, "speed_setpoint", LATCHED_QOS)
     setpoints.publish(SpeedSetpoint(speed=200.0, acceleration=2.0, phase=SpeedSetpoint.PHASE_RAMP))
     out = tmp_path / "monitor.json"
+    first_taken = tmp_path / "monitor.json.first"
     monitor = subprocess.Popen([sys.executable, str(HERE / "_slow_subscriber.py"), str(MONITOR_GUARD), str(out),
                                 str(TAKE_TIME)],
                                env=child_environment(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
@@ -53,15 +56,15 @@ def test_a_slow_subscriber_does_not_slow_the_rig(ros, tmp_path):
                  NodeSpec("analysis", "analysis", {"theory_points": 0})]
         with NodeSet(specs, tmp_path / "logs") as nodes:
             def decided():
-                """The simulator has published more than the monitor can take in all its life (its
-                rate bound from its start to AFTER s from now) plus the queues, and the analysis
-                node has received more than the queues hold."""
+                """The monitor has taken a block, the simulator has published more than the monitor can
+                take in all its life (its rate bound from its start to AFTER s from now) plus the
+                queues, and the analysis node has received more than the queues hold."""
                 nodes.check()
                 sims = [s for s in map(simulator_status, list(diagnostics.messages)) if s]
                 analyses = [s for s in map(analysis_status, list(diagnostics.messages)) if s]
                 most_taken = (time.monotonic() - started + AFTER) / TAKE_TIME
                 return (sims and analyses and int(sims[-1]["blocks_published"]) > most_taken + QUEUES
-                        and int(analyses[-1]["blocks_received"]) > QUEUES)
+                        and int(analyses[-1]["blocks_received"]) > QUEUES and first_taken.exists())
             wait_until(decided, 90.0, "the simulator running ahead of the slow monitor", poll=0.1)
             sim = [s for s in map(simulator_status, list(diagnostics.messages)) if s][-1]
             analysis = [s for s in map(analysis_status, list(diagnostics.messages)) if s][-1]
