@@ -150,3 +150,12 @@ def test_fork_is_refused_once_a_dds_participant_exists():
     """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60, check=True)
     assert out.stdout.split() == ["True", "False"], out.stderr
+
+
+def test_the_environment_variable_chooses_fork_or_exec_and_a_bad_value_is_named():
+    from ersfd_rig.ros.launcher import FORK_ENV, fork_from_environment
+
+    assert fork_from_environment({}) is True and fork_from_environment({FORK_ENV: "1"}) is True
+    assert fork_from_environment({FORK_ENV: "0"}) is False
+    with pytest.raises(ValueError, match=r"environment variable ERSFD_RIG_FORK = 'yes'; allowed: 1 .* or 0 "):
+        fork_from_environment({FORK_ENV: "yes"})

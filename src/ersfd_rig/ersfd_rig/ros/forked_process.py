@@ -81,6 +81,8 @@ def _prepare_for_children() -> None:
         from ersfd_rig.physics.kernel_cache import initialize_target
 
         initialize_target()
+    # inspect's own keyword: a file name never cached, so that the scan also takes the modules
+    # imported since an earlier call (each module is resolved once; later scans are cheap)
     inspect.getmodule(sys._getframe(), _filename="")
 
 
