@@ -58,33 +58,3 @@ def test_hosted_rigs_publish_what_each_rig_alone_gives(ros, tmp_path):
             np.testing.assert_allclose(x, want, rtol=0, atol=1e-9 * np.abs(want).max(), err_msg=f"{rig} {m.sequence}")
     a, b = (np.asarray(list(got[r].messages)[BLOCKS - 1].displacements) for r in RIGS)
     assert np.abs(b).max() > 1.5 * np.abs(a).max()   # rig b's unbalance, not rig a's
-
-
-def test_hosted_analysis_nodes_publish_each_rigs_own_theory_solved_after_they_are_up(ros, tmp_path):
-    """The host solves its analysis nodes' theory once they are all up (``TheorySlices``): each
-    rig's latched curve then carries its rig's own theory, the same as ``theory_curves`` of that
-    rig's parameters (the rigs differ by their unbalance, so a crossed or missing solve shows)."""
-    from ersfd_msgs.msg import AmplitudeFrequencyCurve
-    from ersfd_rig.analysis.theory import theory_curves
-    from ersfd_rig.ros.qos_profiles import LATCHED_QOS
-
-    lo, hi, points = 80.0, 120.0, 11
-    node = ros.node("rig_host_theory_check")
-    curves = {rig: ros.collect(f"/{rig}/amplitude_frequency_curve", AmplitudeFrequencyCurve, qos=LATCHED_QOS,
-                               node=node) for rig in RIGS}
-    analyses = HostSpec("analyses", "analysis", {r: dict(p) for r, p in RIGS.items()},
-                        {"theory_points": points, "theory_speed_min": lo, "theory_speed_max": hi})
-    with NodeSet([analyses], tmp_path / "logs") as nodes:
-        def with_theory():
-            nodes.check()
-            return all(any(m.theory for m in c.messages) for c in curves.values())
-        wait_until(with_theory, 120.0, "a curve with its theory from every hosted rig", poll=0.2)
-    for rig, overrides in RIGS.items():
-        params = load_parameters(None, parse_overrides(overrides.get("rig_overrides", [])))
-        names, positions, angles = params.probe_channels()
-        want = theory_curves(params, np.linspace(lo, hi, points), names, positions, angles).stations
-        got = next(m for m in curves[rig].messages if m.theory).theory
-        assert [t.station_name for t in got] == [w.station for w in want], rig
-        for t, w in zip(got, want):
-            np.testing.assert_allclose(t.speeds, w.speeds, rtol=0, atol=1e-12, err_msg=rig)
-            np.testing.assert_allclose(t.amplitudes, w.amplitudes, rtol=1e-9, atol=0, err_msg=rig)

@@ -158,21 +158,14 @@ class Analysis(Node):
 
     def __init__(self, hosted: bool = False, **node_kwargs):
         """``hosted``: one of many rigs' analysis nodes in one process (:mod:`ersfd_rig.nodes.rig_host`):
-        its subscriptions never sleep to coalesce a burst, since the one executor serves every rig;
-        and unless it writes views (which take the theory when they open), its theory curve is
-        left to the host (``theory_pending``, :meth:`solve_pending_theory`), so that the host's
-        rigs come up without waiting for every rig's solve, one after the other."""
+        its subscriptions never sleep to coalesce a burst, since the one executor serves every rig."""
         super().__init__("analysis", **node_kwargs)
         self._coalesce = 0.0 if hosted else COALESCE
         self.params = declare_rig(self)
         self.channel_names = self.params.probe_channels()[0]
         w1 = linear.first_critical_speed(RotorModel.from_parameters(self.params))
         settings = self._declare_parameters(w1)
-        self._theory_settings = settings["theory"]
-        self._rig_stream = True   # the probes streamed are the rig's own (else no theory is published)
-        self.theory_pending = hosted and not any(settings["views"][:2])
-        self.theory, self._rig_theory = [], []
-        overlay = None if self.theory_pending else self._solve_theory(*self._theory_settings)
+        overlay = self._solve_theory(*settings["theory"])
         self.views = self._open_views(*settings["views"], overlay)
         self._session_settings = dict(speed_resolution=settings["resolution"], min_prominence=settings["prominence"],
                                       views=self.views,
@@ -258,7 +251,6 @@ class Analysis(Node):
         if not all(len(v) == n for v in volts):
             volts = (None, None)
         self._start_session(block.channel_names, operating_range, *volts)
-        self._rig_stream = rig
         self.theory = self._rig_theory if rig else []
         self._dirty = True
         self.get_logger().info(
@@ -268,30 +260,18 @@ class Analysis(Node):
                                        else f"{operating_range[0]:g}..{operating_range[1]:g} rad/s")))
 
     def _solve_theory(self, lo: float, hi: float, points: int) -> TheoryCurves | None:
-        """The steady-state theory on ``points`` speeds lo..hi rad/s at the rig's probes, solved once:
-        ``self._rig_theory`` (the messages: every root per station; ``self.theory`` while the
-        stream is the rig's) and the returned overlay of the views (None: no theory)."""
+        """The steady-state theory on ``points`` speeds lo..hi rad/s, solved once: ``self.theory`` (the
+        messages: every root per station) and the returned overlay of the views (None: no theory)."""
         started = time.monotonic()
-        overlay, messages = None, []
-        channels, positions, angles = self.params.probe_channels()
+        self.theory, overlay = [], None
         if points:
-            overlay = theory_curves(self.params, np.linspace(lo, hi, points), channels, positions, angles)
-            messages = [theory_message(roots) for roots in overlay.stations]
-        self._rig_theory = messages   # what a stream of the rig's probes gets back after another machine's
-        self.theory = messages if self._rig_stream else []
+            _, positions, angles = self.params.probe_channels()
+            overlay = theory_curves(self.params, np.linspace(lo, hi, points), self.channel_names, positions, angles)
+            self.theory = [theory_message(roots) for roots in overlay.stations]
+        self._rig_theory = self.theory   # what a stream of the rig's probes gets back after another machine's
         self.get_logger().info(f"theory curve: {points} speeds {lo:.6g}..{hi:.6g} rad/s in "
-                               f"{time.monotonic() - started:.2f} s; channels {', '.join(channels)}")
+                               f"{time.monotonic() - started:.2f} s; channels {', '.join(self.channel_names)}")
         return overlay
-
-    def solve_pending_theory(self) -> bool:
-        """Solve the theory a hosted node left to its host (``theory_pending``), and publish the
-        curve again with it; False if none was pending."""
-        if not self.theory_pending:
-            return False
-        self.theory_pending = False
-        self._solve_theory(*self._theory_settings)
-        self._dirty = True
-        return True
 
     def _open_views(self, rrd_path: str, serve: bool, port: int, overlay):
         """The run's Rerun views (None when neither a file nor a live server is asked for)."""

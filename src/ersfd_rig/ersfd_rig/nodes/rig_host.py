@@ -13,8 +13,7 @@ The host spins its nodes with rclpy's EventsExecutor: the default executors rebu
 of every entity of every node in Python on each wake-up, so a host's executor cost would grow as
 N^2 (N rigs' messages, each waking a rebuild over N rigs' entities); events cost per message.
 For the same reason a hosted analysis node's subscriptions never sleep to coalesce a burst (that
-sleep would hold every rig of the host), and the rigs' theory curves are solved one per timer
-tick once all are up (:class:`TheorySlices`), not each while its node is built.
+sleep would hold every rig of the host).
 
 The simulators (:class:`~ersfd_rig.nodes.simulator.Simulator` with ``hosted=True``) are stepped
 together by :class:`SimulatorHost`: one :class:`~ersfd_rig.physics.integrator.BatchSimulation`
@@ -47,7 +46,6 @@ import threading
 import traceback
 
 import numba
-from rclpy.clock import Clock, ClockType
 from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.utilities import remove_ros_args
 
@@ -60,9 +58,6 @@ from ersfd_rig.ros.node_process import run_nodes
 SHUTDOWN_POLL = 0.1
 """s (wall): how often the host's executor looks for SIGINT/SIGTERM (rclpy's EventsExecutor has no
 guard condition to be woken by)."""
-THEORY_SLICE_PERIOD = 0.05
-"""s (wall) between two hosted analysis nodes' theory solves (:class:`TheorySlices`): the
-executor serves the rigs' messages in between."""
 NODE_KINDS = ("simulator", "analysis", "ramp_controller")
 
 
@@ -203,30 +198,6 @@ class SimulatorHost:
             node.sim.row = row
 
 
-class TheorySlices:
-    """The hosted analysis nodes' theory curves, solved one rig per tick of a timer of the host's
-    executor once every rig's node is up (``Analysis.solve_pending_theory``).
-
-    Solved while each node was built, N rigs' solves (each a steady-state sweep over the theory
-    speeds) would all come before the first rig's first probe block, since the simulator host's
-    lock-step waits for every rig's analysis. On a worker thread they would not overlap either:
-    the solve holds the GIL, and the executor's thread waits for it at every DDS or logging call.
-    In slices, each rig's probe blocks flow from the start, a rig's curve carries its theory from
-    its solve on, and the executor serves every rig's messages between two solves."""
-
-    def __init__(self, nodes: list, period: float = THEORY_SLICE_PERIOD):
-        self.pending = [n for n in nodes if n.theory_pending]
-        self.timer = None
-        if self.pending:
-            self.timer = nodes[0].create_timer(period, self._solve_next, clock=Clock(clock_type=ClockType.STEADY_TIME))
-
-    def _solve_next(self) -> None:
-        while self.pending and not self.pending.pop(0).solve_pending_theory():
-            pass
-        if not self.pending:
-            self.timer.cancel()
-
-
 def node_class(kind: str):
     """The node class of ``kind`` (one of :data:`NODE_KINDS`), imported on demand."""
     if kind == "simulator":
@@ -245,12 +216,10 @@ def build_nodes(kind: str, rigs: list[str]) -> list:
     """One node of ``kind`` per rig namespace of ``rigs`` (its topics and ``/clock`` under the
     namespace, as the launcher puts a standalone node: ``rig_namespace.ros_arguments``); for
     simulators, stepped by a started :class:`SimulatorHost` (whose ``close`` runs with the first
-    node's); for analysis nodes, their theory solved by :class:`TheorySlices`."""
+    node's)."""
     cls = node_class(kind)
     extra = {"analysis": {"hosted": True}, "simulator": {"hosted": True}}.get(kind, {})
     nodes = [cls(namespace=rig, cli_args=["--ros-args", *rig_namespace.ros_arguments(rig)], **extra) for rig in rigs]
-    if kind == "analysis":
-        nodes[0].theory_slices = TheorySlices(nodes)
     if kind != "simulator":
         return nodes
     host = SimulatorHost(nodes)
