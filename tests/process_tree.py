@@ -11,6 +11,15 @@ def running(pid) -> bool:
         return False
 
 
+def process_name(pid):
+    """The kernel's name of process ``pid`` (``/proc/PID/comm``: a forked node's is its node's), or
+    None once it is gone."""
+    try:
+        return Path(f'/proc/{pid}/comm').read_text().strip()
+    except OSError:
+        return None
+
+
 def live_children(pid):
     """(pid, command line) of the live (not zombie) descendants of process ``pid``, from /proc."""
     found, todo = [], [pid]

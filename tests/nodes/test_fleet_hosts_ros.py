@@ -13,7 +13,6 @@ import os
 import signal
 import subprocess
 import sys
-from pathlib import Path
 
 import yaml
 
@@ -21,7 +20,7 @@ from ersfd_msgs.msg import FaultEvent
 from ersfd_rig.fleet.ground_truth import read_events
 from ersfd_rig.ros.launcher import child_environment
 from ersfd_rig.ros.qos_profiles import EVENT_QOS
-from process_tree import live_children, running
+from process_tree import live_children, process_name, running
 from ros_harness import RosHarness, wait_until
 
 RIGS = ("ra", "rb", "site/rc")
@@ -60,10 +59,7 @@ def hosts_of(pid):
     children = live_children(pid)
     hosts = {}
     for child, cmd in children:
-        try:
-            name = Path(f"/proc/{child}/comm").read_text().strip()
-        except OSError:
-            continue   # gone meanwhile
+        name = process_name(child) or ""
         if name.endswith("_host"):
             hosts[name[:-len("_host")]] = child
         elif "ersfd_rig.nodes.rig_host" in cmd:

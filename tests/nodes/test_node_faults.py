@@ -13,12 +13,11 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import pytest
 
 from ersfd_rig.ros.launcher import child_environment
-from process_tree import live_children as _live_children, running as _running
+from process_tree import live_children as _live_children, process_name as _process_name, running as _running
 
 NODES = ("simulator", "ramp_controller", "analysis", "recorder")
 START, END = 100.0, 124.0   # rad/s: the ramp of 12 s simulated outlasts the kill (asserted)
@@ -74,11 +73,7 @@ def _node_pid(parent: int, module: str):
     """The command's node process of ``module``: by its process name (a node forked from the command
     is named after its node) or, started as an interpreter of its own, by its command line."""
     for pid, cmd in _live_children(parent):
-        try:
-            name = Path(f"/proc/{pid}/comm").read_text().strip()
-        except OSError:
-            continue   # gone meanwhile
-        if name == module or f"ersfd_rig.nodes.{module} " in cmd + " ":
+        if _process_name(pid) == module or f"ersfd_rig.nodes.{module} " in cmd + " ":
             return pid
     return None
 
