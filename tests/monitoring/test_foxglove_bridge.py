@@ -5,7 +5,7 @@ decodes to the ProbeBlock that was published; and every topic that appears while
 connected reaches it."""
 import asyncio
 import os
-import socket
+import re
 import subprocess
 import sys
 import time
@@ -23,12 +23,6 @@ from ersfd_rig.ros.message_fields import float_array
 from ersfd_rig.ros.qos_profiles import PROBE_QOS
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _probe_block(sequence: int) -> ProbeBlock:
     n = 8
     msg = ProbeBlock(sequence=sequence, sample_rate=10_000.0, samples_per_channel=n, station_names=["disk", "disk"],
@@ -43,11 +37,25 @@ def _probe_block(sequence: int) -> ProbeBlock:
     return msg
 
 
-def _start_bridge(port: int, tmp_path):
-    log = open(tmp_path / "bridge.log", "wb")
-    bridge = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", "bridge", "--port", str(port)],
+_LISTENING = re.compile(rb"foxglove server at ws://127\.0\.0\.1:(\d+)")
+
+
+def _start_bridge(tmp_path, timeout: float = 60.0):
+    """Start ``ersfd-rig bridge --port 0`` and return (process, log, the port it bound).
+
+    The kernel picks the port as the bridge binds it: a port found free beforehand by the test
+    can be taken by any other socket of the machine before the bridge's bind, which then fails."""
+    path = tmp_path / "bridge.log"
+    log = open(path, "wb")
+    bridge = subprocess.Popen([sys.executable, "-m", "ersfd_rig.cli", "bridge", "--port", "0"],
                               stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ), start_new_session=True)
-    return bridge, log
+    deadline = time.monotonic() + timeout
+    while (found := _LISTENING.search(path.read_bytes())) is None:
+        if bridge.poll() is not None or time.monotonic() > deadline:
+            _stop_bridge(bridge, log, tmp_path)
+            raise AssertionError(f"the bridge did not listen (exit {bridge.returncode}):\n{path.read_text()}")
+        time.sleep(0.1)
+    return bridge, log, int(found.group(1))
 
 
 def _stop_bridge(bridge, log, tmp_path) -> str:
@@ -63,8 +71,7 @@ def _stop_bridge(bridge, log, tmp_path) -> str:
 
 
 def test_bridge_serves_a_probe_block_that_its_advertised_schema_decodes(ros, tmp_path):
-    port = _free_port()
-    bridge, log = _start_bridge(port, tmp_path)
+    bridge, log, port = _start_bridge(tmp_path)
     try:
         node = ros.node("probe_talker")
         pub = node.create_publisher(ProbeBlock, "probes", PROBE_QOS)
@@ -105,8 +112,7 @@ far more runs than it passes."""
 
 
 def test_every_topic_that_appears_while_a_client_is_subscribed_reaches_it(ros, tmp_path):
-    port = _free_port()
-    bridge, log = _start_bridge(port, tmp_path)
+    bridge, log, port = _start_bridge(tmp_path)
     topics = {f"/fanout_{i}" for i in range(FANOUT_TOPICS)}
     try:
         node = ros.node("fanout_talker")
@@ -143,8 +149,7 @@ def test_a_topic_seen_first_from_its_subscribers_reaches_a_client_from_a_best_ef
     """A monitoring tool subscribed before the publisher started: the bridge must take the QoS
     from the publisher (best effort, as sensor drivers publish), not guess it from the topic's
     subscribers (a reliable subscription never matches a best-effort publisher)."""
-    port = _free_port()
-    bridge, log = _start_bridge(port, tmp_path)
+    bridge, log, port = _start_bridge(tmp_path)
     try:
         node = ros.node("sensor_node")
         node.create_subscription(String, "sensor", lambda _: None, qos_profile_sensor_data)
@@ -200,8 +205,7 @@ def test_a_ws_protocol_client_offering_only_the_older_name_gets_every_rig_of_a_f
     """A client as @foxglove/ws-protocol's (subprotocol foxglove.websocket.v1 only) connects, is
     told serverInfo, sees the advertisements of two rigs' namespaced probe topics and receives
     each rig's own blocks (the sequence tells them apart)."""
-    port = _free_port()
-    bridge, log = _start_bridge(port, tmp_path)
+    bridge, log, port = _start_bridge(tmp_path)
     rigs = {"/rig_a/probes": 7, "/rig_b/probes": 8}
     try:
         publishers = {f"/{ns}/probes": ros.node(f"probe_talker_{ns}", namespace=f"/{ns}").create_publisher(
