@@ -65,3 +65,30 @@ def test_slow_roll_removes_the_runout(run, compensated, tmp_path):
     raw = peaks(analyze_recording(tmp_path / "rec", theory=False))
     truth = jeffcott.closed_form()["peak_amplitude"]
     assert max(abs(c["peak_amplitude_pp_um"] * 0.5e-6 / truth - 1) for c in raw.values()) > 0.02
+
+
+def test_an_import_into_a_namespace_is_that_rig_s_and_the_same_curve(run, compensated, tmp_path):
+    """``import --namespace rig_b``: every topic under /rig_b/, found by the rig's name as a
+    namespaced rig run's recording is (info's and analyze's ``--namespace``), and the curve is the
+    one imported without a namespace."""
+    from ersfd_rig.recording import BagReader
+    from ersfd_rig.recording.rig_namespace import recorded_rigs
+
+    path = write_csv(tmp_path / "run.csv", run["channels"])
+    result = import_recording(path, parse_map(jeffcott.map_node(slow_roll=list(SLOW_ROLL))), tmp_path / "rec",
+                              namespace="rig_b")
+    reader = BagReader(tmp_path / "rec")
+    assert sorted(reader.topics) == ["/rig_b/probe_voltages", "/rig_b/probes", "/rig_b/speed_setpoint"]
+    assert recorded_rigs(reader) == ["rig_b"]
+    assert result.to_dict()["probe_topic"] == "/rig_b/probes" and result.to_dict()["namespace"] == "rig_b"
+    namespaced = peaks(analyze_recording(tmp_path / "rec", theory=False, namespace="rig_b"))
+    assert namespaced == peaks(compensated[1])
+
+
+def test_a_namespace_that_is_no_ros_name_is_refused_before_anything_is_written(run, tmp_path):
+    from ersfd_rig.daq.source import DaqError
+
+    path = write_csv(tmp_path / "run.csv", run["channels"])
+    with pytest.raises(DaqError, match=r"--namespace.*'2rig'"):
+        import_recording(path, parse_map(jeffcott.map_node()), tmp_path / "rec", namespace="2rig")
+    assert not (tmp_path / "rec").exists()

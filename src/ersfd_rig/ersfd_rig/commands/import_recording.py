@@ -1,4 +1,5 @@
-"""``ersfd-rig import FILE --map MAP.yaml --output DIR [--format F] [--json]``: a DAQ file as a recording.
+"""``ersfd-rig import FILE --map MAP.yaml --output DIR [--format F] [--namespace NAME] [--json]``: a DAQ
+file as a recording.
 
 Reads a physical rig's run-up (NI TDMS, CSV/TSV, HDF5, MATLAB .mat v5/v7.3, UFF 58, ASAM MDF4)
 through the channel map (:mod:`ersfd_rig.daq.channel_map`) and writes a rosbag2 recording
@@ -7,7 +8,7 @@ directory that ``info``, ``analyze``, ``report`` and ``play`` read as a rig reco
 """
 from __future__ import annotations
 
-from ersfd_rig.commands.common import CommandError, add_json_flag, progress_bar
+from ersfd_rig.commands.common import CommandError, add_json_flag, add_namespace_option, progress_bar
 from ersfd_rig.daq.formats import IMPORT_FORMATS
 
 
@@ -23,6 +24,9 @@ def register(subparsers) -> None:
     parser.add_argument("--compression", choices=("none", "zstd", "lz4"), default="none",
                         help="MCAP chunk compression (default none, rosbag2's default: measured probe samples "
                              "shrink by about 7 %% with zstd, for 1.5x the CPU)")
+    add_namespace_option(parser, "write the rig's topics under /NAME/ (/NAME/probes, ...), as a rig run with "
+                                 "run-up --namespace NAME records them, so recordings of several machines replay "
+                                 "side by side (play --namespace NAME) (default: none, /probes)")
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
@@ -37,6 +41,7 @@ def run(args):
     try:
         with progress_bar("import", quiet=args.json) as progress:
             return import_recording(args.path, channel_map, args.output, args.format,
-                                    compression=args.compression, progress=progress)
+                                    compression=args.compression, progress=progress,
+                                    namespace=args.namespace or "")
     except (RecordingError, OSError) as exc:
         raise CommandError(str(exc)) from exc

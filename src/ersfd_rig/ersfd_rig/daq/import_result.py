@@ -30,6 +30,8 @@ class ImportResult:
     raw_bytes: int = 0
     notes: list[str] = field(default_factory=list)
     cpu_seconds: dict = field(default_factory=dict)   # per thread: main, reader (prefetch), writer
+    namespace: str = ""                 # the rig's ROS namespace ("": none)
+    probe_topic: str = "/probes"        # where its probe blocks are, /NAME/probes in a namespace
 
     def to_dict(self) -> dict:
         return {"source": str(self.source), "format": self.format, "output": str(self.output),
@@ -38,11 +40,13 @@ class ImportResult:
                 "duration_s": self.duration, "speed_range_rad_s": list(self.speed_range),
                 "speed_reference": self.speed_reference, "defects": [d.to_dict() for d in self.defects],
                 "defect_count": sum(d.samples for d in self.defects), "slow_roll": self.slow_roll,
-                "rig": self.rig, "raw_bytes": self.raw_bytes, "notes": self.notes, "cpu_seconds": self.cpu_seconds}
+                "rig": self.rig, "raw_bytes": self.raw_bytes, "notes": self.notes, "cpu_seconds": self.cpu_seconds,
+                "namespace": self.namespace, "probe_topic": self.probe_topic}
 
     def format_text(self) -> str:
         lo, hi = self.speed_range
-        lines = [f"imported {self.source.name} ({self.format}) -> {self.output}",
+        lines = [f"imported {self.source.name} ({self.format}) -> {self.output}"
+                 + (f" (rig {self.namespace}: {self.probe_topic})" if self.namespace else ""),
                  f"{len(self.channels)} probe channels ({', '.join(self.channels)}) at {self.sample_rate:g} Hz, "
                  f"{self.samples} samples each ({self.duration:.3f} s), {self.blocks} probe blocks",
                  f"speed: {lo:.2f} .. {hi:.2f} rad/s from {self.speed_reference}"

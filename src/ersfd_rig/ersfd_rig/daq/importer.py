@@ -48,11 +48,12 @@ import numpy as np
 import yaml
 
 from ersfd_rig.physics.parameters import load_parameters
+from ersfd_rig.recording import rig_namespace
 from ersfd_rig.recording.custom_data import IMPORT_KEY, OPERATING_RANGE_KEY, PARAMETERS_KEY
 from ersfd_rig.recording.writer import BagWriter
 
 from . import time_base
-from .bag_layout import create_topics, write_setpoint
+from .bag_layout import RigTopics, create_topics, write_setpoint
 from .channel_map import ChannelMap
 from .import_result import ImportResult
 from .keyphasor import PulseDetector, ShaftAngle, check_pulses, default_threshold
@@ -175,19 +176,26 @@ def _provenance(source, fmt, channel_map, rate, t0, start_time, n, pulses, thres
 
 
 def import_recording(path, channel_map: ChannelMap, output, fmt: str | None = None, *, chunk: int = DEFAULT_CHUNK,
-                     compression: str = "none", progress=None) -> ImportResult:
+                     compression: str = "none", progress=None, namespace: str = "") -> ImportResult:
     """Import the DAQ file at ``path`` into the bag directory ``output`` (module docstring).
+
+    ``namespace``: the rig's ROS namespace; its topics are then written under ``/NAME/``, as a rig
+    run under that namespace records them, so several imported rigs replay side by side.
 
     ``progress(done, total)``: told the samples per channel done over all passes (None: nobody
     is told). DaqError/MapError on bad input; the output directory is only created once every
     check before the writing pass has passed.
     """
     output = Path(output)
+    try:
+        topics = RigTopics(rig_namespace.check_namespace(namespace, "--namespace"))
+    except ValueError as exc:
+        raise DaqError(str(exc)) from None
     if output.exists():
         raise DaqError(f"--output {output}: already exists; give a new directory for the recording")
     main_start, read_start = time.thread_time(), PREFETCH_CPU[0]
     with open_source(path, fmt, channel_map) as source:
-        result = _import(source, channel_map, output, chunk, compression, _Progress(progress))
+        result = _import(source, channel_map, output, chunk, compression, _Progress(progress), topics)
     result.cpu_seconds.update(main=time.thread_time() - main_start, reader=PREFETCH_CPU[0] - read_start)
     return result
 
@@ -285,16 +293,17 @@ def _custom_data(source, channel_map, plan: _Plan, rig_text: str | None) -> dict
     return custom
 
 
-def _import(source: DaqSource, channel_map, output, chunk, compression, progress) -> ImportResult:
+def _import(source: DaqSource, channel_map, output, chunk, compression, progress, topics: RigTopics) -> ImportResult:
     plan = _plan(source, channel_map, chunk, progress)
     geometry, rig_text = _rig(channel_map)
     fields = probe_fields(channel_map, plan.scales, geometry)
     bag = BagWriter(output, custom_data=_custom_data(source, channel_map, plan, rig_text),
                     compression=compression, fsync=False)
-    create_topics(bag)
+    create_topics(bag, topics)
     threaded = ThreadedBag(bag)
     try:
-        blocks, w_first, w_last, w_lo, w_hi = _write(threaded, source, channel_map, plan, fields, chunk, progress)
+        blocks, w_first, w_last, w_lo, w_hi = _write(threaded, source, channel_map, plan, fields, chunk, progress,
+                                                     topics)
         threaded.close()
     except BaseException:
         try:
@@ -311,16 +320,17 @@ def _import(source: DaqSource, channel_map, output, chunk, compression, progress
                         defects=plan.defects, slow_roll=plan.slow,
                         rig=str(channel_map.rig_path()) if channel_map.rig else None,
                         raw_bytes=8 * plan.n * len(mapped), notes=plan.notes + ([note] if note else []),
+                        namespace=topics.namespace, probe_topic=topics.probes,
                         cpu_seconds={"writer": threaded.cpu_seconds})
 
 
-def _write(bag, source, channel_map, plan: _Plan, fields, chunk, progress):
+def _write(bag, source, channel_map, plan: _Plan, fields, chunk, progress, topics: RigTopics):
     """Pass 4: every sample converted and written in probe blocks; (blocks, first, last, lowest,
     highest speed [rad/s])."""
     converter = Converter(channel_map, plan.names, plan.stats, plan.scales, plan.rate, plan.shaft, plan.vectors,
                            plan.slow_speed)
     writer = BlockWriter(bag, plan.rate, plan.t0, max(1, int(round(BLOCK_DURATION * plan.rate))), fields,
-                          plan.scales)
+                          plan.scales, topics)
     w_first = w_last = None
     w_lo, w_hi = math.inf, -math.inf
     for arrays in prefetch(source.read(plan.names, chunk)):
@@ -328,7 +338,7 @@ def _write(bag, source, channel_map, plan: _Plan, fields, chunk, progress):
         if w_first is None:
             w_first = float(omega[0])
             w_end = float(plan.shaft.at(np.array([plan.n - 1.0]))[1][0]) if plan.shaft is not None else None
-            write_setpoint(bag, plan.t0, plan.n / plan.rate, w_first, w_end)
+            write_setpoint(bag, plan.t0, plan.n / plan.rate, w_first, w_end, topics)
         w_last = float(omega[-1])
         w_lo, w_hi = min(w_lo, float(omega.min())), max(w_hi, float(omega.max()))
         writer.add(d, phi, omega)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from . import cdr_messages
-from .bag_layout import PROBES_TOPIC, VOLTAGES_TOPIC
+from .bag_layout import RigTopics
 
 BLOCK_DURATION = 0.02       # s of samples per ProbeBlock, as the rig's at real time
 FRAME_ID = "rig"
@@ -21,8 +21,8 @@ FRAME_ID = "rig"
 class BlockWriter:
     """Cuts converted chunks into blocks of ``block`` samples and writes them to the bag."""
 
-    def __init__(self, bag, rate, t0, block, probe_fields, scales):
-        self.bag, self.rate, self.t0, self.block = bag, rate, t0, block
+    def __init__(self, bag, rate, t0, block, probe_fields, scales, topics: RigTopics = RigTopics()):
+        self.bag, self.rate, self.t0, self.block, self.topics = bag, rate, t0, block, topics
         self.fields, self.scales = probe_fields, scales
         self.encoder = cdr_messages.ProbeBlockEncoder(frame_id=FRAME_ID, sample_rate=rate, **probe_fields)
         self.voltages = cdr_messages.JointStateEncoder(FRAME_ID, probe_fields["channel_names"])
@@ -57,9 +57,9 @@ class BlockWriter:
     def _write(self, d, phi, omega, index) -> None:
         ns = int(round((self.t0 + index / self.rate) * 1e9))
         data = self.encoder.encode(ns, self.blocks, d, phi, omega)
-        self.bag.write(PROBES_TOPIC, data, ns, ns)
+        self.bag.write(self.topics.probes, data, ns, ns)
         volts = self._gaps - self._sens * d.mean(axis=1)   # the mean probe voltage (0 V: a displacement channel)
-        self.bag.write(VOLTAGES_TOPIC, self.voltages.encode(ns, volts), ns, ns)
+        self.bag.write(self.topics.voltages, self.voltages.encode(ns, volts), ns, ns)
         self.blocks += 1
 
     def finish(self) -> None:
