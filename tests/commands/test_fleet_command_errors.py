@@ -15,6 +15,8 @@ from ersfd_rig.cli import main
     (["fleet", "--rigs", "2", "--seed", "-4"], ["--seed", "-4", ">= 0"]),
     (["fleet", "--rigs", "2", "--foxglove", "70000"], ["--foxglove", "70000", "[1, 65535]"]),
     (["fleet", "--rigs", "2", "--layout", "one"], ["--layout", "'one'", "hosts, per-rig"]),
+    (["fleet", "--rigs", "2", "--record", "--max-bag-size", "-5"], ["--max-bag-size", "-5 B", ">= 0"]),
+    (["fleet", "--rigs", "2", "--record", "--max-bag-duration", "-1"], ["--max-bag-duration", "-1 s", "finite"]),
 ])
 def test_bad_input_is_one_line_naming_it(argv, words, capsys, tmp_path):
     assert main(argv + ["--output", str(tmp_path)]) == 2

@@ -39,6 +39,7 @@ PUBLISHED = [("blade_loss", True), ("keyphasor_loss", True), ("keyphasor_loss", 
 WEAR = {"unbalance_growth": {"rate": 1e-5}, "update_interval": 3.0}   # kg m/s: ra's wear steps at 3, 6, 9 s
 COMMAND_TIMEOUT = 150.0  # s wall: start-up of 4 node processes on 2 shared cores, the run, the stop
 STAMP_TOLERANCE = 1e-9   # s: the log's time is the message's stamp
+SPLIT = 0.5              # s of log time (wall) per recording file: DURATION / PACE = 2.5 s wall, about 5 files
 
 
 def fleet_command(*args):
@@ -84,7 +85,7 @@ def fleet_run(tmp_path_factory):
         diagnostics = harness.collect("/diagnostics", DiagnosticArray, STATE_QOS)
         faults = {rig: harness.collect(f"/{rig}/fault_events", FaultEvent, EVENT_QOS) for rig in ("ra", "rb")}
         result = run_json(fleet_command(path, "--duration", DURATION, "--real-time-factor", PACE,
-                                        "--output", tmp / "out"))
+                                        "--record", "--max-bag-duration", SPLIT, "--output", tmp / "out"))
         time.sleep(0.5)
         yield result, read_events(result["ground_truth"]), list(diagnostics.messages), \
             {rig: list(c.messages) for rig, c in faults.items()}
@@ -103,6 +104,25 @@ def test_result_names_each_rig_with_no_block_lost(fleet_run):
         assert rig["sim_time"] >= DURATION
     stops = [e for e in events if e.event == "stop"]
     assert sorted(e.rig for e in stops) == ["ra", "rb"]
+
+
+def test_each_rig_s_recording_is_its_own_split_bag_read_whole(fleet_run):
+    """``--record --max-bag-duration``: per rig a rosbag2 bag of several files (metadata.yaml lists
+    them), holding only that rig's topics, whose probe blocks read as one run from sequence 0 with
+    none missing."""
+    from ersfd_rig.commands.run_up import recorded_blocks
+    from ersfd_rig.recording import BagReader
+
+    result, _, _, _ = fleet_run
+    for rig in ("ra", "rb"):
+        bag = Path(result["output"]) / "recordings" / rig
+        info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        assert len(info["relative_file_paths"]) >= 3, info["relative_file_paths"]
+        assert sorted(info["relative_file_paths"]) == sorted(p.name for p in bag.glob("*.mcap"))
+        assert all(topic.startswith(f"/{rig}/") for topic in BagReader(bag).topics), rig
+        blocks = recorded_blocks(str(bag))
+        assert blocks["first_sequence"] == 0 and blocks["blocks_lost"] == 0 and blocks["corrupt_chunks"] == 0, blocks
+        assert blocks["probe_blocks"] == blocks["last_sequence"] + 1
 
 
 def test_logged_faults_are_the_published_ones_under_their_rig(fleet_run):

@@ -123,7 +123,29 @@ def report_max(tmp_path_factory, report):
     out = tmp_path_factory.mktemp("run_up_max")
     with CpuBurner(240.0):
         return execute(RunUpOptions(start=W_START, end=W_END, rate=RATE, real_time_factor=0.0, output=str(out),
-                                    record=True, report=False))
+                                    record=True, report=False, max_bag_size=MAX_BAG_SIZE))
+
+
+MAX_BAG_SIZE = 15_000_000   # B: the max-pace run's recording (about 60 MB) splits into several files
+SPLIT_SLACK = 2 * 1024 * 1024
+"""B a split file may exceed MAX_BAG_SIZE by: the size is checked between chunks, so the last chunk
+(closed at 1 MiB, plus the message that filled it: a probe block of at most 0.5 MB at max pace)
+and the file's summary section come on top."""
+
+
+def test_the_recording_splits_into_files_of_the_size_asked_for(report_max):
+    """``--max-bag-size``: one bag directory of several files, each but the last reaching the size
+    and exceeding it by at most the chunk it was checked after; the tests below read it as one
+    (the zero-loss count of recorded_blocks, analyze's rebuild of the node's curve)."""
+    import yaml
+
+    [bag] = report_max.recording_paths
+    info = yaml.safe_load((Path(bag) / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    files = [Path(bag) / f for f in info["relative_file_paths"]]
+    assert sorted(files) == sorted(Path(bag).glob("*.mcap"))
+    assert len(files) >= 3, files
+    for path in files[:-1]:
+        assert MAX_BAG_SIZE <= path.stat().st_size <= MAX_BAG_SIZE + SPLIT_SLACK, path
 
 
 def test_as_fast_as_possible_beside_a_cpu_burner_loses_nothing(report_max):

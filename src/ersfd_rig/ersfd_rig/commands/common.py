@@ -61,6 +61,27 @@ def add_namespace_option(parser, what: str) -> None:
     parser.add_argument("--namespace", type=namespace_arg, default=None, metavar="NAME", help=what)
 
 
+def add_split_options(parser) -> None:
+    """``--max-bag-size B`` and ``--max-bag-duration S``: split the recording, as ``ros2 bag record``."""
+    parser.add_argument("--max-bag-size", type=int, default=0, metavar="B",
+                        help="split the recording into files of about B bytes (each closed once it has reached B), "
+                             "as ros2 bag record --max-bag-size (default 0: one file)")
+    parser.add_argument("--max-bag-duration", type=float, default=0.0, metavar="S",
+                        help="split the recording into files of S s of its log time (the wall clock, as ros2 bag "
+                             "record): at real-time factor R a file holds about R*S simulated s (default 0: one file)")
+
+
+def split_parameters(max_bag_size: int, max_bag_duration: float) -> dict:
+    """The recorder's split parameters (rosbag2's ``max_bagfile_size``, B, and
+    ``max_bagfile_duration``, s) of the options; CommandError naming a bad value."""
+    if max_bag_size < 0:
+        raise CommandError(f"--max-bag-size = {max_bag_size} B; must be >= 0 (0 = no split)", exit_code=2)
+    if not 0.0 <= max_bag_duration < float("inf"):
+        raise CommandError(f"--max-bag-duration = {max_bag_duration:g} s; must be finite and >= 0 (0 = no split)",
+                           exit_code=2)
+    return {"max_bagfile_size": int(max_bag_size), "max_bagfile_duration": float(max_bag_duration)}
+
+
 def add_json_flag(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
 

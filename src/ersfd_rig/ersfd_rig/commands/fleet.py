@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from ersfd_rig.commands.common import CommandError, add_json_flag, progress_bar
+from ersfd_rig.commands.common import CommandError, add_json_flag, add_split_options, progress_bar, split_parameters
 from ersfd_rig.commands.run_up import STARTUP_TIMEOUT, real_time_factor_arg
 
 DEFAULT_REAL_TIME_FACTOR = 1.0
@@ -61,6 +61,7 @@ def register(subparsers) -> None:
                         metavar="R", help="at most R simulated s per wall s per rig; max (or 0) = as fast as "
                                           f"each rig's consumers allow (default {DEFAULT_REAL_TIME_FACTOR:g})")
     parser.add_argument("--record", action="store_true", help="record each rig to MCAP (recordings/NAME/)")
+    add_split_options(parser)
     parser.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                         help="serve every rig's topics to Foxglove on ws://127.0.0.1:PORT (default 8765)")
     parser.add_argument("--part", default="1/1", metavar="K/N",
@@ -91,6 +92,8 @@ class FleetOptions:
     output: str = "recordings"
     progress: bool = False   # a bar of the slowest rig's simulated time on stderr (a terminal only)
     layout: str = "hosts"    # ros.fleet_launch.LAYOUTS
+    max_bag_size: int = 0            # B per recording file (0: no split by size)
+    max_bag_duration: float = 0.0    # s of log time (wall) per recording file (0: no split by duration)
 
 
 @dataclass(frozen=True)
@@ -120,7 +123,8 @@ class FleetResult:
 
 def run(args):
     return execute(FleetOptions(args.fleet_file, args.rigs, args.duration, args.real_time_factor, args.record,
-                                args.foxglove, args.part, args.seed, args.output, not args.json, args.layout))
+                                args.foxglove, args.part, args.seed, args.output, not args.json, args.layout,
+                                args.max_bag_size, args.max_bag_duration))
 
 
 def fleet_spec(options: FleetOptions):
@@ -180,7 +184,8 @@ def _processes(timelines, run_dir: Path, record: str | None, options: FleetOptio
         print(f"ersfd-rig fleet: warning: {refusal}: running one simulator and analysis process per rig",
               file=sys.stderr)
         layout = "per-rig"
-    return fleet_processes(timelines, run_dir, record, options.foxglove, layout), layout
+    split = split_parameters(options.max_bag_size, options.max_bag_duration)
+    return fleet_processes(timelines, run_dir, record, options.foxglove, layout, split), layout
 
 
 def _count_lines(path: Path) -> int:

@@ -32,7 +32,7 @@ from pathlib import Path
 import yaml
 
 from ersfd_rig.commands.common import (CommandError, _jsonable, add_json_flag, add_namespace_option, add_rig_options,
-                                      progress_bar)
+                                      add_split_options, progress_bar, split_parameters)
 from ersfd_rig.pacing.back_pressure import probe_sequence
 from ersfd_rig.recording.custom_data import PARAMETERS_KEY
 from ersfd_rig.ros.launcher import NodeFailed, NodeSet, rig_nodes
@@ -77,6 +77,7 @@ def register(subparsers) -> None:
                                           f"node and the recorder allow (default {DEFAULT_REAL_TIME_FACTOR:g})")
     parser.add_argument("--output", default="recordings", metavar="DIR", help="output directory (default recordings/)")
     parser.add_argument("--no-record", action="store_true", help="do not record the run to MCAP")
+    add_split_options(parser)
     parser.add_argument("--no-views", action="store_true", help="do not write the Rerun views (run_up.rrd)")
     parser.add_argument("--serve", action="store_true",
                         help="serve the Rerun views live on 127.0.0.1 (connect a viewer to the printed address)")
@@ -119,6 +120,8 @@ class RunUpOptions:
     progress: bool = False
     node_parameters: dict = field(default_factory=dict)   # node name -> extra ROS parameters
     namespace: str = ""                  # the rig's ROS namespace ("" = none; rig_namespace.check_namespace)
+    max_bag_size: int = 0                # B per recording file (0: no split by size)
+    max_bag_duration: float = 0.0        # s of log time (wall) per recording file (0: no split by duration)
 
 
 def run(args):
@@ -129,7 +132,8 @@ def run(args):
                            real_time_factor=args.real_time_factor, output=args.output,
                            record=not args.no_record, views=not args.no_views, serve=args.serve, port=args.port,
                            report=not args.no_report, foxglove=args.foxglove, faults=list(args.faults),
-                           progress=sys.stderr.isatty() and not args.json, namespace=args.namespace or "")
+                           progress=sys.stderr.isatty() and not args.json, namespace=args.namespace or "",
+                           max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration)
     return RunUpPrintout(execute(options))
 
 
@@ -188,12 +192,13 @@ def _progress_line(fb) -> str:
 
 def execute(options: RunUpOptions) -> "RunUpReport":
     """Run one run-up through the node set; write result.json; return the report."""
+    split = split_parameters(options.max_bag_size, options.max_bag_duration)
     params = _rig_parameters(options)
     w1 = _first_critical(params)
     goal = goal_for(options, w1)
     run_dir = Path(options.output) / f"run_up_{datetime.now(timezone.utc):%Y_%m_%d-%H_%M_%S_%f}"
     views_path = run_dir / "run_up.rrd" if options.views else None
-    nodes = _node_set(options, params, goal, run_dir, views_path)
+    nodes = _node_set(options, params, goal, run_dir, views_path, split)
     run = _drive(nodes, goal, options)
     report = _report(options, params, w1, goal, run, run_dir, views_path)
     exit_codes = run.exit_codes
@@ -229,7 +234,7 @@ def _first_critical(params) -> float:
     return linear.first_critical_speed(RotorModel.from_parameters(params))
 
 
-def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Path | None):
+def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Path | None, split: dict):
     """The launcher's NodeSet of the run (not started): the nodes with this run's parameters."""
     lo, hi = sorted((goal.start_speed, goal.end_speed))
     extra = options.node_parameters
@@ -243,7 +248,7 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
         analysis={"theory_speed_min": max(lo, 1e-3), "theory_speed_max": max(hi, lo + 1e-3),
                   "rrd_path": str(views_path) if views_path else "", "rerun_serve": bool(options.serve),
                   "rerun_port": int(options.port), **extra.get("analysis", {})},
-        recorder={"output": str(run_dir / "recording"),
+        recorder={"output": str(run_dir / "recording"), **split,
                   "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"],
                   **extra.get("recorder", {})} if options.record else None,
         bridge=None if options.foxglove is None else {"port": int(options.foxglove), **extra.get("foxglove_bridge", {})},

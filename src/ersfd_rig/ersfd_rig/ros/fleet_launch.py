@@ -70,15 +70,17 @@ def rig_file(run_dir: Path, timeline) -> Path:
     return path
 
 
-def rig_specs(timeline, run_dir: Path, record: str | None, wall_period: float = BLOCK_WALL_PERIOD) -> list[NodeSpec]:
+def rig_specs(timeline, run_dir: Path, record: str | None, wall_period: float = BLOCK_WALL_PERIOD,
+              split: dict | None = None) -> list[NodeSpec]:
     """The nodes of one rig of the fleet, in its namespace (module docstring); ``record``: the
     recording's custom_data key of the rig's parameters (None: no recorder); ``wall_period``: s
-    (wall) per probe block."""
+    (wall) per probe block; ``split``: the recorder's ``max_bagfile_size`` / ``max_bagfile_duration``."""
     path = rig_file(run_dir, timeline)
     recorder = None
     if record is not None:
         recorder = {"output": str(Path(run_dir) / "recordings" / timeline.name.replace("/", ".")),
-                    "custom_data": [f"{record}={yaml.safe_dump(timeline.params.to_dict(), sort_keys=False)}"]}
+                    "custom_data": [f"{record}={yaml.safe_dump(timeline.params.to_dict(), sort_keys=False)}"],
+                    **(split or {})}
     specs = rig_nodes(str(path), [], simulator={
         "real_time_factor": STARTUP_PACE, "block_wall_period": float(wall_period),
         "required_consumers": ["analysis"] + (["recorder"] if record is not None else [])},
@@ -105,14 +107,14 @@ def hosted(specs: list[NodeSpec]) -> list:
 
 
 def fleet_processes(timelines, run_dir: Path, record: str | None = None, foxglove: int | None = None,
-                    layout: str = "hosts") -> NodeSet:
+                    layout: str = "hosts", split: dict | None = None) -> NodeSet:
     """The processes (not started) of the rigs of ``timelines`` in ``layout`` (:data:`LAYOUTS`),
-    logs in ``<run_dir>/logs``; ``record``: as :func:`rig_specs`'s. ValueError for another
+    logs in ``<run_dir>/logs``; ``record`` and ``split``: as :func:`rig_specs`'s. ValueError for another
     layout, or for ``hosts`` where :func:`host_refusal` refuses (the caller decides)."""
     if layout not in LAYOUTS:
         raise ValueError(f"layout = {layout!r}; allowed: {', '.join(LAYOUTS)}")
     period = block_wall_period(len(timelines))
-    specs = [s for t in timelines for s in rig_specs(t, run_dir, record, period)]
+    specs = [s for t in timelines for s in rig_specs(t, run_dir, record, period, split)]
     if layout == "hosts":
         refusal = host_refusal(timelines)
         if refusal is not None:
