@@ -191,3 +191,35 @@ def test_views_never_show_the_marked_spin_up():
     assert min(views.spectrum_speeds) >= 60.0 - 0.1
     assert max(views.spectrum_speeds) >= 105.0       # the cascade follows the ramp to 110 rad/s
     assert sorted(views.curve_speeds) == pytest.approx(session.result().speeds.tolist())
+
+
+def test_the_restart_feeds_only_the_recent_blocks_it_holds():
+    """The blocks kept for a restart are bounded in samples (``recent_samples``): a set-point that
+    comes later than they reach starts the curve at its stamp, with the blocks still held (the
+    newest ones whose samples fit), and the session never holds more."""
+    all_blocks = blocks()
+    first_ramp_block = next(i for i, b in enumerate(all_blocks) if b.t0 >= T_RAMP)
+    late, held = 60, 25   # blocks after the first ramp block; blocks the bound holds
+    session = RunUpSession(CHANNELS, recent_samples=held * BLOCK)
+    for i, b in enumerate(all_blocks):
+        if i == first_ramp_block + late:
+            session.feed_setpoint(ramp_setpoint())
+        session.feed_block(b)
+        assert session._recent.samples <= held * BLOCK
+    ref = RunUpSession(CHANNELS)
+    for b in all_blocks[first_ramp_block + late - held:]:
+        ref.feed_block(b)
+    speeds, amps, received = curve_of(session)
+    ref_speeds, ref_amps, ref_received = curve_of(ref)
+    assert session.curve_start == T_RAMP and received == ref_received == len(all_blocks) - first_ramp_block - late + held
+    np.testing.assert_array_equal(speeds, ref_speeds)
+    np.testing.assert_array_equal(amps, ref_amps)
+
+
+def test_recent_block_bounds_are_checked():
+    from ersfd_rig.analysis.buffers import RecentBlocks
+
+    with pytest.raises(ValueError, match="max_samples: must be an integer >= 1, got 0"):
+        RecentBlocks(10, 0)
+    with pytest.raises(ValueError, match=r"recent_samples: must be an integer >= 2 samples, got 0.5"):
+        RunUpSession(CHANNELS, recent_samples=0.5)

@@ -4,11 +4,14 @@
   in one array that is appended to in place; the orbit snapshots read it as views.
 - :class:`Segmenter`: cuts a stream of blocks into segments of a fixed number of samples (the
   cascade's spectra), joining the held blocks once per segment.
+- :class:`RecentBlocks`: the newest probe blocks, as they came, for a curve restart.
 
-Both hold exactly the values they were given, so what is computed from them does not depend on
+They hold exactly the values they were given, so what is computed from them does not depend on
 how the stream was cut into blocks.
 """
 from __future__ import annotations
+
+from collections import deque
 
 import numpy as np
 
@@ -81,3 +84,31 @@ class Segmenter:
         self._held -= start
         self._pieces = [rest] if self._held else []
         return segments
+
+
+class RecentBlocks:
+    """The newest blocks (anything with ``t0`` and ``n``, samples per channel), at most
+    ``max_blocks`` of them and at most ``max_samples`` samples per channel in all (the newest
+    block is always held); the oldest go first. Bounded in samples as well as in blocks, because
+    a block's length grows with the pace: at max pace a block spans up to a second of samples."""
+
+    def __init__(self, max_blocks: int, max_samples: int):
+        for name, value in (("max_blocks", max_blocks), ("max_samples", max_samples)):
+            if int(value) != value or value < 1:
+                raise ValueError(f"{name}: must be an integer >= 1, got {value!r}")
+        self.max_blocks, self.max_samples = int(max_blocks), int(max_samples)
+        self._blocks: deque = deque()
+        self.samples = 0   # per channel, over the blocks held
+
+    def __len__(self) -> int:
+        return len(self._blocks)
+
+    def append(self, block) -> None:
+        self._blocks.append(block)
+        self.samples += block.n
+        while len(self._blocks) > 1 and (len(self._blocks) > self.max_blocks or self.samples > self.max_samples):
+            self.samples -= self._blocks.popleft().n
+
+    def since(self, t: float) -> list:
+        """The blocks held that start at or after ``t`` (s), oldest first."""
+        return [b for b in self._blocks if b.t0 >= t]

@@ -26,9 +26,10 @@ or from a recording (:mod:`ersfd_rig.analysis.offline`), and does in one place w
 Where the curve starts: the ramp controller marks the measured ramp with ``SpeedSetpoint``
 phase RAMP. :meth:`RunUpSession.feed_setpoint` restarts everything in the speed domain (curves,
 orbits, cascade) at the stamp of the first RAMP set-point after another phase, and feeds it the
-recent blocks from that stamp on again; blocks stamped earlier never enter the curve. The rule
-depends only on the stamps, not on the order set-points and blocks arrive in, so the live node,
-a replayed recording and ``ersfd-rig analyze`` give the same curve. The time-domain history
+recent blocks from that stamp on again (the newest :data:`RECENT_BLOCKS` blocks, at most
+``recent_samples`` samples per channel); blocks stamped earlier never enter the curve. The rule
+depends only on the stamps, not on the order set-points and blocks arrive in (within those
+recent blocks), so the live node, a replayed recording and ``ersfd-rig analyze`` give the same curve. The time-domain history
 (waveforms, forces, contacts) keeps the whole run, spin-up included.
 
 An optional ``views`` object (:class:`~ersfd_rig.views.rerun_views.RunUpViews`) is told about
@@ -41,7 +42,6 @@ from __future__ import annotations
 
 import functools
 import math
-from collections import deque
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -54,7 +54,7 @@ from ersfd_rig.analysis.run_up import DEFAULT_SPEED_RESOLUTION, RunUpResult
 from ersfd_rig.analysis.spectrum import full_spectrum
 from ersfd_rig.physics.units import TWO_PI
 
-from .buffers import RecentSamples, Segmenter
+from .buffers import RecentBlocks, RecentSamples, Segmenter
 from .run_history import FORCE_SAMPLES, HISTORY_SAMPLES, ContactSummary, ContactTally, History
 from .samples import ForceSample, ProbeBlockData, ProbePair, SetpointSample
 from .shared_analyzers import FollowingAnalyzer, LeadAnalyzer
@@ -65,6 +65,11 @@ DEFAULT_CASCADE_SPEED_STEP = 2.0   # rad/s between kept cascade spectra
 DEFAULT_HISTORY_RATE = 1000.0      # Hz, most samples per second kept for the waveform figures
 DWELL_TOLERANCE = 1e-9             # rad/s: a smaller speed change across a block is a dwell
 RECENT_BLOCKS = 500                # blocks kept for a curve restart (10 s at 20 ms blocks)
+RECENT_SAMPLES = 2 ** 19           # samples per channel kept for it at most (52 s at 10 kHz)
+"""A RAMP set-point reaches the session some blocks after the first blocks stamped at or after it
+(those in the middleware and the executor's queue when it was sent, at most about the
+back-pressure window), so the curve's restart feeds the recent blocks again: enough for that at
+any pace, bounded in samples for runs of hours at max pace, where a block spans up to 1 s."""
 
 
 @dataclass(frozen=True)
@@ -110,14 +115,16 @@ class RunUpSession:
                  orbit_step: float = DEFAULT_ORBIT_STEP, cascade_fft: int | None = None,
                  cascade_speed_step: float = DEFAULT_CASCADE_SPEED_STEP,
                  history_rate: float = DEFAULT_HISTORY_RATE, views=None, curve_only: bool = False,
-                 history_samples: int = HISTORY_SAMPLES, force_samples: int = FORCE_SAMPLES):
+                 history_samples: int = HISTORY_SAMPLES, force_samples: int = FORCE_SAMPLES,
+                 recent_samples: int = RECENT_SAMPLES):
         if curve_only and views is not None:
             raise ValueError("curve_only: the views need the whole session; pass curve_only=False with views")
         for name, value in (("orbit_step", orbit_step), ("cascade_speed_step", cascade_speed_step),
                             ("history_rate", history_rate)):
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: must be finite and > 0, got {value!r}")
-        for name, value in (("history_samples", history_samples), ("force_samples", force_samples)):
+        for name, value in (("history_samples", history_samples), ("force_samples", force_samples),
+                            ("recent_samples", recent_samples)):
             if int(value) != value or value < 2:
                 raise ValueError(f"{name}: must be an integer >= 2 samples, got {value!r}")
         if cascade_fft is not None and (int(cascade_fft) != cascade_fft or cascade_fft < 8):
@@ -143,7 +150,7 @@ class RunUpSession:
         self.curve_start: float | None = None   # s: stamp of the RAMP set-point the curve starts at
         self._ramping = False
         self._spinning_up = False   # a SPIN_UP set-point came last: its speed domain is never shown
-        self._recent: deque[ProbeBlockData] = deque(maxlen=RECENT_BLOCKS)
+        self._recent = RecentBlocks(RECENT_BLOCKS, recent_samples)
         self._to_show: tuple[ProbeBlockData, bool] | None = None   # (block, in the speed domain) for show_block
         self.faults: list = []      # FaultEventSample of the run, in arrival order
         self._reset_speed_domain()
@@ -250,7 +257,7 @@ class RunUpSession:
         self._reset_speed_domain()
         if self.views is not None:
             self.views.restart(self)
-        for block in [b for b in self._recent if b.t0 >= self.curve_start]:
+        for block in self._recent.since(self.curve_start):
             self._track(block)
             self._follow(block)
 
