@@ -25,7 +25,10 @@ from __future__ import annotations
 import queue
 import threading
 
-DEFAULT_MAX_PENDING = 10_000   # calls; a probe block makes a few, a bearing-force block one per sample
+DEFAULT_MAX_PENDING = 1_000
+"""calls; a probe block makes a few, a bearing-force block one per sample (50 per simulated s). At
+max pace the views are the analysis node's slowest part and the queue stays full: this many calls
+are about 20 of the longest (1 s) blocks, what the node holds for its views beyond its session."""
 
 
 class ViewsError(Exception):
