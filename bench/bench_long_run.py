@@ -9,30 +9,54 @@ ROS-free: the nodes' messages add no state that grows. Printed: RSS after each s
 minute, and the growth after the first minute (the target: < 10 %).
 
     source scripts/env.sh
-    python bench/bench_long_run.py [--minutes 60] [--speed 170] [--smoke]
+    python bench/bench_long_run.py [--minutes 60] [--speed 170] [--nodes] [--smoke]
+
+``--nodes``: instead, the same hour through the node processes, as a user runs it: ``ersfd-rig run-up
+--from SPEED-1 --to SPEED --dwell 3600 --real-time-factor max --max-bag-size 256 MB --no-report``
+(views and recording on, the nodes forked from the command). Each node process's RSS (by its
+process name) is sampled at each simulated minute of the rig's /clock; printed with the growth
+after the first minute, the pace, the blocks lost at the analysis node and in the recording, and
+the recording's files (one rosbag2 bag, read as one: the run-up's own count of its blocks).
 
 ``--smoke``: 2 simulated minutes with the history bounds cut to 2^12 samples, so the bounding
-runs; its figures are not the README's.
+runs, then the nodes' hold over 2 simulated minutes split at 20 MB; its figures are not the
+README's.
 """
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import resource
+import shutil
+import subprocess
 import sys
+import tempfile
+import threading
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "ersfd_rig"))
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "src" / "ersfd_rig"))
+sys.path.insert(0, str(REPO / "tests"))
 
 FS, BLOCK, FORCE_EVERY = 10_000.0, 200, 200   # Hz, samples per block, samples per force sample (50 Hz)
 
 
-def rss_mb() -> float:
-    """The process's resident set size now [MB] (/proc/self/status VmRSS)."""
-    for line in Path("/proc/self/status").read_text().splitlines():
+NODE_BAG_SIZE, SMOKE_BAG_SIZE = 256 * 2 ** 20, 20 * 2 ** 20   # B per recording file (--max-bag-size)
+NODE_NAMES = ("simulator", "ramp_controller", "analysis", "recorder")
+
+
+def rss_mb(pid: int | str = "self") -> float | None:
+    """Resident set size of process ``pid`` now [MB] (/proc/PID/status VmRSS); None once it is gone."""
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except OSError:
+        return None
+    for line in lines:
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024.0
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0 if pid == "self" else None
 
 
 def forces_of(chunk, count_before: int):
@@ -82,18 +106,125 @@ def run(minutes: float, speed: float, curve_only: bool, bounds: dict) -> list[tu
     return samples
 
 
-def main() -> None:
+class SimulatedClock:
+    """The rig's latest /clock [s], heard by a node of this process on its own spin thread."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import qos_profile_sensor_data
+        from rosgraph_msgs.msg import Clock
+
+        self.now: float | None = None
+        self._context = rclpy.Context()
+        rclpy.init(context=self._context)
+        self._node = rclpy.create_node("bench_long_run", context=self._context)
+        self._node.create_subscription(Clock, "/clock", self._heard, qos_profile_sensor_data)
+        self._executor = SingleThreadedExecutor(context=self._context)
+        self._executor.add_node(self._node)
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _heard(self, msg) -> None:
+        self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
+
+    def _spin(self) -> None:
+        while not self._done.is_set():
+            self._executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        import rclpy
+
+        self._done.set()
+        self._thread.join()
+        self._executor.shutdown(timeout_sec=2.0)
+        self._node.destroy_node()
+        rclpy.try_shutdown(context=self._context)
+
+
+def node_rss(command_pid: int) -> dict[str, float]:
+    """RSS [MB] of each node process of the run-up command (its children, by process name)."""
+    from process_tree import live_children, process_name
+
+    out = {}
+    for pid, _ in live_children(command_pid):
+        name, rss = process_name(pid), rss_mb(pid)
+        if name in NODE_NAMES and rss is not None:
+            out[name] = rss
+    return out
+
+
+def nodes_run(minutes: float, speed: float, bag_size: int, views: bool = True) -> int:
+    """The hold through the node processes (see the module docstring); prints its rows; exit code."""
+    import conftest  # noqa: F401  (claims a ROS domain as the tests do, before the nodes start)
+
+    out = Path(tempfile.mkdtemp(prefix="bench_long_run_"))
+    cmd = [sys.executable, "-m", "ersfd_rig.cli", "run-up", "--from", f"{speed - 1.0:g}", "--to", f"{speed:g}",
+           "--dwell", f"{60.0 * minutes:g}", "--real-time-factor", "max", "--max-bag-size", str(bag_size),
+           "--no-report", "--output", str(out), "--json"] + ([] if views else ["--no-views"])
+    print(f"the nodes: {' '.join(['ersfd-rig'] + cmd[3:])} (ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, locked)",
+          flush=True)
+    clock = SimulatedClock()
+    started = time.monotonic()
+    command = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
+    samples, origin = [], None   # (simulated minute, {node: RSS MB})
+    while command.poll() is None:
+        time.sleep(0.05)
+        if clock.now is None:
+            continue
+        origin = clock.now if origin is None else origin
+        minute = int((clock.now - origin) // 60.0)
+        if minute > (samples[-1][0] if samples else 0):
+            samples.append((minute, node_rss(command.pid)))
+    wall = time.monotonic() - started
+    clock.close()
+    report = json.loads(command.stdout.read() or "{}")
+    if command.returncode != 0 or len(samples) < 2:
+        print(f"  run-up failed (exit {command.returncode}, {len(samples)} minutes sampled); output in {out}")
+        return 1
+    first, last = samples[0][1], samples[-1][1]
+    every = max(1, len(samples) // 10)
+    for name in NODE_NAMES:
+        if name in first and name in last:
+            trace = " ".join(f"{m}:{r[name]:.0f}" for m, r in samples[::every] if name in r)
+            print(f"  {name:>15}: RSS {first[name]:.1f} MB after {samples[0][0]} min, {last[name]:.1f} MB after "
+                  f"{samples[-1][0]} min: growth {100.0 * (last[name] - first[name]) / first[name]:+.1f} % "
+                  f"(minute:MB {trace})")
+    total0, total1 = sum(first.values()), sum(last.values())
+    print(f"  {'all nodes':>15}: {total0:.0f} -> {total1:.0f} MB ({100.0 * (total1 - total0) / total0:+.1f} %); "
+          "minute: " + " ".join(f"{m}:{sum(r.values()):.0f}" for m, r in samples))
+    blocks, recorded = report["blocks"], report["blocks"]["recording"]
+    [bag] = report["recording_paths"]
+    files = sorted(Path(bag).glob("*.mcap"))
+    print(f"  pace {report['pace']['achieved']:.1f}x (held back by {report['pace']['held_back_by'] or '-'}), "
+          f"{wall:.0f} s wall in all; blocks lost: analysis {blocks['blocks_lost']} of {blocks['blocks_published']}, "
+          f"recording {recorded['blocks_lost']} of {recorded['probe_blocks']} "
+          f"(sequences {recorded['first_sequence']}..{recorded['last_sequence']}); recording: {len(files)} files, "
+          f"{sum(f.stat().st_size for f in files) / 2 ** 20:.0f} MB, largest {max(f.stat().st_size for f in files) / 2 ** 20:.1f} MB")
+    whole = recorded["first_sequence"] == 0 and recorded["probe_blocks"] == recorded["last_sequence"] + 1
+    if blocks["blocks_lost"] or recorded["blocks_lost"] or not whole:
+        print(f"  blocks lost: the run is kept in {out}")
+        return 1
+    shutil.rmtree(out)   # an hour's recording is about 2 GB
+    return 0
+
+
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--minutes", type=float, default=60.0, help="simulated minutes held (default 60)")
     parser.add_argument("--speed", type=float, default=170.0, help="rad/s held (default 170)")
     parser.add_argument("--curve-only", action="store_true", help="only the node's lean session (default: both)")
-    parser.add_argument("--smoke", action="store_true", help="2 simulated minutes, small history bounds")
+    parser.add_argument("--nodes", action="store_true", help="the hold through the node processes (run-up) "
+                                                                 "instead of the ROS-free sessions")
+    parser.add_argument("--no-views", action="store_true", help="the nodes' hold without the analysis node's views")
+    parser.add_argument("--smoke", action="store_true", help="2 simulated minutes, small history bounds, the nodes too")
     args = parser.parse_args()
     minutes = 2.0 if args.smoke else args.minutes
     bounds = {"history_samples": 2 ** 12, "force_samples": 2 ** 10} if args.smoke else {}
     print(f"hold at {args.speed:g} rad/s for {minutes:g} simulated min, max pace, Table 1 rig, 10 kHz, "
           f"6 channels; RSS per simulated minute (load: whatever else runs on this machine)")
-    for curve_only in ([True] if args.curve_only else [True, False]):
+    for curve_only in [] if args.nodes else [True] if args.curve_only else [True, False]:
         start = time.process_time()
         samples = run(minutes, args.speed, curve_only, bounds)
         cpu = time.process_time() - start
@@ -103,7 +234,10 @@ def main() -> None:
               f"growth {100.0 * (last - first) / first:+.1f} % ; CPU {cpu:.1f} s = "
               f"{60.0 * minutes / cpu:.0f}x real time")
         print("    minute: " + " ".join(f"{m:g}:{r:.0f}" for m, r in samples))
+    if args.nodes or args.smoke:
+        return nodes_run(minutes, args.speed, SMOKE_BAG_SIZE if args.smoke else NODE_BAG_SIZE, not args.no_views)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -33,7 +33,10 @@ EXPECTED = {
     "bench_analysis.py": [r"^  numba kernels\s+[\d.]+ us/block", r"^  after \(working tree\)\s+[\d.]+ us/block",
                           r"^  after, curve_only=True", r"^  warm cache\s+[\d.]+ s"],
     "bench_long_run.py": [r"^  curve_only session .*: RSS [\d.]+ MB after 1 min, [\d.]+ MB after 2 min: growth",
-                          r"^  full session \(views\): RSS [\d.]+ MB after 1 min"],
+                          r"^  full session \(views\): RSS [\d.]+ MB after 1 min",
+                          r"^\s+analysis: RSS [\d.]+ MB after 1 min, [\d.]+ MB after \d+ min: growth",
+                          r"^\s+recorder: RSS [\d.]+ MB after 1 min",
+                          r"blocks lost: analysis 0 of \d+, recording 0 of \d+ .*recording: (?:[2-9]|\d{2,}) files"],
     "bench_nodes.py": [r"^\s+max\s+[\d.]+\s+\S+\s+\d+\s+\d+\s+0\s+\d+\s+0\s",   # nothing lost, node or file
                        r"^\s+max: node CPU ms per simulated s over the ramp: .*simulator"],
     "bench_recording.py": [r"^writer core", r"^  \d+ messages \(\d+ probe blocks", r"--paced-by recorder\).*: +0 of \d+ "
