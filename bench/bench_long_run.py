@@ -12,14 +12,14 @@ minute, and the growth after the first minute (the target: < 10 %).
     python bench/bench_long_run.py [--minutes 60] [--speed 170] [--nodes] [--smoke]
 
 ``--nodes``: instead, the same hour through the node processes, as a user runs it: ``ersfd-rig run-up
---from SPEED-1 --to SPEED --dwell 3600 --real-time-factor max --max-bag-size 256 MB --no-report``
+--from SPEED-1 --to SPEED --dwell 3600 --real-time-factor max --max-bag-size 256 MiB --no-report``
 (views and recording on, the nodes forked from the command). Each node process's RSS (by its
 process name) is sampled at each simulated minute of the rig's /clock; printed with the growth
 after the first minute, the pace, the blocks lost at the analysis node and in the recording, and
 the recording's files (one rosbag2 bag, read as one: the run-up's own count of its blocks).
 
 ``--smoke``: 2 simulated minutes with the history bounds cut to 2^12 samples, so the bounding
-runs, then the nodes' hold over 2 simulated minutes split at 20 MB; its figures are not the
+runs, then the nodes' hold over 2 simulated minutes split at 20 MiB; its figures are not the
 README's.
 """
 from __future__ import annotations
@@ -197,11 +197,12 @@ def nodes_run(minutes: float, speed: float, bag_size: int, views: bool = True) -
     blocks, recorded = report["blocks"], report["blocks"]["recording"]
     [bag] = report["recording_paths"]
     files = sorted(Path(bag).glob("*.mcap"))
+    sizes = [f.stat().st_size for f in files]
     print(f"  pace {report['pace']['achieved']:.1f}x (held back by {report['pace']['held_back_by'] or '-'}), "
           f"{wall:.0f} s wall in all; blocks lost: analysis {blocks['blocks_lost']} of {blocks['blocks_published']}, "
           f"recording {recorded['blocks_lost']} of {recorded['probe_blocks']} "
           f"(sequences {recorded['first_sequence']}..{recorded['last_sequence']}); recording: {len(files)} files, "
-          f"{sum(f.stat().st_size for f in files) / 2 ** 20:.0f} MB, largest {max(f.stat().st_size for f in files) / 2 ** 20:.1f} MB")
+          f"{sum(sizes) / 2 ** 20:.0f} MiB, largest {max(sizes) / 2 ** 20:.1f} MiB")
     whole = recorded["first_sequence"] == 0 and recorded["probe_blocks"] == recorded["last_sequence"] + 1
     if blocks["blocks_lost"] or recorded["blocks_lost"] or not whole:
         print(f"  blocks lost: the run is kept in {out}")

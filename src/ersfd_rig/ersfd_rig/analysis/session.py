@@ -29,8 +29,8 @@ orbits, cascade) at the stamp of the first RAMP set-point after another phase, a
 recent blocks from that stamp on again (the newest :data:`RECENT_BLOCKS` blocks, at most
 ``recent_samples`` samples per channel); blocks stamped earlier never enter the curve. The rule
 depends only on the stamps, not on the order set-points and blocks arrive in (within those
-recent blocks), so the live node, a replayed recording and ``ersfd-rig analyze`` give the same curve. The time-domain history
-(waveforms, forces, contacts) keeps the whole run, spin-up included.
+recent blocks), so the live node, a replayed recording and ``ersfd-rig analyze`` give the same
+curve. The time-domain history (waveforms, forces, contacts) keeps the whole run, spin-up included.
 
 An optional ``views`` object (:class:`~ersfd_rig.views.rerun_views.RunUpViews`) is told about
 each of these as it happens. With ``curve_only=True`` (no views allowed) a session keeps only the
