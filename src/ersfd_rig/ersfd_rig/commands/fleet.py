@@ -41,6 +41,10 @@ DEFAULT_REAL_TIME_FACTOR = 1.0
 """A fleet for monitoring software runs at the pace of the machines it stands for."""
 LOOP_PERIOD = 0.02      # s (wall) between two passes over the rigs' timelines
 RECORDER_CATCH_UP = 30.0  # s (wall) the recorders may take to write the blocks the analysis took
+ANALYSIS_CATCH_UP = 30.0
+"""s (wall) the analysis nodes may take, once each rig has run its duration, to take its blocks up to
+there: a node started as an interpreter of its own takes its first block up to about a second
+after its rig is up (first calls into numba and rclpy), longer than a short fleet's duration."""
 DIAGNOSTICS_WAIT = 1.5  # s (wall): one diagnostics period and a margin, for each rig's final counts
 RIG_STARTUP = 2.0
 """s (wall) the start may take per rig of the part beyond run-up's STARTUP_TIMEOUT: a host builds its
@@ -211,6 +215,9 @@ def _drive(nodes, timelines, duration: float, log, options: FleetOptions, client
             with progress_bar("fleet (slowest rig, simulated s)", quiet=not options.progress) as progress:
                 pace = _play(client, drivers, duration, log, nodes, options.real_time_factor, wear_values,
                              progress)
+            targets = {}   # rig -> blocks its simulator had published by the end of its duration
+            _wait(lambda: _analysed(client, {r: pace[r][3] for r in names if not client.stopped(r)}, targets),
+                  ANALYSIS_CATCH_UP, "the analysis nodes to take the blocks of the duration", nodes)
             if options.record:
                 _wait(lambda: all(client.caught_up(r, "recorder") for r in names), RECORDER_CATCH_UP,
                       "the recorders to write the blocks the analysis took", nodes)
@@ -221,6 +228,21 @@ def _drive(nodes, timelines, duration: float, log, options: FleetOptions, client
                     for name in names]
     except (NodeFailed, TimeoutError) as exc:
         raise CommandError(_failure(exc, nodes)) from None
+
+
+def _analysed(client, ends: dict, targets: dict) -> bool:
+    """Whether every rig's analysis node has taken each probe block its simulator published up to
+    the rig's end (``ends``: rig -> simulated s). The count is the simulator's ``blocks_published``
+    in its first status at or after the end (kept in ``targets``); the analysis has taken them
+    all once its progress (the next sequence, blocks from 0) reaches it."""
+    from ersfd_rig.recording.rig_namespace import status_name
+
+    for rig, end in ends.items():
+        if rig not in targets:
+            status = client.diagnostics.get(status_name(rig, "simulator"), {})
+            if float(status.get("sim_time_s", "-inf")) >= end and "blocks_published" in status:
+                targets[rig] = int(status["blocks_published"])
+    return all(rig in targets and client.consumers.get((rig, "analysis"), 0) >= targets[rig] for rig in ends)
 
 
 def _since(when: float | None, launched: float) -> float | None:
@@ -249,8 +271,8 @@ def _wait(condition, timeout: float, what: str, nodes) -> None:
 def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: float, wear_values: dict,
           progress) -> dict:
     """Every rig along its timeline, from when it is up until it has run ``duration`` simulated
-    s; per rig (simulated s, wall s) from its first step to its end, for its real-time factor, and
-    the wall clock (time.monotonic) of its first step.
+    s; per rig (simulated s, wall s) from its first step to its end, for its real-time factor, the
+    wall clock (time.monotonic) of its first step and its own simulated time at its end.
 
     A rig's timeline is played from its take-over: the simulated time it has reached (at rest,
     at STARTUP_PACE) when the command first hears it is the timeline's origin, so a rig that comes
@@ -297,7 +319,7 @@ def _play(client, drivers: dict, duration: float, log, nodes, real_time_factor: 
         _log_heard(client, log, wear_values)
         progress(min(min((client.sim_time(r) or 0.0) - first.get(r, (0.0,))[0], duration) for r in drivers), duration)
         time.sleep(LOOP_PERIOD)
-    return {name: (last[name][0] - first[name][0], last[name][1] - first[name][1], first[name][1])
+    return {name: (last[name][0] - first[name][0], last[name][1] - first[name][1], first[name][1], last[name][0])
             for name in drivers}
 
 
