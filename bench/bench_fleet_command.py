@@ -26,9 +26,9 @@ the start, the CPU and the wall time.
     source scripts/env.sh && python bench/bench_fleet_command.py [--rigs 4 16 32] [--duration 60]
         [--layouts hosts per-rig] [--processes forked exec] [--smoke]
 
-``--smoke``: N = 2, 1 s simulated at real-time factor 4, both layouts as the command runs them
-(forked; exec'd hosts are smoked by bench_fleet.py, whose steps start them from a process with
-a DDS participant); its figures are not the README's. Exit code 1 if a block was lost, a rig's analysis took none, or a run failed.
+``--smoke``: N = 2, 1 s simulated at real-time factor 4, hosts forked and exec'd and per-rig forked
+(the same code paths; its figures are not the README's). Exit code 1 if a block was lost, a rig's
+analysis took none, or a run failed.
 """
 from __future__ import annotations
 
@@ -96,7 +96,7 @@ def main() -> int:
     runs = [(layout, processes) for layout in opts.layouts for processes in opts.processes]
     if opts.smoke:
         opts.rigs, opts.duration, opts.factor = [2], 1.0, 4.0
-        runs = [("hosts", "forked"), ("per-rig", "forked")]   # each layout as the command runs it
+        runs = [("hosts", "forked"), ("hosts", "exec"), ("per-rig", "forked")]
     if opts.factor <= 0 or opts.duration <= 0 or any(n < 1 for n in opts.rigs):
         ap.error(f"--factor {opts.factor:g} and --duration {opts.duration:g} must be > 0, --rigs >= 1")
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())

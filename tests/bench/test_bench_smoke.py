@@ -25,8 +25,10 @@ EXPECTED = {
                        r"^\s+2\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",
                        r"^CPU per rig-second relative to N=1: N=1: 1.00, N=2: "],
     "bench_fleet_command.py": [r"^\s+2\s+hosts\s+forked\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",   # data flowed, nothing lost
+                               r"^\s+2\s+hosts\s+exec\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",
                                r"^\s+2\s+per-rig\s+forked\s+[\d.]+\s+[\d.]+\s+[\d.]+\s+0\s",
-                               r"^N=2: per-rig / hosts: up [\d.]+x, CPU [\d.]+x, wall [\d.]+x"],
+                               r"^N=2: per-rig / hosts: up [\d.]+x, CPU [\d.]+x, wall [\d.]+x",
+                               r"^N=2: hosts, exec'd / forked: up [\d.]+x, CPU [\d.]+x, wall [\d.]+x"],
     "bench_integrator.py": [r"^reference: rig integrator rtol 1e-11", r"^  rig DP5\s+rtol", r"^  DOP853\s+rtol",
                             r"^  N =\s+4:", r"^  dynamic\s+\d+ ns = [\d.]+x reduced", r"^  run-up, dynamic :",
                             r"^total bench time"],
