@@ -168,18 +168,22 @@ def nodes_run(minutes: float, speed: float, bag_size: int, views: bool = True) -
     clock = SimulatedClock()
     started = time.monotonic()
     command = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
-    samples, origin = [], None   # (simulated minute, {node: RSS MB})
+    samples, origin = [], None   # (simulated minute, {node: RSS MB}), minutes 1 .. the hold's
     while command.poll() is None:
         time.sleep(0.05)
         if clock.now is None:
             continue
         origin = clock.now if origin is None else origin
         minute = int((clock.now - origin) // 60.0)
-        if minute > (samples[-1][0] if samples else 0):
-            samples.append((minute, node_rss(command.pid)))
+        if (samples[-1][0] if samples else 0) < minute <= minutes:
+            rss = node_rss(command.pid)
+            if samples and set(rss) != set(samples[0][1]):
+                break   # a node has exited: the command is stopping them (the rig runs on past the hold)
+            samples.append((minute, rss))
+    output, _ = command.communicate()   # its JSON, read to the end (a full pipe would stall it)
     wall = time.monotonic() - started
     clock.close()
-    report = json.loads(command.stdout.read() or "{}")
+    report = json.loads(output or "{}")
     if command.returncode != 0 or len(samples) < 2:
         print(f"  run-up failed (exit {command.returncode}, {len(samples)} minutes sampled); output in {out}")
         return 1
