@@ -168,13 +168,14 @@ def nodes_run(minutes: float, speed: float, bag_size: int, views: bool = True) -
     clock = SimulatedClock()
     started = time.monotonic()
     command = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
-    samples, origin = [], None   # (simulated minute, {node: RSS MB}), minutes 1 .. the hold's
+    samples = []   # (simulated minute, {node: RSS MB}), minutes 1 .. the hold's
     while command.poll() is None:
         time.sleep(0.05)
         if clock.now is None:
             continue
-        origin = clock.now if origin is None else origin
-        minute = int((clock.now - origin) // 60.0)
+        # the rig's own time: its ramp and hold come after whatever it ran before the goal, so the
+        # hold's last minute is always reached before the goal ends (a first /clock heard late is not)
+        minute = int(clock.now // 60.0)
         if (samples[-1][0] if samples else 0) < minute <= minutes:
             rss = node_rss(command.pid)
             if samples and set(rss) != set(samples[0][1]):
