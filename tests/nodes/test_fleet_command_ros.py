@@ -69,8 +69,7 @@ def agree(logged, heard):
     subscriber discovers a new publisher some time after it starts (under load either one may
     be the later), missing at most the status's first level, and this test listens on after the
     command stopped, so ``heard`` may go on after ``logged``."""
-    return any(logged[i:] == heard[:len(logged) - i] or heard[i:] == logged[:len(heard) - i] for i in (0, 1)
-               if min(len(logged), len(heard)) > i)
+    return any(len(a) > i and a[i:] == b[:len(a) - i] for a, b in ((logged, heard), (heard, logged)) for i in (0, 1))
 
 
 @pytest.fixture(scope="module")
