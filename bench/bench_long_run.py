@@ -14,9 +14,13 @@ minute, and the growth after the first minute (the target: < 10 %).
 ``--nodes``: instead, the same hour through the node processes, as a user runs it: ``ersfd-rig run-up
 --from SPEED-1 --to SPEED --dwell 3600 --real-time-factor max --max-bag-size 256 MiB --no-report``
 (views and recording on, the nodes forked from the command). Each node process's RSS (by its
-process name) is sampled at each simulated minute of the rig's /clock; printed with the growth
-after the first minute, the pace, the blocks lost at the analysis node and in the recording, and
-the recording's files (one rosbag2 bag, read as one: the run-up's own count of its blocks).
+process name) is sampled at each simulated minute that node has reached: the rig's /clock for the
+simulator and the ramp controller; for the analysis node and the recorder, once they have taken the
+probe block that ends at the minute (their ``probe_progress`` against the blocks' stamps, which this
+process hears too): at max pace they take a block some simulated seconds behind the clock, up to a
+minute while they start. Printed with the growth after the first minute, the pace, the blocks lost
+at the analysis node and in the recording, and the recording's files (one rosbag2 bag, read as one:
+the run-up's own count of its blocks).
 
 ``--smoke``: 2 simulated minutes with the history bounds cut to 2^12 samples, so the bounding
 runs, then the nodes' hold over 2 simulated minutes split at 20 MiB; its figures are not the
@@ -45,6 +49,7 @@ FS, BLOCK, FORCE_EVERY = 10_000.0, 200, 200   # Hz, samples per block, samples p
 
 NODE_BAG_SIZE, SMOKE_BAG_SIZE = 256 * 2 ** 20, 20 * 2 ** 20   # B per recording file (--max-bag-size)
 NODE_NAMES = ("simulator", "ramp_controller", "analysis", "recorder")
+CONSUMERS = ("analysis", "recorder")   # the required consumers of the probe blocks (probe_progress)
 
 
 def rss_mb(pid: int | str = "self") -> float | None:
@@ -106,8 +111,10 @@ def run(minutes: float, speed: float, curve_only: bool, bounds: dict) -> list[tu
     return samples
 
 
-class SimulatedClock:
-    """The rig's latest /clock [s], heard by a node of this process on its own spin thread."""
+class RigProgress:
+    """What this process hears of the rig, on a spin thread of its own: its latest /clock [s], the
+    end time [s] of each probe block by sequence, and each required consumer's next sequence
+    (``probe_progress``: the analysis node and the recorder)."""
 
     def __init__(self):
         import rclpy
@@ -115,11 +122,21 @@ class SimulatedClock:
         from rclpy.qos import qos_profile_sensor_data
         from rosgraph_msgs.msg import Clock
 
+        from ersfd_msgs.msg import ConsumerProgress, ProbeBlock
+        from ersfd_rig.ros.qos_profiles import PROGRESS_QOS
+
         self.now: float | None = None
+        self._block_ends: list[tuple[int, float]] = []   # (sequence, simulated s at its last sample), as heard
+        self.next_sequence: dict[str, int] = {}
+        self._lock = threading.Lock()
         self._context = rclpy.Context()
         rclpy.init(context=self._context)
         self._node = rclpy.create_node("bench_long_run", context=self._context)
         self._node.create_subscription(Clock, "/clock", self._heard, qos_profile_sensor_data)
+        # best effort: a reliable reader would make the simulator keep every block until this
+        # process acknowledges it (a missed block only makes a minute wait for the next one)
+        self._node.create_subscription(ProbeBlock, "probes", self._block, qos_profile_sensor_data)
+        self._node.create_subscription(ConsumerProgress, "probe_progress", self._progress, PROGRESS_QOS)
         self._executor = SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self._node)
         self._done = threading.Event()
@@ -128,6 +145,25 @@ class SimulatedClock:
 
     def _heard(self, msg) -> None:
         self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
+
+    def _block(self, msg) -> None:
+        t0 = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        with self._lock:
+            self._block_ends.append((msg.sequence, t0 + (msg.samples_per_channel - 1) / msg.sample_rate))
+
+    def _progress(self, msg) -> None:
+        with self._lock:
+            self.next_sequence[msg.consumer] = max(self.next_sequence.get(msg.consumer, 0), msg.next_sequence)
+
+    def reached(self, node: str, t: float) -> bool:
+        """Whether ``node`` has got to simulated time ``t`` [s]: the simulator and the ramp controller
+        by the rig's /clock; a consumer once it has taken the first block that ends at ``t`` or later
+        (at max pace it takes them some simulated seconds, even a minute, behind the clock)."""
+        if node not in CONSUMERS:
+            return self.now is not None and self.now >= t
+        with self._lock:
+            block = next((seq for seq, end in self._block_ends if end >= t), None)
+            return block is not None and self.next_sequence.get(node, 0) > block
 
     def _spin(self) -> None:
         while not self._done.is_set():
@@ -165,40 +201,38 @@ def nodes_run(minutes: float, speed: float, bag_size: int, views: bool = True) -
            "--no-report", "--output", str(out), "--json"] + ([] if views else ["--no-views"])
     print(f"the nodes: {' '.join(['ersfd-rig'] + cmd[3:])} (ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, locked)",
           flush=True)
-    clock = SimulatedClock()
+    rig = RigProgress()
     started = time.monotonic()
     command = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
-    samples = []   # (simulated minute, {node: RSS MB}), minutes 1 .. the hold's
+    samples = {name: [] for name in NODE_NAMES}   # node -> (simulated minute, RSS MB), minutes 1 .. the hold's
     while command.poll() is None:
         time.sleep(0.05)
-        if clock.now is None:
-            continue
-        # the rig's own time: its ramp and hold come after whatever it ran before the goal, so the
-        # hold's last minute is always reached before the goal ends (a first /clock heard late is not)
-        minute = int(clock.now // 60.0)
-        if (samples[-1][0] if samples else 0) < minute <= minutes:
-            rss = node_rss(command.pid)
-            if samples and set(rss) != set(samples[0][1]):
-                break   # a node has exited: the command is stopping them (the rig runs on past the hold)
-            samples.append((minute, rss))
+        rss = node_rss(command.pid)
+        for name, taken in samples.items():
+            # the rig's own time: its ramp and hold come after whatever it ran before the goal, so the
+            # hold's last minute is always reached before the goal ends (a first /clock heard late is not)
+            minute = (taken[-1][0] if taken else 0) + 1
+            if minute <= minutes and name in rss and rig.reached(name, 60.0 * minute):
+                taken.append((minute, rss[name]))
     output, _ = command.communicate()   # its JSON, read to the end (a full pipe would stall it)
     wall = time.monotonic() - started
-    clock.close()
+    rig.close()
     report = json.loads(output or "{}")
-    if command.returncode != 0 or len(samples) < 2:
-        print(f"  run-up failed (exit {command.returncode}, {len(samples)} minutes sampled); output in {out}")
+    short = [name for name, taken in samples.items() if len(taken) < 2]
+    if command.returncode != 0 or short:
+        print(f"  run-up failed (exit {command.returncode}; under 2 minutes sampled of {', '.join(short) or '-'}); "
+              f"output in {out}")
         return 1
-    first, last = samples[0][1], samples[-1][1]
-    every = max(1, len(samples) // 10)
-    for name in NODE_NAMES:
-        if name in first and name in last:
-            trace = " ".join(f"{m}:{r[name]:.0f}" for m, r in samples[::every] if name in r)
-            print(f"  {name:>15}: RSS {first[name]:.1f} MB after {samples[0][0]} min, {last[name]:.1f} MB after "
-                  f"{samples[-1][0]} min: growth {100.0 * (last[name] - first[name]) / first[name]:+.1f} % "
-                  f"(minute:MB {trace})")
-    total0, total1 = sum(first.values()), sum(last.values())
-    print(f"  {'all nodes':>15}: {total0:.0f} -> {total1:.0f} MB ({100.0 * (total1 - total0) / total0:+.1f} %); "
-          "minute: " + " ".join(f"{m}:{sum(r.values()):.0f}" for m, r in samples))
+    for name, taken in samples.items():
+        (m0, first), (m1, last) = taken[0], taken[-1]
+        trace = " ".join(f"{m}:{r:.0f}" for m, r in taken[::max(1, len(taken) // 10)])
+        print(f"  {name:>15}: RSS {first:.1f} MB after {m0} min, {last:.1f} MB after {m1} min: growth "
+              f"{100.0 * (last - first) / first:+.1f} % (minute:MB {trace})")
+    common = [m for m, _ in samples["simulator"] if all(any(m == k for k, _ in t) for t in samples.values())]
+    totals = [(m, sum(r for t in samples.values() for k, r in t if k == m)) for m in common]
+    (m0, total0), (m1, total1) = totals[0], totals[-1]
+    print(f"  {'all nodes':>15}: {total0:.0f} -> {total1:.0f} MB from minute {m0} to {m1} "
+          f"({100.0 * (total1 - total0) / total0:+.1f} %); minute: " + " ".join(f"{m}:{r:.0f}" for m, r in totals))
     blocks, recorded = report["blocks"], report["blocks"]["recording"]
     [bag] = report["recording_paths"]
     files = sorted(Path(bag).glob("*.mcap"))
