@@ -9,9 +9,9 @@ from action_msgs.msg import GoalStatus
 
 from ersfd_msgs.action import RunUp
 from diagnostic_msgs.msg import DiagnosticArray
-from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, RigState
+from ersfd_msgs.msg import AmplitudeFrequencyCurve, AmplitudeFrequencyCurveUpdate, BearingForces, RigState, SpeedSetpoint
 from ersfd_rig.ros.launcher import NodeSet, NodeSpec, rig_nodes
-from ersfd_rig.ros.qos_profiles import LATCHED_QOS, PROBE_QOS, STATE_QOS
+from ersfd_rig.ros.qos_profiles import LATCHED_QOS, PROBE_QOS, SETPOINT_QOS, STATE_QOS
 from ersfd_rig.nodes.action_client import ThreadSafeActionClient
 from ersfd_rig.nodes.analysis import UPDATE_QOS
 from ros_harness import analysis_status, wait_until
@@ -173,6 +173,24 @@ def test_curve_updates_rebuild_the_published_curve(ros, rig):
         assert [held[c][2][k] for c in cells] == list(zip(ch.amplitude_1x, ch.phase_1x, ch.amplitude_2x,
                                                           ch.phase_2x))
     assert sum(held[c][1] for c in cells) == run[-1].revolutions
+
+
+def test_a_reader_that_matches_after_the_ramp_still_gets_its_ramp_set_point(ros, rig):
+    """The analysis node's curve starts at the RAMP set-point, and under load its subscription can
+    match the controller's publisher after the ramp (at max pace a ramp lasts a tenth of a wall
+    second; discovery can take a second): the controller keeps the goal's set-points for a reader
+    that matches late, not only the latest (the DWELL that followed the RAMP)."""
+    node, _, client = rig
+    goal = RunUp.Goal(start_speed=60.0, end_speed=62.0, ramp_rate=2.0)
+    handle = ros.wait_future(client.send_goal_async(goal), 10.0, "goal response")
+    assert handle.accepted
+    wrapped = ros.wait_future(handle.get_result_async(), 60.0, "run-up result")
+    assert wrapped.result.success, wrapped.result.message
+    late = ros.collect("speed_setpoint", SpeedSetpoint, qos=SETPOINT_QOS, node=node)
+    wait_until(lambda: late.messages and late.messages[-1].phase == SpeedSetpoint.PHASE_DWELL, 10.0,
+               "the goal's set-points", poll=0.05)
+    assert [(m.phase, m.speed) for m in late.messages[-2:]] == [(SpeedSetpoint.PHASE_RAMP, 62.0),
+                                                                 (SpeedSetpoint.PHASE_DWELL, 62.0)]
 
 
 def test_a_malformed_force_block_is_rejected_and_the_analysis_goes_on(ros, rig, node_set):

@@ -28,7 +28,7 @@ from ersfd_msgs.msg import ConsumerProgress, FaultEvent, RigState, SpeedSetpoint
 from ersfd_msgs.srv import InjectFault
 from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.message_fields import seconds
-from ersfd_rig.ros.qos_profiles import EVENT_QOS, LATCHED_QOS, PROGRESS_SUBSCRIPTION_QOS, STATE_QOS
+from ersfd_rig.ros.qos_profiles import EVENT_QOS, PROGRESS_SUBSCRIPTION_QOS, SETPOINT_QOS, STATE_QOS
 from ersfd_rig.ros.spin_thread import SpinThread
 
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
@@ -57,7 +57,7 @@ class FleetClient:
         self._setpoints, self._inject, self._parameters = {}, {}, {}
         for rig in self.rigs:
             name = lambda topic: rig_namespace.topic(rig, topic)
-            self._setpoints[rig] = self.node.create_publisher(SpeedSetpoint, name("speed_setpoint"), LATCHED_QOS)
+            self._setpoints[rig] = self.node.create_publisher(SpeedSetpoint, name("speed_setpoint"), SETPOINT_QOS)
             self._inject[rig] = self.node.create_client(InjectFault, name("inject_fault"))
             self._parameters[rig] = self.node.create_client(SetParameters, name("simulator/set_parameters"))
             self.node.create_subscription(RigState, name("rig_state"),

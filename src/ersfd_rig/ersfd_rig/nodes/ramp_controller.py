@@ -29,8 +29,8 @@ under load one participant can see a new one seconds after another does (Fast DD
 participant a few times at start, then every 3 s), so the client that saw the recorder is no
 proof that the controller has.
 
-Publishes ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint, reliable, TRANSIENT_LOCAL: a late simulator
-gets the last set-point). Subscribes ``rig_state`` and ``amplitude_frequency_curve``.
+Publishes ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint, reliable, TRANSIENT_LOCAL, the last 100 kept:
+a late simulator gets the last set-point, a late analysis node the goal's RAMP one too). Subscribes ``rig_state`` and ``amplitude_frequency_curve``.
 
 Execution: one thread (a SingleThreadedExecutor). The goal runs as a coroutine that sleeps until
 something can change its course: a rig state or curve arrives, a cancel request, the sim-time
@@ -56,7 +56,7 @@ from ersfd_msgs.msg import AmplitudeFrequencyCurve, RigState, SpeedSetpoint
 from ersfd_rig.ros.message_fields import as_numpy, duration_msg, seconds
 from ersfd_rig.ros.node_process import run
 from ersfd_rig.ros.parameters import declare
-from ersfd_rig.ros.qos_profiles import LATCHED_QOS, STATE_QOS
+from ersfd_rig.ros.qos_profiles import LATCHED_QOS, SETPOINT_QOS, STATE_QOS
 
 DEFAULT_MAX_SPEED = 400.0      # rad/s, about 3.25 w1 of Table 1 (the rig's overspeed limit)
 DEFAULT_MAX_RAMP_RATE = 200.0  # rad/s^2
@@ -120,7 +120,7 @@ class RampController(Node):
         self._busy = False
         self._wakeup: Future | None = None
         self._sleep_group = MutuallyExclusiveCallbackGroup()
-        self.setpoint_pub = self.create_publisher(SpeedSetpoint, "speed_setpoint", LATCHED_QOS)
+        self.setpoint_pub = self.create_publisher(SpeedSetpoint, "speed_setpoint", SETPOINT_QOS)
         self.create_subscription(RigState, "rig_state", self._on_state, STATE_QOS)
         self.create_subscription(AmplitudeFrequencyCurve, "amplitude_frequency_curve", self._on_curve,
                                  LATCHED_QOS)

@@ -24,9 +24,14 @@ EVENT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=R
 
 SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-"""A subscriber that needs every speed set-point, not only the latest (the analysis node: its curve
-starts at the RAMP one). With depth 1, a node busy with a backlog of probe blocks at full speed
-could find only the DWELL set-point that had overwritten the RAMP one, and never start the curve."""
+"""Speed set-points: the publishers' (the ramp controller, the fleet) and the subscriber's that needs
+every one, not only the latest (the analysis node: its curve starts at the RAMP one). The writer
+keeps the last 100 for a reader that matches late: under load a new subscription can match the
+controller's publisher a second after the ramp began, and at max pace a ramp lasts a tenth of a
+wall second, so with the writer's depth 1 the reader got only the DWELL set-point that followed
+and never started the curve. With the reader's depth 1, a node busy with a backlog of probe
+blocks could likewise find only the DWELL one. The simulator reads with LATCHED_QOS: only the
+latest set-point matters to it."""
 
 PROGRESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
