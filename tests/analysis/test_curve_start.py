@@ -66,7 +66,7 @@ def test_curve_starts_at_the_ramp_stamp_however_late_the_set_point_arrives(arriv
         session.feed_block(b)
     speeds, amps, received = curve_of(session)
     ref_speeds, ref_amps, ref_received = reference()
-    assert session.curve_start == T_RAMP
+    assert session.curve_start == session.curve_data_start == T_RAMP   # every block from the stamp held
     assert speeds.min() >= 60.0 - 0.1             # nothing of the spin-up below the start speed
     assert received == ref_received == len(all_blocks) - first_ramp_block
     np.testing.assert_array_equal(speeds, ref_speeds)
@@ -196,7 +196,7 @@ def test_views_never_show_the_marked_spin_up():
 def test_the_restart_feeds_only_the_recent_blocks_it_holds():
     """The blocks kept for a restart are bounded in samples (``recent_samples``): a set-point that
     comes later than they reach starts the curve at its stamp, with the blocks still held (the
-    newest ones whose samples fit), and the session never holds more."""
+    newest ones whose samples fit), says so (``curve_data_start``), and never holds more."""
     all_blocks = blocks()
     first_ramp_block = next(i for i, b in enumerate(all_blocks) if b.t0 >= T_RAMP)
     late, held = 60, 25   # blocks after the first ramp block; blocks the bound holds
@@ -212,6 +212,8 @@ def test_the_restart_feeds_only_the_recent_blocks_it_holds():
     speeds, amps, received = curve_of(session)
     ref_speeds, ref_amps, ref_received = curve_of(ref)
     assert session.curve_start == T_RAMP and received == ref_received == len(all_blocks) - first_ramp_block - late + held
+    # the curve says where its samples begin: the oldest block held, not the set-point's stamp
+    assert session.curve_data_start == all_blocks[first_ramp_block + late - held].t0 > T_RAMP
     np.testing.assert_array_equal(speeds, ref_speeds)
     np.testing.assert_array_equal(amps, ref_amps)
 

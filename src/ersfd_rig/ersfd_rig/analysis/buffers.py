@@ -99,6 +99,7 @@ class RecentBlocks:
         self.max_blocks, self.max_samples = int(max_blocks), int(max_samples)
         self._blocks: deque = deque()
         self.samples = 0   # per channel, over the blocks held
+        self.dropped_t0: float | None = None   # s: start of the newest block let go (None: none yet)
 
     def __len__(self) -> int:
         return len(self._blocks)
@@ -107,7 +108,9 @@ class RecentBlocks:
         self._blocks.append(block)
         self.samples += block.n
         while len(self._blocks) > 1 and (len(self._blocks) > self.max_blocks or self.samples > self.max_samples):
-            self.samples -= self._blocks.popleft().n
+            oldest = self._blocks.popleft()
+            self.samples -= oldest.n
+            self.dropped_t0 = oldest.t0
 
     def since(self, t: float) -> list:
         """The blocks held that start at or after ``t`` (s), oldest first."""

@@ -30,7 +30,8 @@ recent blocks from that stamp on again (the newest :data:`RECENT_BLOCKS` blocks,
 ``recent_samples`` samples per channel); blocks stamped earlier never enter the curve. The rule
 depends only on the stamps, not on the order set-points and blocks arrive in (within those
 recent blocks), so the live node, a replayed recording and ``ersfd-rig analyze`` give the same
-curve. The time-domain history (waveforms, forces, contacts) keeps the whole run, spin-up included.
+curve; a set-point later than that leaves ``curve_data_start`` after ``curve_start`` (the live
+node logs it as a warning). The time-domain history (waveforms, forces, contacts) keeps the whole run, spin-up included.
 
 An optional ``views`` object (:class:`~ersfd_rig.views.rerun_views.RunUpViews`) is told about
 each of these as it happens. With ``curve_only=True`` (no views allowed) a session keeps only the
@@ -148,6 +149,9 @@ class RunUpSession:
         self._samples_seen = 0
         self.first_block: ProbeBlockData | None = None
         self.curve_start: float | None = None   # s: stamp of the RAMP set-point the curve starts at
+        # s: the first sample the curve holds: later than curve_start when the set-point came after
+        # the recent blocks from its stamp on had been let go (see begin_curve)
+        self.curve_data_start: float | None = None
         self._ramping = False
         self._spinning_up = False   # a SPIN_UP set-point came last: its speed domain is never shown
         self._recent = RecentBlocks(RECENT_BLOCKS, recent_samples)
@@ -252,12 +256,18 @@ class RunUpSession:
 
     def begin_curve(self, t_start: float) -> None:
         """Start the speed-domain analysis anew at ``t_start`` (s): blocks stamped earlier are dropped,
-        the recent ones from ``t_start`` on are fed again."""
+        the recent ones from ``t_start`` on are fed again. When some of those had already been let go
+        (the set-point came later than the recent blocks reach), ``curve_data_start`` says where the
+        curve's samples begin."""
         self.curve_start = float(t_start)
         self._reset_speed_domain()
         if self.views is not None:
             self.views.restart(self)
-        for block in self._recent.since(self.curve_start):
+        held = self._recent.since(self.curve_start)
+        dropped = self._recent.dropped_t0
+        self.curve_data_start = held[0].t0 if held and dropped is not None and dropped >= self.curve_start \
+            else self.curve_start
+        for block in held:
             self._track(block)
             self._follow(block)
 

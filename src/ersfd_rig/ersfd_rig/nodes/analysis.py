@@ -352,7 +352,13 @@ class Analysis(Node):
             self._heard.append(setpoint)
         self.session.feed_setpoint(setpoint)
         if self.session.curve_start != before:
-            self.get_logger().info(f"curve starts at t = {self.session.curve_start:.3f} s (ramp set-point)")
+            start, data = self.session.curve_start, self.session.curve_data_start
+            self.get_logger().info(f"curve starts at t = {start:.3f} s (ramp set-point)")
+            if data > start:
+                self.get_logger().warning(
+                    f"the ramp set-point (t = {start:.3f} s) came after the blocks from it up to t = {data:.3f} s "
+                    "were let go: the curve starts at that block, an offline analysis of the recording at the "
+                    "set-point")
             self._dirty = True
             self._publish_if_new(force=True)
 
