@@ -31,7 +31,8 @@ recent blocks from that stamp on again (the newest :data:`RECENT_BLOCKS` blocks,
 depends only on the stamps, not on the order set-points and blocks arrive in (within those
 recent blocks), so the live node, a replayed recording and ``ersfd-rig analyze`` give the same
 curve; a set-point later than that leaves ``curve_data_start`` after ``curve_start`` (the live
-node logs it as a warning). The time-domain history (waveforms, forces, contacts) keeps the whole run, spin-up included.
+node logs it as a warning). The time-domain history (waveforms, forces, contacts) keeps the whole
+run, spin-up included.
 
 An optional ``views`` object (:class:`~ersfd_rig.views.rerun_views.RunUpViews`) is told about
 each of these as it happens. With ``curve_only=True`` (no views allowed) a session keeps only the

@@ -30,7 +30,8 @@ participant a few times at start, then every 3 s), so the client that saw the re
 proof that the controller has.
 
 Publishes ``speed_setpoint`` (ersfd_msgs/SpeedSetpoint, reliable, TRANSIENT_LOCAL, the last 100 kept:
-a late simulator gets the last set-point, a late analysis node the goal's RAMP one too). Subscribes ``rig_state`` and ``amplitude_frequency_curve``.
+a late simulator gets the last set-point, a late analysis node the goal's RAMP one too).
+Subscribes ``rig_state`` and ``amplitude_frequency_curve``.
 
 Execution: one thread (a SingleThreadedExecutor). The goal runs as a coroutine that sleeps until
 something can change its course: a rig state or curve arrives, a cancel request, the sim-time
