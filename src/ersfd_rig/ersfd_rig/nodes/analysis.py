@@ -173,6 +173,7 @@ class Analysis(Node):
         # the phase changes of the set-points and the faults so far, for a session the stream's channels
         # make: a set-point in the phase of the one before changes nothing in a session, so few are kept
         self._heard: list = []
+        self._taken_until: float | None = None   # s: the newest sample of the probe blocks taken
         op = self.params.operation.speed_range
         rig_range = op if op[0] > 0 else None
         probes = self.params.probes
@@ -329,6 +330,7 @@ class Analysis(Node):
         self.progress.taken(msg.sequence)   # taken off the queue: the producer may send one more
         try:
             block = ProbeBlockData.from_message(msg)
+            self._taken_until = block.t_last
             if block.channel_names != self.session.channel_names:
                 self._follow_stream(block, msg)
             done = self.session.track_block(block)
@@ -353,7 +355,8 @@ class Analysis(Node):
         self.session.feed_setpoint(setpoint)
         if self.session.curve_start != before:
             start, data = self.session.curve_start, self.session.curve_data_start
-            self.get_logger().info(f"curve starts at t = {start:.3f} s (ramp set-point)")
+            taken = "" if self._taken_until is None else f"; blocks taken up to t = {self._taken_until:.3f} s"
+            self.get_logger().info(f"curve starts at t = {start:.3f} s (ramp set-point{taken})")
             if data > start:
                 self.get_logger().warning(
                     f"the ramp set-point (t = {start:.3f} s) came after the blocks from it up to t = {data:.3f} s "
