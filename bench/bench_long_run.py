@@ -12,8 +12,9 @@ minute, and the growth after the first minute (the target: < 10 %).
     python bench/bench_long_run.py [--minutes 60] [--speed 170] [--nodes] [--smoke]
 
 ``--nodes``: instead, the same hour through the node processes, as a user runs it: ``ersfd-rig run-up
---from SPEED-1 --to SPEED --dwell 3600 --real-time-factor max --max-bag-size 256 MiB --no-report``
-(views and recording on, the nodes forked from the command). Each node process's RSS (by its
+--from SPEED-1 --to SPEED --dwell 3660 --real-time-factor max --max-bag-size 256 MiB --no-report``
+(views and recording on, the nodes forked from the command; the minute beyond the hour is
+:data:`CONSUMER_LAG`). Each node process's RSS (by its
 process name) is sampled at each simulated minute that node has reached: the rig's /clock for the
 simulator and the ramp controller; for the analysis node and the recorder, once they have taken the
 probe block that ends at the minute (their ``probe_progress`` against the blocks' stamps, which this
@@ -50,6 +51,10 @@ FS, BLOCK, FORCE_EVERY = 10_000.0, 200, 200   # Hz, samples per block, samples p
 NODE_BAG_SIZE, SMOKE_BAG_SIZE = 256 * 2 ** 20, 20 * 2 ** 20   # B per recording file (--max-bag-size)
 NODE_NAMES = ("simulator", "ramp_controller", "analysis", "recorder")
 CONSUMERS = ("analysis", "recorder")   # the required consumers of the probe blocks (probe_progress)
+CONSUMER_LAG = 60.0
+"""s simulated that the hold runs on past the minutes sampled: a consumer takes its blocks up to the
+back-pressure window (50 blocks of at most 1 s) behind the clock, and must take the last minute's
+before the goal ends and the command stops the nodes."""
 
 
 def rss_mb(pid: int | str = "self") -> float | None:
@@ -197,7 +202,7 @@ def nodes_run(minutes: float, speed: float, bag_size: int, views: bool = True) -
 
     out = Path(tempfile.mkdtemp(prefix="bench_long_run_"))
     cmd = [sys.executable, "-m", "ersfd_rig.cli", "run-up", "--from", f"{speed - 1.0:g}", "--to", f"{speed:g}",
-           "--dwell", f"{60.0 * minutes:g}", "--real-time-factor", "max", "--max-bag-size", str(bag_size),
+           "--dwell", f"{60.0 * minutes + CONSUMER_LAG:g}", "--real-time-factor", "max", "--max-bag-size", str(bag_size),
            "--no-report", "--output", str(out), "--json"] + ([] if views else ["--no-views"])
     print(f"the nodes: {' '.join(['ersfd-rig'] + cmd[3:])} (ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, locked)",
           flush=True)
