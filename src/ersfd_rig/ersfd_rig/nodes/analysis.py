@@ -32,8 +32,8 @@ Publishes
     ``/diagnostics`` (diagnostic_msgs/DiagnosticArray), with every curve: status ``analysis`` with
     the run's block counts (``blocks_received``, ``blocks_lost``, ``samples_received``,
     ``first_sequence``, ``last_sequence``, ``revolutions``) since the curve started, and
-    ``rejected_blocks``: probe or force blocks dropped as malformed (each logged), since start.
-    Also every ``diagnostics_period`` wall s (default 1): a status ``probe <channel>`` per probe
+    ``rejected_blocks``: probe or force blocks dropped as malformed (each logged), since start;
+    also at once when the keyphasor is lost or back (a paused curve is not published). Also every ``diagnostics_period`` wall s (default 1): a status ``probe <channel>`` per probe
     channel with its overall and 1X levels, speed and ISO 7919 / 20816 zone with the API 670
     alarm (``analysis.probe_monitor``, limits from the rig file's ``monitoring``), STALE when no
     probe block came for ``stale_after`` wall s (default 1.5, so STALE within 2.5 s).
@@ -174,6 +174,7 @@ class Analysis(Node):
         # make: a set-point in the phase of the one before changes nothing in a session, so few are kept
         self._heard: list = []
         self._taken_until: float | None = None   # s: the newest sample of the probe blocks taken
+        self._keyphasor_reported = False          # the keyphasor_lost the last status published said
         op = self.params.operation.speed_range
         rig_range = op if op[0] > 0 else None
         probes = self.params.probes
@@ -344,6 +345,11 @@ class Analysis(Node):
             self.monitor.feed_revolution(self.analyzer.latest_revolution()[1][:, 0])
             self._dirty = True
             self._publish_update()   # now: the rest of the block (orbits, cascade, views) must not delay it
+        if self.session.keyphasor_lost != self._keyphasor_reported:
+            # a paused curve publishes no curve, and the loss may end before the next timed
+            # status: its WARN (and the OK after it) goes out with the block that changed it
+            self._keyphasor_reported = self.session.keyphasor_lost
+            self.diagnostics_pub.publish(self._diagnostics())
         self.session.show_block()
 
     def _on_setpoint(self, msg: SpeedSetpoint) -> None:
