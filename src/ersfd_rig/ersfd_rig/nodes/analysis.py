@@ -33,7 +33,8 @@ Publishes
     the run's block counts (``blocks_received``, ``blocks_lost``, ``samples_received``,
     ``first_sequence``, ``last_sequence``, ``revolutions``) since the curve started, and
     ``rejected_blocks``: probe or force blocks dropped as malformed (each logged), since start;
-    also at once when the keyphasor is lost or back (a paused curve is not published). Also every ``diagnostics_period`` wall s (default 1): a status ``probe <channel>`` per probe
+    also at once when the keyphasor is lost or back (a paused curve is not published). Also
+    every ``diagnostics_period`` wall s (default 1): a status ``probe <channel>`` per probe
     channel with its overall and 1X levels, speed and ISO 7919 / 20816 zone with the API 670
     alarm (``analysis.probe_monitor``, limits from the rig file's ``monitoring``), STALE when no
     probe block came for ``stale_after`` wall s (default 1.5, so STALE within 2.5 s).
