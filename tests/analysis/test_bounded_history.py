@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 from ersfd_rig.analysis.samples import CONTACT_STATE_LABELS, ForceSample, ProbeBlockData
-from ersfd_rig.analysis.run_history import HISTORY_PIECES
+import tracemalloc
+
+from ersfd_rig.analysis.run_history import History
 from ersfd_rig.analysis.session import RunUpSession
 
 FS, BLOCK, RATE = 1000.0, 100, 250.0   # Hz, samples per block, history Hz (stride 4)
@@ -42,14 +44,49 @@ def test_history_is_bounded_spans_the_run_and_keeps_a_regular_grid():
     assert x.shape == (2, t.size) and np.all(w == 50.0)
 
 
-def test_few_samples_per_block_are_joined_so_array_overheads_stay_bounded():
-    """At one kept sample per block the history would be one tiny array per block: it joins them."""
+def test_one_kept_sample_per_block_gives_the_whole_grid():
     session = RunUpSession(NAMES, history_rate=FS / BLOCK)      # one sample per block
-    for seq in range(3 * HISTORY_PIECES):
+    for seq in range(768):
         session.feed_block(_block(seq))
-    assert len(session.history.t) <= HISTORY_PIECES + 1
     t, _, _ = session.history.waveforms()
-    np.testing.assert_allclose(t, np.arange(3 * HISTORY_PIECES) * BLOCK / FS, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(t, np.arange(768) * BLOCK / FS, rtol=0, atol=1e-12)
+
+
+def test_halving_in_place_keeps_every_other_sample_of_one_grid():
+    """Against the plain decimation of everything fed, for uneven chunk lengths that straddle each
+    halving (the first new sample at an odd and at an even place)."""
+    rng = np.random.default_rng(7)
+    history, seen = History(max_samples=10_000), 0
+    while seen < 300_000:                          # raw samples in blocks of uneven length
+        n = int(rng.integers(1, 6000))
+        i = np.arange(seen, seen + n)
+        t = i[i % history.waveform_stride == 0].astype(float)   # what the session keeps of them
+        seen += n
+        history.keep_waveforms(t, -t, np.array([t, 2 * t]))
+    t, w, x = history.waveforms()
+    expected = np.arange(0, seen, history.waveform_stride, dtype=float)
+    np.testing.assert_array_equal(t, expected)
+    np.testing.assert_array_equal(w, -expected)
+    np.testing.assert_array_equal(x, [expected, 2 * expected])
+    assert history.samples <= 10_000 and history.waveform_stride == 32
+
+
+def test_the_history_allocates_its_bound_once():
+    """Its memory is taken with the first block: later blocks and halvings allocate no more than
+    a block's own arrays (a history joined at each halving allocated a copy of itself there)."""
+    history = History(max_samples=2 ** 16)
+    t = np.arange(1000, dtype=float)
+    history.keep_waveforms(t, t, np.array([t] * 6))
+    tracemalloc.start()
+    try:
+        for seq in range(1, 2000):                 # 2 million samples: five halvings
+            t = np.arange(seq * 1000, (seq + 1) * 1000, dtype=float)[::history.waveform_stride]
+            history.keep_waveforms(t, t, np.array([t] * 6))
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert history.waveform_stride == 32
+    assert peak < 0.1 * 8 * 8 * 2 ** 16, peak      # the history itself: 8 rows of 2^16 float64
 
 
 def test_contacts_count_every_sample_while_the_list_is_bounded():

@@ -42,8 +42,8 @@ def test_curve_only_gives_the_same_result_without_the_figures_work():
     full, lean = _run(), _run(curve_only=True)
     assert lean.result().to_dict() == full.result().to_dict()      # floats compared exactly
     assert full.result().revolutions > 75 and full.result().critical_speeds
-    assert full.orbits and full.spectra and full.history.t and full.direction_results()
-    assert not (lean.orbits or lean.spectra or lean.history.t or lean.direction_results())
+    assert full.orbits and full.spectra and full.history.samples and full.direction_results()
+    assert not (lean.orbits or lean.spectra or lean.history.samples or lean.direction_results())
 
 
 def test_curve_only_refuses_views():

@@ -19,47 +19,61 @@ import numpy as np
 from .samples import CONTACT_STATE_LABELS
 
 HISTORY_SAMPLES = 2 ** 17          # waveform samples kept at most (131 s at 1 kHz before the first halving)
-HISTORY_PIECES = 256               # arrays the waveform history holds before it joins them into one
 FORCE_SAMPLES = 2 ** 13            # force samples kept at most (164 s at the simulator's 50 Hz: a run-up whole)
+_COMPACTION_CHUNK = 4096           # samples moved per step of an in-place halving (its only temporary)
 
 
 @dataclass
 class History:
     """Decimated waveforms, speeds and force samples of the whole run (for figures), bounded: at
     most ``max_samples`` waveform samples and ``max_forces`` force samples, halved when full
-    (module docstring). ``waveform_stride`` / ``force_stride``: the extra decimation so far."""
+    (module docstring). ``waveform_stride`` / ``force_stride``: the extra decimation so far.
 
-    t: list = field(default_factory=list)        # arrays of sample times, s
-    speed: list = field(default_factory=list)    # arrays of omega, rad/s
-    x: list = field(default_factory=list)        # arrays (n_channels, k), m
+    The waveforms live in arrays of ``max_samples``, taken and written through (so resident) with
+    the first samples and halved in place: the history's memory is the same from its first block
+    to the end of an hours-long run, and a halving copies nothing the size of the history, which
+    would leave the heap a hole of that size each time."""
+
     forces: list = field(default_factory=list)   # ForceSample
     max_samples: int = HISTORY_SAMPLES
     max_forces: int = FORCE_SAMPLES
     waveform_stride: int = 1
     force_stride: int = 1
-    _held: int = 0
+    samples: int = 0                   # waveform samples held: the first ``samples`` of the arrays below
+    _t: np.ndarray | None = field(default=None, repr=False, compare=False)       # (max_samples,) times, s
+    _speed: np.ndarray | None = field(default=None, repr=False, compare=False)   # (max_samples,) omega, rad/s
+    _x: np.ndarray | None = field(default=None, repr=False, compare=False)       # (n_channels, max_samples), m
     _forces_seen: int = 0
 
     def waveforms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(t (n,) s, omega (n,) rad/s, displacements (n_channels, n) m)."""
-        if not self.t:
+        """(t (n,) s, omega (n,) rad/s, displacements (n_channels, n) m): copies, so the history
+        may go on halving in place."""
+        if self._t is None:
             return np.zeros(0), np.zeros(0), np.zeros((0, 0))
-        return np.concatenate(self.t), np.concatenate(self.speed), np.concatenate(self.x, axis=1)
+        n = self.samples
+        return self._t[:n].copy(), self._speed[:n].copy(), self._x[:, :n].copy()
 
     def keep_waveforms(self, t: np.ndarray, speed: np.ndarray, x: np.ndarray) -> None:
-        """Add kept samples; halve the history if it is full."""
-        self.t.append(t)
-        self.speed.append(speed)
-        self.x.append(x)
-        self._held += t.size
-        if self._held > self.max_samples:
-            t, w, x = self.waveforms()
-            self.t, self.speed, self.x = [t[::2].copy()], [w[::2].copy()], [x[:, ::2].copy()]
-            self._held = self.t[0].size
-            self.waveform_stride *= 2
-        elif len(self.t) > HISTORY_PIECES:   # a few samples per block: the arrays' own overhead would outgrow the data
-            t, w, x = self.waveforms()
-            self.t, self.speed, self.x = [t], [w], [x]
+        """Add kept samples (taken at the present stride); halve the history first while they do
+        not fit, dropping every other sample of the held and the new ones alike (one grid)."""
+        if self._t is None:
+            self._t, self._speed = np.full(self.max_samples, np.nan), np.full(self.max_samples, np.nan)
+            self._x = np.full((x.shape[0], self.max_samples), np.nan)
+        elif x.shape[0] != self._x.shape[0]:
+            raise ValueError(f"History.keep_waveforms: x has {x.shape[0]} channels, the history {self._x.shape[0]}")
+        while self.samples + t.size > self.max_samples:
+            first = self.samples % 2          # the new samples' place on the halved grid
+            self._halve()
+            t, speed, x = t[first::2], speed[first::2], x[:, first::2]
+        n, k = self.samples, t.size
+        self._t[n:n + k], self._speed[n:n + k], self._x[:, n:n + k] = t, speed, x
+        self.samples = n + k
+
+    def _halve(self) -> None:
+        for row in (self._t, self._speed, *self._x):
+            _keep_even_in_place(row, self.samples)
+        self.samples = (self.samples + 1) // 2
+        self.waveform_stride *= 2
 
     def keep_force(self, sample) -> None:
         """Add a force sample if it is one the present decimation keeps; halve the list if full."""
@@ -126,3 +140,14 @@ class ContactSummary:
                 "first_event_time_s": self.first_event_time,
                 "max_eccentricity_ratio": self.max_eccentricity_ratio, "max_rub_force_n": self.max_rub_force,
                 "state_fractions": dict(self.state_fractions)}
+
+
+def _keep_even_in_place(a: np.ndarray, n: int) -> None:
+    """``a[:ceil(n / 2)] = a[:n:2]`` for a 1-D array, in place and without a copy of it: chunk k
+    writes [kB, (k+1)B) from [2kB, 2(k+1)B), which for k >= 1 lies wholly beyond what it writes and
+    what the chunks before it wrote; only the first chunk overlaps its source and is copied."""
+    half, step = (n + 1) // 2, _COMPACTION_CHUNK
+    a[:min(step, half)] = a[:min(2 * step, n):2].copy()
+    for start in range(step, half, step):
+        stop = min(start + step, half)
+        a[start:stop] = a[2 * start:2 * stop:2]
