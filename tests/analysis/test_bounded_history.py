@@ -1,12 +1,12 @@
 """A long hold: the session's waveform and force history stay bounded and still span the whole
 run, and the contact statistics count every sample (against a direct count over all of them)."""
+import tracemalloc
+
 import numpy as np
 import pytest
 
-from ersfd_rig.analysis.samples import CONTACT_STATE_LABELS, ForceSample, ProbeBlockData
-import tracemalloc
-
 from ersfd_rig.analysis.run_history import History
+from ersfd_rig.analysis.samples import CONTACT_STATE_LABELS, ForceSample, ProbeBlockData
 from ersfd_rig.analysis.session import RunUpSession
 
 FS, BLOCK, RATE = 1000.0, 100, 250.0   # Hz, samples per block, history Hz (stride 4)
@@ -73,7 +73,7 @@ def test_halving_in_place_keeps_every_other_sample_of_one_grid():
 
 def test_the_history_allocates_its_bound_once():
     """Its memory is taken with the first block: later blocks and halvings allocate no more than
-    a block's own arrays (a history joined at each halving allocated a copy of itself there)."""
+    a block's own arrays (a halving through a joined copy would allocate the history's size)."""
     history = History(max_samples=2 ** 16)
     t = np.arange(1000, dtype=float)
     history.keep_waveforms(t, t, np.array([t] * 6))
