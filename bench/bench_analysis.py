@@ -22,6 +22,12 @@ time (50 blocks per simulated second).
 
 3. The tracker's first call in a fresh process (numba loads or compiles its kernels): with a cold
    cache (an empty ``NUMBA_CACHE_DIR``) and then warm (the same directory again).
+4. The bearing-force samples' way to the live node's Rerun views, which run on their own thread
+   (``views.background.BackgroundViews`` around ``RunUpViews``, writing an .rrd): the session given
+   one sample at a time (``feed_forces``, a views call each) and a BearingForces block at a time
+   (``feed_force_block``, one call per block, what the node does), at the simulator's defaults
+   (50 Hz, a block per 0.1 s: 5 samples); the process's CPU (both threads and Rerun's) per
+   simulated second, best of ``--repeat``, the two taking turns.
 
     source scripts/env.sh
     python bench/bench_analysis.py [--repeat 3] [--seconds 123] [--before REV] [--smoke]
@@ -51,6 +57,8 @@ BLOCK = 200                 # samples per block (20 ms)
 BLOCK_AT_20X = BLOCK / FS / 20.0       # s: a 20 ms block lasts 1 ms at 20x real time
 RAMP_RATE = 1.0             # rad/s^2, ersfd-rig run-up's default
 SMOKE_SECONDS = 2.0         # s of the run for --smoke: 100 blocks, enough for the sessions' warm-up
+FORCE_RATE = 50.0           # Hz: the simulator's default force_rate
+FORCE_BLOCK = 5             # samples per BearingForces block: its default force_period, 0.1 s
 
 
 def run_up_messages(seconds: float | None) -> tuple[list[str], list[bytes]]:
@@ -172,6 +180,40 @@ def in_child(path_entry: Path, args: list[str], env: dict | None = None) -> dict
     return json.loads(out.strip().splitlines()[-1])
 
 
+def force_calls(seconds: float, repeat: int) -> dict[str, float]:
+    """Section 4 of the module docstring: label -> CPU s per simulated second."""
+    from ersfd_rig.analysis.samples import ForceSample
+    from ersfd_rig.analysis.session import RunUpSession
+    from ersfd_rig.views.background import BackgroundViews
+    from ersfd_rig.views.rerun_views import RunUpViews
+
+    samples = [ForceSample(t=k / FORCE_RATE, support_force_x=(10.0, 20.0, 30.0), support_force_y=(-5.0, 1.0, 2.0),
+                           damper_force_radial=-40.0, damper_force_tangential=12.0, eccentricity=2e-5,
+                           eccentricity_ratio=0.15, whirl_rate=170.0, contact_state=1, rub=False, rub_force=0.0,
+                           contact_event_count=0) for k in range(int(seconds * FORCE_RATE))]
+    blocks = [samples[i:i + FORCE_BLOCK] for i in range(0, len(samples), FORCE_BLOCK)]
+    cases = {"a call per sample (feed_forces)": False, "a call per block (feed_force_block)": True}
+    best: dict[str, float] = {}
+    with tempfile.TemporaryDirectory(prefix="bench_analysis_forces_") as tmp:
+        for r in range(repeat + 1):              # turn 0 warms Rerun and the session up, uncounted
+            for i, (label, per_block) in enumerate(cases.items()):
+                views = BackgroundViews(RunUpViews.open(Path(tmp) / f"{r}_{i}.rrd"))
+                session = RunUpSession(("disk_x", "disk_y"), views=views)
+                start = time.process_time()
+                for block in blocks if r else blocks[:20]:
+                    if per_block:
+                        session.feed_force_block(block)
+                    else:
+                        for sample in block:
+                            session.feed_forces(sample)
+                views.drain()
+                cpu = time.process_time() - start
+                views.close()
+                if r:
+                    best[label] = min(best.get(label, float("inf")), cpu / seconds)
+    return best
+
+
 def _row(label: str, seconds: float, reference: float | None = None) -> str:
     us = 1e6 * seconds
     line = f"  {label:34s} {us:8.1f} us/block  {100 * seconds / BLOCK_AT_20X:5.1f} % of a block at 20x"
@@ -244,6 +286,14 @@ def main() -> None:
             first = in_child(after, ["--child-first-call"], cache)
             print(f"  {label:34s} {first['first_update_s']:8.3f} s   (import of numba + order_tracking "
                   f"{first['import_s']:.3f} s)")
+
+    seconds = args.seconds or 123.0
+    print(f"bearing-force samples to the live node's views ({FORCE_RATE:g} Hz, blocks of {FORCE_BLOCK}, "
+          f"{seconds:g} s simulated, .rrd written), CPU per simulated s:")
+    forces = force_calls(seconds, args.repeat)
+    per_sample = forces["a call per sample (feed_forces)"]
+    for label, cpu in forces.items():
+        print(f"  {label:36s} {1e3 * cpu:7.3f} ms" + (f"   {per_sample / cpu:5.1f}x less" if cpu != per_sample else ""))
 
 
 if __name__ == "__main__":

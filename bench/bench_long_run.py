@@ -108,8 +108,7 @@ def run(minutes: float, speed: float, curve_only: bool, bounds: dict) -> list[tu
             station_names=tuple(probes.station_names), axial_positions=np.asarray(probes.axial_positions),
             orientations=np.asarray(probes.orientations), displacements=x, shaft_angles=chunk.phi,
             shaft_speeds=chunk.omega, keyphasor_angle=0.0))
-        for f in forces_of(chunk, events):
-            session.feed_forces(f)
+        session.feed_force_block(forces_of(chunk, events))
         events += int(chunk.contact_events)
         if (sequence + 1) % per_minute == 0:
             samples.append(((sequence + 1) / per_minute, rss_mb()))

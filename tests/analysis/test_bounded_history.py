@@ -113,3 +113,36 @@ def test_contacts_count_every_sample_while_the_list_is_bounded():
 def test_bounds_must_be_sample_counts():
     with pytest.raises(ValueError, match="history_samples: must be an integer >= 2 samples, got 1"):
         RunUpSession(NAMES, history_samples=1)
+
+
+class _ForceViews:
+    """Records the force calls a session makes to its views."""
+
+    def __init__(self):
+        self.calls = []
+
+    def start(self, session): pass
+
+    def force_block(self, session, samples, events):
+        self.calls.append((list(samples), list(events)))
+
+
+def test_a_force_block_reaches_the_views_in_one_call_with_every_rub_onset():
+    """Blocks of uneven length, a rub spanning their boundaries: the views get one call per block,
+    the samples in order, flagged where a rub begins (a direct count of rising edges)."""
+    rng = np.random.default_rng(11)
+    forces = [_force(k, rng) for k in range(3000)]
+    views = _ForceViews()
+    session = RunUpSession(NAMES, views=views)
+    edges = np.cumsum(rng.integers(1, 120, size=60))
+    blocks = np.split(np.arange(len(forces)), edges[edges < len(forces)])
+    for index in blocks:
+        session.feed_force_block([forces[i] for i in index])
+    session.feed_force_block([])                                    # an empty block: no call
+    assert len(views.calls) == len(blocks)
+    got = [s for samples, _ in views.calls for s in samples]
+    assert all(a is b for a, b in zip(got, forces)) and len(got) == len(forces)
+    rub = np.array([f.rub for f in forces])
+    onsets = rub & ~np.concatenate(([False], rub[:-1]))
+    np.testing.assert_array_equal([e for _, events in views.calls for e in events], onsets)
+    assert session.contacts().events == int(onsets.sum())

@@ -161,7 +161,7 @@ class CallLog:
 
     def start(self, session): pass
     def waveforms(self, session, t, omega, x): pass
-    def forces(self, session, sample, event): pass
+    def force_block(self, session, samples, events): pass
     def restart(self, session): pass
     def finish(self, session, results): pass
 

@@ -339,8 +339,7 @@ class _Replay:
             else:
                 self.session.feed_fault(event)
         elif self.session is not None:
-            for sample in ForceSample.from_message(msg):
-                self.session.feed_forces(sample)
+            self.session.feed_force_block(ForceSample.from_message(msg))
 
     def _feed_block(self, block: ProbeBlockData) -> None:
         t_last = block.t_last

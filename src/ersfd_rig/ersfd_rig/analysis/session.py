@@ -308,10 +308,20 @@ class RunUpSession:
 
     def feed_forces(self, sample: ForceSample) -> None:
         """Add one bearing-force sample (kept for the figures; rub events detected)."""
-        event = self._contacts.add(sample)
-        self.history.keep_force(sample)
+        self.feed_force_block([sample])
+
+    def feed_force_block(self, samples: Sequence[ForceSample]) -> None:
+        """Add the samples of a ``BearingForces`` block, in time order, each as :meth:`feed_forces`
+        would, and give the views all of them in one call: the live node's views run on another
+        thread, where a call per sample (50 per simulated second at the simulator's default
+        force_rate) would be most of the calls queued to it."""
+        if not samples:
+            return
+        events = [self._contacts.add(sample) for sample in samples]
+        for sample in samples:
+            self.history.keep_force(sample)
         if self.views is not None:
-            self.views.forces(self, sample, event)
+            self.views.force_block(self, list(samples), events)
 
     def finish(self) -> dict[str, RunUpResult]:
         """End of a run (call once): log what is still open (the last curve cells) and give the

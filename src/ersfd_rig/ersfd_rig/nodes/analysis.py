@@ -378,8 +378,7 @@ class Analysis(Node):
         except ValueError as exc:   # a malformed block from a foreign publisher: dropped, logged
             self._reject(str(exc), "bearing-force")
             return
-        for sample in samples:
-            self.session.feed_forces(sample)
+        self.session.feed_force_block(samples)
 
     def _on_fault(self, msg: FaultEvent) -> None:
         event = FaultEventSample.from_message(msg)

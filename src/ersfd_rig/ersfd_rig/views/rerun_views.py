@@ -219,6 +219,11 @@ class RunUpViews:
                 level=rr.TextLogLevel.WARN))
         self._advance(sample.t)
 
+    def force_block(self, session, samples, events) -> None:
+        """Bearing-force samples in time order with their rub-event flags, each as :meth:`forces`."""
+        for sample, event in zip(samples, events):
+            self.forces(session, sample, event)
+
     def fault(self, session, event) -> None:
         """An injected fault began or ended: a WARN line on the events log at its time."""
         state = "fault" if event.active else "fault ended"
