@@ -198,7 +198,7 @@ def test_a_malformed_force_block_is_rejected_and_the_analysis_goes_on(ros, rig, 
     counted in the analysis node's diagnostics as rejected; the node keeps publishing curves."""
     node, _, _ = rig
     diagnostics = ros.collect("/diagnostics", DiagnosticArray, qos=STATE_QOS, node=node)
-    bad = node.create_publisher(BearingForces, "bearing_forces", PROBE_QOS)
+    bad = ros.own(node.create_publisher(BearingForces, "bearing_forces", PROBE_QOS))
     wait_until(lambda: bad.get_subscription_count() > 0, 10.0, "the analysis node's force subscription")
 
     def rejected():
@@ -211,7 +211,6 @@ def test_a_malformed_force_block_is_rejected_and_the_analysis_goes_on(ros, rig, 
     before = len(diagnostics.messages)
     wait_until(lambda: len(diagnostics.messages) > before + 2, 10.0, "more diagnostics after the bad block")
     node_set.check()                                  # every node process still running
-    node.destroy_publisher(bad)
 
 
 def test_nodes_shut_down_cleanly_on_sigint(node_set):

@@ -57,6 +57,8 @@ def test_waiting_for_a_consumer_to_catch_up_follows_its_progress_reports(rig):
     from ersfd_rig.ros.qos_profiles import PROGRESS_QOS
 
     client, nodes = rig
+    # the client's node, spun by its own thread: the publisher is left to the client's close, as
+    # destroying it mid-spin races that thread's wait (rclpy raises InvalidHandle there)
     pub = client.node.create_publisher(ConsumerProgress, "probe_progress", PROGRESS_QOS)
     target = client.consumers.get("analysis", 0) + 10**9   # beyond any real report of this run
     pub.publish(ConsumerProgress(consumer="test_reference", next_sequence=target))
@@ -67,4 +69,3 @@ def test_waiting_for_a_consumer_to_catch_up_follows_its_progress_reports(rig):
         client.wait_until_caught_up("test_consumer", "test_reference", timeout=0.5)
     pub.publish(ConsumerProgress(consumer="test_consumer", next_sequence=target))
     assert client.wait_until_caught_up("test_consumer", "test_reference", timeout=10.0, check=nodes.check) == target
-    client.node.destroy_publisher(pub)

@@ -25,6 +25,7 @@ class RosHarness:
         rclpy.init(context=self.context)
         self.executor = MultiThreadedExecutor(num_threads=threads, context=self.context)
         self._nodes = []
+        self._owned = []
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, name='ros-harness', daemon=True)
         self._thread.start()
@@ -42,6 +43,14 @@ class RosHarness:
         self._nodes.append(node)
         self.executor.add_node(node)
         return node
+
+    def own(self, entity):
+        """Destroy ``entity`` (a publisher, an action client or server: anything with
+        ``destroy()``) at close(), once the executor has stopped, before the nodes; returns it.
+        Destroying it while the executor spins races the executor's wait, which may hold it:
+        rclpy raises InvalidHandle in the spinning thread, or crashes (ros2/rclpy#255)."""
+        self._owned.append(entity)
+        return entity
 
     def collect(self, topic, msg_type, qos=10, node=None):
         """Subscribe to topic; returns a Collector whose .messages fills as messages arrive."""
@@ -64,6 +73,8 @@ class RosHarness:
         self._stop.set()
         self._thread.join(timeout=5.0)
         self.executor.shutdown(timeout_sec=2.0)
+        for entity in self._owned:
+            entity.destroy()
         for node in self._nodes:
             node.destroy_node()
         if self.context.ok():

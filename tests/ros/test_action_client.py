@@ -53,8 +53,8 @@ def _server(node):
 
 
 def test_goal_cancel_and_result_responses_reach_a_client_that_registers_late(ros):
-    server = _server(ros.node('run_up_server'))
-    client = ThreadSafeActionClient(ros.node('run_up_client'), RunUp, 'run_up')
+    server = ros.own(_server(ros.node('run_up_server')))
+    client = ros.own(ThreadSafeActionClient(ros.node('run_up_client'), RunUp, 'run_up'))
     handle = client._client_handle
     try:
         assert client.wait_for_server(timeout_sec=10.0), 'RunUp server not discovered'
@@ -68,5 +68,3 @@ def test_goal_cancel_and_result_responses_reach_a_client_that_registers_late(ros
         assert result.result.message == 'cancelled'
     finally:
         client._client_handle = handle
-        client.destroy()
-        server.destroy()

@@ -83,19 +83,15 @@ def _run_up_server(node, feedback_steps):
 
 
 def test_run_up_action_returns_feedback_and_result(ros):
-    server = _run_up_server(ros.node('run_up_server'), feedback_steps=5)
-    client = ThreadSafeActionClient(ros.node('run_up_client'), RunUp, 'run_up')
-    try:
-        assert client.wait_for_server(timeout_sec=10.0), 'RunUp server not discovered'
-        feedback = []
-        goal = RunUp.Goal(start_speed=50.0, end_speed=200.0, ramp_rate=10.0, dwell=1.0)
-        handle = ros.wait_future(client.send_goal_async(goal, feedback_callback=lambda f: feedback.append(f.feedback)),
-                                 what='goal acceptance')
-        assert handle.accepted
-        response = ros.wait_future(handle.get_result_async(), timeout=15.0, what='RunUp result')
-    finally:
-        client.destroy()
-        server.destroy()
+    server = ros.own(_run_up_server(ros.node('run_up_server'), feedback_steps=5))
+    client = ros.own(ThreadSafeActionClient(ros.node('run_up_client'), RunUp, 'run_up'))
+    assert client.wait_for_server(timeout_sec=10.0), 'RunUp server not discovered'
+    feedback = []
+    goal = RunUp.Goal(start_speed=50.0, end_speed=200.0, ramp_rate=10.0, dwell=1.0)
+    handle = ros.wait_future(client.send_goal_async(goal, feedback_callback=lambda f: feedback.append(f.feedback)),
+                             what='goal acceptance')
+    assert handle.accepted
+    response = ros.wait_future(handle.get_result_async(), timeout=15.0, what='RunUp result')
 
     result = response.result
     assert result.success and result.message == 'done'
