@@ -7,36 +7,73 @@ the same parameters ``ersfd-rig run-up`` gives them; then send a goal, e.g.
         "{start_speed: 61.5, end_speed: 184.4, ramp_rate: 1.0}" --feedback
 
 Arguments: rig_file ('' = the shipped Table 1 rig), damper_type ('' | ersfd | sfd),
-real_time_factor (default 10), record (default false), output (recorder output).
+real_time_factor (default 10), record (default false), output (recorder output), namespace
+('' = none).
+
+``namespace:=rig_a`` puts the rig where ``run-up --namespace rig_a`` puts it: every node under
+/rig_a, its simulated clock on /rig_a/clock (each rig's simulator keeps its own time), its
+/diagnostics statuses named rig_a/... (``ersfd_rig.recording.rig_namespace``); the goal then
+goes to /rig_a/run_up. Several rigs share a ROS_DOMAIN_ID by launching this once per namespace.
+As with ``run-up``, the simulator waits for the analysis node (and the recorder, when
+recording) so that no block is lost at any real-time factor.
 """
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterValue
+
+from ersfd_rig.recording import rig_namespace
+
+
+def real_time_factor(text: str) -> float:
+    """The ``real_time_factor`` argument as a float (the simulator checks its range)."""
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"real_time_factor = {text!r}; must be a number of simulated s per wall s "
+                         "(0 = as fast as the consumers allow)") from None
+
+
+def flag(name: str, text: str) -> bool:
+    """A true/false argument as launch's conditions read one (true, false, 1, 0; any case)."""
+    value = text.strip().lower()
+    if value not in ("true", "false", "1", "0"):
+        raise ValueError(f"{name} = {text!r}; must be true or false")
+    return value in ("true", "1")
+
+
+def rig_nodes(context):
+    """The node set for the arguments as given (the namespace checked as ``run-up`` checks it)."""
+    arg = {name: context.launch_configurations[name] for name in
+           ("rig_file", "damper_type", "real_time_factor", "record", "output", "namespace")}
+    namespace = rig_namespace.check_namespace(arg["namespace"])
+    record = flag("record", arg["record"])
+    where = ({"namespace": rig_namespace.node_namespace(namespace),
+              "remappings": [("/clock", rig_namespace.clock_topic(namespace))]} if namespace else {})
+    rig = {"rig_file": arg["rig_file"], "damper_type": arg["damper_type"]}
+    simulator = {"real_time_factor": real_time_factor(arg["real_time_factor"]),
+                 "required_consumers": ["analysis"] + (["recorder"] if record else [])}
+    nodes = [Node(package="ersfd_rig", executable="simulator", name="simulator", output="screen",
+                  parameters=[rig, simulator], **where),
+             Node(package="ersfd_rig", executable="ramp_controller", name="ramp_controller", output="screen",
+                  parameters=[{"use_sim_time": True}], **where),
+             Node(package="ersfd_rig", executable="analysis", name="analysis", output="screen",
+                  parameters=[rig], **where)]
+    if record:
+        nodes.append(Node(package="ersfd_rig", executable="recorder", name="recorder", output="screen",
+                          parameters=[{"output": arg["output"]}], **where))
+    return nodes
 
 
 def generate_launch_description():
-    rig_file = LaunchConfiguration("rig_file")
-    damper_type = LaunchConfiguration("damper_type")
-    rig = {"rig_file": ParameterValue(rig_file, value_type=str),
-           "damper_type": ParameterValue(damper_type, value_type=str)}
-    sim_time = {"use_sim_time": True}
     return LaunchDescription([
         DeclareLaunchArgument("rig_file", default_value="", description="rig parameter YAML ('' = Table 1)"),
         DeclareLaunchArgument("damper_type", default_value="", description="'' (as the rig file), ersfd or sfd"),
         DeclareLaunchArgument("real_time_factor", default_value="10.0",
-                              description="simulated s per wall s (0 = as fast as possible)"),
+                              description="simulated s per wall s (0 = as fast as the consumers allow)"),
         DeclareLaunchArgument("record", default_value="false", description="start the MCAP recorder"),
         DeclareLaunchArgument("output", default_value="recordings/rig", description="recorder output"),
-        Node(package="ersfd_rig", executable="simulator", name="simulator", output="screen",
-             parameters=[rig, {"real_time_factor": ParameterValue(LaunchConfiguration("real_time_factor"),
-                                                                  value_type=float)}]),
-        Node(package="ersfd_rig", executable="ramp_controller", name="ramp_controller", output="screen",
-             parameters=[sim_time]),
-        Node(package="ersfd_rig", executable="analysis", name="analysis", output="screen", parameters=[rig]),
-        Node(package="ersfd_rig", executable="recorder", name="recorder", output="screen",
-             condition=IfCondition(LaunchConfiguration("record")),
-             parameters=[sim_time, {"output": ParameterValue(LaunchConfiguration("output"), value_type=str)}]),
+        DeclareLaunchArgument("namespace", default_value="",
+                              description="the rig's ROS namespace ('' = none): its topics, action and "
+                                          "services under /NAME/, its clock on /NAME/clock"),
+        OpaqueFunction(function=rig_nodes),
     ])
