@@ -30,7 +30,7 @@ and a free discovery port), so it never talks to a test session's nodes.
 
     source scripts/env.sh && python bench/bench_nodes.py [--factors 20 max] [--no-views] [--smoke]
 
-``--smoke`` checks that the bench runs: one step at ``max`` over a short ramp through the critical
+``--smoke`` checks that the bench runs: one step at ``max`` over a 120 s ramp through the critical
 speed (SMOKE_RAMP); its figures are not the README's. The exit code is 1 if a run-up failed.
 """
 from __future__ import annotations
@@ -45,7 +45,11 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-SMOKE_RAMP = {"start": 118.0, "end": 128.0, "rate": 5.0}   # rad/s, rad/s, rad/s^2: 2 s through w1
+SMOKE_RAMP = {"start": 100.0, "end": 160.0, "rate": 0.5}   # rad/s, rad/s, rad/s^2: 120 s through w1
+"""The smoke's ramp: long enough in simulated time that its node CPU is resolved at any pace this
+machine allows. The rig cannot outrun its integrator alone (about 250-400x here on one core), and
+the CPU is sampled every 0.1 s wall: 120 s simulated last >= 0.3 s wall, at least two samples.
+(A 2 s ramp at 89x took 22 ms, between two samples, and the smoke had no CPU line.)"""
 SAMPLE_RATE = 10_000.0             # Hz: the simulator node's default probe rate
 REFERENCE_BLOCK_DURATION = 0.02    # s: the simulator node's default block_duration
 REFERENCE_BLOCK_FACTOR = 50        # its default max_block_factor: the longest block, at max pace
@@ -166,7 +170,7 @@ def main() -> int:
     ap.add_argument("--factors", nargs="+", default=["20", "max"],
                     help="requested real-time factors, a number or max (default: 20 max)")
     ap.add_argument("--no-views", action="store_true", help="without the analysis node's Rerun views")
-    ap.add_argument("--smoke", action="store_true", help="check that the bench runs: one short run-up at max")
+    ap.add_argument("--smoke", action="store_true", help="check that the bench runs: one 120 s run-up at max")
     opts = ap.parse_args()
     ramp_options = SMOKE_RAMP if opts.smoke else {}
     if opts.smoke:
