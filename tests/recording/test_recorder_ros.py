@@ -15,7 +15,9 @@ from ersfd_rig.recording.recover import recover_file
 
 
 # A SIGKILLed Fast DDS participant leaves its shared-memory segments in /dev/shm. The kill
-# test therefore runs recorder and publisher on the UDP transport only: nothing left behind.
+# test therefore asks for the UDP transport only for recorder and publisher; under the tests'
+# ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST Fast DDS uses shared memory all the same
+# (ersfd_rig.ros.launcher.DDS_TRANSPORTS), so this only holds where discovery is not localhost.
 UDP_ONLY = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
 SENSOR_MESSAGES = 50
 

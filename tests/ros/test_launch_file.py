@@ -51,8 +51,9 @@ STOP_TIMEOUT = 30.0   # s (wall): SIGINT to every node exited
 
 def launch(log_path, *arguments):
     """``ros2 launch ersfd_rig rig.launch.py ARGUMENTS`` (its LaunchService), in a process group of its own."""
-    return subprocess.Popen([sys.executable, "-c", LAUNCH, *arguments], stdout=open(log_path, "w"),
-                            stderr=subprocess.STDOUT, start_new_session=True)
+    with open(log_path, "w") as log:
+        return subprocess.Popen([sys.executable, "-c", LAUNCH, *arguments], stdout=log,
+                                stderr=subprocess.STDOUT, start_new_session=True)
 
 
 def stop(process) -> int:
@@ -71,7 +72,6 @@ def test_two_launched_rigs_share_a_domain_and_never_see_each_other(tmp_path):
     rig_a = launch(tmp_path / "rig_a.log", "namespace:=rig_a", "real_time_factor:=20.0", "record:=true",
                    f"output:={output}")
     rig_b = launch(tmp_path / "rig_b.log", "namespace:=rig_b", "real_time_factor:=20.0")
-    codes = None
     try:
         with RunUpClient(namespace="rig_a") as client:
             statuses, b_phases = set(), []
@@ -86,7 +86,8 @@ def test_two_launched_rigs_share_a_domain_and_never_see_each_other(tmp_path):
             result = client.get_result()
             assert result.success, result.message
             client.wait_until_caught_up("recorder", timeout=STOP_TIMEOUT)
-            client.wait_for(lambda: {"rig_a/analysis", "rig_b/analysis"} <= {n for n, _ in statuses},
+            # statuses grows in the spin thread: copy it (one C call) before iterating
+            client.wait_for(lambda: {"rig_a/analysis", "rig_b/analysis"} <= {n for n, _ in statuses.copy()},
                             STOP_TIMEOUT, "both rigs' analysis statuses")
             time.sleep(1.0)   # rig_b's set-points, had any come, are delivered by now
             names = set(client.node.get_node_names_and_namespaces())

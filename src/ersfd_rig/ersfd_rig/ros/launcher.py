@@ -43,7 +43,12 @@ DDS_TRANSPORTS = "UDPv4"
 loopback, no shared memory. Fast DDS 2.14's shared-memory transport does not survive a peer
 killed mid-run: after a SIGKILLed node, a survivor can die with SIGSEGV while destroying its
 node (``SharedMemChannelResource::release`` under ``rcl_node_fini`` locking a mutex in a port
-segment already unmapped). Over UDP a dead peer is only silence."""
+segment already unmapped). Over UDP a dead peer is only silence.
+
+With ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` this does not hold: the participants of this
+ROS (rmw_fastrtps_cpp 8.4.3, Fast DDS 2.14) then map shared-memory segments and carry data
+through them whatever this variable says, and a participant profile without builtin transports
+in :data:`DDS_PROFILES` did not change that either (their ``/proc/<pid>/maps``)."""
 DDS_PROFILES = PACKAGE_ROOT / "config" / "fastdds_profiles.xml"
 """Fast DDS XML profiles of the node processes (``FASTRTPS_DEFAULT_PROFILES_FILE``): reliable
 writers send heartbeats every 0.1 s, so a datagram lost in a burst of probe blocks is repaired
