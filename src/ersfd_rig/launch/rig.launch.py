@@ -47,8 +47,7 @@ def rig_nodes(context):
            ("rig_file", "damper_type", "real_time_factor", "record", "output", "namespace")}
     namespace = rig_namespace.check_namespace(arg["namespace"])
     record = flag("record", arg["record"])
-    where = ({"namespace": rig_namespace.node_namespace(namespace),
-              "remappings": [("/clock", rig_namespace.clock_topic(namespace))]} if namespace else {})
+    where = {"ros_arguments": rig_namespace.ros_arguments(namespace) or None}   # as run-up's nodes get them
     rig = {"rig_file": arg["rig_file"], "damper_type": arg["damper_type"]}
     simulator = {"real_time_factor": real_time_factor(arg["real_time_factor"]),
                  "required_consumers": ["analysis"] + (["recorder"] if record else [])}
