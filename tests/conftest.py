@@ -5,7 +5,8 @@
   imports rclpy, so two runs on one machine never hear each other: the session holds a lock
   file on the domain it picked (another session skips it even before either has a DDS
   participant up) and the domain's discovery port must be free. CI may fix the domain by
-  setting ROS_DOMAIN_ID itself.
+  setting ROS_DOMAIN_ID itself. The session and its node processes take the rig's Fast DDS
+  settings (ersfd_rig.ros.launcher.dds_environment): UDP on loopback, no shared-memory port.
 - Every test module starts with no child process of the session alive: a node process that
   outlived the test that started it would talk on the domain to the next one (fails loudly).
   The session is the child subreaper of its process tree, so a node whose command died (its
@@ -78,6 +79,10 @@ def pick_domain_id(rng=random.SystemRandom()):
 if 'ROS_DOMAIN_ID' not in os.environ:
     os.environ['ROS_DOMAIN_ID'] = str(pick_domain_id())
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+# the test session's own ROS nodes use the Fast DDS settings of the rig's processes (no shared-memory
+# ports under localhost discovery: ersfd_rig.ros.launcher.DDS_LOCALHOST_PROFILES)
+from ersfd_rig.ros.launcher import use_dds_environment  # noqa: E402
+use_dds_environment()
 
 
 PR_SET_CHILD_SUBREAPER = 36   # prctl(2) option, <linux/prctl.h>

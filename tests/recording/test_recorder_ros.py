@@ -14,22 +14,17 @@ from ersfd_rig.recording.qos import parse_profiles
 from ersfd_rig.recording.recover import recover_file
 
 
-# A SIGKILLed Fast DDS participant leaves its shared-memory segments in /dev/shm. The kill
-# test therefore asks for the UDP transport only for recorder and publisher; under the tests'
-# ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST Fast DDS uses shared memory all the same
-# (ersfd_rig.ros.launcher.DDS_TRANSPORTS), so this only holds where discovery is not localhost.
-UDP_ONLY = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
 SENSOR_MESSAGES = 50
 
 
-def _recorder(output, topics, chunk_interval=0.2, env=None):
+def _recorder(output, topics, chunk_interval=0.2):
     topic_list = "[" + ",".join(f"'{t}'" for t in topics) + "]"
     return start("-m", "ersfd_rig.nodes.recorder", "--ros-args", "-p", f"output:={output}",
-                 "-p", f"topics:={topic_list}", "-p", f"chunk_interval:={chunk_interval}", env=env)
+                 "-p", f"topics:={topic_list}", "-p", f"chunk_interval:={chunk_interval}")
 
 
-def _publisher(topic, kind, count, rate, env=None):
-    return start(HERE / "_publisher.py", topic, kind, count, rate, env=env)
+def _publisher(topic, kind, count, rate):
+    return start(HERE / "_publisher.py", topic, kind, count, rate)
 
 
 def _finish(proc, timeout=60):
@@ -88,8 +83,8 @@ def test_sigterm_finalizes(tmp_path):
 
 def test_sigkill_leaves_a_file_readable_up_to_the_last_chunk(tmp_path):
     output = tmp_path / "killed.mcap"
-    recorder = _recorder(output, ["/hr"], chunk_interval=0.2, env=UDP_ONLY)
-    publisher = _publisher("/hr", "array", 3000, 1000.0, env=UDP_ONLY)  # 3 s
+    recorder = _recorder(output, ["/hr"], chunk_interval=0.2)
+    publisher = _publisher("/hr", "array", 3000, 1000.0)  # 3 s
     def size():
         return output.stat().st_size if output.exists() else 0
 

@@ -39,20 +39,24 @@ from .parent_process import PARENT_ENV
 PACKAGE_ROOT = Path(__file__).resolve().parents[2]   # the directory holding ersfd_rig/
 SHUTDOWN_GRACE = 10.0   # s, from SIGINT to SIGTERM
 DDS_TRANSPORTS = "UDPv4"
-"""Fast DDS builtin transports of the node processes (``FASTDDS_BUILTIN_TRANSPORTS``): UDP on
-loopback, no shared memory. Fast DDS 2.14's shared-memory transport does not survive a peer
-killed mid-run: after a SIGKILLed node, a survivor can die with SIGSEGV while destroying its
-node (``SharedMemChannelResource::release`` under ``rcl_node_fini`` locking a mutex in a port
-segment already unmapped). Over UDP a dead peer is only silence.
+"""Fast DDS builtin transports of the rig's processes (``FASTDDS_BUILTIN_TRANSPORTS``): UDP, no
+shared memory. Fast DDS 2.14's shared-memory transport does not survive a peer killed mid-run:
+after a SIGKILLed node, a survivor can die with SIGSEGV while destroying its node
+(``SharedMemChannelResource::release`` under ``rcl_node_fini`` locking a mutex in a port segment
+already unmapped). Over UDP a dead peer is only silence.
 
-With ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` this does not hold: the participants of this
-ROS (rmw_fastrtps_cpp 8.4.3, Fast DDS 2.14) then map shared-memory segments and carry data
-through them whatever this variable says, and a participant profile without builtin transports
-in :data:`DDS_PROFILES` did not change that either (their ``/proc/<pid>/maps``)."""
+Under ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` this variable is not read: rmw_fastrtps_cpp
+(8.4) then replaces the builtin transports by its own, shared memory and UDPv4. There
+:data:`DDS_LOCALHOST_PROFILES` keeps the data off shared memory instead."""
 DDS_PROFILES = PACKAGE_ROOT / "config" / "fastdds_profiles.xml"
-"""Fast DDS XML profiles of the node processes (``FASTRTPS_DEFAULT_PROFILES_FILE``): reliable
+"""Fast DDS XML profiles of the rig's processes (``FASTRTPS_DEFAULT_PROFILES_FILE``): reliable
 writers send heartbeats every 0.1 s, so a datagram lost in a burst of probe blocks is repaired
 before a recorder that stops soon after has gone (the file says why)."""
+DDS_LOCALHOST_PROFILES = PACKAGE_ROOT / "config" / "fastdds_profiles_localhost.xml"
+""":data:`DDS_PROFILES` for localhost discovery: the same writer profile, and a participant
+profile whose default unicast locator is UDPv4 127.0.0.1, so no participant announces (or opens
+another's) shared-memory port, which rmw's transports under localhost discovery would otherwise
+carry all data through (the file says why)."""
 KILL_GRACE = 3.0        # s, from SIGTERM to SIGKILL
 FORK_ENV = "ERSFD_RIG_FORK"
 """Environment variable: ``0`` starts every node process as a new interpreter (``python -m
@@ -190,16 +194,39 @@ def rig_nodes(rig_file: str | None, overrides: list[str], damper_type: str = "",
     return specs
 
 
+def localhost_discovery(env) -> bool:
+    """Whether ROS 2 (Jazzy's rcl) limits discovery to this machine in the environment ``env``:
+    ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, or the deprecated ``ROS_LOCALHOST_ONLY=1``,
+    which rcl reads as that range."""
+    return (env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST"
+            or env.get("ROS_LOCALHOST_ONLY") == "1")
+
+
+def dds_environment(env) -> dict:
+    """The Fast DDS settings of a rig process started in the environment ``env``: the transports
+    (:data:`DDS_TRANSPORTS`) and the XML profiles file (:data:`DDS_LOCALHOST_PROFILES` under
+    localhost discovery, :data:`DDS_PROFILES` otherwise), each unless ``env`` already sets it."""
+    profiles = DDS_LOCALHOST_PROFILES if localhost_discovery(env) else DDS_PROFILES
+    chosen = {"FASTDDS_BUILTIN_TRANSPORTS": DDS_TRANSPORTS, "FASTRTPS_DEFAULT_PROFILES_FILE": str(profiles)}
+    return {name: env.get(name, value) for name, value in chosen.items()}
+
+
+def use_dds_environment(environ=os.environ) -> None:
+    """Put :func:`dds_environment` into this process's own environment, before its first ROS
+    node: a command or test process talking to the rig's nodes then uses the transports and
+    profiles they use (a participant with shared-memory ports beside them would draw their data
+    onto those ports again)."""
+    environ.update(dds_environment(environ))
+
+
 def child_environment(base: dict | None = None) -> dict:
-    """The caller's environment, with this ersfd_rig first on PYTHONPATH (same code in the nodes),
-    Fast DDS on :data:`DDS_TRANSPORTS` and with :data:`DDS_PROFILES`, unless the caller chose its
-    own transports or profiles file."""
+    """The caller's environment, with this ersfd_rig first on PYTHONPATH (same code in the nodes)
+    and the Fast DDS settings of :func:`dds_environment`."""
     env = dict(os.environ if base is None else base)
     paths = [str(PACKAGE_ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
     env.setdefault("PYTHONUNBUFFERED", "1")
-    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", DDS_TRANSPORTS)
-    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(DDS_PROFILES))
+    env.update(dds_environment(env))
     return env
 
 
