@@ -20,8 +20,7 @@ import pkgutil
 import sys
 
 from ersfd_rig import __version__, commands
-from ersfd_rig.commands.common import CommandError, emit
-from ersfd_rig.ros.launcher import use_dds_environment
+from ersfd_rig.commands.common import CommandError, emit, use_rig_dds_settings
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -44,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         # a crash in a C extension (DDS, numba) prints every thread's Python stack; to the process's
         # own stderr, as sys.stderr may be a stand-in without a file descriptor (in-process callers)
         faulthandler.enable(file=sys.__stderr__)
-    use_dds_environment()   # before any command's first ROS node: the Fast DDS settings of the rig's nodes
+    use_rig_dds_settings()
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

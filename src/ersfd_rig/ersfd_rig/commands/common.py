@@ -19,6 +19,14 @@ class CommandError(Exception):
         self.exit_code = exit_code
 
 
+def use_rig_dds_settings() -> None:
+    """This command process takes the Fast DDS settings of the rig's node processes
+    (:func:`ersfd_rig.ros.launcher.dds_environment`), before any command creates its first ROS
+    node: a participant of its own with shared-memory ports would draw the nodes' data onto them."""
+    from ersfd_rig.ros.launcher import use_dds_environment
+    use_dds_environment()
+
+
 def _jsonable(value: Any) -> Any:
     """Turn numpy scalars/arrays, dataclass-like ``to_dict`` objects and non-finite floats into JSON."""
     if hasattr(value, "to_dict"):
