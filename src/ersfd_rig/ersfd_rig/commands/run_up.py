@@ -33,7 +33,7 @@ import yaml
 
 from ersfd_rig.commands.common import (CommandError, _jsonable, add_json_flag, add_namespace_option, add_rig_options,
                                       add_split_options, progress_bar, split_parameters)
-from ersfd_rig.pacing.back_pressure import probe_sequence
+from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, probe_sequence, window_bytes
 from ersfd_rig.recording.custom_data import PARAMETERS_KEY
 from ersfd_rig.ros.launcher import NodeFailed, NodeSet, rig_nodes
 
@@ -43,6 +43,14 @@ DEFAULT_REAL_TIME_FACTOR = 10.0  # what 2 shared cores sustain without a lost bl
 STARTUP_TIMEOUT = 90.0           # s (wall) for the nodes to come up
 # s: probe blocks span about this wall time (simulated: 0.02 s blocks up to 1x, 0.4 s at 20x, 1 s from 50x)
 BLOCK_WALL_PERIOD = 0.02
+SIMULATOR_HEAP_WINDOWS = 1.5
+"""The simulator's ``heap_reserve`` (:mod:`ersfd_rig.ros.heap_reserve`), in back-pressure windows
+of its longest probe blocks: the window's blocks in its DDS writer's history, and half as many
+again published before its readers' acknowledgements come back (bench_long_run.py --nodes, README)."""
+RECORDER_HEAP_WINDOWS = 3.0
+"""The recorder's, likewise: the window's blocks in its write queue, in a heap they share with
+every other message it takes (with 1.5 windows its RSS still rose 11-14 % over the hour, with 3
+it stayed within 1.1 %: README)."""
 RECORDER_CATCH_UP = 30.0         # s (wall) the recorder may take to write the blocks the final curve used
 
 
@@ -234,21 +242,33 @@ def _first_critical(params) -> float:
     return linear.first_critical_speed(RotorModel.from_parameters(params))
 
 
+def heap_reserves(params) -> dict[str, int]:
+    """Bytes [B] of heap the simulator and the recorder take at start (their ``heap_reserve``):
+    :data:`SIMULATOR_HEAP_WINDOWS` and :data:`RECORDER_HEAP_WINDOWS` windows of the longest
+    probe blocks the simulator's defaults make (1 s of samples, from 50x on)."""
+    from ersfd_rig.nodes.simulator import BLOCK_DURATION, MAX_BLOCK_FACTOR, SAMPLE_RATE   # lazy: rclpy
+
+    longest = round(SAMPLE_RATE * BLOCK_DURATION) * MAX_BLOCK_FACTOR
+    window = window_bytes(DEFAULT_WINDOW_BLOCKS, longest, len(params.probe_channels()[0]))
+    return {"simulator": int(SIMULATOR_HEAP_WINDOWS * window), "recorder": int(RECORDER_HEAP_WINDOWS * window)}
+
+
 def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Path | None, split: dict):
     """The launcher's NodeSet of the run (not started): the nodes with this run's parameters."""
     lo, hi = sorted((goal.start_speed, goal.end_speed))
     extra = options.node_parameters
+    heap = heap_reserves(params)
     specs = rig_nodes(
         options.config, options.overrides, options.damper,
         simulator={"real_time_factor": float(options.real_time_factor), "faults": list(options.faults) or [""],
-                   "block_wall_period": BLOCK_WALL_PERIOD,
+                   "block_wall_period": BLOCK_WALL_PERIOD, "heap_reserve": heap["simulator"],
                    "required_consumers": ["analysis"] + (["recorder"] if options.record else []),
                    **extra.get("simulator", {})},
         ramp_controller=extra.get("ramp_controller", {}),
         analysis={"theory_speed_min": max(lo, 1e-3), "theory_speed_max": max(hi, lo + 1e-3),
                   "rrd_path": str(views_path) if views_path else "", "rerun_serve": bool(options.serve),
                   "rerun_port": int(options.port), **extra.get("analysis", {})},
-        recorder={"output": str(run_dir / "recording"), **split,
+        recorder={"output": str(run_dir / "recording"), **split, "heap_reserve": heap["recorder"],
                   "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"],
                   **extra.get("recorder", {})} if options.record else None,
         bridge=None if options.foxglove is None else {"port": int(options.foxglove), **extra.get("foxglove_bridge", {})},

@@ -17,6 +17,8 @@ Parameters
         publisher's own history holds them until the recorder takes them: none lost
         (bench/bench_recording.py measures both).
     ``discovery_period`` (float, s, default 0.1): topic polling period (rosbag2's 100 ms).
+    ``heap_reserve`` (int, B, default 0): heap taken at start for the blocks in its queue
+        (:mod:`ersfd_rig.ros.heap_reserve`; glibc); 0 = the C library's defaults.
     ``custom_data`` (str[]): ``KEY=VALUE`` pairs stored in the bag metadata's ``custom_data``
         (rosbag2 ``--custom-data``); the run-up stores the rig parameters there.
 
@@ -60,6 +62,7 @@ from ersfd_rig.recording.qos import subscription_profile
 from ersfd_rig.recording.queued_writer import QueuedBagWriter
 from ersfd_rig.recording.writer import DEFAULT_CHUNK_INTERVAL, DEFAULT_CHUNK_SIZE, BagWriter
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
+from ersfd_rig.ros.heap_reserve import keep_heap
 from ersfd_rig.ros.node_process import run
 from ersfd_rig.ros.progress_reporter import ProgressReporter
 from ersfd_rig.ros.recorded_qos import from_rclpy, to_rclpy
@@ -93,6 +96,7 @@ class Recorder(Node):
         self._depth = int(p("queue_depth", 0).value)
         if self._depth < 0:
             raise ValueError(f"recorder parameter queue_depth = {self._depth}; must be >= 0 (0 = keep_all)")
+        keep_heap(int(p("heap_reserve", 0).value))
         custom_data = {}
         for item in p("custom_data", [""]).value:
             if not item:

@@ -99,6 +99,7 @@ from ersfd_rig.physics.parameters import ParameterError
 from ersfd_rig.physics.probes import ProbeModel
 from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
+from ersfd_rig.ros.heap_reserve import keep_heap
 from ersfd_rig.ros.message_fields import duration_msg, finite, finite_array, float_array, time_msg
 from ersfd_rig.ros.node_process import run
 from ersfd_rig.ros.parameters import declare
@@ -111,6 +112,10 @@ STATE_MAX_WALL = 0.1  # s (wall): below real time RigState still comes this ofte
 WRENCH_TOPICS = ("support1", "support2", "support3", "damper_film")   # forces/<name>
 WRENCH_FRAMES = ("support1", "support2", "support3", "damper")
 MAX_WINDOW = PROBE_QUEUE_DEPTH - 100   # blocks: below the probes' queue depth, so no block in flight is overwritten
+SAMPLE_RATE = 10_000.0   # Hz: the probes' default sample rate
+BLOCK_DURATION = 0.02    # s (simulated): the default block
+MAX_BLOCK_FACTOR = 50    # block_durations: the default longest block (1 s, reached from 50x on)
+MAX_HEAP_RESERVE = 1 << 40   # B
 
 
 class Simulator(Node):
@@ -135,9 +140,9 @@ class Simulator(Node):
 
     def _declare_parameters(self) -> dict:
         """Declare the node's parameters; return the read-only start settings (see the module docstring)."""
-        self.sample_rate = declare(self, "sample_rate", 10_000.0, "probe sample rate, Hz", 100.0,
+        self.sample_rate = declare(self, "sample_rate", SAMPLE_RATE, "probe sample rate, Hz", 100.0,
                                    MAX_SAMPLE_RATE, read_only=True)
-        self.block_duration = declare(self, "block_duration", 0.02, "simulated time per probe block, s",
+        self.block_duration = declare(self, "block_duration", BLOCK_DURATION, "simulated time per probe block, s",
                                       1e-3, 1.0, read_only=True)
         self.force_rate = declare(self, "force_rate", 50.0, "bearing-force samples per simulated second, Hz",
                                   0.1, MAX_SAMPLE_RATE)
@@ -155,8 +160,13 @@ class Simulator(Node):
         block_wall_period = declare(self, "block_wall_period", 0.0, "wall time one probe block should "
                                     "span, s: the block grows with the pace (whole block_durations, at most "
                                     "max_block_factor of them); 0: always block_duration", 0.0, 1.0)
-        max_block_factor = declare(self, "max_block_factor", 50, "longest probe block, in block_durations",
+        max_block_factor = declare(self, "max_block_factor", MAX_BLOCK_FACTOR, "longest probe block, in block_durations",
                                    1, 100, read_only=True)
+        heap_reserve = declare(self, "heap_reserve", 0, "bytes of heap taken at start for the probe blocks "
+                               "in flight (ros.heap_reserve; glibc); 0: the C library's defaults", 0,
+                               MAX_HEAP_RESERVE, read_only=True)
+        if not self.hosted:   # a rig host's heap is the host's
+            keep_heap(heap_reserve)
         initial_speed = declare(self, "initial_speed", 0.0, "spin speed at start, rad/s", 0.0, 1e5, read_only=True)
         start = declare(self, "start", "orbit", "initial state: rest | orbit (steady linear orbit at "
                         "initial_speed)", read_only=True)

@@ -31,6 +31,13 @@ queue depth (:data:`ersfd_rig.ros.qos_profiles.PROBE_QUEUE_DEPTH`). It also boun
 consumer that falls behind sees: about 1 s."""
 
 
+def window_bytes(window: int, samples_per_channel: int, channels: int) -> int:
+    """Bytes [B] of ``window`` ProbeBlocks of ``samples_per_channel`` samples on each of
+    ``channels`` probes: their float64 arrays (displacements, and the shaft angle and speed per
+    sample), which are all but a few hundred bytes of each message."""
+    return int(window) * int(samples_per_channel) * (int(channels) + 2) * 8
+
+
 def check_window(window) -> None:
     """ValueError unless ``window`` (blocks) is an integer >= 1."""
     if int(window) != window or window < 1:
