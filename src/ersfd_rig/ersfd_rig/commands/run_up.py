@@ -34,6 +34,7 @@ import yaml
 from ersfd_rig.commands.common import (CommandError, _jsonable, add_json_flag, add_namespace_option, add_rig_options,
                                       add_split_options, progress_bar, split_parameters)
 from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, probe_sequence, window_bytes
+from ersfd_rig.pacing.simulator_pacing import block_factor
 from ersfd_rig.recording.custom_data import PARAMETERS_KEY
 from ersfd_rig.ros.launcher import NodeFailed, NodeSet, rig_nodes
 
@@ -242,13 +243,16 @@ def _first_critical(params) -> float:
     return linear.first_critical_speed(RotorModel.from_parameters(params))
 
 
-def heap_reserves(params) -> dict[str, int]:
+def heap_reserves(params, real_time_factor: float) -> dict[str, int]:
     """Bytes [B] of heap the simulator and the recorder take at start (their ``heap_reserve``):
     :data:`SIMULATOR_HEAP_WINDOWS` and :data:`RECORDER_HEAP_WINDOWS` windows of the longest
-    probe blocks the simulator's defaults make (1 s of samples, from 50x on)."""
+    probe blocks the simulator makes at ``real_time_factor`` (0: max pace, 1 s blocks) with its
+    default sample rate and blocks. A factor raised later, while the run goes, outgrows them."""
     from ersfd_rig.nodes.simulator import BLOCK_DURATION, MAX_BLOCK_FACTOR, SAMPLE_RATE   # lazy: rclpy
 
-    longest = round(SAMPLE_RATE * BLOCK_DURATION) * MAX_BLOCK_FACTOR
+    pace = real_time_factor if real_time_factor > 0 else math.inf
+    longest = round(SAMPLE_RATE * BLOCK_DURATION) * block_factor(pace, BLOCK_WALL_PERIOD, BLOCK_DURATION,
+                                                                 MAX_BLOCK_FACTOR)
     window = window_bytes(DEFAULT_WINDOW_BLOCKS, longest, len(params.probe_channels()[0]))
     return {"simulator": int(SIMULATOR_HEAP_WINDOWS * window), "recorder": int(RECORDER_HEAP_WINDOWS * window)}
 
@@ -257,7 +261,7 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
     """The launcher's NodeSet of the run (not started): the nodes with this run's parameters."""
     lo, hi = sorted((goal.start_speed, goal.end_speed))
     extra = options.node_parameters
-    heap = heap_reserves(params)
+    heap = heap_reserves(params, float(options.real_time_factor))
     specs = rig_nodes(
         options.config, options.overrides, options.damper,
         simulator={"real_time_factor": float(options.real_time_factor), "faults": list(options.faults) or [""],

@@ -64,6 +64,14 @@ class Cadence:
         return True
 
 
+def block_factor(pace: float, wall_period: float, block_duration: float, max_factor: int) -> int:
+    """Block_durations in a block that spans ``wall_period`` [s, wall] at ``pace`` simulated s per
+    wall s (``math.inf``: the longest), whole and within 1..``max_factor``."""
+    if math.isinf(pace):
+        return max_factor
+    return min(max(int(pace * wall_period / block_duration), 1), max_factor)
+
+
 class BlockSizer:
     """Samples per channel of the next probe block (module docstring).
 
@@ -90,7 +98,7 @@ class BlockSizer:
         if self.wall_period <= 0 or not self.pace:
             return self.block_samples
         pace = self.pace if factor <= 0 else min(self.pace, factor)
-        k = min(max(int(pace * self.wall_period / self.block_duration), 1), self.max_factor)
+        k = block_factor(pace, self.wall_period, self.block_duration, self.max_factor)
         # a fault due inside the block ends it: it fires where it would with block_duration blocks
         due = next_change()
         if due is not None:

@@ -4,7 +4,8 @@ qos_profiles (the rig's QoS profiles), draining_subscription (a subscription tha
 whole queue per wake-up), parameters (declared parameters with ranges) and rig_parameters (the
 rig file as node parameters), message_fields (numpy <-> message fields, stamps, finite values),
 shutdown (SIGINT/SIGTERM as a stop request), node_process (a node process's main), progress_reporter
-(a required consumer's side of the back-pressure), launcher (the node set as processes),
-recorded_qos and recorded_types (a recording's QoS and definitions as rclpy sees them) and player
-(a recording replayed into ROS).
+(a required consumer's side of the back-pressure), heap_reserve (a node's heap for the blocks in
+flight, taken at start), launcher (the node set as processes, and the Fast DDS settings of the
+rig's processes), recorded_qos and recorded_types (a recording's QoS and definitions as rclpy
+sees them) and player (a recording replayed into ROS).
 """
