@@ -90,6 +90,12 @@ if sys.platform.startswith('linux'):
     ctypes.CDLL(None).prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0)
 
 
+def pytest_sessionfinish(session, exitstatus):
+    """Remove the shared-memory segments the session's killed participants left in /dev/shm."""
+    from ersfd_rig.ros.shm_segments import remove_dead_segments
+    remove_dead_segments()
+
+
 def pytest_report_header(config):
     return (f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
             f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}")

@@ -35,6 +35,7 @@ from ersfd_rig.recording import rig_namespace
 
 from .forked_process import ForkedProcess, fork_is_safe
 from .parent_process import PARENT_ENV
+from .shm_segments import remove_dead_segments
 
 PACKAGE_ROOT = Path(__file__).resolve().parents[2]   # the directory holding ersfd_rig/
 SHUTDOWN_GRACE = 10.0   # s, from SIGINT to SIGTERM
@@ -338,13 +339,17 @@ class NodeSet:
         Each group gets SIGINT, up to ``grace`` s, then SIGTERM, then SIGKILL. The recorders stop
         only once every other node has exited: a node's last messages, and any it is still
         repairing after a lost datagram, reach a recorder that is still listening (each node waits
-        for its reliable readers' acknowledgements before it exits, :mod:`.node_process`)."""
+        for its reliable readers' acknowledgements before it exits, :mod:`.node_process`). A node
+        that died by a signal left its shared-memory segment behind: the segments of dead
+        participants are removed then (:func:`~.shm_segments.remove_dead_segments`)."""
         recorders = [p for p in self.processes if p.spec.records]
         for group in ([p for p in self.processes if p not in recorders], recorders):
             self._stop_group(group, grace)
         for p in self.processes:
             self.exit_codes[p.name] = p.popen.returncode
             p.close_log()
+        if any(code is not None and code < 0 for code in self.exit_codes.values()):
+            remove_dead_segments()
         return dict(self.exit_codes)
 
     def _stop_group(self, group: list[NodeProcess], grace: float) -> None:
