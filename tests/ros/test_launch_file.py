@@ -49,11 +49,26 @@ UP_TIMEOUT = 90.0     # s (wall): two launches of three or four node processes e
 STOP_TIMEOUT = 30.0   # s (wall): SIGINT to every node exited
 
 
-def launch(log_path, *arguments):
+def launch(log_path, *arguments, env=None):
     """``ros2 launch ersfd_rig rig.launch.py ARGUMENTS`` (its LaunchService), in a process group of its own."""
     with open(log_path, "w") as log:
         return subprocess.Popen([sys.executable, "-c", LAUNCH, *arguments], stdout=log,
-                                stderr=subprocess.STDOUT, start_new_session=True)
+                                stderr=subprocess.STDOUT, start_new_session=True, env=env)
+
+
+def shared_memory_ports(group: int) -> dict[int, list[str]]:
+    """The Fast DDS shared-memory ports (``/dev/shm/fastrtps_port<N>``) each process of the process
+    group maps, the launch process itself excepted (launch_ros's own node is not the rig's)."""
+    ports = {}
+    for pid in (int(p) for p in os.listdir("/proc") if p.isdigit()):
+        try:
+            if pid == group or os.getpgid(pid) != group:
+                continue
+            with open(f"/proc/{pid}/maps") as maps:
+                ports[pid] = sorted({line.split()[-1] for line in maps if "/dev/shm/fastrtps_port" in line})
+        except (ProcessLookupError, FileNotFoundError, PermissionError):
+            continue
+    return ports
 
 
 def stop(process) -> int:
@@ -69,8 +84,11 @@ def stop(process) -> int:
 
 def test_two_launched_rigs_share_a_domain_and_never_see_each_other(tmp_path):
     output = tmp_path / "rig_a_bag"
+    # rig_a as from a shell without the rig's Fast DDS settings: the launch file gives them
+    bare = {k: v for k, v in os.environ.items()
+            if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_BUILTIN_TRANSPORTS")}
     rig_a = launch(tmp_path / "rig_a.log", "namespace:=rig_a", "real_time_factor:=20.0", "record:=true",
-                   f"output:={output}")
+                   f"output:={output}", env=bare)
     rig_b = launch(tmp_path / "rig_b.log", "namespace:=rig_b", "real_time_factor:=20.0")
     try:
         with RunUpClient(namespace="rig_a") as client:
@@ -91,6 +109,7 @@ def test_two_launched_rigs_share_a_domain_and_never_see_each_other(tmp_path):
                             STOP_TIMEOUT, "both rigs' analysis statuses")
             time.sleep(1.0)   # rig_b's set-points, had any come, are delivered by now
             names = set(client.node.get_node_names_and_namespaces())
+            ports = shared_memory_ports(rig_a.pid)
     finally:
         codes = [stop(rig_a), stop(rig_b)]
     logs = "\n".join(p.read_text() for p in sorted(tmp_path.glob("*.log")))
@@ -98,6 +117,7 @@ def test_two_launched_rigs_share_a_domain_and_never_see_each_other(tmp_path):
 
     assert {("simulator", "/rig_a"), ("recorder", "/rig_a"), ("simulator", "/rig_b")} <= names
     assert SpeedSetpoint.PHASE_RAMP not in b_phases, b_phases
+    assert len(ports) >= 4 and not any(ports.values()), ports   # simulator, ramp, analysis, recorder
     assert ("rig_a/simulator", "ersfd_rig/rig_a") in statuses and ("rig_b/simulator", "ersfd_rig/rig_b") in statuses
     assert all(name.startswith(("rig_a/", "rig_b/")) for name, _ in statuses), sorted(statuses)
 

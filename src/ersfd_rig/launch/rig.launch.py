@@ -15,13 +15,19 @@ real_time_factor (default 10), record (default false), output (recorder output),
 /diagnostics statuses named rig_a/... (``ersfd_rig.recording.rig_namespace``); the goal then
 goes to /rig_a/run_up. Several rigs share a ROS_DOMAIN_ID by launching this once per namespace.
 As with ``run-up``, the simulator waits for the analysis node (and the recorder, when
-recording) so that no block is lost at any real-time factor.
+recording) so that no block is lost at any real-time factor, and the nodes take the rig's Fast
+DDS settings (``ersfd_rig.ros.launcher.dds_environment``: UDP, and under localhost discovery no
+shared-memory port), unless the environment sets its own. The heap reserves ``run-up`` gives the
+simulator and the recorder for long runs at max pace (``heap_reserve``) are not set here.
 """
+import os
+
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch_ros.actions import Node
 
 from ersfd_rig.recording import rig_namespace
+from ersfd_rig.ros.launcher import dds_environment
 
 
 def real_time_factor(text: str) -> float:
@@ -47,7 +53,8 @@ def rig_nodes(context):
            ("rig_file", "damper_type", "real_time_factor", "record", "output", "namespace")}
     namespace = rig_namespace.check_namespace(arg["namespace"])
     record = flag("record", arg["record"])
-    where = {"ros_arguments": rig_namespace.ros_arguments(namespace) or None}   # as run-up's nodes get them
+    where = {"ros_arguments": rig_namespace.ros_arguments(namespace) or None,   # as run-up's nodes get them,
+             "additional_env": dds_environment(os.environ)}                     # with their Fast DDS settings
     rig = {"rig_file": arg["rig_file"], "damper_type": arg["damper_type"]}
     simulator = {"real_time_factor": real_time_factor(arg["real_time_factor"]),
                  "required_consumers": ["analysis"] + (["recorder"] if record else [])}
