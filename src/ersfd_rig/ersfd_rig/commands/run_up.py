@@ -34,7 +34,7 @@ import yaml
 from ersfd_rig.commands.common import (CommandError, _jsonable, add_json_flag, add_namespace_option, add_rig_options,
                                       add_split_options, progress_bar, split_parameters)
 from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, probe_sequence, window_bytes
-from ersfd_rig.pacing.simulator_pacing import block_factor
+from ersfd_rig.pacing.simulator_pacing import block_factor, samples_per_block
 from ersfd_rig.recording.custom_data import PARAMETERS_KEY
 from ersfd_rig.ros.launcher import NodeFailed, NodeSet, rig_nodes
 
@@ -251,8 +251,8 @@ def heap_reserves(params, real_time_factor: float) -> dict[str, int]:
     from ersfd_rig.nodes.simulator import BLOCK_DURATION, MAX_BLOCK_FACTOR, SAMPLE_RATE   # lazy: rclpy
 
     pace = real_time_factor if real_time_factor > 0 else math.inf
-    longest = round(SAMPLE_RATE * BLOCK_DURATION) * block_factor(pace, BLOCK_WALL_PERIOD, BLOCK_DURATION,
-                                                                 MAX_BLOCK_FACTOR)
+    longest = samples_per_block(SAMPLE_RATE, BLOCK_DURATION) * block_factor(pace, BLOCK_WALL_PERIOD, BLOCK_DURATION,
+                                                                            MAX_BLOCK_FACTOR)
     window = window_bytes(DEFAULT_WINDOW_BLOCKS, longest, len(params.probe_channels()[0]))
     return {"simulator": int(SIMULATOR_HEAP_WINDOWS * window), "recorder": int(RECORDER_HEAP_WINDOWS * window)}
 
