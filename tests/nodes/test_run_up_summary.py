@@ -16,6 +16,8 @@ from ersfd_msgs.msg import AmplitudeFrequencyCurve
 from ersfd_rig.analysis.offline import theory_peaks
 from ersfd_rig.analysis.run_summary import summarize
 from ersfd_rig.analysis.run_up import ChannelCurve, curve_result
+from ersfd_rig.analysis.samples import ProbeBlockData
+from ersfd_rig.analysis.session import RunUpSession
 from ersfd_rig.analysis.theory import DIRECTIONS, ChannelTheory, TheoryCurves, theory_curves
 from ersfd_rig.analysis.run_up_result import differs_from_node, live_result, result_json_fields, live_summary
 from ersfd_rig.nodes.analysis import curve_message, theory_message
@@ -51,13 +53,11 @@ def node_result(params):
                            revolutions=400, blocks_received=900, blocks_lost=0, samples_received=180_000, t_end=21.0)
 
 
-DIAGNOSTICS = {"revolutions": "400", "blocks_received": "900", "blocks_lost": "0", "samples_received": "180000",
-               "first_sequence": "10", "last_sequence": "909", "rejected_blocks": "0"}
 
 
 def test_the_rebuilt_result_is_the_nodes(params, node_result):
     msg = curve_message(node_result, [])
-    live = live_result(msg, DIAGNOSTICS, params)
+    live = live_result(msg, params)
     assert live.critical_speeds == node_result.critical_speeds and len(live.critical_speeds) == 6
     assert live.peaks == node_result.peaks
     np.testing.assert_array_equal(live.speeds, node_result.speeds)
@@ -67,8 +67,35 @@ def test_the_rebuilt_result_is_the_nodes(params, node_result):
     assert differs_from_node(msg, live)
 
 
+def _block(k: int, paused: bool) -> ProbeBlockData:
+    """Block ``k`` of 100 samples at 2 kHz on a shaft at 20 rev/s (one revolution per block)."""
+    fs, n, omega = 2000.0, 100, 2 * math.pi * 20.0
+    t = (k * n + np.arange(n)) / fs
+    phi = omega * t
+    empty = np.zeros(0)
+    return ProbeBlockData(t0=float(t[0]), sample_rate=fs, sequence=k, channel_names=("a_x", "a_y"),
+                          station_names=("a", "a"), axial_positions=np.zeros(2), orientations=np.array([0.0, math.pi / 2]),
+                          displacements=np.array([1e-5 * np.cos(phi), 1e-5 * np.sin(phi)]),
+                          shaft_angles=empty if paused else phi, shaft_speeds=empty if paused else np.full(n, omega),
+                          keyphasor_angle=0.0)
+
+
+def test_the_counts_travel_with_the_curve_they_describe(params):
+    """The run's counts are the curve message's own, through a CDR round trip: 28 blocks taken
+    (0-9, 12-29; 10 and 11 never sent), 5 of them (12-16) without shaft angles."""
+    session = RunUpSession(("a_x", "a_y"), curve_only=True)
+    for k in [*range(10), *range(12, 30)]:
+        session.feed_block(_block(k, paused=12 <= k <= 16))
+    analyzer = session.analyzer
+    sent = curve_message(analyzer.result(), [], blocks_paused=analyzer.blocks_paused)
+    msg = deserialize_message(serialize_message(sent), AmplitudeFrequencyCurve)
+    live = live_result(msg, params)
+    assert (live.blocks_received, live.blocks_lost, live.samples_received, msg.blocks_paused) == (28, 2, 2800, 5)
+    assert 21 <= live.revolutions <= 23          # one revolution per block with shaft angles, less the edges
+
+
 def test_run_up_summary_names_the_shared_figures(params, node_result):
-    live = live_result(curve_message(node_result, []), DIAGNOSTICS, params)
+    live = live_result(curve_message(node_result, []), params)
     wt = 118.0   # rad/s: the theory resonance, a little below the measured one
     grid = np.linspace(100.0, 140.0, 161)
     amp = np.abs(sdof(grid, wt, 50e-6))
@@ -106,7 +133,7 @@ def test_run_up_summary_names_the_shared_figures(params, node_result):
 
 
 def test_no_curve_gives_an_empty_summary(params):
-    live = live_result(RunUp.Result().curve, {}, params)
+    live = live_result(RunUp.Result().curve, params)
     assert [c.name for c in live.channels] == [f"{p.name}_{a}" for p in params.probes for a in "xy"]
     s = result_json_fields(summarize(live, W1), params, None)
     assert s["critical_speeds"] == [] and s["peaks"] == [] and s["theory"] == []
@@ -138,7 +165,7 @@ def test_the_run_up_takes_the_nodes_theory_and_solves_none(jump_rig_theory, node
 
     for name in ("harmonic_balance", "harmonic_balance_curve", "ring_harmonic_balance", "single_mode_curve"):
         monkeypatch.setattr(steady_state, name, counted)
-    live, theory, figures = live_summary(msg, DIAGNOSTICS, params, W1)
+    live, theory, figures = live_summary(msg, params, W1)
     assert solves == []
 
     np.testing.assert_array_equal(theory.speeds, solved.speeds)
@@ -162,5 +189,5 @@ def test_the_run_up_takes_the_nodes_theory_and_solves_none(jump_rig_theory, node
 
 
 def test_a_curve_without_theory_gives_no_comparison(params, node_result):
-    live, theory, figures = live_summary(curve_message(node_result, []), DIAGNOSTICS, params, W1)
+    live, theory, figures = live_summary(curve_message(node_result, []), params, W1)
     assert theory is None and all(p.theory is None for p in figures.peaks) and len(live.peaks) == 6

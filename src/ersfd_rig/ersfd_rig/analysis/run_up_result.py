@@ -1,8 +1,8 @@
 """The result of one ``ersfd-rig run-up``: rebuilt from the analysis node's messages, and result.json's schema.
 
 The live analysis node sends its final curve (an AmplitudeFrequencyCurve message, with the
-harmonic-balance theory it solved over the goal's speed range as TheoryCurve messages) and its
-block counts on ``/diagnostics``. :func:`live_summary` rebuilds the node's
+harmonic-balance theory it solved over the goal's speed range as TheoryCurve messages and the
+block counts behind the curve). :func:`live_summary` rebuilds the node's
 :class:`~ersfd_rig.analysis.run_up.RunUpResult` from them (:func:`live_result`) and its theory
 without solving again (:func:`node_theory`), and summarizes both by
 :func:`~ersfd_rig.analysis.run_summary.summarize`: the same rule ``ersfd-rig analyze`` applies to
@@ -31,12 +31,13 @@ from ersfd_rig.analysis.samples import FaultEventSample, stamp_seconds
 from ersfd_rig.analysis.theory import StationRoots, TheoryCurves, theory_from_stations
 
 PACE_TOLERANCE = 0.05   # achieved within 5 % of the asked factor: nothing held the run back
-COUNT_KEYS = ("revolutions", "blocks_received", "blocks_lost", "samples_received")   # of /diagnostics
+COUNT_KEYS = ("revolutions", "blocks_received", "blocks_lost", "samples_received")   # the curve message's
 
 
-def live_result(curve, diagnostics: dict, params, min_prominence: float | None = None) -> RunUpResult:
-    """The live analysis node's RunUpResult, rebuilt from its AmplitudeFrequencyCurve message and
-    its last ``/diagnostics`` counts (str values), with ``min_prominence`` the node's (None: default)."""
+def live_result(curve, params, min_prominence: float | None = None) -> RunUpResult:
+    """The live analysis node's RunUpResult, rebuilt from its AmplitudeFrequencyCurve message, with
+    ``min_prominence`` the node's (None: default). The counts are the curve's own: the node's
+    ``/diagnostics`` status comes on another topic and may be older or newer than the curve."""
     speeds = np.asarray(curve.speeds, dtype=float)
     channels = [ChannelCurve(c.channel_name, *(np.asarray(v, dtype=float) for v in
                                                (c.amplitude_1x, c.phase_1x, c.amplitude_2x, c.phase_2x)))
@@ -44,7 +45,7 @@ def live_result(curve, diagnostics: dict, params, min_prominence: float | None =
     if not channels:   # no curve came (the ramp never started): the rig's channels, empty
         empty = np.zeros(0)
         channels = [ChannelCurve(name, empty, empty, empty, empty) for name in params.probe_channels()[0]]
-    count = {k: int(diagnostics.get(k, 0)) for k in COUNT_KEYS}
+    count = {k: int(getattr(curve, k)) for k in COUNT_KEYS}
     options = {} if min_prominence is None else {"min_prominence": min_prominence}
     return curve_result(speeds, channels, margin_range(params.operation.speed_range), **count,
                         t_end=stamp_seconds(curve.header) if speeds.size else None, **options)
@@ -63,13 +64,13 @@ def node_theory(curve, params, warn: Callable[[str], None] | None = None) -> The
         return None
 
 
-def live_summary(curve, diagnostics: dict, params, w1: float, min_prominence: float | None = None,
+def live_summary(curve, params, w1: float, min_prominence: float | None = None,
                 warn: Callable[[str], None] | None = None) -> tuple[RunUpResult, TheoryCurves | None, RunSummary]:
     """(RunUpResult, TheoryCurves or None, RunSummary) of a run: the live analysis node's result
     (:func:`live_result`) against the node's own theory over the run's speed range
     (:func:`node_theory`), summarized by :func:`~ersfd_rig.analysis.run_summary.summarize`;
     ``w1`` [rad/s] the rig's first critical speed."""
-    live = live_result(curve, diagnostics, params, min_prominence)
+    live = live_result(curve, params, min_prominence)
     theory = node_theory(curve, params, warn)
     return live, theory, summarize(live, w1, theory_peaks(theory))
 

@@ -314,7 +314,6 @@ def _drive(nodes, goal, options: RunUpOptions):
             failure, taken = _wait_for_recorder(client, nodes)
             result = result if failure is None else None
         curve = result.curve if result is not None else client.curve   # a node died: the last curve heard
-        diagnostics = dict(client.diagnostics)
         pace = pace_record(options.real_time_factor, achieved, dict(client.simulator_diagnostics))
         faults = list(client.faults)
     except NodeFailed as exc:   # before the run-up started: nothing to report
@@ -327,7 +326,7 @@ def _drive(nodes, goal, options: RunUpOptions):
                 client.close()
         finally:   # the nodes run in their own sessions: stop them even if closing the client fails
             exit_codes = nodes.stop()
-    return _Run(result, curve, wall, achieved, failure, diagnostics, pace, exit_codes, taken, faults)
+    return _Run(result, curve, wall, achieved, failure, pace, exit_codes, taken, faults)
 
 
 def _wait_for_recorder(client, nodes) -> tuple[NodeFailed | None, int]:
@@ -350,8 +349,7 @@ def _wait_for_recorder(client, nodes) -> tuple[NodeFailed | None, int]:
 @dataclass
 class _Run:
     """What driving the node set gave: the RunUp.Result (None if a node died), the curve to report,
-    the ramp's wall s, the achieved factor, the NodeFailed (or None), the analysis node's last
-    diagnostics, the pace, the nodes' exit codes, for a complete recorded run the probe blocks
+    the ramp's wall s, the achieved factor, the NodeFailed (or None), the pace, the nodes' exit codes, for a complete recorded run the probe blocks
     the analysis node had taken when the goal ended (the next sequence; 0 otherwise: a recording
     cut by a node's death ends where it does), and the injected faults' events."""
 
@@ -360,7 +358,6 @@ class _Run:
     wall: float
     achieved: float
     failure: NodeFailed | None
-    diagnostics: dict
     pace: dict
     exit_codes: dict
     analysis_taken: int = 0
@@ -383,7 +380,7 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
         recordings = list(run.result.recording_paths)
         success, message = run.result.success, run.result.message
     min_prominence = options.node_parameters.get("analysis", {}).get("min_prominence")
-    live, theory, run_summary = live_summary(run.curve, run.diagnostics, params, w1, min_prominence, warn=_warn)
+    live, theory, run_summary = live_summary(run.curve, params, w1, min_prominence, warn=_warn)
     if differs_from_node(run.curve, live):
         _warn("the critical speeds recomputed from the node's curve differ from the node's own; the summary "
               "uses the recomputed ones")
@@ -391,7 +388,7 @@ def _report(options: RunUpOptions, params, w1: float, goal, run: _Run, run_dir: 
     if options.report and recordings:
         report_dir = _write_report(recordings[0], run_dir / "report", theory, options.progress, options.namespace)
     record = run_up_summary_record(run_summary, params, theory, run.faults,
-                                   int(run.diagnostics.get("blocks_paused", 0)),
+                                   run.curve.blocks_paused,
                                    ramp_direction(goal.start_speed, goal.end_speed))
     summary = result_json_fields(run_summary, params, theory)
     if recordings:

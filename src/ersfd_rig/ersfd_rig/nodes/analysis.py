@@ -17,7 +17,8 @@ Publishes
     margin against the rig's ``operation.speed_range``) and the harmonic-balance steady-state
     theory curve of every probe station (``physics.steady_state``, computed once at start): every
     root, with the ones a slow run-up / run-down follows marked (``ersfd-rig run-up`` rebuilds
-    its per-channel theory from them, ``analysis.theory.theory_from_stations``).
+    its per-channel theory from them, ``analysis.theory.theory_from_stations``), and the block
+    counts behind it (the ``analysis`` status's, in the same message).
     Published every ``curve_period`` (wall s, default 0.2) when new revolutions arrived, but never
     more often than every 5 times the time one curve takes to compute (a long curve must not
     starve the probe subscription).
@@ -131,9 +132,14 @@ def probe_curves(channels) -> list[ProbeCurve]:
                        phase_2x=float_array(c.phase_2x)) for c in channels]
 
 
-def curve_message(result: RunUpResult, theory: list[TheoryCurve], source: str = SOURCE) -> AmplitudeFrequencyCurve:
-    """The AmplitudeFrequencyCurve message of an analysis result (stamp: its last sample)."""
-    msg = AmplitudeFrequencyCurve(source=source, speeds=float_array(result.speeds), theory=theory)
+def curve_message(result: RunUpResult, theory: list[TheoryCurve], source: str = SOURCE,
+                  blocks_paused: int = 0) -> AmplitudeFrequencyCurve:
+    """The AmplitudeFrequencyCurve message of an analysis result (stamp: its last sample), with
+    its block counts and ``blocks_paused``, the analyzer's blocks without shaft angles."""
+    msg = AmplitudeFrequencyCurve(source=source, speeds=float_array(result.speeds), theory=theory,
+                                  revolutions=result.revolutions, blocks_received=result.blocks_received,
+                                  blocks_lost=result.blocks_lost, samples_received=result.samples_received,
+                                  blocks_paused=blocks_paused)
     if result.t_end is not None:
         msg.header.stamp = time_msg(round(result.t_end * 1e9))
     msg.channels = probe_curves(result.channels)
@@ -438,7 +444,7 @@ class Analysis(Node):
         self._publish_update(force=True)   # the updates are never behind the full curve
         result = self.analyzer.result()
         self.diagnostics_pub.publish(self._diagnostics())
-        self.curve_pub.publish(curve_message(result, self.theory))
+        self.curve_pub.publish(curve_message(result, self.theory, blocks_paused=self.analyzer.blocks_paused))
         self._next_publish = now + COST_FACTOR * (time.monotonic() - now)
         if result.revolutions and not self._warm:
             # the first curve ran every lazy path once (numba dispatch, curve features): freeze
