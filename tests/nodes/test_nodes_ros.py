@@ -187,7 +187,10 @@ def test_a_reader_that_matches_after_the_ramp_still_gets_its_ramp_set_point(ros,
     wrapped = ros.wait_future(handle.get_result_async(), 60.0, "run-up result")
     assert wrapped.result.success, wrapped.result.message
     late = ros.collect("speed_setpoint", SpeedSetpoint, qos=SETPOINT_QOS, node=node)
-    wait_until(lambda: late.messages and late.messages[-1].phase == SpeedSetpoint.PHASE_DWELL, 10.0,
+    # the writer's history holds the module's earlier goals too, and comes in order, possibly in
+    # several bursts: wait for this goal's DWELL, the newest set-point, not for any DWELL
+    end = (SpeedSetpoint.PHASE_DWELL, 62.0)
+    wait_until(lambda: late.messages and (late.messages[-1].phase, late.messages[-1].speed) == end, 10.0,
                "the goal's set-points", poll=0.05)
     assert [(m.phase, m.speed) for m in late.messages[-2:]] == [(SpeedSetpoint.PHASE_RAMP, 62.0),
                                                                  (SpeedSetpoint.PHASE_DWELL, 62.0)]
