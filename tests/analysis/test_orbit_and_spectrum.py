@@ -5,7 +5,7 @@ import pytest
 
 from ersfd_rig.analysis.order_tracking import track_orders
 from ersfd_rig.analysis.orbit import forward_backward, probes_to_machine_xy
-from ersfd_rig.analysis.spectrum import cascade, full_spectrum
+from ersfd_rig.analysis.spectrum import cascade, full_spectrum, periodic_hann
 
 FS = 10_000.0  # Hz
 R = 30e-6  # m, orbit radius
@@ -112,6 +112,14 @@ def test_cascade_follows_1x_through_a_run_up():
     assert np.all(np.abs(ords - 1.0) <= 2 * np.pi * df / cas.speeds)  # 1X within one bin
     thinned = cascade(t, omega, z.real, z.imag, n_fft=1024, speed_step=20.0)
     assert np.all(np.diff(thinned.speeds) >= 20.0)
+
+
+@pytest.mark.parametrize("n", [2, 7, 256, 1000])
+def test_the_default_hann_window_is_scipys(n):
+    """The closed-form periodic Hann equals scipy.signal's (DFT-even, fftbins=True) to rounding."""
+    from scipy.signal import get_window
+
+    np.testing.assert_allclose(periodic_hann(n), get_window("hann", n, fftbins=True), rtol=0, atol=1e-15)
 
 
 def test_spectrum_bad_input():

@@ -67,7 +67,18 @@ class Cascade:
         return 2.0 * np.pi * self.frequency_hz[None, :] / self.speeds[:, None]
 
 
+def periodic_hann(n: int) -> np.ndarray:
+    """The periodic (DFT-even) Hann window of ``n`` samples, w[k] = 0.5 - 0.5 cos(2 pi k / n),
+    k = 0..n-1: ``scipy.signal.get_window("hann", n)``, in closed form."""
+    return 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)
+
+
 def _window(window: str, n: int) -> np.ndarray:
+    """The ``window`` of ``n`` samples, DFT-even (``fftbins=True``). The default Hann is computed
+    here: importing scipy.signal costs a live analysis node about 0.4 s of CPU, and its first
+    cascade spectrum comes during the ramp, where that stalls the probe stream."""
+    if window == "hann":
+        return periodic_hann(n)
     from scipy.signal import get_window   # lazy: scipy.signal is most of an analysis node's start, a cascade is not
 
     try:
