@@ -1,4 +1,5 @@
-"""A node process's main: signals, crash reports, dying with the launcher, a quiet shutdown.
+"""A node process's main: signals, crash reports, dying with the launcher, receive buffers for
+bursts of large messages, a quiet shutdown.
 
 :func:`run` is every node module's ``main()`` (and ``ersfd-rig bridge``'s): the node spins until
 SIGINT/SIGTERM, then its ``close()``, the delivery of what it published, its destruction and the
@@ -18,6 +19,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from .parent_process import die_with_parent
 from .shutdown import ShutdownSignals
+from .socket_buffers import enlarge_receive_buffers
 
 
 ACK_TIMEOUT = 1.0
@@ -90,6 +92,7 @@ def run_nodes(nodes_factory, args=None, executor_factory=None, after_spin=None, 
     code = 0
     try:
         nodes = list(nodes_factory())
+        enlarge_receive_buffers()   # the participant's sockets exist now (socket_buffers says why)
         if poll is None:
             signals.attach(nodes[0])
         for node in nodes:
