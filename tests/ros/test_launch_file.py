@@ -29,6 +29,7 @@ except ament.PackageNotFoundError:
                 allow_module_level=True)
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rcl_interfaces.srv import GetParameters  # noqa: E402
 from ersfd_msgs.msg import SpeedSetpoint  # noqa: E402
 from ersfd_rig.nodes.run_up_client import RunUpClient  # noqa: E402
 from ersfd_rig.ros.qos_profiles import SETPOINT_QOS  # noqa: E402
@@ -46,6 +47,10 @@ LAUNCH = textwrap.dedent("""
     sys.exit(service.run())
 """)
 UP_TIMEOUT = 90.0     # s (wall): two launches of three or four node processes each, 2 cores
+# B: run-up's heap reserves at 20x: blocks of 20 ms wall = 0.4 s = 4000 samples of 6 probe
+# channels plus the shaft angle and speed, float64; a window of 50 of them is 12.8 MB: 1.5
+# windows for the simulator, 3 for the recorder (tests/ros/test_heap_reserve.py)
+HEAP_AT_20X = {"simulator": 19_200_000, "recorder": 38_400_000}
 STOP_TIMEOUT = 30.0   # s (wall): SIGINT to every node exited
 
 
@@ -69,6 +74,21 @@ def shared_memory_ports(group: int) -> dict[int, list[str]]:
         except (ProcessLookupError, FileNotFoundError, PermissionError):
             continue
     return ports
+
+
+def integer_parameter(node, fqn: str, name: str, timeout: float = 10.0) -> int:
+    """Parameter ``name`` of node ``fqn`` (``/rig_a/simulator``), from its get_parameters service."""
+    client = node.create_client(GetParameters, f"{fqn}/get_parameters")
+    try:
+        assert client.wait_for_service(timeout_sec=timeout), f"{fqn}/get_parameters"
+        future = client.call_async(GetParameters.Request(names=[name]))
+        deadline = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert future.done(), f"{fqn}: no answer for {name}"
+        return future.result().values[0].integer_value
+    finally:
+        node.destroy_client(client)
 
 
 def stop(process) -> int:
@@ -109,6 +129,9 @@ def test_two_launched_rigs_share_a_domain_and_never_see_each_other(tmp_path):
                             STOP_TIMEOUT, "both rigs' analysis statuses")
             time.sleep(1.0)   # rig_b's set-points, had any come, are delivered by now
             names = set(client.node.get_node_names_and_namespaces())
+            heaps = {node: integer_parameter(client.node, f"/{rig}/{node}", "heap_reserve")
+                     for rig, node in (("rig_a", "simulator"), ("rig_a", "recorder"))}
+            heap_b = integer_parameter(client.node, "/rig_b/simulator", "heap_reserve")
             ports = shared_memory_ports(rig_a.pid)
     finally:
         codes = [stop(rig_a), stop(rig_b)]
@@ -117,6 +140,7 @@ def test_two_launched_rigs_share_a_domain_and_never_see_each_other(tmp_path):
 
     assert {("simulator", "/rig_a"), ("recorder", "/rig_a"), ("simulator", "/rig_b")} <= names
     assert SpeedSetpoint.PHASE_RAMP not in b_phases, b_phases
+    assert heaps == HEAP_AT_20X and heap_b == HEAP_AT_20X["simulator"], (heaps, heap_b)
     assert len(ports) >= 4 and not any(ports.values()), ports   # simulator, ramp, analysis, recorder
     assert ("rig_a/simulator", "ersfd_rig/rig_a") in statuses and ("rig_b/simulator", "ersfd_rig/rig_b") in statuses
     assert all(name.startswith(("rig_a/", "rig_b/")) for name, _ in statuses), sorted(statuses)

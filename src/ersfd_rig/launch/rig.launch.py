@@ -17,8 +17,9 @@ goes to /rig_a/run_up. Several rigs share a ROS_DOMAIN_ID by launching this once
 As with ``run-up``, the simulator waits for the analysis node (and the recorder, when
 recording) so that no block is lost at any real-time factor, and the nodes take the rig's Fast
 DDS settings (``ersfd_rig.ros.launcher.dds_environment``: UDP, and under localhost discovery no
-shared-memory port), unless the environment sets its own. The heap reserves ``run-up`` gives the
-simulator and the recorder for long runs at max pace (``heap_reserve``) are not set here.
+shared-memory port), unless the environment sets its own. The simulator and the recorder get
+the heap reserves ``run-up`` gives them for the real_time_factor (``heap_reserve``,
+``ersfd_rig.commands.run_up.heap_reserves``: flat memory over long runs at max pace).
 """
 import os
 
@@ -26,6 +27,8 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch_ros.actions import Node
 
+from ersfd_rig.commands.run_up import heap_reserves
+from ersfd_rig.physics.parameters import load_parameters
 from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.launcher import dds_environment
 
@@ -56,7 +59,11 @@ def rig_nodes(context):
     where = {"ros_arguments": rig_namespace.ros_arguments(namespace) or None,   # as run-up's nodes get them,
              "additional_env": dds_environment(os.environ)}                     # with their Fast DDS settings
     rig = {"rig_file": arg["rig_file"], "damper_type": arg["damper_type"]}
-    simulator = {"real_time_factor": real_time_factor(arg["real_time_factor"]),
+    factor = real_time_factor(arg["real_time_factor"])
+    params = load_parameters(arg["rig_file"] or None,
+                             {"damper.type": arg["damper_type"]} if arg["damper_type"] else None)
+    heap = heap_reserves(params, factor)   # the probe channels' blocks in flight, as run-up sizes them
+    simulator = {"real_time_factor": factor, "heap_reserve": heap["simulator"],
                  "required_consumers": ["analysis"] + (["recorder"] if record else [])}
     nodes = [Node(package="ersfd_rig", executable="simulator", name="simulator", output="screen",
                   parameters=[rig, simulator], **where),
@@ -66,7 +73,7 @@ def rig_nodes(context):
                   parameters=[rig], **where)]
     if record:
         nodes.append(Node(package="ersfd_rig", executable="recorder", name="recorder", output="screen",
-                          parameters=[{"output": arg["output"]}], **where))
+                          parameters=[{"output": arg["output"], "heap_reserve": heap["recorder"]}], **where))
     return nodes
 
 
