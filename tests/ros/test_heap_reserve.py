@@ -108,3 +108,16 @@ def test_run_up_reserves_windows_of_the_longest_blocks_at_its_factor(factor, sim
     from ersfd_rig.physics.parameters import load_parameters
 
     assert heap_reserves(load_parameters(None, []), factor) == {"simulator": simulator, "recorder": 2 * simulator}
+
+
+@pytest.mark.parametrize("factor, simulator", [(0.0, 3_840_000), (5.0, 1_920_000)])
+def test_run_up_sizes_the_reserves_from_the_simulator_parameters_it_passes(factor, simulator):
+    """20 kHz, 10 ms blocks (200 samples), at most 20 of them, a window of 10 blocks: at max
+    pace 4000 samples of (6 + 2) x 8 B, 10 of them; at 5x a block spans 20 ms of wall time,
+    0.1 s simulated, 2000 samples."""
+    from ersfd_rig.commands.run_up import heap_reserves
+    from ersfd_rig.physics.parameters import load_parameters
+
+    given = {"sample_rate": 20_000.0, "block_duration": 0.01, "max_block_factor": 20, "window_blocks": 10}
+    assert heap_reserves(load_parameters(None, []), factor, given) == {"simulator": simulator,
+                                                                       "recorder": 2 * simulator}

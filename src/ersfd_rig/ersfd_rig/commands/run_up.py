@@ -243,17 +243,23 @@ def _first_critical(params) -> float:
     return linear.first_critical_speed(RotorModel.from_parameters(params))
 
 
-def heap_reserves(params, real_time_factor: float) -> dict[str, int]:
+def heap_reserves(params, real_time_factor: float, simulator: dict | None = None) -> dict[str, int]:
     """Bytes [B] of heap the simulator and the recorder take at start (their ``heap_reserve``):
     :data:`SIMULATOR_HEAP_WINDOWS` and :data:`RECORDER_HEAP_WINDOWS` windows of the longest
-    probe blocks the simulator makes at ``real_time_factor`` (0: max pace, 1 s blocks) with its
-    default sample rate and blocks. A factor raised later, while the run goes, outgrows them."""
+    probe blocks the simulator makes at ``real_time_factor`` (0: max pace), with the simulator
+    parameters in ``simulator`` (``sample_rate``, ``block_duration``, ``max_block_factor``,
+    ``window_blocks``, ``block_wall_period``; each absent one the simulator's default, and
+    run-up's :data:`BLOCK_WALL_PERIOD`). A factor raised later, while the run goes, outgrows them."""
     from ersfd_rig.nodes.simulator import BLOCK_DURATION, MAX_BLOCK_FACTOR, SAMPLE_RATE   # lazy: rclpy
 
+    given = simulator or {}
+    duration = float(given.get("block_duration", BLOCK_DURATION))
     pace = real_time_factor if real_time_factor > 0 else math.inf
-    longest = samples_per_block(SAMPLE_RATE, BLOCK_DURATION) * block_factor(pace, BLOCK_WALL_PERIOD, BLOCK_DURATION,
-                                                                            MAX_BLOCK_FACTOR)
-    window = window_bytes(DEFAULT_WINDOW_BLOCKS, longest, len(params.probe_channels()[0]))
+    factor = block_factor(pace, float(given.get("block_wall_period", BLOCK_WALL_PERIOD)), duration,
+                          int(given.get("max_block_factor", MAX_BLOCK_FACTOR)))
+    longest = samples_per_block(float(given.get("sample_rate", SAMPLE_RATE)), duration) * factor
+    window = window_bytes(int(given.get("window_blocks", DEFAULT_WINDOW_BLOCKS)), longest,
+                          len(params.probe_channels()[0]))
     return {"simulator": int(SIMULATOR_HEAP_WINDOWS * window), "recorder": int(RECORDER_HEAP_WINDOWS * window)}
 
 
@@ -261,7 +267,7 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
     """The launcher's NodeSet of the run (not started): the nodes with this run's parameters."""
     lo, hi = sorted((goal.start_speed, goal.end_speed))
     extra = options.node_parameters
-    heap = heap_reserves(params, float(options.real_time_factor))
+    heap = heap_reserves(params, float(options.real_time_factor), extra.get("simulator"))
     specs = rig_nodes(
         options.config, options.overrides, options.damper,
         simulator={"real_time_factor": float(options.real_time_factor), "faults": list(options.faults) or [""],
