@@ -75,8 +75,8 @@ def periodic_hann(n: int) -> np.ndarray:
 
 def _window(window: str, n: int) -> np.ndarray:
     """The ``window`` of ``n`` samples, DFT-even (``fftbins=True``). The default Hann is computed
-    here: importing scipy.signal costs a live analysis node about 0.4 s of CPU, and its first
-    cascade spectrum comes during the ramp, where that stalls the probe stream."""
+    here: a live analysis node's first cascade spectrum comes during the ramp, and importing
+    scipy.signal there would stall the probe stream the simulator waits for."""
     if window == "hann":
         return periodic_hann(n)
     from scipy.signal import get_window   # lazy: scipy.signal is most of an analysis node's start, a cascade is not

@@ -354,10 +354,11 @@ def _wait_for_recorder(client, nodes) -> tuple[NodeFailed | None, int]:
 
 @dataclass
 class _Run:
-    """What driving the node set gave: the RunUp.Result (None if a node died), the curve to report,
-    the ramp's wall s, the achieved factor, the NodeFailed (or None), the pace, the nodes' exit codes, for a complete recorded run the probe blocks
-    the analysis node had taken when the goal ended (the next sequence; 0 otherwise: a recording
-    cut by a node's death ends where it does), and the injected faults' events."""
+    """What driving the node set gave: the RunUp.Result (None if a node died), the curve to report
+    (with its block counts), the ramp's wall s, the achieved factor, the NodeFailed (or None), the
+    pace, the nodes' exit codes, for a complete recorded run the probe blocks the analysis node
+    had taken when the goal ended (the next sequence; 0 otherwise: a recording cut by a node's
+    death ends where it does), and the injected faults' events."""
 
     result: object
     curve: object

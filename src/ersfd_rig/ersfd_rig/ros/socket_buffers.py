@@ -3,10 +3,10 @@
 A probe block at max pace is about 0.64 MB: Fast DDS sends it as ten 64 kB datagrams, to each
 reader at once. The kernel's default receive buffer (``net.core.rmem_default``, 208 KiB on most
 Linux systems) holds three of them, so whenever a reader's receive thread is not scheduled at
-once (two busy cores, four busy processes) the rest of the burst is dropped, and the writer
-resends it only after its next heartbeat and the reader's NACK. On bench_nodes' ramp at max
-pace about 40 % of all datagrams were dropped so (``RcvbufErrors`` in ``/proc/net/snmp``), and
-the readers fell up to a second behind the simulator.
+once (two busy cores, four busy processes) the rest of the burst is dropped (``RcvbufErrors``
+in ``/proc/net/snmp``), and the writer resends it only after its next heartbeat and the
+reader's NACK: the readers fall behind the simulator, and a goal waits for them (the README
+has the figures).
 
 Fast DDS sizes its sockets from the participant profile's ``sendSocketBufferSize`` /
 ``listenSocketBufferSize``, but only for its built-in transports: under localhost discovery
