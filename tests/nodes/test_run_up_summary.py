@@ -53,8 +53,6 @@ def node_result(params):
                            revolutions=400, blocks_received=900, blocks_lost=0, samples_received=180_000, t_end=21.0)
 
 
-
-
 def test_the_rebuilt_result_is_the_nodes(params, node_result):
     msg = curve_message(node_result, [])
     live = live_result(msg, params)

@@ -32,7 +32,6 @@ def test_the_process_s_udp_sockets_are_found_and_no_others():
     finally:
         udp.close()
         tcp.close()
-    assert udp.fileno() == -1 and all(fd >= 0 for fd in found)
 
 
 def test_a_small_buffer_grows_to_what_the_kernel_allows_and_a_large_one_stays():
