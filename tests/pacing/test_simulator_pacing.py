@@ -107,6 +107,19 @@ def test_without_a_wall_period_every_block_is_one_block_duration_and_faults_are_
     assert sizer.samples(0.0, 0.0, lambda: pytest.fail("next_change asked")) == 200
 
 
+@pytest.mark.parametrize("wall_period, factor", [(0.02, 0.0), (0.02, 10.5), (0.02, 1.0), (0.0, 0.0), (0.0, 20.0)])
+def test_the_longest_block_is_the_longest_the_sizer_makes_at_any_pace(wall_period, factor):
+    """``longest(factor)`` against the blocks themselves: the sizer driven at paces from 1x to
+    1000x (the loop's own pace, above any factor) never makes a longer one, and makes that one."""
+    made = []
+    for pace in (1.0, 5.0, 20.5, 100.0, 1000.0):
+        clock = SteppedClock()
+        sizer = _sizer(clock, wall_period=wall_period)
+        _run_turns(sizer, clock, pace=pace)
+        made.append(sizer.samples(factor, 0.0, lambda: None))
+    assert max(made) == _sizer(SteppedClock(), wall_period=wall_period).longest(factor)
+
+
 def test_the_pace_estimate_is_an_exponential_average_of_the_turns():
     clock = SteppedClock()
     sizer = _sizer(clock, wall_period=0.0)

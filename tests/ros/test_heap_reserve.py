@@ -121,3 +121,13 @@ def test_run_up_sizes_the_reserves_from_the_simulator_parameters_it_passes(facto
     given = {"sample_rate": 20_000.0, "block_duration": 0.01, "max_block_factor": 20, "window_blocks": 10}
     assert heap_reserves(load_parameters(None, []), factor, given) == {"simulator": simulator,
                                                                        "recorder": 2 * simulator}
+
+
+def test_run_up_sizes_fixed_blocks_when_the_blocks_do_not_grow():
+    """block_wall_period 0: every block is one block_duration (200 samples) even at max pace; 50
+    of them of (6 + 2) x 8 B."""
+    from ersfd_rig.commands.run_up import heap_reserves
+    from ersfd_rig.physics.parameters import load_parameters
+
+    assert heap_reserves(load_parameters(None, []), 0.0, {"block_wall_period": 0.0}) == {"simulator": 960_000,
+                                                                                        "recorder": 1_920_000}

@@ -34,7 +34,7 @@ import yaml
 from ersfd_rig.commands.common import (CommandError, _jsonable, add_json_flag, add_namespace_option, add_rig_options,
                                       add_split_options, progress_bar, split_parameters)
 from ersfd_rig.pacing.back_pressure import DEFAULT_WINDOW_BLOCKS, probe_sequence, window_bytes
-from ersfd_rig.pacing.simulator_pacing import block_factor, samples_per_block
+from ersfd_rig.pacing.simulator_pacing import BlockSizer, samples_per_block
 from ersfd_rig.recording.custom_data import PARAMETERS_KEY
 from ersfd_rig.ros.launcher import NodeFailed, NodeSet, rig_nodes
 
@@ -254,10 +254,10 @@ def heap_reserves(params, real_time_factor: float, simulator: dict | None = None
 
     given = simulator or {}
     duration = float(given.get("block_duration", BLOCK_DURATION))
-    pace = real_time_factor if real_time_factor > 0 else math.inf
-    factor = block_factor(pace, float(given.get("block_wall_period", BLOCK_WALL_PERIOD)), duration,
-                          int(given.get("max_block_factor", MAX_BLOCK_FACTOR)))
-    longest = samples_per_block(float(given.get("sample_rate", SAMPLE_RATE)), duration) * factor
+    sizer = BlockSizer(samples_per_block(float(given.get("sample_rate", SAMPLE_RATE)), duration), duration,
+                       int(given.get("max_block_factor", MAX_BLOCK_FACTOR)),
+                       float(given.get("block_wall_period", BLOCK_WALL_PERIOD)))
+    longest = sizer.longest(real_time_factor)   # the simulator's own rule for its block lengths
     window = window_bytes(int(given.get("window_blocks", DEFAULT_WINDOW_BLOCKS)), longest,
                           len(params.probe_channels()[0]))
     return {"simulator": int(SIMULATOR_HEAP_WINDOWS * window), "recorder": int(RECORDER_HEAP_WINDOWS * window)}

@@ -105,6 +105,14 @@ class BlockSizer:
             k = min(k, max(1, math.ceil((due - sim_time) / self.block_duration - 1e-9)))
         return self.block_samples * k
 
+    def longest(self, factor: float) -> int:
+        """Samples per channel of the longest block :meth:`samples` makes at real-time factor
+        ``factor`` (0: no bound), whatever pace the loop reaches."""
+        if self.wall_period <= 0:
+            return self.block_samples
+        pace = factor if factor > 0 else math.inf
+        return self.block_samples * block_factor(pace, self.wall_period, self.block_duration, self.max_factor)
+
     def turn_ended(self, simulated: float) -> None:
         """One turn of the loop (a block integrated, published, waited for) covered ``simulated``
         seconds: update the pace estimate from the wall time since the last turn ended."""
