@@ -76,8 +76,9 @@ def shared_memory_ports(group: int) -> dict[int, list[str]]:
     return ports
 
 
-def integer_parameter(node, fqn: str, name: str, timeout: float = 10.0) -> int:
-    """Parameter ``name`` of node ``fqn`` (``/rig_a/simulator``), from its get_parameters service."""
+def parameter(node, fqn: str, name: str, timeout: float = 10.0):
+    """Parameter ``name`` of node ``fqn`` (``/rig_a/simulator``), from its get_parameters service
+    (an rcl_interfaces ParameterValue)."""
     client = node.create_client(GetParameters, f"{fqn}/get_parameters")
     try:
         assert client.wait_for_service(timeout_sec=timeout), f"{fqn}/get_parameters"
@@ -86,7 +87,7 @@ def integer_parameter(node, fqn: str, name: str, timeout: float = 10.0) -> int:
         while not future.done() and time.monotonic() < deadline:
             time.sleep(0.02)
         assert future.done(), f"{fqn}: no answer for {name}"
-        return future.result().values[0].integer_value
+        return future.result().values[0]
     finally:
         node.destroy_client(client)
 
@@ -129,9 +130,10 @@ def test_two_launched_rigs_share_a_domain_and_never_see_each_other(tmp_path):
                             STOP_TIMEOUT, "both rigs' analysis statuses")
             time.sleep(1.0)   # rig_b's set-points, had any come, are delivered by now
             names = set(client.node.get_node_names_and_namespaces())
-            heaps = {node: integer_parameter(client.node, f"/{rig}/{node}", "heap_reserve")
+            heaps = {node: parameter(client.node, f"/{rig}/{node}", "heap_reserve").integer_value
                      for rig, node in (("rig_a", "simulator"), ("rig_a", "recorder"))}
-            heap_b = integer_parameter(client.node, "/rig_b/simulator", "heap_reserve")
+            heap_b = parameter(client.node, "/rig_b/simulator", "heap_reserve").integer_value
+            wall_period = parameter(client.node, "/rig_a/simulator", "block_wall_period").double_value
             ports = shared_memory_ports(rig_a.pid)
     finally:
         codes = [stop(rig_a), stop(rig_b)]
@@ -141,6 +143,7 @@ def test_two_launched_rigs_share_a_domain_and_never_see_each_other(tmp_path):
     assert {("simulator", "/rig_a"), ("recorder", "/rig_a"), ("simulator", "/rig_b")} <= names
     assert SpeedSetpoint.PHASE_RAMP not in b_phases, b_phases
     assert heaps == HEAP_AT_20X and heap_b == HEAP_AT_20X["simulator"], (heaps, heap_b)
+    assert wall_period == 0.02   # run-up's blocks of 20 ms wall, which those reserves are sized for
     assert len(ports) >= 4 and not any(ports.values()), ports   # simulator, ramp, analysis, recorder
     assert ("rig_a/simulator", "ersfd_rig/rig_a") in statuses and ("rig_b/simulator", "ersfd_rig/rig_b") in statuses
     assert all(name.startswith(("rig_a/", "rig_b/")) for name, _ in statuses), sorted(statuses)

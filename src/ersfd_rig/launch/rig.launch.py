@@ -27,7 +27,7 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch_ros.actions import Node
 
-from ersfd_rig.commands.run_up import heap_reserves
+from ersfd_rig.commands.run_up import BLOCK_WALL_PERIOD, heap_reserves
 from ersfd_rig.physics.parameters import load_parameters
 from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.launcher import dds_environment
@@ -62,9 +62,10 @@ def rig_nodes(context):
     factor = real_time_factor(arg["real_time_factor"])
     params = load_parameters(arg["rig_file"] or None,
                              {"damper.type": arg["damper_type"]} if arg["damper_type"] else None)
-    heap = heap_reserves(params, factor)   # the probe channels' blocks in flight, as run-up sizes them
-    simulator = {"real_time_factor": factor, "heap_reserve": heap["simulator"],
+    simulator = {"real_time_factor": factor, "block_wall_period": BLOCK_WALL_PERIOD,   # run-up's blocks
                  "required_consumers": ["analysis"] + (["recorder"] if record else [])}
+    heap = heap_reserves(params, factor, simulator)   # the blocks in flight, as run-up sizes them
+    simulator["heap_reserve"] = heap["simulator"]
     nodes = [Node(package="ersfd_rig", executable="simulator", name="simulator", output="screen",
                   parameters=[rig, simulator], **where),
              Node(package="ersfd_rig", executable="ramp_controller", name="ramp_controller", output="screen",
