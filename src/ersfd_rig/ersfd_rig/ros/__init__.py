@@ -7,6 +7,6 @@ shutdown (SIGINT/SIGTERM as a stop request), node_process (a node process's main
 (a required consumer's side of the back-pressure), heap_reserve (a node's heap for the blocks in
 flight, taken at start), launcher (the node set as processes, and the Fast DDS settings of the
 rig's processes), recorded_qos and recorded_types (a recording's QoS and definitions as rclpy
-sees them), player (a recording replayed into ROS) and shm_segments (dead participants'
-shared-memory segments removed).
+sees them), player (a recording replayed into ROS), shm_segments (dead participants'
+shared-memory segments removed) and socket_buffers (a node process's UDP receive buffers).
 """

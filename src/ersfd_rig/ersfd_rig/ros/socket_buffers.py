@@ -35,7 +35,7 @@ def udp_socket_fds(proc: Path = Path("/proc/self")) -> list[int]:
             lines = (proc / "net" / table).read_text().splitlines()[1:]
         except OSError:
             continue
-        inodes.update(line.split()[9] for line in lines if len(line.split()) > 9)
+        inodes.update(fields[9] for fields in map(str.split, lines) if len(fields) > 9)
     fds = []
     try:
         entries = os.listdir(proc / "fd")
