@@ -9,7 +9,7 @@ from rerun.chunk import RrdReader
 from conftest import THEORY_POINTS
 from ersfd_rig.commands.analyze import analyze_with_views
 from ersfd_rig.views import paths
-from ersfd_rig.views.rerun_views import speed_index
+from ersfd_rig.views.rerun_views import COLORS, speed_index
 from ersfd_rig.analysis.theory import theory_curves
 
 
@@ -138,3 +138,33 @@ def test_time_series_hold_every_kept_sample(analyzed, recording):
     times, ecc = _series(rrd, paths.ECCENTRICITY, "sim_time")
     assert times.tolist() == [round(f.t * 1e9) for f in forces]
     np.testing.assert_array_equal(ecc, [f.eccentricity_ratio for f in forces])
+
+
+def test_each_spectrum_is_in_the_file_on_its_static_frequency_axis(analyzed):
+    """A spectrum entity holds the frequency axis and colour once, static, and every spectrum the
+    session kept as a row of amplitudes at its time (um, read back from the .rrd)."""
+    analysis, rrd = analyzed
+    for pair in analysis.session.pairs:
+        for direction in ("run_up", "run_down"):
+            entity = f"{paths.spectrum(pair.name)}/{direction}"
+            spectra = [r for r in analysis.session.spectra if r.pair == pair.name and r.direction == direction]
+            static, rows = [], []
+            for chunk in RrdReader(rrd).stream():
+                if chunk.entity_path != entity:
+                    continue
+                batch = chunk.to_record_batch()
+                (static if chunk.is_static else rows).append(batch)
+            [axis] = static
+            assert "BarChart:values" not in axis.schema.names
+            [[abscissa]] = axis.column(axis.schema.names.index("BarChart:abscissa")).to_pylist()
+            np.testing.assert_array_equal(abscissa["buffer"], spectra[0].frequency_hz)
+            r, g, b = COLORS[direction]
+            assert axis.column(axis.schema.names.index("BarChart:color")).to_pylist() == [[(r << 24) | (g << 16) | (b << 8) | 255]]
+            assert all("BarChart:abscissa" not in b.schema.names for b in rows)
+            times = [t for b in rows for t in b.column(b.schema.names.index("sim_time")).cast(pa.int64()).to_pylist()]
+            values = [v[0]["buffer"] for b in rows for v in b.column(b.schema.names.index("BarChart:values")).to_pylist()]
+            assert len(values) == len(spectra) > 5
+            order = np.argsort(times, kind="stable")
+            assert [times[i] for i in order] == [round(s.t * 1e9) for s in spectra]
+            for i, s in zip(order, spectra):
+                np.testing.assert_array_equal(values[i], s.amplitude * 1e6)

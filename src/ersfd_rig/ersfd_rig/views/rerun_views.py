@@ -98,6 +98,7 @@ class RunUpViews:
         self._flush_due: float | None = None   # s, simulated time of the next batch
         self._flush_wall_due = 0.0              # s, time.monotonic() before which no batch is sent
         self._latest_time: float | None = None  # s, latest simulated time seen
+        self._spectrum_axes: dict[str, np.ndarray] = {}   # spectrum entity -> its static frequency axis, Hz
 
     @classmethod
     def open(cls, rrd: str | Path | None = None, *, spawn: bool = False, serve: bool = False,
@@ -333,12 +334,26 @@ class RunUpViews:
                                                  colors=[(0, 0, 0)], radii=1.0))
 
     def spectrum(self, session, record) -> None:
-        """One full spectrum of the cascade (amplitude um vs frequency Hz)."""
+        """One full spectrum of the cascade (amplitude um vs frequency Hz).
+
+        The frequency axis and the colour are static components of the spectrum's entity, logged
+        with its first spectrum, so each spectrum sends only its amplitudes (Rerun converts every
+        tensor in Python on each call; a temporal Clear, as :meth:`restart` logs, leaves static
+        data alone). One axis per entity, as the cascade tensor of :meth:`finish` assumes: a
+        spectrum on another axis (a stream whose sample rate changed) logs the new one, which the
+        entity's earlier spectra then share.
+        """
         rec = self.rec
+        entity = f"{paths.spectrum(record.pair)}/{record.direction}"
+        axis = self._spectrum_axes.get(entity)
+        if axis is None or not np.array_equal(axis, record.frequency_hz):
+            self._spectrum_axes[entity] = record.frequency_hz
+            abscissa = rr.components.TensorDataBatch(record.frequency_hz).described(rr.BarChart.descriptor_abscissa())
+            color = rr.components.ColorBatch(COLORS[record.direction]).described(rr.BarChart.descriptor_color())
+            rec.log(entity, [abscissa, color], static=True)
         rec.set_time(TIME_TIMELINE, duration=record.t)
         rec.set_time(SPEED_TIMELINE, sequence=int(speed_index(record.speed)))
-        rec.log(f"{paths.spectrum(record.pair)}/{record.direction}",
-                rr.BarChart(record.amplitude * UM_PER_M, abscissa=record.frequency_hz, color=COLORS[record.direction]))
+        rec.log(entity, rr.BarChart(record.amplitude * UM_PER_M))
 
     def curve_points(self, session, direction: str, speeds: np.ndarray, channels, index: np.ndarray) -> None:
         """New points of a direction's Bode curve: ``channels[c].*[index]`` at ``speeds`` (rad/s)."""
