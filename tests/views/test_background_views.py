@@ -119,3 +119,57 @@ def test_bad_arguments_are_named():
     views.close()
     with pytest.raises(ViewsError, match="closed"):
         views.log(1)
+
+
+HOLD = 0.3   # s: long enough for a worker that ignored caller_first to have run the calls
+
+
+def test_inside_caller_first_no_call_starts_and_all_run_in_order_after_it():
+    inner = _Calls()
+    views = BackgroundViews(inner)
+    with views.caller_first():
+        for i in range(5):
+            views.log(i)
+        with views.caller_first():   # nested: leaving the inner one does not free the worker
+            views.log(5)
+        views.log(6)
+        threading.Event().wait(HOLD)
+        assert inner.calls == []
+    views.drain()
+    assert inner.calls == list(range(7))
+    views.close()
+
+
+def test_a_full_queue_inside_caller_first_lets_the_worker_run_and_then_holds_it_again():
+    inner = _Calls()
+    views = BackgroundViews(inner, max_pending=2)
+    done = threading.Event()
+
+    def caller():
+        with views.caller_first():
+            for i in range(10):
+                views.log(i)      # beyond two pending calls: waits for the worker, which may run
+            threading.Event().wait(HOLD)
+            ran_inside.append(len(inner.calls))
+            views.drain()         # waits for them too, inside: they run
+            ran_inside.append(len(inner.calls))
+        done.set()
+
+    ran_inside: list[int] = []
+    thread = threading.Thread(target=caller)
+    thread.start()
+    assert done.wait(TIMEOUT)     # a worker held while the caller waits for it would never return
+    thread.join(TIMEOUT)
+    # the two calls still pending (and one the worker had taken) waited: the worker was held again
+    assert 10 - 3 <= ran_inside[0] < 10
+    assert ran_inside[1] == 10 and inner.calls == list(range(10))
+    views.close()
+
+
+def test_close_inside_caller_first_runs_the_pending_calls():
+    inner = _Calls()
+    views = BackgroundViews(inner)
+    with views.caller_first():
+        views.log("a")
+        views.close()
+    assert inner.calls == ["a"] and inner.closed

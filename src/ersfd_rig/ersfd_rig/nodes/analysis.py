@@ -57,7 +57,10 @@ Views
     waveforms, forces, contact) are written there as the run goes, and finished on shutdown;
     ``rerun_serve`` also serves them live on 127.0.0.1:``rerun_port`` (the address is logged).
     The views' Rerun calls run on a worker thread (``views.background``): the probe callback
-    hands them over and goes on to the curve update; when the worker falls far behind, the
+    hands them over and goes on to the curve update, and the worker starts none while a probe
+    block is being taken (``caller_first``: both need the interpreter lock, and the simulator's
+    back-pressure waits for the blocks, not for the views), so at max pace the views run in the
+    callback's gaps and lag it; when the worker falls far behind (``max_pending`` calls), the
     callback waits for it, so the views slow the run (through ``probe_progress``) rather than lose
     anything.
 
@@ -68,6 +71,7 @@ to the nearer edge of the operating range (negative inside the range; -1 when no
 """
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numpy as np
@@ -335,6 +339,11 @@ class Analysis(Node):
         return SetParametersResult(successful=True)
 
     def _on_probes(self, msg: ProbeBlock) -> None:
+        # the block's own work first: the simulator's back-pressure waits for it, not for the views
+        with self.views.caller_first() if self.views is not None else contextlib.nullcontext():
+            self._take_probe_block(msg)
+
+    def _take_probe_block(self, msg: ProbeBlock) -> None:
         self.progress.taken(msg.sequence)   # taken off the queue: the producer may send one more
         try:
             block = ProbeBlockData.from_message(msg)

@@ -18,17 +18,23 @@ Contract:
 - a call that raised on the worker is raised again, as :class:`ViewsError` with it as the cause,
   from the caller's next call or from :meth:`close`; the calls after it are not made (the views'
   state is unknown), and :meth:`close` still closes the wrapped views, so a file stays readable;
-- :meth:`close` waits for every pending call, then closes the wrapped views on the caller's thread.
+- :meth:`close` waits for every pending call, then closes the wrapped views on the caller's thread;
+- inside :meth:`caller_first` the worker starts no call (one already started finishes): the
+  caller's own work there does not wait for the views' turn at the interpreter lock. The calls
+  wait for the caller's next gap, or for a full queue (the caller's next call then lets them run,
+  and waits as above), so the views lag the caller by at most ``max_pending`` calls.
 """
 from __future__ import annotations
 
+import contextlib
 import queue
 import threading
 
 DEFAULT_MAX_PENDING = 1_000
-"""calls; a probe block makes a few, a bearing-force block one per sample (50 per simulated s). At
-max pace the views are the analysis node's slowest part and the queue stays full: this many calls
-are about 20 of the longest (1 s) blocks, what the node holds for its views beyond its session."""
+"""calls; the analysis node makes about four per probe block (its waveforms, its bearing-force
+block, a spectrum, curve points; an orbit every few rad/s), so the views may lag it by about 200
+blocks (at max pace, of about 1 s each). The calls' arguments are what the session keeps anyway,
+or decimated from it."""
 
 
 class ViewsError(Exception):
@@ -48,6 +54,9 @@ class BackgroundViews:
         self._failure: BaseException | None = None
         self._failure_call = ""
         self._closed = False
+        self._caller_free = threading.Event()   # set: the worker may start a call
+        self._caller_free.set()
+        self._caller_depth = 0
         self._worker = threading.Thread(target=self._work, name=name, daemon=True)
         self._worker.start()
 
@@ -63,15 +72,44 @@ class BackgroundViews:
             self._raise_failure()
             if self._closed:
                 raise ViewsError(f"views.{name}: the views are closed")
-            self._calls.put((name, method, args, kwargs))
+            item = (name, method, args, kwargs)
+            try:
+                self._calls.put_nowait(item)
+            except queue.Full:
+                with self._caller_waiting():
+                    self._calls.put(item)
 
         call.__name__ = name
         setattr(self, name, call)   # found directly next time
         return call
 
+    @contextlib.contextmanager
+    def caller_first(self):
+        """While inside, the worker starts no call (module docstring). Entered on the caller's
+        thread, the one that makes the calls; may be nested."""
+        self._caller_depth += 1
+        self._caller_free.clear()
+        try:
+            yield
+        finally:
+            self._caller_depth -= 1
+            if self._caller_depth == 0:
+                self._caller_free.set()
+
+    @contextlib.contextmanager
+    def _caller_waiting(self):
+        """The caller waits for the worker: let it run even inside :meth:`caller_first`."""
+        self._caller_free.set()
+        try:
+            yield
+        finally:
+            if self._caller_depth:
+                self._caller_free.clear()
+
     def drain(self) -> None:
         """Wait until every call made so far has run; raise a failure of any of them."""
-        self._calls.join()
+        with self._caller_waiting():
+            self._calls.join()
         self._raise_failure()
 
     def close(self) -> None:
@@ -79,8 +117,9 @@ class BackgroundViews:
         if self._closed:
             return
         self._closed = True
-        self._calls.put(None)
-        self._worker.join()
+        with self._caller_waiting():
+            self._calls.put(None)
+            self._worker.join()
         try:
             self._raise_failure()
         finally:
@@ -89,6 +128,7 @@ class BackgroundViews:
     def _work(self) -> None:
         while True:
             item = self._calls.get()
+            self._caller_free.wait()
             try:
                 if item is None:
                     return
