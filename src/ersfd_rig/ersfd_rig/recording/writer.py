@@ -8,9 +8,12 @@ metadata record when the file opens and another with the final counts when it cl
 zstd by default; a summary with schemas, channels, statistics, chunk and metadata indexes.
 
 Durability: a chunk is closed when its uncompressed content reaches ``chunk_size`` bytes or
-when it has been open for ``chunk_interval`` s, and every closed chunk is flushed to the OS and
-(``fsync=True``) to the disk. After SIGKILL or power loss the file therefore holds every
-message up to the last closed chunk; :mod:`ersfd_rig.recording.recover` rebuilds the summary.
+when it has been open for ``chunk_interval`` s, and every closed chunk is flushed to the OS at
+once and (``fsync=True``) to the disk by a thread of its own right after
+(:mod:`.file_sync`: the writer does not wait for the disk). After SIGKILL the file therefore
+holds every message up to the last closed chunk, after a power loss up to the last chunk a
+finished ``fsync`` covered; :mod:`ersfd_rig.recording.recover` rebuilds the summary. Closing
+the file syncs it on the caller's thread.
 
 Differences from rosbag2, all within the MCAP/rosbag2 contract: the library string names this
 writer, chunks carry CRCs (rosbag2 sets ``noChunkCRC``), zstd is on by default (rosbag2's
@@ -23,7 +26,6 @@ Any zstd reader decodes every level; the chunks' ``compression`` stays ``zstd``.
 """
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
@@ -35,6 +37,7 @@ from mcap.writer import __version__ as MCAP_VERSION
 from .. import __version__
 from .definitions import MessageDefinition
 from .errors import RecordingError
+from .file_sync import BackgroundFsync
 from .metadata import (METADATA_RECORD_KEY, METADATA_RECORD_NAME, BagMetadata, MetadataTracker,
                        TopicMetadata, write_metadata_file)
 from .qos import serialize_profiles
@@ -73,7 +76,8 @@ class McapFileWriter:
     :param compression: ``zstd``, ``lz4`` or ``none`` (chunk compression).
     :param chunk_size: uncompressed bytes per chunk before it is closed and flushed (B).
     :param chunk_interval: longest time a chunk stays open before it is flushed (s).
-    :param fsync: also ``fsync`` after every chunk (survives power loss, not only SIGKILL).
+    :param fsync: also ``fsync`` after every chunk, on a thread of its own (survives power
+        loss, not only SIGKILL; module docstring).
     """
 
     def __init__(self, path, *, compression: str = "zstd", chunk_size: int = DEFAULT_CHUNK_SIZE,
@@ -89,12 +93,12 @@ class McapFileWriter:
         self.compression = compression
         self._chunk_size = int(chunk_size)
         self._chunk_interval = float(chunk_interval)
-        self._fsync = fsync
         self._clock = clock
         try:
             self._stream = open(self.path, "wb")
         except OSError as exc:
             raise RecordingError(f"{self.path}: cannot create ({exc.strerror})") from exc
+        self._sync = BackgroundFsync(self._stream.fileno(), self.path) if fsync else None
         self._writer = Writer(self._stream, chunk_size=_NEVER, compression=COMPRESSIONS[compression])
         self._writer.start(profile=PROFILE, library=LIBRARY)
         self._schema_ids: dict[str, int] = {}
@@ -148,8 +152,8 @@ class McapFileWriter:
     def flush(self) -> None:
         """Close the open chunk (if any) and push it to the OS (and disk with ``fsync``)."""
         self._writer.flush()
-        if self._fsync:
-            os.fsync(self._stream.fileno())
+        if self._sync is not None:
+            self._sync.request()
         self._pending_bytes = 0
         self._chunk_opened_at = None
 
@@ -162,9 +166,11 @@ class McapFileWriter:
         self.write_metadata(metadata)
         self._writer.finish()
         self._stream.flush()
-        if self._fsync:
-            os.fsync(self._stream.fileno())
-        self._stream.close()
+        try:
+            if self._sync is not None:
+                self._sync.close()
+        finally:
+            self._stream.close()
 
 
 class BagWriter:
