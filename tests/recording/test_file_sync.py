@@ -3,6 +3,7 @@ closing the file still syncs it."""
 import errno
 import os
 import threading
+import time
 
 import pytest
 from mcap.reader import make_reader
@@ -57,9 +58,11 @@ def test_a_failed_sync_is_raised_naming_the_file(tmp_path):
         sync = BackgroundFsync(f.fileno(), tmp_path / "f", fsync=disk)
         sync.request()
         assert disk.started.acquire(timeout=TIMEOUT)
-        threading.Event().wait(0.1)                     # the thread notes the failure
+        deadline = time.monotonic() + TIMEOUT
         with pytest.raises(RecordingError, match=r"/f: fsync failed \(Input/output error\)"):
-            sync.request()
+            while time.monotonic() < deadline:          # until the thread has noted the failure
+                sync.request()
+                time.sleep(0.01)
         with pytest.raises(RecordingError, match="fsync failed"):
             sync.close()
 
@@ -73,8 +76,8 @@ def test_a_bag_writer_syncs_each_chunk_off_its_own_thread_and_its_close_on_it(tm
     data = serialize_message(String(data="x" * 1000))
     for i in range(40):                                          # about ten chunks
         bag.write("/text", data, 1_000 + i, 1_000 + i)
-    for _ in range(2):
-        assert disk.started.acquire(timeout=TIMEOUT)
+    # at least one sync on the thread: requests made before it wakes are one sync
+    assert disk.started.acquire(timeout=TIMEOUT)
     me = threading.get_ident()
     assert me not in disk.threads                                # the writer's thread never synced
     bag.close()
