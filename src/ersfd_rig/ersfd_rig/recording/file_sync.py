@@ -3,16 +3,16 @@
 The recorder counts a probe block as taken once its writer thread has written it, and the
 simulator's back-pressure waits for that count. An ``fsync`` after every chunk on that thread
 made every chunk wait for the disk, which at a fast run's data rate is also busy writing back
-the chunks before it. :class:`BackgroundFsync` takes the
-``fsync`` off the writer's path: :meth:`request` (after a chunk is handed to the OS) returns at
-once, and the thread syncs the file as soon as it can, once for all the chunks requested since
-its last sync. :meth:`close` syncs once more on the caller's thread and stops the thread.
+the chunks before it. :class:`BackgroundFsync` takes the ``fsync`` off the writer's path:
+:meth:`request` (after a chunk is handed to the OS) returns at once, and the thread syncs the
+file as soon as it can, once for all the chunks requested since its last sync. :meth:`close`
+syncs once more on the caller's thread and stops the thread.
 
 What it keeps: a chunk handed to the OS survives SIGKILL of the writer at once (the OS holds
 it, as before); after a power loss the file holds every chunk up to the last one a finished
-``fsync`` covered, at most the chunks written during one ``fsync`` fewer than with a
-synchronous one. An ``fsync`` that fails is raised again from the next :meth:`request` or from
-:meth:`close`, as :class:`~.errors.RecordingError` naming the file.
+``fsync`` covered, so it may lack the chunks written while the last ``fsync`` ran. An
+``fsync`` that fails is raised again from the next :meth:`request` or from :meth:`close`, as
+:class:`~.errors.RecordingError` naming the file.
 """
 from __future__ import annotations
 
