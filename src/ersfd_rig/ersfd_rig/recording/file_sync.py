@@ -52,7 +52,8 @@ class BackgroundFsync:
         try:
             self._fsync(self._fd)
         except OSError as exc:
-            raise RecordingError(f"{self._name}: fsync failed ({exc.strerror or exc})") from exc
+            self._failure = exc
+            self._raise_failure()
 
     def _run(self) -> None:
         while True:
