@@ -126,7 +126,10 @@ def report_max(tmp_path_factory, report):
                                     record=True, report=False, max_bag_size=MAX_BAG_SIZE))
 
 
-MAX_BAG_SIZE = 15_000_000   # B: the max-pace run's recording (about 60 MB) splits into several files
+MAX_BAG_SIZE = 5_000_000   # B: the max-pace run's recording splits into several files
+"""The recording holds at least the ramp's 22 s of probe blocks (about 14 MB); what comes after
+the DWELL set-point depends on how soon the result arrives (3 s of simulated time in one run, 69 s
+in another), so the size is chosen for the ramp alone: at least three files."""
 SPLIT_SLACK = 2 * 1024 * 1024
 """B a split file may exceed MAX_BAG_SIZE by: the size is checked between chunks, so the last chunk
 (closed at 1 MiB, plus the message that filled it: a probe block of at most 0.5 MB at max pace)
