@@ -191,6 +191,8 @@ def main() -> int:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
+    from ersfd_rig.ros.lean_node import LeanNode
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rigs", nargs="+", type=int, default=[1, 4, 16, 32, 64], help="fleet sizes N")
     ap.add_argument("--seconds", type=float, default=20.0, help="wall s measured per N (after the start)")
@@ -232,7 +234,7 @@ def main() -> int:
     if opts.start_only:
         return 1 if failed else 0
     rclpy.init()
-    node = rclpy.create_node("bench_fleet")
+    node = LeanNode("bench_fleet")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     rows = []

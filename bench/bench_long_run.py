@@ -127,6 +127,7 @@ class RigProgress:
         from rosgraph_msgs.msg import Clock
 
         from ersfd_msgs.msg import ConsumerProgress, ProbeBlock
+        from ersfd_rig.ros.lean_node import LeanNode
         from ersfd_rig.ros.qos_profiles import PROGRESS_QOS
 
         self.now: float | None = None
@@ -135,7 +136,7 @@ class RigProgress:
         self._lock = threading.Lock()
         self._context = rclpy.Context()
         rclpy.init(context=self._context)
-        self._node = rclpy.create_node("bench_long_run", context=self._context)
+        self._node = LeanNode("bench_long_run", context=self._context)
         self._node.create_subscription(Clock, "/clock", self._heard, qos_profile_sensor_data)
         # best effort: a reliable reader would make the simulator keep every block until this
         # process acknowledges it (a missed block only makes a minute wait for the next one)

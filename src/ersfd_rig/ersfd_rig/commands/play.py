@@ -129,10 +129,10 @@ def run(args):
     # lazy: the ROS side (rclpy, the player's message types) only for a replay
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
     from ersfd_rig.recording.timing_priority import TimingPriority
+    from ersfd_rig.ros.lean_node import LeanNode
     from ersfd_rig.ros.player import RosPlayer
     from ersfd_rig.ros.shutdown import ShutdownSignals
 
@@ -145,7 +145,7 @@ def run(args):
     signals = ShutdownSignals()
     stop = signals.requested
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = Node("ersfd_rig_player")
+    node = LeanNode("ersfd_rig_player")
     signals.attach(node)
     done = threading.Event()   # set once the replay is over: the spin thread then ends
     spinner = None

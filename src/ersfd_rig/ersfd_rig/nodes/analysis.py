@@ -77,7 +77,6 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import JointState
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -97,6 +96,7 @@ from ersfd_rig.nodes import monitoring
 from ersfd_rig.recording import rig_namespace
 from ersfd_rig.recording.rig_namespace import HARDWARE_ID
 from ersfd_rig.ros.draining_subscription import COALESCE, create_draining_subscription
+from ersfd_rig.ros.lean_node import LeanNode
 from ersfd_rig.ros.message_fields import float_array, time_msg
 from ersfd_rig.ros.node_process import freeze_startup_objects, run
 from ersfd_rig.ros.parameters import declare
@@ -164,7 +164,7 @@ def update_message(update: CurveUpdate, source: str = SOURCE) -> AmplitudeFreque
     return msg
 
 
-class Analysis(Node):
+class Analysis(LeanNode):
     """Runs a RunUpSession on the probe stream, publishes the latched curve, writes the views."""
 
     def __init__(self, hosted: bool = False, **node_kwargs):

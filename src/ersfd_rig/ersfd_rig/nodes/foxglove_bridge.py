@@ -39,9 +39,8 @@ import queue
 import re
 from functools import partial
 
-from rclpy.node import Node
-
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
+from ersfd_rig.ros.lean_node import LeanNode
 from ersfd_rig.ros.node_process import run
 from ersfd_rig.ros.parameters import declare
 from ersfd_rig.nodes.bridge_address import DEFAULT_HOST, DEFAULT_PORT
@@ -135,7 +134,7 @@ class FoxgloveChannels:
             channel.close()
 
 
-class FoxgloveBridge(Node):
+class FoxgloveBridge(LeanNode):
     """Serves every (wanted) ROS topic as a Foxglove channel of CDR messages with a ros2msg schema."""
 
     def __init__(self, **node_kwargs):

@@ -49,11 +49,11 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.task import Future
 
 from ersfd_msgs.action import RunUp
 from ersfd_msgs.msg import AmplitudeFrequencyCurve, RigState, SpeedSetpoint
+from ersfd_rig.ros.lean_node import LeanNode
 from ersfd_rig.ros.message_fields import as_numpy, duration_msg, seconds
 from ersfd_rig.ros.node_process import run
 from ersfd_rig.ros.parameters import declare
@@ -92,7 +92,7 @@ class GoalAborted(Exception):
     """The running goal cannot go on (simulator diverged or silent, analysis missing)."""
 
 
-class RampController(Node):
+class RampController(LeanNode):
     def __init__(self, **node_kwargs):
         super().__init__("ramp_controller", **node_kwargs)
         self.max_speed = declare(self, "max_speed", DEFAULT_MAX_SPEED,

@@ -50,8 +50,6 @@ from dataclasses import replace
 from datetime import datetime, timezone
 from functools import partial
 
-from rclpy.node import Node
-
 from ersfd_rig.pacing.back_pressure import probe_sequence
 from ersfd_rig.recording.definitions import DefinitionSource
 from ersfd_rig.recording.installed_types import message_class
@@ -63,6 +61,7 @@ from ersfd_rig.recording.queued_writer import QueuedBagWriter
 from ersfd_rig.recording.writer import DEFAULT_CHUNK_INTERVAL, DEFAULT_CHUNK_SIZE, BagWriter
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
 from ersfd_rig.ros.heap_reserve import keep_heap
+from ersfd_rig.ros.lean_node import LeanNode
 from ersfd_rig.ros.node_process import run
 from ersfd_rig.ros.progress_reporter import ProgressReporter
 from ersfd_rig.ros.recorded_qos import from_rclpy, to_rclpy
@@ -83,7 +82,7 @@ def _type_hash(endpoints) -> str:
     return hashes.pop() if len(hashes) == 1 else ""
 
 
-class Recorder(Node):
+class Recorder(LeanNode):
     """Subscribes to the rig's topics as they appear and records them; ``close()`` finalizes."""
 
     def __init__(self, **node_kwargs):

@@ -80,7 +80,6 @@ import traceback
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as SteadyClock, ClockType
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -100,6 +99,7 @@ from ersfd_rig.physics.probes import ProbeModel
 from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
 from ersfd_rig.ros.heap_reserve import keep_heap
+from ersfd_rig.ros.lean_node import LeanNode
 from ersfd_rig.ros.message_fields import duration_msg, finite, finite_array, float_array, time_msg
 from ersfd_rig.ros.node_process import run
 from ersfd_rig.ros.parameters import declare
@@ -118,7 +118,7 @@ MAX_BLOCK_FACTOR = 50    # block_durations: the default longest block (1 s, reac
 MAX_HEAP_RESERVE = 1 << 40   # B
 
 
-class Simulator(Node):
+class Simulator(LeanNode):
     """Integrates the rig block by block in a worker thread and publishes its signals."""
 
     def __init__(self, hosted: bool = False, **node_kwargs):

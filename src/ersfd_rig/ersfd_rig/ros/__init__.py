@@ -1,5 +1,6 @@
 """The ROS side's shared parts, below the nodes: what every node and ROS client of the rig uses.
 
+lean_node (the rig's node class: no default QoS event handlers to visit on every wake-up),
 qos_profiles (the rig's QoS profiles), draining_subscription (a subscription that takes its
 whole queue per wake-up), parameters (declared parameters with ranges) and rig_parameters (the
 rig file as node parameters), message_fields (numpy <-> message fields, stamps, finite values),

@@ -25,6 +25,8 @@ import threading
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
+from .lean_node import LeanNode
+
 SPIN_PERIOD = 0.05   # s (wall) the spin thread waits for work per turn: how soon it sees the stop event
 CLOSE_WAIT = 5.0     # s (wall) close() waits for the spin thread to stop
 EXECUTOR_SHUTDOWN_WAIT = 2.0   # s (wall) close() gives the stopped executor to finish its work
@@ -45,7 +47,7 @@ class SpinThread:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         try:
-            self.node = rclpy.create_node(node_name, context=self.context, namespace=namespace)
+            self.node = LeanNode(node_name, context=self.context, namespace=namespace)
             self.executor = SingleThreadedExecutor(context=self.context)
             self.executor.add_node(self.node)
         except BaseException:   # e.g. an invalid node name: the context is not left initialised
