@@ -36,6 +36,7 @@ speed (SMOKE_RAMP); its figures are not the README's. The exit code is 1 if a ru
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import sys
@@ -96,7 +97,11 @@ def machine_other_cpu(t0, all0, own0):
 
 
 class NodeCpu:
-    """Samples the CPU time of this process's node children (by node module) every 0.1 s."""
+    """Samples the CPU time of this process's node children (by node module) every 0.1 s. The
+    children are looked for once a second: a walk of /proc's task tree every sample was a load
+    of its own on the machine being measured."""
+
+    RESCAN = 1.0   # s (wall) between looks for the node processes
 
     def __init__(self):
         from process_tree import live_children
@@ -108,12 +113,15 @@ class NodeCpu:
         self._thread.start()
 
     def _run(self):
+        nodes, scanned = {}, -math.inf
         while not self._done.wait(0.1):
-            cpu = {}
-            for pid, cmd in self._children(os.getpid()):
-                if "ersfd_rig.nodes." in cmd:
-                    cpu[cmd.split("ersfd_rig.nodes.")[1].split()[0]] = cpu_seconds(pid)
-            self.samples.append((time.monotonic(), cpu))
+            now = time.monotonic()
+            if now - scanned >= self.RESCAN:
+                nodes = {cmd.split("ersfd_rig.nodes.")[1].split()[0]: pid
+                         for pid, cmd in self._children(os.getpid()) if "ersfd_rig.nodes." in cmd}
+                scanned = now
+            cpu = {name: cpu_seconds(pid) for name, pid in nodes.items()}
+            self.samples.append((now, {name: used for name, used in cpu.items() if used > 0}))   # 0: gone
 
     def stop(self):
         self._done.set()
@@ -162,6 +170,7 @@ def main() -> int:
     from ersfd_msgs.msg import AmplitudeFrequencyCurveUpdate, RigState
     from ersfd_rig.commands.run_up import RunUpOptions, execute, real_time_factor_arg
     from ersfd_rig.ros.draining_subscription import create_draining_subscription
+    from ersfd_rig.ros.lean_node import LeanNode
     from ersfd_rig.ros.message_fields import seconds
     from ersfd_rig.ros.qos_profiles import STATE_QOS
     from ersfd_rig.nodes.analysis import UPDATE_QOS
@@ -180,7 +189,7 @@ def main() -> int:
     states, updates = [], []
     context = rclpy.Context()
     rclpy.init(context=context)
-    node = rclpy.create_node("bench_nodes", context=context)
+    node = LeanNode("bench_nodes", context=context)   # the observer costs the rig as little as it can
     # (sim time, DDS wall time s); updates also the bench's monotonic time, for the CPU window
     create_draining_subscription(
         node, RigState, "rig_state", with_info=True, qos=STATE_QOS,
