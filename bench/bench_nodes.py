@@ -168,6 +168,7 @@ def main() -> int:
     from rclpy.executors import SingleThreadedExecutor
 
     from ersfd_msgs.msg import AmplitudeFrequencyCurveUpdate, RigState
+    from ersfd_rig.commands.common import CommandError
     from ersfd_rig.commands.run_up import RunUpOptions, execute, real_time_factor_arg
     from ersfd_rig.ros.draining_subscription import create_draining_subscription
     from ersfd_rig.ros.lean_node import LeanNode
@@ -217,41 +218,49 @@ def main() -> int:
           f"{'recorded':>8} {'lost':>5} {'update p50 ms':>13} {'p99 ms':>7} {'other CPU %':>11}")
     rows, cpu_rows, failed = {}, {}, []
     out = Path(tempfile.mkdtemp(prefix="bench_nodes_"))
-    for text, factor in factors:
-        del states[:], updates[:]
-        own = os.times()
-        t0, all0 = time.monotonic(), machine_cpu_seconds()
-        own0 = own.user + own.system + own.children_user + own.children_system
-        sampler = NodeCpu()
-        report = execute(RunUpOptions(real_time_factor=factor, output=str(out), record=True,
-                                      views=not opts.no_views, report=False, **ramp_options))
-        sampler.stop()
-        other = machine_other_cpu(t0, all0, own0)
-        if not report.success or "recording" not in report.blocks:
-            print(f"{text:>9} run-up failed: {report.message} (logs in {report.output_dir})", flush=True)
-            failed.append(text)
-            continue
-        b, r, pace = report.blocks, report.blocks["recording"], report.pace
-        first = min((u[0] for u in updates), default=float("inf"))   # the curve starts with the ramp
-        on_ramp = [(s, w) for s, w in states if s >= first]
-        lat = latencies(on_ramp, [u[:2] for u in updates])
-        # node CPU over the ramp (first to last curve update) per simulated second, at the ramp's pace
-        sampled = sampler.between(updates[0][2], updates[-1][2]) if updates else None
-        if sampled is None:
-            cpu_rows[text] = None
-        else:
-            used, span = sampled
-            per_wall = max(updates[-1][0] - updates[0][0], 1e-9) / max(updates[-1][2] - updates[0][2], 1e-9)
-            cpu_rows[text] = {name: 1e3 * v / (per_wall * span) for name, v in sorted(used.items())}
-        rows[text] = (pace["achieved"], b["blocks_lost"], r["blocks_lost"], float(np.nanpercentile(lat, 99)))
-        print(f"{text:>9} {pace['achieved']:8.1f} {pace['held_back_by'] or '-':>12} {b['blocks_published']:9d} "
-              f"{b['blocks_received']:8d} {b['blocks_lost']:5d} {r['probe_blocks']:8d} {r['blocks_lost']:5d} "
-              f"{np.nanpercentile(lat, 50):13.1f} {np.nanpercentile(lat, 99):7.1f} {other:11.0f}", flush=True)
-    done.set()
-    spinner.join()
-    executor.shutdown(timeout_sec=2.0)
-    node.destroy_node()
-    rclpy.try_shutdown(context=context)
+    try:   # whatever a run raises, the spin thread stops (it is not a daemon: the process would wait for it)
+        for text, factor in factors:
+            del states[:], updates[:]
+            own = os.times()
+            t0, all0 = time.monotonic(), machine_cpu_seconds()
+            own0 = own.user + own.system + own.children_user + own.children_system
+            sampler = NodeCpu()
+            try:
+                report = execute(RunUpOptions(real_time_factor=factor, output=str(out), record=True,
+                                              views=not opts.no_views, report=False, **ramp_options))
+            except CommandError as exc:   # e.g. a node that failed to start: this row fails, the bench goes on
+                print(f"{text:>9} run-up failed: {exc} (logs under {out})", flush=True)
+                failed.append(text)
+                continue
+            finally:
+                sampler.stop()
+            other = machine_other_cpu(t0, all0, own0)
+            if not report.success or "recording" not in report.blocks:
+                print(f"{text:>9} run-up failed: {report.message} (logs in {report.output_dir})", flush=True)
+                failed.append(text)
+                continue
+            b, r, pace = report.blocks, report.blocks["recording"], report.pace
+            first = min((u[0] for u in updates), default=float("inf"))   # the curve starts with the ramp
+            on_ramp = [(s, w) for s, w in states if s >= first]
+            lat = latencies(on_ramp, [u[:2] for u in updates])
+            # node CPU over the ramp (first to last curve update) per simulated second, at the ramp's pace
+            sampled = sampler.between(updates[0][2], updates[-1][2]) if updates else None
+            if sampled is None:
+                cpu_rows[text] = None
+            else:
+                used, span = sampled
+                per_wall = max(updates[-1][0] - updates[0][0], 1e-9) / max(updates[-1][2] - updates[0][2], 1e-9)
+                cpu_rows[text] = {name: 1e3 * v / (per_wall * span) for name, v in sorted(used.items())}
+            rows[text] = (pace["achieved"], b["blocks_lost"], r["blocks_lost"], float(np.nanpercentile(lat, 99)))
+            print(f"{text:>9} {pace['achieved']:8.1f} {pace['held_back_by'] or '-':>12} {b['blocks_published']:9d} "
+                  f"{b['blocks_received']:8d} {b['blocks_lost']:5d} {r['probe_blocks']:8d} {r['blocks_lost']:5d} "
+                  f"{np.nanpercentile(lat, 50):13.1f} {np.nanpercentile(lat, 99):7.1f} {other:11.0f}", flush=True)
+    finally:
+        done.set()
+        spinner.join()
+        executor.shutdown(timeout_sec=2.0)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
     base = rows.get(opts.factors[0])
     for text, (achieved, lost, rec_lost, p99) in rows.items():
         if base and text != opts.factors[0]:
