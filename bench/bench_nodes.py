@@ -51,9 +51,6 @@ SMOKE_RAMP = {"start": 100.0, "end": 160.0, "rate": 0.5}   # rad/s, rad/s, rad/s
 machine allows. The rig cannot outrun its integrator alone (about 250-400x here on one core), and
 the CPU is sampled every 0.1 s wall: 120 s simulated last >= 0.3 s wall, at least two samples.
 (A 2 s ramp at 89x took 22 ms, between two samples, and the smoke had no CPU line.)"""
-SAMPLE_RATE = 10_000.0             # Hz: the simulator node's default probe rate
-REFERENCE_BLOCK_DURATION = 0.02    # s: the simulator node's default block_duration
-REFERENCE_BLOCK_FACTOR = 50        # its default max_block_factor: the longest block, at max pace
 sys.path.insert(0, str(REPO / "src" / "ersfd_rig"))
 sys.path.insert(0, str(REPO / "tests"))
 import conftest  # noqa: E402,F401  (claims a ROS domain as the tests do, before rclpy loads)
@@ -142,6 +139,7 @@ def integrator_alone(ramp: dict) -> tuple[float, float]:
     """CPU ms per simulated s of the integrator alone on the run-up's ramp (``ramp``: start, end
     speeds rad/s and rate rad/s^2, empty: the run-up's defaults) and the simulated seconds."""
     from ersfd_rig.commands.run_up import RunUpOptions, _first_critical, _rig_parameters, goal_for
+    from ersfd_rig.nodes.simulator import BLOCK_DURATION, MAX_BLOCK_FACTOR, SAMPLE_RATE   # its defaults
     from ersfd_rig.physics.integrator import DEFAULT_RTOL, Simulation
     from ersfd_rig.physics.probes import ProbeModel
 
@@ -149,7 +147,7 @@ def integrator_alone(ramp: dict) -> tuple[float, float]:
     params = _rig_parameters(options)
     goal = goal_for(options, _first_critical(params))
     stations = ProbeModel(params, 0).stations
-    block = REFERENCE_BLOCK_FACTOR * REFERENCE_BLOCK_DURATION
+    block = MAX_BLOCK_FACTOR * BLOCK_DURATION   # the longest block, the one of max pace
     Simulation(params, start="orbit", omega0=goal.start_speed).advance(block, goal.start_speed, 0.0, SAMPLE_RATE,
                                                                        stations=stations)   # numba loaded
     sim = Simulation(params, start="orbit", omega0=goal.start_speed, rtol=DEFAULT_RTOL)
