@@ -98,11 +98,11 @@ def test_window_bytes_is_the_serialized_size_of_the_blocks(samples, channels):
     assert 0 <= WINDOW * cdr - window_bytes(WINDOW, samples, channels) <= WINDOW * 1000   # a few hundred B each
 
 
-@pytest.mark.parametrize("factor, simulator", [(0.0, 96_000_000), (10.0, 9_600_000), (20.0, 19_200_000),
-                                               (1.0, 960_000), (50.0, 48_000_000), (500.0, 96_000_000)])
+@pytest.mark.parametrize("factor, simulator", [(0.0, 48_000_000), (10.0, 9_600_000), (20.0, 19_200_000),
+                                               (1.0, 960_000), (500.0, 48_000_000)])
 def test_run_up_reserves_windows_of_the_longest_blocks_at_its_factor(factor, simulator):
     """Table 1 (6 probe channels, 10 kHz): a block spans 20 ms of wall time, so at R x it holds
-    R x 200 samples (at least 200, at most 20,000 from 100x on and at max); 50 blocks of
+    R x 200 samples (at least 200, at most 10,000 from 50x on and at max); 50 blocks of
     (6 + 2) x 8 B per sample, 1.5 windows for the simulator and 3 for the recorder."""
     from ersfd_rig.commands.run_up import heap_reserves
     from ersfd_rig.physics.parameters import load_parameters

@@ -90,7 +90,7 @@ class RecentBlocks:
     """The newest blocks (anything with ``t0`` and ``n``, samples per channel), at most
     ``max_blocks`` of them and at most ``max_samples`` samples per channel in all (the newest
     block is always held); the oldest go first. Bounded in samples as well as in blocks, because
-    a block's length grows with the pace: at max pace a block spans up to 2 s of samples."""
+    a block's length grows with the pace: at max pace a block spans up to a second of samples."""
 
     def __init__(self, max_blocks: int, max_samples: int):
         for name, value in (("max_blocks", max_blocks), ("max_samples", max_samples)):
