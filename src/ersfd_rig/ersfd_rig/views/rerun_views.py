@@ -26,6 +26,10 @@ Cost: the time series (waveforms, speed, forces) and the Bode/polar points are g
 as one column batch per entity every :data:`FLUSH_INTERVAL` of simulated time, but at most once
 per ``min_flush_wall`` of wall time (default :data:`MIN_FLUSH_WALL`: a fast run or a recording
 sends fewer, larger batches; Rerun's cost is mostly per call), and at ``restart``/``finish``/``close``.
+A batch spans at most :data:`MAX_BATCH_SPAN` of simulated time (plus the call that reaches it),
+whatever the wall time: views that catch up on a backlog (the live node's worker, after its
+probe callback held it) send batches of the size they send at max pace, not one of the whole
+backlog, so Rerun's memory does not depend on how far the views fell behind.
 Orbits, spectra and events are logged as they come. The live analysis node makes these calls on
 a worker thread (:mod:`.background`), so none of this delays its curve updates.
 
@@ -55,6 +59,7 @@ COLORS = {"run_up": (31, 119, 180), "run_down": (214, 39, 40),
 CASCADE_MAX_ORDER = 4.0   # the cascade tensor spans +-4X of the top speed
 FLUSH_INTERVAL = 0.5      # s of simulated time between batches of time series and curve points
 MIN_FLUSH_WALL = 0.2      # s of wall time at least between two batches (Rerun's cost is per batch)
+MAX_BATCH_SPAN = 20.0     # s of simulated time at most in one batch, whatever the wall time
 
 
 def speed_index(omega) -> np.ndarray:
@@ -97,6 +102,7 @@ class RunUpViews:
         self._curve: list[tuple[str, np.ndarray, list]] = []   # (direction, speeds, per-channel rows) not yet sent
         self._flush_due: float | None = None   # s, simulated time of the next batch
         self._flush_wall_due = 0.0              # s, time.monotonic() before which no batch is sent
+        self._batch_start = 0.0                 # s, simulated time the batch gathered now began
         self._latest_time: float | None = None  # s, latest simulated time seen
         self._spectrum_axes: dict[str, np.ndarray] = {}   # spectrum entity -> its static frequency axis, Hz
 
@@ -242,9 +248,12 @@ class RunUpViews:
         self._latest_time = t if self._latest_time is None else max(self._latest_time, t)
         if self._flush_due is None:
             self._flush_due = t + FLUSH_INTERVAL
-        elif t >= self._flush_due and time.monotonic() >= self._flush_wall_due:
+            self._batch_start = t
+        elif t >= self._flush_due and (time.monotonic() >= self._flush_wall_due
+                                       or t - self._batch_start >= MAX_BATCH_SPAN):
             self.flush()
             self._flush_due = t + FLUSH_INTERVAL
+            self._batch_start = t
             self._flush_wall_due = time.monotonic() + self.min_flush_wall
 
     def flush(self) -> None:
