@@ -98,36 +98,45 @@ def test_window_bytes_is_the_serialized_size_of_the_blocks(samples, channels):
     assert 0 <= WINDOW * cdr - window_bytes(WINDOW, samples, channels) <= WINDOW * 1000   # a few hundred B each
 
 
-@pytest.mark.parametrize("factor, simulator", [(0.0, 48_000_000), (10.0, 9_600_000), (20.0, 19_200_000),
-                                               (1.0, 960_000), (500.0, 48_000_000)])
-def test_run_up_reserves_windows_of_the_longest_blocks_at_its_factor(factor, simulator):
+HELD = 2 ** 19 * 8 * 8   # B: the analysis session's recent blocks at most (RECENT_SAMPLES of 6 + 2 rows)
+
+
+@pytest.mark.parametrize("factor, simulator, held", [(0.0, 48_000_000, HELD), (10.0, 9_600_000, HELD),
+                                                     (20.0, 19_200_000, HELD), (1.0, 960_000, 6_400_000),
+                                                     (500.0, 48_000_000, HELD)])
+def test_run_up_reserves_windows_of_the_longest_blocks_at_its_factor(factor, simulator, held):
     """Table 1 (6 probe channels, 10 kHz): a block spans 20 ms of wall time, so at R x it holds
     R x 200 samples (at least 200, at most 10,000 from 50x on and at max); 50 blocks of
-    (6 + 2) x 8 B per sample, 1.5 windows for the simulator and 3 for the recorder."""
+    (6 + 2) x 8 B per sample, 1.5 windows for the simulator and 3 for the analysis node and the
+    recorder. The analysis node also holds the recent blocks for a curve restart: 500 blocks,
+    at most 2^19 samples (at 1x, 500 blocks of 200 samples: 100,000)."""
     from ersfd_rig.commands.run_up import heap_reserves
     from ersfd_rig.physics.parameters import load_parameters
 
-    assert heap_reserves(load_parameters(None, []), factor) == {"simulator": simulator, "recorder": 2 * simulator}
+    window = simulator / 1.5
+    assert heap_reserves(load_parameters(None, []), factor) == {
+        "simulator": simulator, "analysis": 3 * window + held, "recorder": 2 * simulator}
 
 
 @pytest.mark.parametrize("factor, simulator", [(0.0, 3_840_000), (5.0, 1_920_000)])
 def test_run_up_sizes_the_reserves_from_the_simulator_parameters_it_passes(factor, simulator):
     """20 kHz, 10 ms blocks (200 samples), at most 20 of them, a window of 10 blocks: at max
     pace 4000 samples of (6 + 2) x 8 B, 10 of them; at 5x a block spans 20 ms of wall time,
-    0.1 s simulated, 2000 samples."""
+    0.1 s simulated, 2000 samples. The analysis node's recent blocks: 2^19 samples (500 blocks
+    hold more)."""
     from ersfd_rig.commands.run_up import heap_reserves
     from ersfd_rig.physics.parameters import load_parameters
 
     given = {"sample_rate": 20_000.0, "block_duration": 0.01, "max_block_factor": 20, "window_blocks": 10}
-    assert heap_reserves(load_parameters(None, []), factor, given) == {"simulator": simulator,
-                                                                       "recorder": 2 * simulator}
+    assert heap_reserves(load_parameters(None, []), factor, given) == {
+        "simulator": simulator, "analysis": 2 * simulator + HELD, "recorder": 2 * simulator}
 
 
 def test_run_up_sizes_fixed_blocks_when_the_blocks_do_not_grow():
     """block_wall_period 0: every block is one block_duration (200 samples) even at max pace; 50
-    of them of (6 + 2) x 8 B."""
+    of them of (6 + 2) x 8 B; the analysis node's 500 recent blocks of 200 samples."""
     from ersfd_rig.commands.run_up import heap_reserves
     from ersfd_rig.physics.parameters import load_parameters
 
-    assert heap_reserves(load_parameters(None, []), 0.0, {"block_wall_period": 0.0}) == {"simulator": 960_000,
-                                                                                        "recorder": 1_920_000}
+    assert heap_reserves(load_parameters(None, []), 0.0, {"block_wall_period": 0.0}) == {
+        "simulator": 960_000, "analysis": 1_920_000 + 6_400_000, "recorder": 1_920_000}

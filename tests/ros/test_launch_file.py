@@ -49,8 +49,9 @@ LAUNCH = textwrap.dedent("""
 UP_TIMEOUT = 90.0     # s (wall): two launches of three or four node processes each, 2 cores
 # B: run-up's heap reserves at 20x: blocks of 20 ms wall = 0.4 s = 4000 samples of 6 probe
 # channels plus the shaft angle and speed, float64; a window of 50 of them is 12.8 MB: 1.5
-# windows for the simulator, 3 for the recorder (tests/ros/test_heap_reserve.py)
-HEAP_AT_20X = {"simulator": 19_200_000, "recorder": 38_400_000}
+# windows for the simulator, 3 for the recorder and 3 for the analysis node with its recent blocks
+# for a curve restart, 2^19 samples of 8 rows (tests/ros/test_heap_reserve.py)
+HEAP_AT_20X = {"simulator": 19_200_000, "analysis": 38_400_000 + 33_554_432, "recorder": 38_400_000}
 STOP_TIMEOUT = 30.0   # s (wall): SIGINT to every node exited
 
 
@@ -131,7 +132,7 @@ def test_two_launched_rigs_share_a_domain_and_never_see_each_other(tmp_path):
             time.sleep(1.0)   # rig_b's set-points, had any come, are delivered by now
             names = set(client.node.get_node_names_and_namespaces())
             heaps = {node: parameter(client.node, f"/{rig}/{node}", "heap_reserve").integer_value
-                     for rig, node in (("rig_a", "simulator"), ("rig_a", "recorder"))}
+                     for rig, node in (("rig_a", "simulator"), ("rig_a", "analysis"), ("rig_a", "recorder"))}
             heap_b = parameter(client.node, "/rig_b/simulator", "heap_reserve").integer_value
             wall_period = parameter(client.node, "/rig_a/simulator", "block_wall_period").double_value
             ports = shared_memory_ports(rig_a.pid)

@@ -17,8 +17,8 @@ goes to /rig_a/run_up. Several rigs share a ROS_DOMAIN_ID by launching this once
 As with ``run-up``, the simulator waits for the analysis node (and the recorder, when
 recording) so that no block is lost at any real-time factor, and the nodes take the rig's Fast
 DDS settings (``ersfd_rig.ros.launcher.dds_environment``: UDP, and under localhost discovery no
-shared-memory port), unless the environment sets its own. The simulator and the recorder get
-the heap reserves ``run-up`` gives them for the real_time_factor (``heap_reserve``,
+shared-memory port), unless the environment sets its own. The simulator, the analysis node and
+the recorder get the heap reserves ``run-up`` gives them for the real_time_factor (``heap_reserve``,
 ``ersfd_rig.commands.run_up.heap_reserves``: flat memory over long runs at max pace).
 """
 import os
@@ -71,7 +71,7 @@ def rig_nodes(context):
              Node(package="ersfd_rig", executable="ramp_controller", name="ramp_controller", output="screen",
                   parameters=[{"use_sim_time": True}], **where),
              Node(package="ersfd_rig", executable="analysis", name="analysis", output="screen",
-                  parameters=[rig], **where)]
+                  parameters=[rig, {"heap_reserve": heap["analysis"]}], **where)]
     if record:
         nodes.append(Node(package="ersfd_rig", executable="recorder", name="recorder", output="screen",
                           parameters=[{"output": arg["output"], "heap_reserve": heap["recorder"]}], **where))

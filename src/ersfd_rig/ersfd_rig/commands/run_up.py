@@ -52,6 +52,12 @@ RECORDER_HEAP_WINDOWS = 3.0
 """The recorder's, likewise: the window's blocks in its write queue, in a heap they share with
 every other message it takes (with 1.5 windows its RSS still rose 11-14 % over the hour, with 3
 it stayed within 1.1 %: README)."""
+ANALYSIS_HEAP_WINDOWS = 3.0
+"""The analysis node's, likewise, on top of the probe blocks it holds for a curve restart (at most
+``analysis.session.RECENT_SAMPLES`` samples per channel): the blocks it takes from its reader
+(the reader's own history is in the middleware's receive thread's heap, which no reserve covers),
+the views' queue and the work on a block; 3 windows, as for the recorder (bench_long_run.py
+--nodes, README)."""
 RECORDER_CATCH_UP = 30.0         # s (wall) the recorder may take to write the blocks the final curve used
 
 
@@ -244,12 +250,14 @@ def _first_critical(params) -> float:
 
 
 def heap_reserves(params, real_time_factor: float, simulator: dict | None = None) -> dict[str, int]:
-    """Bytes [B] of heap the simulator and the recorder take at start (their ``heap_reserve``):
-    :data:`SIMULATOR_HEAP_WINDOWS` and :data:`RECORDER_HEAP_WINDOWS` windows of the longest
+    """Bytes [B] of heap the simulator, the analysis node and the recorder take at start (their
+    ``heap_reserve``): :data:`SIMULATOR_HEAP_WINDOWS`, :data:`ANALYSIS_HEAP_WINDOWS` (with the
+    blocks it holds for a curve restart) and :data:`RECORDER_HEAP_WINDOWS` windows of the longest
     probe blocks the simulator makes at ``real_time_factor`` (0: max pace), with the simulator
     parameters in ``simulator`` (``sample_rate``, ``block_duration``, ``max_block_factor``,
     ``window_blocks``, ``block_wall_period``; each absent one the simulator's default, and
     run-up's :data:`BLOCK_WALL_PERIOD`). A factor raised later, while the run goes, outgrows them."""
+    from ersfd_rig.analysis.session import RECENT_BLOCKS, RECENT_SAMPLES   # lazy: numpy, numba
     from ersfd_rig.nodes.simulator import BLOCK_DURATION, MAX_BLOCK_FACTOR, SAMPLE_RATE   # lazy: rclpy
 
     given = simulator or {}
@@ -258,9 +266,11 @@ def heap_reserves(params, real_time_factor: float, simulator: dict | None = None
                        int(given.get("max_block_factor", MAX_BLOCK_FACTOR)),
                        float(given.get("block_wall_period", BLOCK_WALL_PERIOD)))
     longest = sizer.longest(real_time_factor)   # the simulator's own rule for its block lengths
-    window = window_bytes(int(given.get("window_blocks", DEFAULT_WINDOW_BLOCKS)), longest,
-                          len(params.probe_channels()[0]))
-    return {"simulator": int(SIMULATOR_HEAP_WINDOWS * window), "recorder": int(RECORDER_HEAP_WINDOWS * window)}
+    channels = len(params.probe_channels()[0])
+    window = window_bytes(int(given.get("window_blocks", DEFAULT_WINDOW_BLOCKS)), longest, channels)
+    held = window_bytes(1, min(RECENT_BLOCKS * longest, RECENT_SAMPLES), channels)   # session.RecentBlocks' bound
+    return {"simulator": int(SIMULATOR_HEAP_WINDOWS * window), "analysis": int(ANALYSIS_HEAP_WINDOWS * window + held),
+            "recorder": int(RECORDER_HEAP_WINDOWS * window)}
 
 
 def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Path | None, split: dict):
@@ -277,7 +287,7 @@ def _node_set(options: RunUpOptions, params, goal, run_dir: Path, views_path: Pa
         ramp_controller=extra.get("ramp_controller", {}),
         analysis={"theory_speed_min": max(lo, 1e-3), "theory_speed_max": max(hi, lo + 1e-3),
                   "rrd_path": str(views_path) if views_path else "", "rerun_serve": bool(options.serve),
-                  "rerun_port": int(options.port), **extra.get("analysis", {})},
+                  "rerun_port": int(options.port), "heap_reserve": heap["analysis"], **extra.get("analysis", {})},
         recorder={"output": str(run_dir / "recording"), **split, "heap_reserve": heap["recorder"],
                   "custom_data": [f"{PARAMETERS_KEY}={yaml.safe_dump(params.to_dict(), sort_keys=False)}"],
                   **extra.get("recorder", {})} if options.record else None,

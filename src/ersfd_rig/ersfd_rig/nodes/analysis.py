@@ -63,6 +63,11 @@ Views
     callback's gaps and lag it; when the worker falls far behind (``max_pending`` calls), the
     callback waits for it, so the views slow the run (through ``probe_progress``) rather than lose
     anything.
+Memory
+    ``heap_reserve`` (B, default 0): heap taken at start (:mod:`ersfd_rig.ros.heap_reserve`) for
+    the probe blocks in flight to it and those it holds for a curve restart (``run-up`` sizes it
+    from the longest blocks of its factor), so that its RSS is flat over hours; 0: the C
+    library's defaults. Not taken in a rig host, whose heap is the host's.
 
 Message fields that the analysis library defines differently from the message comments:
 ``CriticalSpeed.separation_margin`` is the API 684 margin (curve_features) as a fraction, relative
@@ -96,6 +101,7 @@ from ersfd_rig.nodes import monitoring
 from ersfd_rig.recording import rig_namespace
 from ersfd_rig.recording.rig_namespace import HARDWARE_ID
 from ersfd_rig.ros.draining_subscription import COALESCE, create_draining_subscription
+from ersfd_rig.ros.heap_reserve import MAX_RESERVE, keep_heap
 from ersfd_rig.ros.lean_node import LeanNode
 from ersfd_rig.ros.message_fields import float_array, time_msg
 from ersfd_rig.ros.node_process import freeze_startup_objects, run
@@ -172,6 +178,11 @@ class Analysis(LeanNode):
         its subscriptions never sleep to coalesce a burst, since the one executor serves every rig."""
         super().__init__("analysis", **node_kwargs)
         self._coalesce = 0.0 if hosted else COALESCE
+        heap_reserve = declare(self, "heap_reserve", 0, "bytes of heap taken at start for the probe blocks "
+                               "in flight and held (ros.heap_reserve; glibc); 0: the C library's defaults", 0,
+                               MAX_RESERVE, read_only=True)
+        if not hosted:   # a rig host's heap is the host's
+            keep_heap(heap_reserve)
         self.params = declare_rig(self)
         self.channel_names = self.params.probe_channels()[0]
         w1 = linear.first_critical_speed(RotorModel.from_parameters(self.params))

@@ -98,7 +98,7 @@ from ersfd_rig.physics.parameters import ParameterError
 from ersfd_rig.physics.probes import ProbeModel
 from ersfd_rig.recording import rig_namespace
 from ersfd_rig.ros.draining_subscription import create_draining_subscription
-from ersfd_rig.ros.heap_reserve import keep_heap
+from ersfd_rig.ros.heap_reserve import MAX_RESERVE, keep_heap
 from ersfd_rig.ros.lean_node import LeanNode
 from ersfd_rig.ros.message_fields import duration_msg, finite, finite_array, float_array, time_msg
 from ersfd_rig.ros.node_process import run
@@ -115,7 +115,6 @@ MAX_WINDOW = PROBE_QUEUE_DEPTH - 100   # blocks: below the probes' queue depth, 
 SAMPLE_RATE = 10_000.0   # Hz: the probes' default sample rate
 BLOCK_DURATION = 0.02    # s (simulated): the default block
 MAX_BLOCK_FACTOR = 50    # block_durations: the default longest block (1 s, reached from 50x on)
-MAX_HEAP_RESERVE = 1 << 40   # B
 
 
 class Simulator(LeanNode):
@@ -164,7 +163,7 @@ class Simulator(LeanNode):
                                    1, 100, read_only=True)
         heap_reserve = declare(self, "heap_reserve", 0, "bytes of heap taken at start for the probe blocks "
                                "in flight (ros.heap_reserve; glibc); 0: the C library's defaults", 0,
-                               MAX_HEAP_RESERVE, read_only=True)
+                               MAX_RESERVE, read_only=True)
         if not self.hosted:   # a rig host's heap is the host's
             keep_heap(heap_reserve)
         initial_speed = declare(self, "initial_speed", 0.0, "spin speed at start, rad/s", 0.0, 1e5, read_only=True)

@@ -23,6 +23,7 @@ M_MMAP_THRESHOLD = -3
 MMAP_THRESHOLD_MAX = 32 << 20   # bytes: glibc's largest M_MMAP_THRESHOLD on 64-bit (HEAP_MAX_SIZE / 2)
 NO_TRIM = 2**31 - 1             # bytes: M_TRIM_THRESHOLD no heap top reaches
 TOUCH_CHUNK = 8 << 20           # bytes per allocation while touching: below the mmap threshold
+MAX_RESERVE = 1 << 40           # bytes: the largest heap_reserve a node parameter accepts
 
 
 def glibc(libc=None):
