@@ -51,9 +51,9 @@ FS, BLOCK, FORCE_EVERY = 10_000.0, 200, 200   # Hz, samples per block, samples p
 NODE_BAG_SIZE, SMOKE_BAG_SIZE = 256 * 2 ** 20, 20 * 2 ** 20   # B per recording file (--max-bag-size)
 NODE_NAMES = ("simulator", "ramp_controller", "analysis", "recorder")
 CONSUMERS = ("analysis", "recorder")   # the required consumers of the probe blocks (probe_progress)
-CONSUMER_LAG = 60.0
+CONSUMER_LAG = 120.0
 """s simulated that the hold runs on past the minutes sampled: a consumer takes its blocks up to the
-back-pressure window (50 blocks of at most 1 s) behind the clock, and must take the last minute's
+back-pressure window (50 blocks of up to 2 s) behind the clock, and must take the last minute's
 before the goal ends and the command stops the nodes."""
 
 

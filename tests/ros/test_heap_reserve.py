@@ -101,12 +101,12 @@ def test_window_bytes_is_the_serialized_size_of_the_blocks(samples, channels):
 HELD = 2 ** 19 * 8 * 8   # B: the analysis session's recent blocks at most (RECENT_SAMPLES of 6 + 2 rows)
 
 
-@pytest.mark.parametrize("factor, simulator, held", [(0.0, 48_000_000, HELD), (10.0, 9_600_000, HELD),
+@pytest.mark.parametrize("factor, simulator, held", [(0.0, 96_000_000, HELD), (10.0, 9_600_000, HELD),
                                                      (20.0, 19_200_000, HELD), (1.0, 960_000, 6_400_000),
-                                                     (500.0, 48_000_000, HELD)])
+                                                     (500.0, 96_000_000, HELD)])
 def test_run_up_reserves_windows_of_the_longest_blocks_at_its_factor(factor, simulator, held):
     """Table 1 (6 probe channels, 10 kHz): a block spans 20 ms of wall time, so at R x it holds
-    R x 200 samples (at least 200, at most 10,000 from 50x on and at max); 50 blocks of
+    R x 200 samples (at least 200, at most 20,000 from 100x on and at max); 50 blocks of
     (6 + 2) x 8 B per sample, 1.5 windows for the simulator and 3 for the analysis node and the
     recorder. The analysis node also holds the recent blocks for a curve restart: 500 blocks,
     at most 2^19 samples (at 1x, 500 blocks of 200 samples: 100,000)."""

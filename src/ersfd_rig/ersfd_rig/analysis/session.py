@@ -71,7 +71,7 @@ RECENT_SAMPLES = 2 ** 19           # samples per channel kept for it at most (52
 """A RAMP set-point reaches the session some blocks after the first blocks stamped at or after it
 (those in the middleware and the executor's queue when it was sent, at most about the
 back-pressure window), so the curve's restart feeds the recent blocks again: enough for that at
-any pace, bounded in samples for runs of hours at max pace, where a block spans up to 1 s."""
+any pace, bounded in samples for runs of hours at max pace, where a block spans up to 2 s."""
 
 
 @dataclass(frozen=True)

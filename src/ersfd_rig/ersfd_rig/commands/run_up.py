@@ -42,7 +42,7 @@ DEFAULT_SPAN = (0.5, 1.5)        # x w1: the default run goes through the first 
 DEFAULT_RAMP_RATE = 1.0          # rad/s^2: slow enough that the peak is close to the steady state's (README)
 DEFAULT_REAL_TIME_FACTOR = 10.0  # what 2 shared cores sustain without a lost block (bench_nodes.py, README)
 STARTUP_TIMEOUT = 90.0           # s (wall) for the nodes to come up
-# s: probe blocks span about this wall time (simulated: 0.02 s blocks up to 1x, 0.4 s at 20x, 1 s from 50x)
+# s: probe blocks span about this wall time (simulated: 0.02 s blocks up to 1x, 0.4 s at 20x, 2 s from 100x)
 BLOCK_WALL_PERIOD = 0.02
 SIMULATOR_HEAP_WINDOWS = 1.5
 """The simulator's ``heap_reserve`` (:mod:`ersfd_rig.ros.heap_reserve`), in back-pressure windows

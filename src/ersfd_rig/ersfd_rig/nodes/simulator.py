@@ -114,7 +114,7 @@ WRENCH_FRAMES = ("support1", "support2", "support3", "damper")
 MAX_WINDOW = PROBE_QUEUE_DEPTH - 100   # blocks: below the probes' queue depth, so no block in flight is overwritten
 SAMPLE_RATE = 10_000.0   # Hz: the probes' default sample rate
 BLOCK_DURATION = 0.02    # s (simulated): the default block
-MAX_BLOCK_FACTOR = 50    # block_durations: the default longest block (1 s, reached from 50x on)
+MAX_BLOCK_FACTOR = 100    # block_durations: the default longest block (2 s, reached from 100x on)
 
 
 class Simulator(LeanNode):

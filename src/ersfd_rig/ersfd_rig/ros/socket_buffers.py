@@ -1,8 +1,8 @@
 """The receive buffers of a node process's UDP sockets, enlarged once its DDS participant exists.
 
-A probe block at max pace is about 0.64 MB: Fast DDS sends it as ten 64 kB datagrams, to each
-reader at once. The kernel's default receive buffer (``net.core.rmem_default``, 208 KiB on most
-Linux systems) holds three of them, so whenever a reader's receive thread is not scheduled at
+A probe block at max pace is up to about 1.3 MB: Fast DDS sends it as twenty 64 kB datagrams,
+to each reader at once. The kernel's default receive buffer (``net.core.rmem_default``, 208 KiB
+on most Linux systems) holds three datagrams, so whenever a reader's receive thread is not scheduled at
 once (two busy cores, four busy processes) the rest of the burst is dropped (``RcvbufErrors``
 in ``/proc/net/snmp``), and the writer resends it only after its next heartbeat and the
 reader's NACK: the readers fall behind the simulator, and a goal waits for them (the README
@@ -23,7 +23,8 @@ import socket
 from pathlib import Path
 
 RECEIVE_BUFFER = 4 << 20
-"""B: SO_RCVBUF asked for: six probe blocks at max pace (the longest, 1 s of 6 channels at 10 kHz)."""
+"""B: SO_RCVBUF asked for: three probe blocks at max pace (the longest, 2 s of 6 channels at 10 kHz;
+the kernel may cap it lower, ``net.core.rmem_max``)."""
 
 
 def udp_socket_fds(proc: Path = Path("/proc/self")) -> list[int]:

@@ -33,7 +33,7 @@ import threading
 DEFAULT_MAX_PENDING = 1_000
 """calls; the analysis node makes about four per probe block (its waveforms, its bearing-force
 block, a spectrum, curve points; an orbit every few rad/s), so the views may lag it by about 200
-blocks (at max pace, of about 1 s each). The calls' arguments are what the session keeps anyway,
+blocks (at max pace, of up to 2 s each). The calls' arguments are what the session keeps anyway,
 or decimated from it."""
 
 
