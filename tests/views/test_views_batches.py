@@ -14,7 +14,7 @@ CALL = 2.0    # s of simulated time per waveforms call (a 2 s probe block at max
 
 
 def _speed_chunks(rrd):
-    """(first, last) sim_time [s] of each chunk logged to the speed entity."""
+    """(first, last sim_time [s], samples) of each chunk logged to the speed entity."""
     spans = []
     for chunk in RrdReader(rrd).stream():
         if chunk.entity_path != paths.SPEED or chunk.is_static:
