@@ -12,8 +12,8 @@ minute, and the growth after the first minute (the target: < 10 %).
     python bench/bench_long_run.py [--minutes 60] [--speed 170] [--nodes] [--smoke]
 
 ``--nodes``: instead, the same hour through the node processes, as a user runs it: ``ersfd-rig run-up
---from SPEED-1 --to SPEED --dwell 3660 --real-time-factor max --max-bag-size 256 MiB --no-report``
-(views and recording on, the nodes forked from the command; the minute beyond the hour is
+--from SPEED-1 --to SPEED --dwell 3720 --real-time-factor max --max-bag-size 256 MiB --no-report``
+(views and recording on, the nodes forked from the command; the two minutes beyond the hour are
 :data:`CONSUMER_LAG`). Each node process's RSS (by its
 process name) is sampled at each simulated minute that node has reached: the rig's /clock for the
 simulator and the ramp controller; for the analysis node and the recorder, once they have taken the
