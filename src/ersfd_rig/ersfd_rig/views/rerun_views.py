@@ -100,9 +100,8 @@ class RunUpViews:
         self._waveforms: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []   # (t, omega, x) not yet sent
         self._forces: list = []                                                  # ForceSample not yet sent
         self._curve: list[tuple[str, np.ndarray, list]] = []   # (direction, speeds, per-channel rows) not yet sent
-        self._flush_due: float | None = None   # s, simulated time of the next batch
         self._flush_wall_due = 0.0              # s, time.monotonic() before which no batch is sent
-        self._batch_start = 0.0                 # s, simulated time the batch gathered now began
+        self._batch_start: float | None = None  # s, simulated time the batch gathered now began
         self._latest_time: float | None = None  # s, latest simulated time seen
         self._spectrum_axes: dict[str, np.ndarray] = {}   # spectrum entity -> its static frequency axis, Hz
 
@@ -246,13 +245,12 @@ class RunUpViews:
     def _advance(self, t: float) -> None:
         """Simulated time reached ``t`` (s): send the gathered batches every FLUSH_INTERVAL."""
         self._latest_time = t if self._latest_time is None else max(self._latest_time, t)
-        if self._flush_due is None:
-            self._flush_due = t + FLUSH_INTERVAL
+        if self._batch_start is None:
             self._batch_start = t
-        elif t >= self._flush_due and (time.monotonic() >= self._flush_wall_due
-                                       or t - self._batch_start >= MAX_BATCH_SPAN):
+            return
+        span = t - self._batch_start   # s simulated gathered since the last batch
+        if span >= FLUSH_INTERVAL and (time.monotonic() >= self._flush_wall_due or span >= MAX_BATCH_SPAN):
             self.flush()
-            self._flush_due = t + FLUSH_INTERVAL
             self._batch_start = t
             self._flush_wall_due = time.monotonic() + self.min_flush_wall
 
