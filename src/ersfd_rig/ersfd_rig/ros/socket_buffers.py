@@ -2,8 +2,8 @@
 
 A probe block at max pace is up to about 1.3 MB: Fast DDS sends it as twenty 64 kB datagrams,
 to each reader at once. The kernel's default receive buffer (``net.core.rmem_default``, 208 KiB
-on most Linux systems) holds three datagrams, so whenever a reader's receive thread is not scheduled at
-once (two busy cores, four busy processes) the rest of the burst is dropped (``RcvbufErrors``
+on most Linux systems) holds three datagrams, so whenever a reader's receive thread is not
+scheduled at once (two busy cores, four busy processes) the rest of the burst is dropped (``RcvbufErrors``
 in ``/proc/net/snmp``), and the writer resends it only after its next heartbeat and the
 reader's NACK: the readers fall behind the simulator, and a goal waits for them (the README
 has the figures).
